@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.20)
+project(demcal VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with a C compile
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DEMCAL_WERROR "Treat warnings as errors on demcal targets" OFF)
+option(DEMCAL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(DEMCAL_NATIVE "Tune for the build machine (-march=native); off keeps binaries portable" OFF)
+
+# Every library from Debian packages; nothing vendored.
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(GSL REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings and flags for our own targets only. -ffp-contract=off keeps results bit-identical
+# whatever the compiler decides about fused multiply-adds.
+function(demcal_flags target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -ffp-contract=off)
+  if(DEMCAL_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(DEMCAL_NATIVE)
+    target_compile_options(${target} PRIVATE -march=native)
+  endif()
+  if(DEMCAL_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+add_subdirectory(engine)
+add_subdirectory(experiments)
+add_subdirectory(uq)
+add_subdirectory(database)
+add_subdirectory(calibrate)
+add_subdirectory(reports)
+add_subdirectory(app)
+
+if(CMAKE_PROJECT_NAME STREQUAL PROJECT_NAME)
+  enable_testing()
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,108 @@
+#include "run_h5.hpp"
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <stdexcept>
+
+namespace demcal {
+
+namespace {
+
+void check(herr_t status, const std::string& path, const char* what) {
+  if (status < 0) throw std::runtime_error(path + ": HDF5 error while " + what);
+}
+hid_t check_id(hid_t id, const std::string& path, const char* what) {
+  if (id < 0) throw std::runtime_error(path + ": HDF5 error while " + what);
+  return id;
+}
+
+void write_string_attr(hid_t loc, const char* name, const std::string& value, const std::string& path) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, value.empty() ? 1 : value.size());
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t attr = check_id(H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT), path, "creating an attribute");
+  const std::string padded = value.empty() ? std::string(1, '\0') : value;
+  check(H5Awrite(attr, type, padded.data()), path, "writing an attribute");
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+std::string read_string_attr(hid_t loc, const char* name, const std::string& path) {
+  hid_t attr = check_id(H5Aopen(loc, name, H5P_DEFAULT), path, "opening an attribute");
+  hid_t type = H5Aget_type(attr);
+  size_t size = H5Tget_size(type);
+  std::string value(size, '\0');
+  check(H5Aread(attr, type, value.data()), path, "reading an attribute");
+  H5Tclose(type);
+  H5Aclose(attr);
+  while (!value.empty() && value.back() == '\0') value.pop_back();
+  return value;
+}
+
+}  // namespace
+
+void write_run_h5(const std::string& path, const RunFile& run) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through our exceptions
+  const std::string tmp = path + ".tmp";
+  hid_t file = check_id(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), path, "creating the file");
+  write_string_attr(file, "spec_toml", run.spec_toml, path);
+  write_string_attr(file, "status", run.status, path);
+  write_string_attr(file, "summary_json", run.summary_json, path);
+  write_string_attr(file, "engine_version", run.engine_version, path);
+  {
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t attr = H5Acreate2(file, "seed", H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    check(H5Awrite(attr, H5T_NATIVE_UINT64, &run.seed), path, "writing the seed");
+    H5Aclose(attr);
+    H5Sclose(space);
+  }
+  hid_t group = check_id(H5Gcreate2(file, "curve", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path, "creating /curve");
+  const hsize_t n = run.curve.size();
+  hid_t space = H5Screate_simple(1, &n, nullptr);
+  std::vector<double> column(n);
+  for (int c = 0; c < 10; ++c) {
+    for (size_t i = 0; i < n; ++i) column[i] = curve_value(run.curve[i], c);
+    hid_t ds = check_id(H5Dcreate2(group, kCurveColumns[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                        path, "creating a curve dataset");
+    if (n) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, column.data()), path, "writing the curve");
+    H5Dclose(ds);
+  }
+  H5Sclose(space);
+  H5Gclose(group);
+  check(H5Fclose(file), path, "closing the file");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename " + tmp);
+}
+
+RunFile read_run_h5(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t file = check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path, "opening the file");
+  RunFile run;
+  run.spec_toml = read_string_attr(file, "spec_toml", path);
+  run.status = read_string_attr(file, "status", path);
+  run.summary_json = read_string_attr(file, "summary_json", path);
+  run.engine_version = read_string_attr(file, "engine_version", path);
+  hid_t attr = check_id(H5Aopen(file, "seed", H5P_DEFAULT), path, "opening the seed");
+  check(H5Aread(attr, H5T_NATIVE_UINT64, &run.seed), path, "reading the seed");
+  H5Aclose(attr);
+  hid_t group = check_id(H5Gopen2(file, "curve", H5P_DEFAULT), path, "opening /curve");
+  for (int c = 0; c < 10; ++c) {
+    hid_t ds = check_id(H5Dopen2(group, kCurveColumns[c], H5P_DEFAULT), path, "opening a curve dataset");
+    hid_t space = H5Dget_space(ds);
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(space, &n, nullptr);
+    if (c == 0) run.curve.resize(n);
+    std::vector<double> column(n);
+    if (n) check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, column.data()), path, "reading the curve");
+    for (size_t i = 0; i < n && i < run.curve.size(); ++i) curve_value(run.curve[i], c) = column[i];
+    H5Sclose(space);
+    H5Dclose(ds);
+  }
+  H5Gclose(group);
+  H5Fclose(file);
+  return run;
+}
+
+}  // namespace demcal

@@ -1,0 +1,27 @@
+#pragma once
+// run.h5 of one run: the curve (one dataset per column under /curve), the spec text after
+// overrides, the seed, the status, the summary JSON and the engine version as attributes of /.
+// Plain columns rather than a compound type so that h5py, h5dump and pandas read them directly.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "triaxial.hpp"
+
+namespace demcal {
+
+struct RunFile {
+  std::string spec_toml;
+  uint64_t seed = 0;
+  std::string status;
+  std::string summary_json;
+  std::string engine_version;
+  std::vector<CurveRow> curve;
+};
+
+// Writes path.tmp then renames it over path; throws std::runtime_error naming the file.
+void write_run_h5(const std::string& path, const RunFile& run);
+// Reads back what write_run_h5 wrote (for tests and reports).
+RunFile read_run_h5(const std::string& path);
+
+}  // namespace demcal

@@ -1,0 +1,77 @@
+#pragma once
+// Entry points of the DEM engine. Every function takes (const Model&, State&): the Model is never
+// changed. Units SI throughout. Nothing here knows about files, TOML or databases.
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+#include "rng.hpp"
+#include "state.hpp"
+
+namespace demcal {
+
+// ---- sizes and packing (packing.cpp) ----
+struct SizeDistribution {
+  double diameter_m = 0.1;           // coarse (or only) fraction: uniform in D (1 +- spread)
+  double spread = 0.0;
+  double fine_diameter_m = 0.0;      // binary mixture: fine fraction, uniform in Df (1 +- fine_spread)
+  double fine_spread = 0.0;
+  double fine_mass_fraction = 0.0;   // 0 = single fraction
+};
+
+// How many of n grains are fine, so that the fine share of the expected mass is fine_mass_fraction.
+size_t fine_count(const SizeDistribution& dist, size_t n);
+// Radii of n grains: fine ones first, each fraction uniform in its diameter range.
+std::vector<double> sample_radii(const SizeDistribution& dist, size_t n, Rng& rng);
+
+// A loose non-overlapping random cloud in a cube sized to the given solid fraction, like YADE's
+// makeCloud. Throws std::runtime_error when a sphere cannot be placed.
+struct Cloud {
+  std::vector<double> radius_m;
+  std::vector<Vec3> centre_m;
+  double side_m = 0;
+};
+Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng);
+
+// A State holding the cloud inside six fixed walls on the cube's faces, particles sorted by cell
+// so that neighbours sit near each other in memory.
+State make_state(const Model& model, const Cloud& cloud);
+
+// YADE's PWaveTimeStep: min over particles of R sqrt(rho / E).
+double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa);
+
+// ---- one time step (step.cpp) ----
+// Stages: neighbour update (when stale), forces, wall control, integration, wall motion.
+// with_stats fills State::stats (contact counts and mean force) for measurements.
+void step(const Model& model, State& state, bool with_stats);
+
+// Stage functions, exposed for tests.
+void build_neighbors(const Model& model, State& state);
+void compute_forces(const Model& model, State& state, bool with_stats);
+void control_walls(const Model& model, State& state);
+// Returns the largest squared displacement of a particle since the last neighbour build.
+double integrate_particles(const Model& model, State& state);
+void move_walls(const Model& model, State& state);
+
+// ---- checks (step.cpp) ----
+// Empty when the state is sound; otherwise why not (non-finite values, a particle outside walls).
+std::string check_state(const State& state);
+
+// ---- measurements (measure.cpp) ----
+// YADE's unbalancedForce(): mean |resultant force| on particles / mean contact force.
+// Needs the stats of the last force stage (step with with_stats = true).
+double unbalanced_force_ratio(const State& state);
+// Mean particle-particle contacts per particle, 2 Nc / N (wall contacts not counted).
+double coordination_number(const State& state);
+double void_ratio(const State& state);
+double kinetic_energy_j(const State& state);
+Vec3 total_momentum(const State& state);
+
+// Per-stage wall time, for benchmarks and profiling.
+struct StageSeconds {
+  double neighbors = 0, forces = 0, walls = 0, integrate = 0;
+};
+StageSeconds& stage_seconds();
+
+}  // namespace demcal

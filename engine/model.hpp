@@ -1,0 +1,33 @@
+#pragma once
+// The immutable Model: what every replica of an experiment shares (material, contact law,
+// controller gains, numerical settings). Built once, never changed during a run; per-run data
+// (particles, walls, contacts) lives in State.
+#include <string>
+
+namespace demcal {
+
+// Linear spring + Coulomb friction with YADE FrictPhys conventions:
+// kn = 2 E R1 R2 / (R1 + R2) between spheres, kn = E R against a wall, ks = stiffness_ratio * kn.
+struct LinearLaw {
+  double young_pa = 15e6;
+  double stiffness_ratio = 0.25;  // ks/kn, YADE's FrictMat "poisson"
+};
+
+// Defaults are those of YADE's TriaxialStressController, so the same spec gives YADE's sample.
+struct ServoOptions {
+  double max_wall_speed_m_s = 1.0;    // split per axis by box dimensions: 3 L_axis / (Lx+Ly+Lz) * max
+  double stress_damping = 0.25;       // share of the new correction dropped each step
+  double strain_damping = 0.99;       // smoothing of strain-controlled walls towards their speed
+  int stiffness_update_interval = 10; // steps between updates of the wall stiffness (always in the first 100)
+};
+
+struct Model {
+  LinearLaw law;
+  double density_kg_m3 = 2600;
+  double damping = 0.2;          // Cundall non-viscous damping coefficient
+  double dt_s = 0;               // time step, from timestep_factor * PWaveTimeStep
+  double skin_m = 0;             // Verlet skin; list rebuilt when a particle moved more than skin/2
+  ServoOptions servo;
+};
+
+}  // namespace demcal

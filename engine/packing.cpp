@@ -1,0 +1,158 @@
+// Size distributions, the loose random cloud, and the initial State.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "engine.hpp"
+
+namespace demcal {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// E[D^3] for D uniform in D0 (1 +- s): D0^3 (1 + s^2), the odd moments of U(-1,1) vanishing.
+double mean_cube(double d, double s) { return d * d * d * (1.0 + s * s); }
+}  // namespace
+
+size_t fine_count(const SizeDistribution& dist, size_t n) {
+  if (dist.fine_mass_fraction <= 0.0) return 0;
+  const double f = dist.fine_mass_fraction;
+  // N_f / N_c = f / (1 - f) * E[Dc^3] / E[Df^3]: equal density, mass proportional to volume.
+  const double ratio = f / (1.0 - f) * mean_cube(dist.diameter_m, dist.spread) /
+                       mean_cube(dist.fine_diameter_m, dist.fine_spread);
+  const double nf = static_cast<double>(n) * ratio / (1.0 + ratio);
+  return static_cast<size_t>(std::llround(nf));
+}
+
+std::vector<double> sample_radii(const SizeDistribution& dist, size_t n, Rng& rng) {
+  const size_t nf = fine_count(dist, n);
+  std::vector<double> r(n);
+  for (size_t i = 0; i < n; ++i) {
+    const bool fine = i < nf;
+    const double d = fine ? dist.fine_diameter_m : dist.diameter_m;
+    const double s = fine ? dist.fine_spread : dist.spread;
+    r[i] = 0.5 * d * (1.0 + s * (2.0 * rng.uniform() - 1.0));
+  }
+  return r;
+}
+
+double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa) {
+  const double rmin = *std::min_element(radii.begin(), radii.end());
+  return rmin * std::sqrt(density_kg_m3 / young_pa);
+}
+
+namespace {
+// A uniform grid of cubic cells over [0, side)^3, for insertion and for the spatial sort.
+struct CubeGrid {
+  double cell = 1;
+  int per_side = 1;
+  int index(Vec3 p) const {
+    auto c = [&](double x) { return std::clamp(static_cast<int>(x / cell), 0, per_side - 1); };
+    return (c(p.z) * per_side + c(p.y)) * per_side + c(p.x);
+  }
+};
+
+CubeGrid make_grid(double side, double min_cell, size_t n) {
+  CubeGrid g;
+  // At most about 8 cells per sphere: finer grids only add empty cells to scan.
+  int by_size = std::max(1, static_cast<int>(side / min_cell));
+  int by_count = std::max(1, static_cast<int>(std::cbrt(8.0 * static_cast<double>(n))));
+  g.per_side = std::min(by_size, by_count);
+  g.cell = side / g.per_side;
+  return g;
+}
+}  // namespace
+
+Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng) {
+  if (radii.empty()) throw std::runtime_error("random_cloud: no particles");
+  double solid = 0;
+  for (double r : radii) solid += 4.0 / 3.0 * kPi * r * r * r;
+  const double side = std::cbrt(solid / solid_fraction);
+  const double rmax = *std::max_element(radii.begin(), radii.end());
+
+  // Largest first: random sequential insertion jams much later that way.
+  std::vector<size_t> order(radii.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return radii[a] > radii[b]; });
+
+  CubeGrid grid = make_grid(side, 2.0 * rmax, radii.size());
+  std::vector<std::vector<uint32_t>> cells(static_cast<size_t>(grid.per_side) * grid.per_side * grid.per_side);
+  Cloud cloud;
+  cloud.side_m = side;
+  cloud.radius_m.reserve(radii.size());
+  cloud.centre_m.reserve(radii.size());
+  const int reach = static_cast<int>(std::ceil(2.0 * rmax / grid.cell));
+  constexpr int kMaxAttempts = 20000;
+
+  for (size_t k : order) {
+    const double r = radii[k];
+    if (2.0 * r >= side) throw std::runtime_error("random_cloud: a sphere is larger than the cell");
+    bool placed = false;
+    for (int attempt = 0; attempt < kMaxAttempts && !placed; ++attempt) {
+      Vec3 p{rng.uniform(r, side - r), rng.uniform(r, side - r), rng.uniform(r, side - r)};
+      int cx = std::clamp(static_cast<int>(p.x / grid.cell), 0, grid.per_side - 1);
+      int cy = std::clamp(static_cast<int>(p.y / grid.cell), 0, grid.per_side - 1);
+      int cz = std::clamp(static_cast<int>(p.z / grid.cell), 0, grid.per_side - 1);
+      bool free = true;
+      for (int z = std::max(0, cz - reach); free && z <= std::min(grid.per_side - 1, cz + reach); ++z)
+        for (int y = std::max(0, cy - reach); free && y <= std::min(grid.per_side - 1, cy + reach); ++y)
+          for (int x = std::max(0, cx - reach); free && x <= std::min(grid.per_side - 1, cx + reach); ++x)
+            for (uint32_t o : cells[(static_cast<size_t>(z) * grid.per_side + y) * grid.per_side + x]) {
+              double rr = r + cloud.radius_m[o];
+              if (norm2(cloud.centre_m[o] - p) < rr * rr) { free = false; break; }
+            }
+      if (free) {
+        cells[grid.index(p)].push_back(static_cast<uint32_t>(cloud.centre_m.size()));
+        cloud.centre_m.push_back(p);
+        cloud.radius_m.push_back(r);
+        placed = true;
+      }
+    }
+    if (!placed)
+      throw std::runtime_error("random_cloud: could not place sphere " + std::to_string(cloud.centre_m.size() + 1) +
+                               " of " + std::to_string(radii.size()) + " at solid fraction " +
+                               std::to_string(solid_fraction) + "; lower sample.initial_solid_fraction");
+  }
+  return cloud;
+}
+
+State make_state(const Model& model, const Cloud& cloud) {
+  const size_t n = cloud.radius_m.size();
+  // Spatial sort: order particles by cell so that the force loop streams through memory.
+  const double rmax = *std::max_element(cloud.radius_m.begin(), cloud.radius_m.end());
+  CubeGrid grid = make_grid(cloud.side_m, 2.0 * rmax, n);
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<int> cell(n);
+  for (size_t i = 0; i < n; ++i) cell[i] = grid.index(cloud.centre_m[i]);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cell[a] < cell[b]; });
+
+  State s;
+  s.radius_m.resize(n);
+  s.inv_mass.resize(n);
+  s.inv_inertia.resize(n);
+  s.position_m.resize(n);
+  s.velocity_m_s.assign(n, Vec3{});
+  s.angular_velocity.assign(n, Vec3{});
+  s.force_n.assign(n, Vec3{});
+  s.torque_nm.assign(n, Vec3{});
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = order[k];
+    const double r = cloud.radius_m[i];
+    const double volume = 4.0 / 3.0 * kPi * r * r * r;
+    const double mass = model.density_kg_m3 * volume;
+    s.radius_m[k] = r;
+    s.inv_mass[k] = 1.0 / mass;
+    s.inv_inertia[k] = 1.0 / (0.4 * mass * r * r);
+    s.position_m[k] = cloud.centre_m[i];
+    s.solid_volume_m3 += volume;
+  }
+  for (int w = 0; w < 6; ++w) {
+    s.walls.position_m[w] = (w % 2 == 0) ? 0.0 : cloud.side_m;
+    s.walls.mode[w] = WallMode::fixed;
+  }
+  build_neighbors(model, s);
+  return s;
+}
+
+}  // namespace demcal

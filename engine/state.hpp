@@ -1,0 +1,79 @@
+#pragma once
+// The per-run State: particle arrays (structure of arrays), walls, contact history, clock.
+// A replica is a fresh State over a shared Model.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "vec3.hpp"
+
+namespace demcal {
+
+// Wall w in 0..5: axis w/2 (0 x, 1 y, 2 z), side w%2 (0: the low wall, inward normal +axis;
+// 1: the high wall, inward normal -axis). Walls are rigid frictionless planes.
+enum class WallMode { fixed, stress_servo, strain_rate };
+
+struct Walls {
+  std::array<double, 6> position_m{};          // plane coordinate along its axis
+  std::array<double, 6> inward_speed_m_s{};    // velocity along the inward normal
+  std::array<WallMode, 6> mode{};
+  std::array<double, 6> target_stress_pa{};    // for stress_servo
+  double axial_strain_rate_per_s = 0;          // for strain_rate walls: true strain rate, each wall at 0.5 rate L
+  // Measured each step by the force stage:
+  std::array<double, 6> force_n{};             // normal force the particles exert on the wall
+  std::array<double, 6> contact_stiffness{};   // sum of kn of the wall's contacts, this step
+  // Servo memory:
+  std::array<double, 6> stiffness_used{};      // the stiffness the servo divides by (updated every few steps)
+  std::array<double, 6> previous_translation{};
+
+  double length(int axis) const { return position_m[2 * axis + 1] - position_m[2 * axis]; }
+  double volume() const { return length(0) * length(1) * length(2); }
+  // Area of wall w: the product of the other two box lengths.
+  double area(int w) const {
+    int a = w / 2;
+    return length((a + 1) % 3) * length((a + 2) % 3);
+  }
+  double stress_pa(int w) const { return force_n[w] / area(w); }
+};
+
+// Half neighbour list (j > i) in CSR form, with the tangential force history of each pair.
+// History is carried over on rebuilds by matching pairs, so a contact keeps its spring.
+struct NeighborList {
+  std::vector<uint32_t> row_start;   // n + 1 entries
+  std::vector<uint32_t> partner;     // j of each pair, ascending within a row
+  std::vector<Vec3> shear_force_n;   // tangential force of each pair (zero when not touching)
+  std::vector<Vec3> position_at_build;
+  long builds = 0;
+};
+
+struct StepStats {
+  // Filled by the force stage when asked (they cost a square root per contact).
+  double sum_contact_force_n = 0;
+  long contacts_pp = 0;  // particle-particle contacts with overlap > 0
+  long contacts_pw = 0;  // particle-wall contacts
+};
+
+struct State {
+  // Particle arrays, all of length n.
+  std::vector<double> radius_m;
+  std::vector<double> inv_mass;     // 1/kg
+  std::vector<double> inv_inertia;  // 1/(kg m^2), spheres: I = 2/5 m r^2
+  std::vector<Vec3> position_m;
+  std::vector<Vec3> velocity_m_s;
+  std::vector<Vec3> angular_velocity;  // rad/s
+  std::vector<Vec3> force_n;           // total force of the last force stage (before damping)
+  std::vector<Vec3> torque_nm;
+
+  Walls walls;
+  NeighborList neighbors;
+  double friction_tan = 0;  // particle-particle tan(phi); the protocol switches phi_iso -> phi_shr
+  StepStats stats;
+
+  long step = 0;
+  double time_s = 0;
+  double solid_volume_m3 = 0;
+
+  size_t size() const { return radius_m.size(); }
+};
+
+}  // namespace demcal

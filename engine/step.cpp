@@ -1,0 +1,77 @@
+// One time step as a fixed list of named, timed stages.
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "engine.hpp"
+
+namespace demcal {
+
+StageSeconds& stage_seconds() {
+  thread_local StageSeconds t;
+  return t;
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+inline double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
+void step(const Model& model, State& s, bool with_stats) {
+  StageSeconds& t = stage_seconds();
+  auto t0 = Clock::now();
+  if (s.neighbors.row_start.size() != s.size() + 1) build_neighbors(model, s);
+  auto t1 = Clock::now();
+  t.neighbors += std::chrono::duration<double>(t1 - t0).count();
+
+  compute_forces(model, s, with_stats);
+  auto t2 = Clock::now();
+  t.forces += std::chrono::duration<double>(t2 - t1).count();
+
+  control_walls(model, s);
+  auto t3 = Clock::now();
+  t.walls += std::chrono::duration<double>(t3 - t2).count();
+
+  const double max_disp2 = integrate_particles(model, s);
+  move_walls(model, s);
+  s.step += 1;
+  s.time_s += model.dt_s;
+  auto t4 = Clock::now();
+  t.integrate += std::chrono::duration<double>(t4 - t3).count();
+
+  const double half_skin = 0.5 * model.skin_m;
+  if (max_disp2 > half_skin * half_skin && std::isfinite(max_disp2)) {
+    build_neighbors(model, s);
+    t.neighbors += seconds_since(t4);
+  }
+}
+
+std::string check_state(const State& s) {
+  const Walls& w = s.walls;
+  for (int k = 0; k < 6; ++k)
+    if (!std::isfinite(w.position_m[k]) || !std::isfinite(w.force_n[k])) return "non-finite wall position or force";
+  for (int a = 0; a < 3; ++a)
+    if (!(w.length(a) > 0)) return "walls crossed: the cell has collapsed";
+  for (size_t i = 0; i < s.size(); ++i) {
+    const Vec3 p = s.position_m[i], v = s.velocity_m_s[i];
+    if (!std::isfinite(p.x + p.y + p.z + v.x + v.y + v.z)) {
+      std::ostringstream m;
+      m << "non-finite position or velocity of particle " << i << " at step " << s.step;
+      return m.str();
+    }
+    for (int a = 0; a < 3; ++a) {
+      // A particle whose centre is past a wall by more than its diameter has escaped.
+      const double margin = 2.0 * s.radius_m[i];
+      if (p[a] < w.position_m[2 * a] - margin || p[a] > w.position_m[2 * a + 1] + margin) {
+        std::ostringstream m;
+        m << "particle " << i << " escaped through a wall at step " << s.step;
+        return m.str();
+      }
+    }
+  }
+  return {};
+}
+
+}  // namespace demcal

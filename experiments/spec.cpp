@@ -1,0 +1,292 @@
+#include "spec.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace demcal {
+
+namespace {
+
+enum class Kind { number, integer, text };
+
+struct KeyRule {
+  const char* section;
+  const char* key;
+  Kind kind;
+  const char* fallback;  // default value as TOML text, nullptr = required
+  double lo, hi;         // physical range
+  bool lo_open, hi_open; // exclusive bounds
+  const char* meaning;
+};
+
+constexpr double inf = INFINITY;
+
+// The schema: every key a triaxial spec may hold. Keep in step with TriaxialSpec and the README.
+const KeyRule kRules[] = {
+    {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains"},
+    {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\""},
+    {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m"},
+    {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)"},
+    {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3"},
+    {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud"},
+    {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m"},
+    {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)"},
+    {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, true, "mass fraction of the fine grains (0 = one fraction)"},
+    {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\""},
+    {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "contact modulus E: kn = 2 E R1 R2/(R1+R2), Pa"},
+    {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "ks/kn"},
+    {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees"},
+    {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient"},
+    {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa"},
+    {"triaxial", "compaction_friction_deg", Kind::number, "-1", 0, 90, false, false, "friction during isotropic compression, degrees (default: friction_deg)"},
+    {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s"},
+    {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops"},
+    {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression"},
+    {"triaxial", "stress_tolerance", Kind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression"},
+    {"triaxial", "check_interval_steps", Kind::integer, "200", 1, 1e6, false, false, "steps between compression checks"},
+    {"triaxial", "curve_strain_step", Kind::number, "0.0025", 0, 0.1, true, false, "axial strain between curve rows"},
+    {"triaxial", "max_compression_steps", Kind::integer, "0", 0, 1e9, false, false, "give up compression after this many steps (0 = automatic)"},
+    {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s"},
+    {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)"},
+    {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)"},
+    {"servo", "stiffness_update_interval", Kind::integer, "10", 1, 1e6, false, false, "steps between wall stiffness updates"},
+    {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * PWaveTimeStep"},
+    {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter"},
+};
+
+// Sections that other commands validate (calibration), passed through untouched here.
+const char* kForeignSections[] = {"calibration"};
+
+std::string type_name(const toml::node& n) {
+  if (n.is_integer()) return "integer";
+  if (n.is_floating_point()) return "float";
+  if (n.is_string()) return "string";
+  if (n.is_boolean()) return "boolean";
+  if (n.is_table()) return "table";
+  if (n.is_array()) return "array";
+  return "other";
+}
+
+std::string render(const toml::node& n) {
+  std::ostringstream s;
+  if (n.is_string()) s << '"' << *n.value<std::string>() << '"';
+  else if (n.is_table()) s << "a table";
+  else if (n.is_array()) s << "an array";
+  else if (auto d = n.value<double>()) s << *d;
+  else s << type_name(n);
+  return s.str();
+}
+
+std::string range_text(const KeyRule& r) {
+  if (r.kind == Kind::text) return "a string";
+  std::ostringstream s;
+  s << (r.kind == Kind::integer ? "an integer" : "a number");
+  if (std::isfinite(r.hi)) s << " in " << (r.lo_open ? "(" : "[") << r.lo << ", " << r.hi << (r.hi_open ? ")" : "]");
+  else s << (r.lo_open ? " > " : " >= ") << r.lo;
+  return s.str();
+}
+
+const KeyRule* find_rule(const std::string& section, const std::string& key) {
+  for (const KeyRule& r : kRules)
+    if (section == r.section && key == r.key) return &r;
+  return nullptr;
+}
+
+std::string known_keys(const std::string& section) {
+  std::string out;
+  for (const KeyRule& r : kRules)
+    if (section == r.section) out += (out.empty() ? "" : ", ") + std::string(r.key);
+  return out;
+}
+
+bool is_known_section(const std::string& section) {
+  for (const KeyRule& r : kRules)
+    if (section == r.section) return true;
+  return false;
+}
+
+bool is_foreign_section(const std::string& section) {
+  for (const char* f : kForeignSections)
+    if (section == f) return true;
+  return false;
+}
+
+toml::table parse_toml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream m;
+    m << source << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": not valid TOML: " << e.description();
+    throw SpecError(m.str());
+  }
+}
+
+void apply_override(toml::table& root, const Override& o, const std::string& source) {
+  const auto dot = o.key.find('.');
+  if (dot == std::string::npos)
+    throw SpecError("--set " + o.key + "=" + o.value + ": expected section.key=value, e.g. material.friction_deg=25");
+  const std::string section = o.key.substr(0, dot), key = o.key.substr(dot + 1);
+  if (!find_rule(section, key))
+    throw SpecError("--set " + o.key + ": unknown key for " + source + " (known in [" + section + "]: " +
+                    (is_known_section(section) ? known_keys(section) : std::string("no such section")) + ")");
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + o.value);
+  } catch (const toml::parse_error&) {
+    parsed = toml::table{};
+    parsed.insert("v", o.value);  // a bare word is a string
+  }
+  if (!root.contains(section)) root.insert(section, toml::table{});
+  toml::table* t = root[section].as_table();
+  if (!t) throw SpecError(source + ": '" + section + "' must be a table");
+  t->insert_or_assign(key, *parsed.get("v"));
+}
+
+// Checks every key of the file against the schema and fills defaults in.
+void validate(toml::table& root, const std::string& source) {
+  for (auto&& [k, node] : root) {
+    const std::string section(k.str());
+    if (is_foreign_section(section)) continue;
+    if (!is_known_section(section))
+      throw SpecError(source + ": unknown section or key '" + section +
+                      "' (expected [sample], [material], [triaxial], [servo], [numerics], [calibration])");
+    const toml::table* t = node.as_table();
+    if (!t) throw SpecError(source + ": '" + section + "' must be a table ([" + section + "])");
+    for (auto&& [kk, value] : *t) {
+      const std::string key(kk.str());
+      const KeyRule* r = find_rule(section, key);
+      if (!r)
+        throw SpecError(source + ": unknown key '" + section + "." + key + "' (known in [" + section + "]: " +
+                        known_keys(section) + ")");
+      const std::string where = source + ": key '" + section + "." + key + "'";
+      if (r->kind == Kind::text) {
+        if (!value.is_string()) throw SpecError(where + ": expected a string, got " + type_name(value) + " " + render(value));
+        continue;
+      }
+      if (!value.is_number())
+        throw SpecError(where + ": expected " + range_text(*r) + " (" + r->meaning + "), got " + type_name(value) + " " + render(value));
+      const double x = *value.value<double>();
+      if (r->kind == Kind::integer && std::floor(x) != x)
+        throw SpecError(where + ": expected an integer, got " + render(value));
+      const bool below = r->lo_open ? !(x > r->lo) : !(x >= r->lo);
+      const bool above = r->hi_open ? !(x < r->hi) : !(x <= r->hi);
+      if (below || above)
+        throw SpecError(where + ": expected " + range_text(*r) + " (" + r->meaning + "), got " + render(value));
+    }
+  }
+  for (const KeyRule& r : kRules) {
+    toml::table* t = root[r.section].as_table();
+    if (t && t->contains(r.key)) continue;
+    if (!r.fallback)
+      throw SpecError(source + ": missing required key '" + std::string(r.section) + "." + r.key + "' (expected " +
+                      range_text(r) + ": " + r.meaning + ")");
+    if (!t) {
+      root.insert(r.section, toml::table{});
+      t = root[r.section].as_table();
+    }
+    toml::table v = toml::parse(std::string("v = ") + r.fallback);
+    t->insert(r.key, *v.get("v"));
+  }
+}
+
+double num(const toml::table& root, const char* section, const char* key) {
+  return *root[section][key].value<double>();
+}
+std::string text(const toml::table& root, const char* section, const char* key) {
+  return *root[section][key].value<std::string>();
+}
+
+}  // namespace
+
+Override parse_override(const std::string& s) {
+  const auto eq = s.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw SpecError("--set " + s + ": expected section.key=value, e.g. material.friction_deg=25");
+  return {s.substr(0, eq), s.substr(eq + 1)};
+}
+
+TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source, const std::vector<Override>& overrides) {
+  toml::table root = parse_toml(toml_text, source);
+  for (const Override& o : overrides) apply_override(root, o, source);
+  validate(root, source);
+
+  TriaxialSpec s;
+  s.source = source;
+  s.particles = static_cast<long>(num(root, "sample", "particles"));
+  s.shape = text(root, "sample", "shape");
+  s.sizes.diameter_m = num(root, "sample", "diameter_m");
+  s.sizes.spread = num(root, "sample", "diameter_spread");
+  s.sizes.fine_diameter_m = num(root, "sample", "fine_diameter_m");
+  s.sizes.fine_spread = num(root, "sample", "fine_diameter_spread");
+  s.sizes.fine_mass_fraction = num(root, "sample", "fine_mass_fraction");
+  s.density_kg_m3 = num(root, "sample", "density_kg_m3");
+  s.initial_solid_fraction = num(root, "sample", "initial_solid_fraction");
+  s.law = text(root, "material", "law");
+  s.young_pa = num(root, "material", "young_pa");
+  s.stiffness_ratio = num(root, "material", "stiffness_ratio");
+  s.friction_deg = num(root, "material", "friction_deg");
+  s.damping = num(root, "material", "damping");
+  s.confining_pa = num(root, "triaxial", "confining_pa");
+  s.compaction_friction_deg = num(root, "triaxial", "compaction_friction_deg");
+  s.strain_rate_per_s = num(root, "triaxial", "strain_rate_per_s");
+  s.final_axial_strain = num(root, "triaxial", "final_axial_strain");
+  s.stability_criterion = num(root, "triaxial", "stability_criterion");
+  s.stress_tolerance = num(root, "triaxial", "stress_tolerance");
+  s.check_interval_steps = static_cast<long>(num(root, "triaxial", "check_interval_steps"));
+  s.curve_strain_step = num(root, "triaxial", "curve_strain_step");
+  s.max_compression_steps = static_cast<long>(num(root, "triaxial", "max_compression_steps"));
+  s.servo.max_wall_speed_m_s = num(root, "servo", "max_wall_speed_m_s");
+  s.servo.stress_damping = num(root, "servo", "stress_damping");
+  s.servo.strain_damping = num(root, "servo", "strain_damping");
+  s.servo.stiffness_update_interval = static_cast<int>(num(root, "servo", "stiffness_update_interval"));
+  s.timestep_factor = num(root, "numerics", "timestep_factor");
+  s.verlet_skin_factor = num(root, "numerics", "verlet_skin_factor");
+
+  // compaction_friction_deg defaults to the shearing friction; "-1" is only the schema's marker.
+  if (!root["triaxial"].as_table()->contains("compaction_friction_deg") || s.compaction_friction_deg < 0) {
+    s.compaction_friction_deg = s.friction_deg;
+    root["triaxial"].as_table()->insert_or_assign("compaction_friction_deg", s.friction_deg);
+  }
+
+  // Checks that involve more than one key.
+  if (s.shape != "sphere")
+    throw SpecError(source + ": key 'sample.shape': expected \"sphere\" (clumps are not implemented yet), got \"" + s.shape + "\"");
+  if (s.law != "linear")
+    throw SpecError(source + ": key 'material.law': expected \"linear\", got \"" + s.law + "\"");
+  if (s.sizes.fine_mass_fraction > 0) {
+    if (!(s.sizes.fine_diameter_m > 0))
+      throw SpecError(source + ": key 'sample.fine_diameter_m': expected a diameter > 0 when sample.fine_mass_fraction > 0");
+    if (s.sizes.fine_diameter_m >= s.sizes.diameter_m)
+      throw SpecError(source + ": key 'sample.fine_diameter_m': expected less than sample.diameter_m (the coarse fraction)");
+    const size_t nf = fine_count(s.sizes, static_cast<size_t>(s.particles));
+    if (nf == 0 || nf >= static_cast<size_t>(s.particles))
+      throw SpecError(source + ": key 'sample.particles': too few grains to hold both fractions at this mass fraction");
+  }
+
+  std::ostringstream canonical;
+  canonical << root;
+  s.canonical_toml = canonical.str();
+  return s;
+}
+
+TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SpecError(path + ": cannot open the spec file (missing or unreadable)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_spec(text.str(), path, overrides);
+}
+
+std::string describe_spec_keys() {
+  std::ostringstream s;
+  for (const KeyRule& r : kRules)
+    s << r.section << "." << r.key << "  " << range_text(r) << "  "
+      << (r.fallback ? std::string("default ") + r.fallback : std::string("required")) << "  " << r.meaning << "\n";
+  return s.str();
+}
+
+}  // namespace demcal

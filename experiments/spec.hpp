@@ -1,0 +1,70 @@
+#pragma once
+// The triaxial spec: TOML file -> validated, typed options. Every key is declared once in a schema
+// (spec.cpp) with its type, default or requiredness, physical range and meaning; unknown keys,
+// missing keys, wrong types and out-of-range values raise SpecError naming the file, the key and
+// what was expected, before anything runs.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine.hpp"
+
+namespace demcal {
+
+struct SpecError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct TriaxialSpec {
+  std::string source;          // file name (or "<text>") for messages
+  std::string canonical_toml;  // the spec after overrides, with defaults filled in: hashed and stored
+
+  // [sample]
+  long particles = 0;
+  std::string shape = "sphere";
+  SizeDistribution sizes;
+  double density_kg_m3 = 0;
+  double initial_solid_fraction = 0.3;
+
+  // [material]
+  std::string law = "linear";
+  double young_pa = 0;
+  double stiffness_ratio = 0.25;
+  double friction_deg = 0;
+  double damping = 0.2;
+
+  // [triaxial]
+  double confining_pa = 0;
+  double compaction_friction_deg = 0;
+  double strain_rate_per_s = 0;
+  double final_axial_strain = 0;
+  double stability_criterion = 0.001;
+  double stress_tolerance = 0.01;
+  long check_interval_steps = 200;
+  double curve_strain_step = 0.0025;
+  long max_compression_steps = 0;  // 0: chosen from the sample (see triaxial.cpp)
+
+  // [servo]
+  ServoOptions servo;
+
+  // [numerics]
+  double timestep_factor = 0.5;
+  double verlet_skin_factor = 0.1;  // skin = factor * mean diameter
+};
+
+// "section.key=value"; value is read as TOML (25, 1.5e7, true, "text"), bare words as strings.
+struct Override {
+  std::string key;
+  std::string value;
+};
+Override parse_override(const std::string& text);  // throws SpecError on a missing '='
+
+TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& overrides = {});
+TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
+                        const std::vector<Override>& overrides = {});
+
+// One line per key: name, type, default or "required", range, meaning. For `demcal keys`.
+std::string describe_spec_keys();
+
+}  // namespace demcal

@@ -1,0 +1,189 @@
+#include "triaxial.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace demcal {
+
+const char* const kCurveColumns[10] = {"axial_strain", "volumetric_strain", "sigma1_pa", "sigma3_pa", "q_pa",
+                                       "p_pa", "phi_mob_deg", "void_ratio", "coordination", "unbalanced_ratio"};
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+double tan_deg(double deg) { return std::tan(deg * kPi / 180.0); }
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double mean_stress(const Walls& w, int first, int last) {
+  double s = 0;
+  for (int k = first; k <= last; ++k) s += w.stress_pa(k);
+  return s / (last - first + 1);
+}
+
+CurveRow measure_row(const State& s, double h0, double v0) {
+  CurveRow r;
+  const Walls& w = s.walls;
+  r.axial_strain = (h0 - w.length(2)) / h0;
+  r.volumetric_strain = (v0 - w.volume()) / v0;
+  r.sigma1_pa = mean_stress(w, 4, 5);
+  r.sigma3_pa = mean_stress(w, 0, 3);
+  r.q_pa = r.sigma1_pa - r.sigma3_pa;
+  r.p_pa = (r.sigma1_pa + 2.0 * r.sigma3_pa) / 3.0;
+  const double sum = r.sigma1_pa + r.sigma3_pa;
+  r.phi_mob_deg = sum > 0 ? std::asin(std::clamp(r.q_pa / sum, -1.0, 1.0)) * 180.0 / kPi : 0.0;
+  r.void_ratio = void_ratio(s);
+  r.coordination = coordination_number(s);
+  r.unbalanced_ratio = unbalanced_force_ratio(s);
+  return r;
+}
+
+}  // namespace
+
+Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
+  Model m;
+  m.law.young_pa = spec.young_pa;
+  m.law.stiffness_ratio = spec.stiffness_ratio;
+  m.density_kg_m3 = spec.density_kg_m3;
+  m.damping = spec.damping;
+  m.servo = spec.servo;
+  m.dt_s = spec.timestep_factor * pwave_time_step(radii, spec.density_kg_m3, spec.young_pa);
+  double mean_d = 0;
+  for (double r : radii) mean_d += 2.0 * r;
+  mean_d /= static_cast<double>(radii.size());
+  m.skin_m = spec.verlet_skin_factor * mean_d;
+  return m;
+}
+
+State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
+  Rng size_rng(seed, RngStream::sizes);
+  std::vector<double> radii = sample_radii(spec.sizes, static_cast<size_t>(spec.particles), size_rng);
+  model = build_model(spec, radii);
+  Rng cloud_rng(seed, RngStream::cloud);
+  Cloud cloud = random_cloud(radii, spec.initial_solid_fraction, cloud_rng);
+  return make_state(model, cloud);
+}
+
+TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress) {
+  const auto t_start = Clock::now();
+  TriaxialResult res;
+  res.particles = static_cast<size_t>(spec.particles);
+  auto fail = [&](const std::string& why) {
+    res.status = "failed: " + why;
+    res.curve.clear();
+    res.wall_seconds = since(t_start);
+    return res;
+  };
+
+  Model model;
+  State s;
+  try {
+    s = prepare_sample(spec, seed, model);
+  } catch (const std::runtime_error& e) {
+    return fail(e.what());
+  }
+  res.dt_s = model.dt_s;
+  double mean_d = 0;
+  for (double r : s.radius_m) mean_d += 2.0 * r;
+  mean_d /= static_cast<double>(s.size());
+  res.inertial_number = spec.strain_rate_per_s * mean_d * std::sqrt(spec.density_kg_m3 / spec.confining_pa);
+  if (res.inertial_number > 1e-3) {
+    std::ostringstream w;
+    w << "inertial number " << res.inertial_number << " > 1e-3: shearing may not be quasi-static";
+    res.warnings.push_back(w.str());
+  }
+
+  // ---- isotropic compression ----
+  s.friction_tan = tan_deg(spec.compaction_friction_deg);
+  for (int k = 0; k < 6; ++k) {
+    s.walls.mode[k] = WallMode::stress_servo;
+    s.walls.target_stress_pa[k] = spec.confining_pa;
+  }
+  // Automatic cap: the walls close the cloud at up to ~max speed; allow that time many times
+  // over plus a generous settling budget before calling the servo stuck.
+  long max_steps = spec.max_compression_steps;
+  if (max_steps == 0) {
+    const double side = s.walls.length(0);
+    const double closing_steps = side / std::max(spec.servo.max_wall_speed_m_s, 1e-12) / model.dt_s;
+    max_steps = static_cast<long>(std::min(2e8, 20.0 * closing_steps + 2e6));
+  }
+  const long interval = spec.check_interval_steps;
+  auto t_phase = Clock::now();
+  bool converged = false;
+  while (!converged) {
+    const bool check = (s.step + 1) % interval == 0;
+    step(model, s, check);
+    if (!check) continue;
+    const std::string bad = check_state(s);
+    if (!bad.empty()) return fail(bad + " during isotropic compression");
+    const double unbalanced = unbalanced_force_ratio(s);
+    bool walls_ok = true;
+    for (int k = 0; k < 6; ++k)
+      walls_ok = walls_ok && std::abs(s.walls.stress_pa(k) - spec.confining_pa) <= spec.stress_tolerance * spec.confining_pa;
+    converged = walls_ok && unbalanced < spec.stability_criterion;
+    if (s.step >= max_steps) {
+      std::ostringstream m;
+      m << "isotropic compression did not converge in " << max_steps << " steps (unbalanced " << unbalanced
+        << ", wall stresses";
+      for (int k = 0; k < 6; ++k) m << " " << s.walls.stress_pa(k);
+      m << " Pa)";
+      return fail(m.str());
+    }
+    if (progress && s.step % (interval * 10) == 0) {
+      const double el = since(t_phase);
+      progress({"compression", s.step, 0.0, 0.0, unbalanced, s.step / std::max(el, 1e-9), -1.0});
+    }
+  }
+  res.compression_steps = s.step;
+  res.e0 = void_ratio(s);
+
+  // ---- shearing ----
+  s.friction_tan = tan_deg(spec.friction_deg);  // existing springs are capped at the next step
+  const double h0 = s.walls.length(2), v0 = s.walls.volume();
+  for (int k = 0; k < 4; ++k) s.walls.mode[k] = WallMode::stress_servo;
+  s.walls.mode[4] = s.walls.mode[5] = WallMode::strain_rate;
+  s.walls.axial_strain_rate_per_s = spec.strain_rate_per_s;
+
+  const double final_true_strain = -std::log(1.0 - spec.final_axial_strain);
+  const long expected_steps = static_cast<long>(final_true_strain / spec.strain_rate_per_s / model.dt_s);
+  const long max_shear_steps = 2 * expected_steps + 100000;
+  const long shear_start = s.step;
+  t_phase = Clock::now();
+  res.curve.push_back(measure_row(s, h0, v0));
+  res.curve.back().axial_strain = 0.0;  // strains are zero by definition here
+  res.curve.back().volumetric_strain = 0.0;
+  double next_row = spec.curve_strain_step;
+  bool row_due = false;
+  for (;;) {
+    step(model, s, row_due);
+    const double strain = (h0 - s.walls.length(2)) / h0;
+    if (row_due) {
+      res.curve.push_back(measure_row(s, h0, v0));
+      row_due = false;
+      while (next_row <= strain) next_row += spec.curve_strain_step;
+      const std::string bad = check_state(s);
+      if (!bad.empty()) return fail(bad + " during shearing");
+      if (!std::isfinite(res.curve.back().q_pa)) return fail("non-finite stress during shearing");
+      if (strain >= spec.final_axial_strain) break;
+    } else if (strain >= next_row || strain >= spec.final_axial_strain) {
+      row_due = true;  // the next step measures, with contact statistics
+    }
+    const long done = s.step - shear_start;
+    if (done > max_shear_steps) return fail("shearing did not reach the final axial strain");
+    if (progress && done % 2000 == 0) {
+      const double el = since(t_phase);
+      const double rate = done / std::max(el, 1e-9);
+      const CurveRow& last = res.curve.back();
+      progress({"shearing", s.step, strain, last.q_pa, 0.0, rate,
+                std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9)});
+    }
+  }
+  res.shear_steps = s.step - shear_start;
+  res.shear_wall_seconds = since(t_phase);
+  res.wall_seconds = since(t_start);
+  return res;
+}
+
+}  // namespace demcal

@@ -1,0 +1,65 @@
+#pragma once
+// The drained triaxial test of the seed papers (DESIGN.md, "The triaxial test"):
+// 1. a loose random cloud in a cube at the initial solid fraction;
+// 2. isotropic compression: six stress-servo walls at sigma3, friction phi_iso, until every wall is
+//    within stress_tolerance of sigma3 and the unbalanced-force ratio is below the criterion;
+// 3. friction switched to phi_shr on particles and existing contacts; strains zeroed;
+// 4. shearing: the two axial (z) walls at the true strain rate, four lateral servo walls at sigma3,
+//    to the final engineering axial strain.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine.hpp"
+#include "spec.hpp"
+
+namespace demcal {
+
+struct CurveRow {
+  double axial_strain, volumetric_strain, sigma1_pa, sigma3_pa, q_pa, p_pa, phi_mob_deg, void_ratio,
+      coordination, unbalanced_ratio;
+};
+// Column names of curve.csv, in the order of CurveRow.
+extern const char* const kCurveColumns[10];
+static_assert(sizeof(CurveRow) == 10 * sizeof(double), "CurveRow is read as 10 consecutive doubles");
+// Column c of a row, in the order of kCurveColumns.
+inline double curve_value(const CurveRow& r, int c) { return (&r.axial_strain)[c]; }
+inline double& curve_value(CurveRow& r, int c) { return (&r.axial_strain)[c]; }
+
+struct Progress {
+  const char* phase;      // "compression" or "shearing"
+  long step;
+  double axial_strain;
+  double q_pa;
+  double unbalanced;      // during compression
+  double steps_per_s;
+  double seconds_left;    // estimate; negative when unknown
+};
+using ProgressFn = std::function<void(const Progress&)>;
+
+struct TriaxialResult {
+  std::string status = "ok";  // "ok" or "failed: <reason>"
+  std::vector<CurveRow> curve;
+  size_t particles = 0;
+  double e0 = 0;               // void ratio at the end of isotropic compression
+  long compression_steps = 0;
+  long shear_steps = 0;
+  double dt_s = 0;
+  double wall_seconds = 0;
+  double shear_wall_seconds = 0;
+  double inertial_number = 0;  // strain_rate * d_mean * sqrt(rho / sigma3)
+  std::vector<std::string> warnings;
+  bool ok() const { return status == "ok"; }
+};
+
+// The Model a spec describes; the time step needs the sample's smallest radius.
+Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii);
+
+// Runs the whole test. Bad specs are caught by parse_spec; numerical trouble comes back as
+// status "failed: ..." with the curve cleared, never as an exception.
+TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress = {});
+
+// The loose cloud and State of the test before compression (for tests and benchmarks).
+State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model_out);
+
+}  // namespace demcal
