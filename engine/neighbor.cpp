@@ -26,10 +26,16 @@ void build_neighbors(const Model& model, State& s) {
   const double min_cell = 2.0 * rmax + skin;
   int dims[3];
   double inv_cell[3];
+  double extent[3], cells_wanted = 1;
   for (int a = 0; a < 3; ++a) {
-    const double extent = std::max(hi[a] - lo[a], 1e-12);
-    dims[a] = std::max(1, std::min(static_cast<int>(extent / min_cell), 1 << 10));
-    inv_cell[a] = dims[a] / extent * (1.0 - 1e-12);
+    extent[a] = std::max(hi[a] - lo[a], 1e-12);
+    cells_wanted *= std::max(1.0, extent[a] / min_cell);
+  }
+  // No more than ~4 cells per particle: a sample that flew apart must not allocate a huge grid.
+  const double shrink = std::max(1.0, std::cbrt(cells_wanted / (4.0 * static_cast<double>(n) + 8.0)));
+  for (int a = 0; a < 3; ++a) {
+    dims[a] = std::max(1, static_cast<int>(extent[a] / min_cell / shrink));
+    inv_cell[a] = dims[a] / extent[a] * (1.0 - 1e-12);
   }
   const size_t ncells = static_cast<size_t>(dims[0]) * dims[1] * dims[2];
 

@@ -66,6 +66,48 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   return make_state(model, cloud);
 }
 
+std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {
+  s.friction_tan = tan_deg(spec.compaction_friction_deg);
+  for (int k = 0; k < 6; ++k) {
+    s.walls.mode[k] = WallMode::stress_servo;
+    s.walls.target_stress_pa[k] = spec.confining_pa;
+  }
+  // Automatic cap: the walls close the cloud at up to ~max speed; allow that time many times
+  // over plus a generous settling budget before calling the servo stuck.
+  long max_steps = spec.max_compression_steps;
+  if (max_steps == 0) {
+    const double side = s.walls.length(0);
+    const double closing_steps = side / std::max(spec.servo.max_wall_speed_m_s, 1e-12) / model.dt_s;
+    max_steps = static_cast<long>(std::min(2e8, 20.0 * closing_steps + 2e6));
+  }
+  const long interval = spec.check_interval_steps;
+  const auto t_phase = Clock::now();
+  for (;;) {
+    const bool check = (s.step + 1) % interval == 0;
+    step(model, s, check);
+    if (!check) continue;
+    const std::string bad = check_state(s);
+    if (!bad.empty()) return bad + " during isotropic compression";
+    const double unbalanced = unbalanced_force_ratio(s);
+    bool walls_ok = true;
+    for (int k = 0; k < 6; ++k)
+      walls_ok = walls_ok && std::abs(s.walls.stress_pa(k) - spec.confining_pa) <= spec.stress_tolerance * spec.confining_pa;
+    if (walls_ok && unbalanced < spec.stability_criterion) return {};
+    if (s.step >= max_steps) {
+      std::ostringstream m;
+      m << "isotropic compression did not converge in " << max_steps << " steps (unbalanced " << unbalanced
+        << ", wall stresses";
+      for (int k = 0; k < 6; ++k) m << " " << s.walls.stress_pa(k);
+      m << " Pa)";
+      return m.str();
+    }
+    if (progress && s.step % (interval * 10) == 0) {
+      const double el = since(t_phase);
+      progress({"compression", s.step, 0.0, 0.0, unbalanced, s.step / std::max(el, 1e-9), -1.0});
+    }
+  }
+}
+
 TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress) {
   const auto t_start = Clock::now();
   TriaxialResult res;
@@ -96,46 +138,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   }
 
   // ---- isotropic compression ----
-  s.friction_tan = tan_deg(spec.compaction_friction_deg);
-  for (int k = 0; k < 6; ++k) {
-    s.walls.mode[k] = WallMode::stress_servo;
-    s.walls.target_stress_pa[k] = spec.confining_pa;
-  }
-  // Automatic cap: the walls close the cloud at up to ~max speed; allow that time many times
-  // over plus a generous settling budget before calling the servo stuck.
-  long max_steps = spec.max_compression_steps;
-  if (max_steps == 0) {
-    const double side = s.walls.length(0);
-    const double closing_steps = side / std::max(spec.servo.max_wall_speed_m_s, 1e-12) / model.dt_s;
-    max_steps = static_cast<long>(std::min(2e8, 20.0 * closing_steps + 2e6));
-  }
-  const long interval = spec.check_interval_steps;
-  auto t_phase = Clock::now();
-  bool converged = false;
-  while (!converged) {
-    const bool check = (s.step + 1) % interval == 0;
-    step(model, s, check);
-    if (!check) continue;
-    const std::string bad = check_state(s);
-    if (!bad.empty()) return fail(bad + " during isotropic compression");
-    const double unbalanced = unbalanced_force_ratio(s);
-    bool walls_ok = true;
-    for (int k = 0; k < 6; ++k)
-      walls_ok = walls_ok && std::abs(s.walls.stress_pa(k) - spec.confining_pa) <= spec.stress_tolerance * spec.confining_pa;
-    converged = walls_ok && unbalanced < spec.stability_criterion;
-    if (s.step >= max_steps) {
-      std::ostringstream m;
-      m << "isotropic compression did not converge in " << max_steps << " steps (unbalanced " << unbalanced
-        << ", wall stresses";
-      for (int k = 0; k < 6; ++k) m << " " << s.walls.stress_pa(k);
-      m << " Pa)";
-      return fail(m.str());
-    }
-    if (progress && s.step % (interval * 10) == 0) {
-      const double el = since(t_phase);
-      progress({"compression", s.step, 0.0, 0.0, unbalanced, s.step / std::max(el, 1e-9), -1.0});
-    }
-  }
+  if (std::string bad = compress_isotropically(spec, model, s, progress); !bad.empty()) return fail(bad);
   res.compression_steps = s.step;
   res.e0 = void_ratio(s);
 
@@ -150,7 +153,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   const long expected_steps = static_cast<long>(final_true_strain / spec.strain_rate_per_s / model.dt_s);
   const long max_shear_steps = 2 * expected_steps + 100000;
   const long shear_start = s.step;
-  t_phase = Clock::now();
+  const auto t_phase = Clock::now();
   res.curve.push_back(measure_row(s, h0, v0));
   res.curve.back().axial_strain = 0.0;  // strains are zero by definition here
   res.curve.back().volumetric_strain = 0.0;

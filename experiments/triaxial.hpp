@@ -62,4 +62,9 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
 // The loose cloud and State of the test before compression (for tests and benchmarks).
 State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model_out);
 
+// Phase 2 alone: servo all six walls to sigma3 at friction phi_iso until the stability criterion
+// holds. Returns "" on success or the reason it failed. Used by the test and by density targeting.
+std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& state,
+                                   const ProgressFn& progress = {});
+
 }  // namespace demcal

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The CLI on bad input: exit status 2, a message naming the file and key, nothing written.
+set -u
+demcal="$1"; src="$2"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+expect_bad() {  # expect_bad "needle" args...
+  local needle="$1"; shift
+  "$demcal" "$@" >"$work/out" 2>"$work/err"; local code=$?
+  [ $code -eq 2 ] || fail "exit $code (expected 2) for: $* ; stderr: $(cat "$work/err")"
+  grep -qF -- "$needle" "$work/err" || fail "message lacks '$needle' for: $* ; got: $(cat "$work/err")"
+}
+
+sed 's/young_pa = 15e6/young_pa = -15e6/' "$src/experiments/jimenez/clean_ballast.toml" > "$work/neg.toml"
+expect_bad "material.young_pa" run "$work/neg.toml" --out "$work/o1"
+expect_bad "neg.toml" run "$work/neg.toml" --out "$work/o1"
+[ -e "$work/o1" ] && fail "an output folder was created for a bad spec"
+
+expect_bad "material.frction_deg" run "$src/experiments/jimenez/clean_ballast.toml" --set material.frction_deg=20 --out "$work/o2"
+expect_bad "missing.toml" run "$work/missing.toml" --out "$work/o3"
+expect_bad "--seed" run "$src/experiments/jimenez/clean_ballast.toml" --seed abc --out "$work/o4"
+echo "cli bad input: ok"

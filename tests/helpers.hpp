@@ -1,0 +1,44 @@
+#pragma once
+// Hand-built States for the analytic engine tests.
+#include <vector>
+
+#include "engine.hpp"
+
+namespace demcal::testing {
+
+constexpr double kPi = 3.14159265358979323846;
+
+inline Model plain_model(double young = 1e7, double ratio = 0.25, double damping = 0.0) {
+  Model m;
+  m.law.young_pa = young;
+  m.law.stiffness_ratio = ratio;
+  m.density_kg_m3 = 2600;
+  m.damping = damping;
+  m.dt_s = 1e-5;
+  m.skin_m = 0.01;
+  return m;
+}
+
+// Particles in the given order (no spatial sort), walls fixed at [lo, hi] on every axis.
+inline State manual_state(const Model& m, const std::vector<double>& radii, const std::vector<Vec3>& pos, double lo,
+                          double hi) {
+  State s;
+  const size_t n = radii.size();
+  s.radius_m = radii;
+  s.position_m = pos;
+  s.velocity_m_s.assign(n, Vec3{});
+  s.angular_velocity.assign(n, Vec3{});
+  s.force_n.assign(n, Vec3{});
+  s.torque_nm.assign(n, Vec3{});
+  for (size_t i = 0; i < n; ++i) {
+    const double mass = m.density_kg_m3 * 4.0 / 3.0 * kPi * radii[i] * radii[i] * radii[i];
+    s.inv_mass.push_back(1.0 / mass);
+    s.inv_inertia.push_back(1.0 / (0.4 * mass * radii[i] * radii[i]));
+    s.solid_volume_m3 += mass / m.density_kg_m3;
+  }
+  for (int w = 0; w < 6; ++w) s.walls.position_m[w] = (w % 2 == 0) ? lo : hi, s.walls.mode[w] = WallMode::fixed;
+  build_neighbors(m, s);
+  return s;
+}
+
+}  // namespace demcal::testing

@@ -1,0 +1,88 @@
+// Curve metrics against known answers, and the run files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "curve_metrics.hpp"
+#include "run_h5.hpp"
+
+using namespace demcal;
+
+TEST(Metrics, HyperbolicFitRecoversExactParameters) {
+  std::vector<double> eps, q;
+  for (int i = 0; i <= 80; ++i) {
+    const double e = 0.0025 * i;
+    eps.push_back(e);
+    q.push_back(e / (1.0 / 2.3e6 + e / 5.9e4));
+  }
+  HyperbolicFit f = fit_hyperbolic(eps, q);
+  ASSERT_TRUE(f.ok) << f.message;
+  EXPECT_NEAR(f.E0_pa, 2.3e6, 2.3e6 * 1e-6);
+  EXPECT_NEAR(f.q_ult_pa, 5.9e4, 5.9e4 * 1e-6);
+  EXPECT_LT(f.rmse_pa, 1e-3);
+}
+
+TEST(Metrics, HyperbolicFitOnNoisyCurveReportsResidual) {
+  std::mt19937_64 gen(1);
+  std::normal_distribution<double> noise(0.0, 1000.0);
+  std::vector<double> eps, q;
+  for (int i = 0; i <= 80; ++i) {
+    const double e = 0.0025 * i;
+    eps.push_back(e);
+    q.push_back(e / (1.0 / 2e6 + e / 6e4) + noise(gen));
+  }
+  HyperbolicFit f = fit_hyperbolic(eps, q);
+  ASSERT_TRUE(f.ok);
+  EXPECT_NEAR(f.q_ult_pa, 6e4, 3e3);
+  EXPECT_NEAR(f.rmse_pa, 1000.0, 250.0);
+}
+
+TEST(Metrics, FitOfAFlatCurveFailsCleanly) {
+  HyperbolicFit f = fit_hyperbolic({0.0, 0.01, 0.02}, {0.0, 0.0, 0.0});
+  EXPECT_FALSE(f.ok);
+  EXPECT_FALSE(f.message.empty());
+}
+
+TEST(Metrics, PeakAndE50) {
+  std::vector<CurveRow> curve;
+  // q rises linearly at 1 MPa per unit strain to 10 kPa at 1 %, then falls.
+  for (int i = 0; i <= 20; ++i) {
+    CurveRow r{};
+    r.axial_strain = 0.001 * i;
+    r.q_pa = i <= 10 ? 1e6 * r.axial_strain : 1e4 - 1e5 * (r.axial_strain - 0.01);
+    r.sigma3_pa = 5e4;
+    r.sigma1_pa = r.sigma3_pa + r.q_pa;
+    r.phi_mob_deg = std::asin(r.q_pa / (r.sigma1_pa + r.sigma3_pa)) * 180 / 3.14159265358979323846;
+    curve.push_back(r);
+  }
+  CurveMetrics m = curve_metrics(curve);
+  EXPECT_DOUBLE_EQ(m.q_peak_pa, 1e4);
+  EXPECT_DOUBLE_EQ(m.axial_strain_at_peak, 0.01);
+  EXPECT_NEAR(m.E50_pa, 1e6, 1e-6);
+  EXPECT_NEAR(m.phi_peak_deg, std::asin(1e4 / 1.1e5) * 180 / 3.14159265358979323846, 1e-12);
+}
+
+TEST(RunFile, Hdf5RoundTrip) {
+  RunFile f;
+  f.spec_toml = "[sample]\nparticles = 10\n";
+  f.seed = 1234567890123ULL;
+  f.status = "ok";
+  f.summary_json = "{\"a\": 1}";
+  f.engine_version = "test";
+  for (int i = 0; i < 5; ++i) {
+    CurveRow r{};
+    for (int c = 0; c < 10; ++c) curve_value(r, c) = i * 10 + c + 0.5;
+    f.curve.push_back(r);
+  }
+  const auto path = (std::filesystem::temp_directory_path() / "demcal_test_run.h5").string();
+  write_run_h5(path, f);
+  RunFile g = read_run_h5(path);
+  EXPECT_EQ(g.spec_toml, f.spec_toml);
+  EXPECT_EQ(g.seed, f.seed);
+  EXPECT_EQ(g.status, f.status);
+  EXPECT_EQ(g.summary_json, f.summary_json);
+  ASSERT_EQ(g.curve.size(), 5u);
+  for (int c = 0; c < 10; ++c) EXPECT_EQ(curve_value(g.curve[4], c), curve_value(f.curve[4], c));
+  std::filesystem::remove(path);
+}

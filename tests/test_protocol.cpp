@@ -1,0 +1,94 @@
+// The triaxial protocol on small samples: compression reaches sigma3, shearing gives a sensible
+// peak, the same spec and seed give a bit-identical curve, a blow-up is reported as failed.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "curve_metrics.hpp"
+#include "spec.hpp"
+#include "triaxial.hpp"
+
+using namespace demcal;
+
+namespace {
+// The Jimenez spec at a size and strain that run in seconds.
+TriaxialSpec small_spec(long particles, double final_strain, std::vector<Override> extra = {}) {
+  std::vector<Override> o = {{"sample.particles", std::to_string(particles)},
+                             {"triaxial.final_axial_strain", std::to_string(final_strain)},
+                             {"triaxial.strain_rate_per_s", "0.02"}};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml", o);
+}
+}  // namespace
+
+TEST(Protocol, IsotropicCompressionReachesConfiningOnAllWalls) {
+  TriaxialSpec spec = small_spec(300, 0.01);
+  Model model;
+  State s = prepare_sample(spec, 11, model);
+  const double e_cloud = void_ratio(s);
+  ASSERT_EQ(compress_isotropically(spec, model, s), "");
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(s.walls.stress_pa(k), spec.confining_pa, 0.01 * spec.confining_pa) << "wall " << k;
+  EXPECT_LT(unbalanced_force_ratio(s), spec.stability_criterion);
+  EXPECT_LT(void_ratio(s), e_cloud);
+  // Random packings of spheres lie between random close (e ~ 0.56) and very loose (e ~ 1.0).
+  EXPECT_GT(void_ratio(s), 0.5);
+  EXPECT_LT(void_ratio(s), 1.0);
+}
+
+TEST(Protocol, ShortTriaxialGivesSensiblePeak) {
+  TriaxialSpec spec = small_spec(400, 0.08);
+  TriaxialResult r = run_triaxial(spec, 5);
+  ASSERT_TRUE(r.ok()) << r.status;
+  CurveMetrics m = curve_metrics(r.curve);
+  EXPECT_GT(m.q_peak_pa, 0.0);
+  // Spheres with 30 degree contact friction: a macroscopic peak angle well above zero and
+  // below the contact angle (loose-to-medium random packings give about 18-25 degrees).
+  EXPECT_GT(m.phi_peak_deg, 10.0);
+  EXPECT_LT(m.phi_peak_deg, 30.0);
+  // Lateral walls stay at sigma3 while shearing.
+  for (const CurveRow& row : r.curve) EXPECT_NEAR(row.sigma3_pa, spec.confining_pa, 0.05 * spec.confining_pa);
+  EXPECT_NEAR(r.curve.back().axial_strain, 0.08, 0.002);
+  EXPECT_TRUE(m.fit.ok) << m.fit.message;
+}
+
+TEST(Protocol, SameSpecAndSeedGiveBitIdenticalCurves) {
+  TriaxialSpec spec = small_spec(200, 0.02);
+  TriaxialResult a = run_triaxial(spec, 42), b = run_triaxial(spec, 42), c = run_triaxial(spec, 43);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  ASSERT_EQ(a.curve.size(), b.curve.size());
+  EXPECT_EQ(std::memcmp(a.curve.data(), b.curve.data(), a.curve.size() * sizeof(CurveRow)), 0);
+  EXPECT_EQ(a.compression_steps, b.compression_steps);
+  EXPECT_NE(a.e0, c.e0);  // another seed is another packing
+}
+
+TEST(Protocol, BlowUpIsReportedAsFailed) {
+  // A time step 40 times the stable one makes the contacts explode.
+  TriaxialSpec spec = small_spec(200, 0.02, {{"numerics.timestep_factor", "1.0"}, {"material.damping", "0.0"}});
+  spec.timestep_factor = 20.0;  // beyond the schema's range on purpose: only a test can ask this
+  TriaxialResult r = run_triaxial(spec, 1);
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.status.rfind("failed: ", 0), 0u) << r.status;
+  EXPECT_TRUE(r.curve.empty());
+}
+
+TEST(Protocol, CompressionThatCannotConvergeFails) {
+  TriaxialSpec spec = small_spec(200, 0.02, {{"triaxial.max_compression_steps", "400"}});
+  TriaxialResult r = run_triaxial(spec, 1);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.status.find("did not converge"), std::string::npos) << r.status;
+}
+
+TEST(Protocol, BinaryMixtureHoldsTheMassFraction) {
+  TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml");
+  Model model;
+  State s = prepare_sample(spec, 3, model);
+  double fine = 0, total = 0;
+  const double cut = 0.5 * (spec.sizes.fine_diameter_m * (1 + spec.sizes.fine_spread) +
+                            spec.sizes.diameter_m * (1 - spec.sizes.spread)) / 2;
+  for (double r : s.radius_m) {
+    const double v = r * r * r;
+    total += v;
+    if (r < cut) fine += v;
+  }
+  EXPECT_NEAR(fine / total, spec.sizes.fine_mass_fraction, 0.03);
+}

@@ -1,0 +1,129 @@
+// Spec validation: each class of bad input stops before anything runs, naming file, key and
+// what was expected.
+#include <gtest/gtest.h>
+
+#include "spec.hpp"
+
+using namespace demcal;
+
+namespace {
+const char* kGood = R"(
+[sample]
+particles = 100
+diameter_m = 0.1
+diameter_spread = 0.2
+density_kg_m3 = 2600
+[material]
+young_pa = 15e6
+friction_deg = 30
+[triaxial]
+confining_pa = 50e3
+strain_rate_per_s = 0.01
+final_axial_strain = 0.2
+)";
+
+std::string error_of(const std::string& text, std::vector<Override> o = {}) {
+  try {
+    parse_spec(text, "bad.toml", o);
+  } catch (const SpecError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  text.replace(text.find(from), from.size(), to);
+  return text;
+}
+
+#define EXPECT_HAS(haystack, needle) EXPECT_NE((haystack).find(needle), std::string::npos) << (haystack)
+}  // namespace
+
+TEST(Spec, GoodSpecParsesWithDefaults) {
+  TriaxialSpec s = parse_spec(kGood, "good.toml");
+  EXPECT_EQ(s.particles, 100);
+  EXPECT_DOUBLE_EQ(s.young_pa, 15e6);
+  EXPECT_DOUBLE_EQ(s.stiffness_ratio, 0.25);
+  EXPECT_DOUBLE_EQ(s.compaction_friction_deg, 30.0);  // defaults to the shearing friction
+  EXPECT_DOUBLE_EQ(s.servo.stress_damping, 0.25);
+  EXPECT_HAS(s.canonical_toml, "stability_criterion");
+}
+
+TEST(Spec, OverridesApplyAndChangeTheCanonicalText) {
+  TriaxialSpec a = parse_spec(kGood, "good.toml");
+  TriaxialSpec b = parse_spec(kGood, "good.toml", {parse_override("material.friction_deg=25")});
+  EXPECT_DOUBLE_EQ(b.friction_deg, 25.0);
+  EXPECT_NE(a.canonical_toml, b.canonical_toml);
+  TriaxialSpec c = parse_spec(kGood, "good.toml", {parse_override("material.friction_deg=30")});
+  EXPECT_EQ(a.canonical_toml.size() > 0, true);
+  EXPECT_DOUBLE_EQ(c.friction_deg, 30.0);
+}
+
+TEST(Spec, UnknownKey) {
+  std::string e = error_of(replaced(kGood, "young_pa", "yung_pa"));
+  EXPECT_HAS(e, "bad.toml");
+  EXPECT_HAS(e, "material.yung_pa");
+  EXPECT_HAS(e, "young_pa");  // lists what is known
+}
+
+TEST(Spec, UnknownSection) { EXPECT_HAS(error_of(std::string(kGood) + "[wals]\nx = 1\n"), "wals"); }
+
+TEST(Spec, MissingRequiredKey) {
+  std::string e = error_of(replaced(kGood, "confining_pa = 50e3", ""));
+  EXPECT_HAS(e, "missing required key 'triaxial.confining_pa'");
+  EXPECT_HAS(e, "bad.toml");
+}
+
+TEST(Spec, WrongType) {
+  std::string e = error_of(replaced(kGood, "particles = 100", "particles = \"many\""));
+  EXPECT_HAS(e, "sample.particles");
+  EXPECT_HAS(e, "expected an integer");
+  EXPECT_HAS(error_of(replaced(kGood, "particles = 100", "particles = 100.5")), "expected an integer");
+}
+
+TEST(Spec, NegativeStiffness) {
+  std::string e = error_of(replaced(kGood, "young_pa = 15e6", "young_pa = -15e6"));
+  EXPECT_HAS(e, "material.young_pa");
+  EXPECT_HAS(e, "> 0");
+}
+
+TEST(Spec, FrictionOutsideRange) {
+  EXPECT_HAS(error_of(replaced(kGood, "friction_deg = 30", "friction_deg = 95")), "[0, 90]");
+  EXPECT_HAS(error_of(replaced(kGood, "friction_deg = 30", "friction_deg = -1")), "material.friction_deg");
+}
+
+TEST(Spec, SpreadOfOneOrMore) {
+  std::string e = error_of(replaced(kGood, "diameter_spread = 0.2", "diameter_spread = 1.0"));
+  EXPECT_HAS(e, "sample.diameter_spread");
+  EXPECT_HAS(e, "[0, 1)");
+}
+
+TEST(Spec, SyntaxErrorNamesLine) {
+  std::string e = error_of(replaced(kGood, "particles = 100", "particles = = 100"));
+  EXPECT_HAS(e, "bad.toml:3:");
+}
+
+TEST(Spec, MixtureNeedsAFineDiameter) {
+  EXPECT_HAS(error_of(replaced(kGood, "particles = 100", "particles = 100\nfine_mass_fraction = 0.3")),
+             "sample.fine_diameter_m");
+}
+
+TEST(Spec, BadOverrides) {
+  EXPECT_HAS(error_of(kGood, {parse_override("material.nope=3")}), "material.nope");
+  EXPECT_HAS(error_of(kGood, {parse_override("material.young_pa=-1")}), "material.young_pa");
+  EXPECT_THROW(parse_override("material.young_pa"), SpecError);
+}
+
+TEST(Spec, MissingFile) {
+  try {
+    load_spec("/nonexistent/spec.toml");
+    FAIL();
+  } catch (const SpecError& e) {
+    EXPECT_HAS(std::string(e.what()), "/nonexistent/spec.toml");
+  }
+}
+
+TEST(Spec, ShippedSpecsAreValid) {
+  EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml"));
+  EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml"));
+}
