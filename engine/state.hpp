@@ -11,7 +11,9 @@ namespace demcal {
 
 // Wall w in 0..5: axis w/2 (0 x, 1 y, 2 z), side w%2 (0: the low wall, inward normal +axis;
 // 1: the high wall, inward normal -axis). Walls are rigid frictionless planes.
-enum class WallMode { fixed, stress_servo, strain_rate };
+// fixed: does not move; stress_servo: held at target_stress_pa; strain_rate: the axis' two walls
+// approach each other at a true strain rate; velocity: moves inward at prescribed_speed_m_s.
+enum class WallMode { fixed, stress_servo, strain_rate, velocity };
 
 struct Walls {
   std::array<double, 6> position_m{};          // plane coordinate along its axis
@@ -19,6 +21,7 @@ struct Walls {
   std::array<WallMode, 6> mode{};
   std::array<double, 6> target_stress_pa{};    // for stress_servo
   double axial_strain_rate_per_s = 0;          // for strain_rate walls: true strain rate, each wall at 0.5 rate L
+  std::array<double, 6> prescribed_speed_m_s{}; // for velocity walls, along the inward normal
   // Measured each step by the force stage:
   std::array<double, 6> force_n{};             // normal force the particles exert on the wall
   std::array<double, 6> contact_stiffness{};   // sum of kn of the wall's contacts, this step

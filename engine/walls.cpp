@@ -43,6 +43,9 @@ void control_walls(const Model& model, State& s) {
         w.inward_speed_m_s[k] = w.previous_translation[k] / dt;
         break;
       }
+      case WallMode::velocity:
+        w.inward_speed_m_s[k] = w.prescribed_speed_m_s[k];
+        break;
       case WallMode::strain_rate: {
         const double target = 0.5 * w.axial_strain_rate_per_s * lengths[axis];
         w.inward_speed_m_s[k] += (target - w.inward_speed_m_s[k]) * (1.0 - opt.strain_damping);

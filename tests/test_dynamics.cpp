@@ -98,3 +98,13 @@ TEST(Dynamics, ServoConvergesToTargetStress) {
   EXPECT_NEAR(s.walls.force_n[5], target_force, 1e-3 * target_force);
   EXPECT_NEAR(s.walls.position_m[5], 0.55 - target_force / (15e6 * r), 1e-3 * target_force / (15e6 * r));
 }
+
+TEST(Dynamics, VelocityWallMovesAtItsPrescribedSpeed) {
+  Model m = plain_model(15e6);
+  State s = manual_state(m, {0.05}, {{0.5, 0.5, 0.5}}, 0.0, 1.0);
+  s.walls.mode[1] = WallMode::velocity;
+  s.walls.prescribed_speed_m_s[1] = 0.2;  // inward, i.e. towards -x for the high x wall
+  for (int k = 0; k < 1000; ++k) step(m, s, false);
+  EXPECT_NEAR(s.walls.position_m[1], 1.0 - 0.2 * 1000 * m.dt_s, 1e-12);
+  EXPECT_EQ(s.walls.position_m[0], 0.0);
+}

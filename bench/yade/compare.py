@@ -1,0 +1,115 @@
+#!/usr/bin/python3
+"""Runs the same triaxial spec in demcal and in YADE over several seeds and prints the means and
+95 % Student-t intervals of e0, q_peak, E0, q_ult and E50 side by side, with the YADE reference
+runs of ../shared/reference/yade_jimenez_base/ as a third column when they are there.
+
+Every quantity is computed from the curves by the same code here (E0 and q_ult: least-squares fit
+of q = eps / (1/E0 + eps/q_ult) over the whole curve), so the engines are compared, not two
+post-processors.
+
+Usage (from the repository root, after building and `scripts/install-deps.sh --bench`):
+  /usr/bin/python3 bench/yade/compare.py [--spec experiments/jimenez/clean_ballast.toml] [--seeds 5]
+                                [--jobs 2] [--out bench/out/compare] [--set section.key=value ...]
+"""
+import argparse, concurrent.futures as cf, csv, glob, json, math, os, subprocess, sys, time
+
+import numpy as np
+from scipy import optimize, stats
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def read_curve(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    col = lambda *names: np.array([float(r[next(n for n in names if n in r)]) for r in rows])
+    return {'eps': col('axial_strain'), 'q': col('q_pa', 'q'), 'e': col('void_ratio')}
+
+
+def metrics(curve):
+    eps, q = curve['eps'], curve['q']
+    k = int(np.argmax(q))
+    out = {'e0': curve['e'][0], 'q_peak': q[k]}
+    half = q[k] / 2
+    j = next(i for i in range(1, k + 1) if q[i] >= half)
+    t = (half - q[j - 1]) / (q[j] - q[j - 1]) if q[j] > q[j - 1] else 1.0
+    out['E50'] = half / (eps[j - 1] + t * (eps[j] - eps[j - 1]))
+    model = lambda x, e0, qu: x / (1 / e0 + x / qu)
+    (e0, qu), _ = optimize.curve_fit(model, eps, q, p0=(2 * q[k] / max(eps[k], 1e-3) * 5, q[k]), maxfev=20000)
+    out['E0'], out['q_ult'] = e0, qu
+    return out
+
+
+def interval(values):
+    v = np.asarray(values, float)
+    n = len(v)
+    mean, sd = v.mean(), v.std(ddof=1)
+    return mean, stats.t.ppf(0.975, n - 1) * sd / math.sqrt(n), n
+
+
+def run(cmd, log):
+    t = time.time()
+    with open(log, 'w') as f:
+        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
+    if code != 0:
+        raise SystemExit(f'failed ({code}): {" ".join(cmd)}; see {log}')
+    return time.time() - t
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--spec', default='experiments/jimenez/clean_ballast.toml')
+    ap.add_argument('--seeds', type=int, default=5)
+    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--out', default='bench/out/compare')
+    ap.add_argument('--set', action='append', default=[])
+    ap.add_argument('--reference', default=os.path.join(ROOT, '..', 'shared', 'reference', 'yade_jimenez_base'))
+    a = ap.parse_args()
+    demcal = os.path.join(ROOT, 'build', 'demcal')
+    jobs = []
+    for s in range(1, a.seeds + 1):
+        d_out, y_out = os.path.join(a.out, 'demcal', f'seed{s}'), os.path.join(a.out, 'yade', f'seed{s}')
+        os.makedirs(d_out, exist_ok=True)
+        os.makedirs(y_out, exist_ok=True)
+        sets = sum((['--set', x] for x in a.set), [])
+        jobs.append((os.path.join(d_out, 'log.txt'), [demcal, 'run', a.spec, '--seed', str(s), '--out', d_out] + sets))
+        jobs.append((os.path.join(y_out, 'log.txt'),
+                     ['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'bench', 'yade', 'triaxial.py'), a.spec, str(s), y_out] + a.set))
+    t0 = time.time()
+    with cf.ThreadPoolExecutor(a.jobs) as pool:
+        list(pool.map(lambda j: run(j[1], j[0]), jobs))
+    print(f'# {len(jobs)} runs in {time.time() - t0:.0f} s ({a.jobs} at a time)\n')
+
+    sources = {'demcal': sorted(glob.glob(os.path.join(a.out, 'demcal', 'seed*', 'curve.csv'))),
+               'YADE (this run)': sorted(glob.glob(os.path.join(a.out, 'yade', 'seed*', 'curve.csv')))}
+    ref = sorted(glob.glob(os.path.join(a.reference, 'seed*.csv')))
+    if ref and not a.set and a.spec.endswith('clean_ballast.toml'):
+        sources['YADE reference'] = ref
+    table = {name: [metrics(read_curve(p)) for p in paths] for name, paths in sources.items()}
+    names = list(table)
+    units = {'e0': ('e0', 1, '{:.4f} +- {:.4f}'), 'q_peak': ('q_peak (kPa)', 1e-3, '{:.1f} +- {:.1f}'),
+             'E0': ('E0 (MPa)', 1e-6, '{:.2f} +- {:.2f}'), 'q_ult': ('q_ult (kPa)', 1e-3, '{:.1f} +- {:.1f}'),
+             'E50': ('E50 (MPa)', 1e-6, '{:.2f} +- {:.2f}')}
+    print('| quantity | ' + ' | '.join(f'{n} (n={len(table[n])})' for n in names) + ' | demcal vs YADE: Welch p |')
+    print('|---' * (len(names) + 2) + '|')
+    for key, (label, scale, fmt) in units.items():
+        cells = []
+        for n in names:
+            m, h, _ = interval([r[key] for r in table[n]])
+            cells.append(fmt.format(m * scale, h * scale))
+        p = stats.ttest_ind([r[key] for r in table['demcal']], [r[key] for r in table['YADE (this run)']], equal_var=False).pvalue
+        print(f'| {label} | ' + ' | '.join(cells) + f' | {p:.2f} |')
+
+    def rate(pattern, key):
+        vals = []
+        for p in glob.glob(os.path.join(a.out, pattern, 'seed*', 'summary.json')):
+            with open(p) as f:
+                vals.append(json.load(f)[key])
+        return np.mean(vals) if vals else float('nan')
+    print(f'\nthroughput, whole run (demcal) {rate("demcal", "particle_steps_per_s"):.3g} particle-steps/s; '
+          f'YADE shear phase {rate("yade", "shear_particle_steps_per_s"):.3g} particle-steps/s '
+          f'(runs {a.jobs} at a time, so both share the machine)')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,171 @@
+# The demcal triaxial test in YADE, read from the same demcal spec file, so that both engines run
+# the same test: loose makeCloud at the spec's solid fraction, six zero-thickness aabbWalls,
+# FrictMat / FrictPhys / CundallStrack, NewtonIntegrator damping, dt = factor x PWaveTimeStep,
+# TriaxialStressController (the spec's servo values, YADE's defaults otherwise), isotropic
+# compression until every wall is within tolerance of sigma3 and unbalancedForce() is below the
+# criterion (checked every check_interval_steps), then friction switched and the axial walls
+# driven at the true strain rate (goal2 = -rate) with the lateral walls servo-held at sigma3.
+#
+# Usage: yade -j1 -n -x bench/yade/triaxial.py SPEC SEED OUTDIR [section.key=value ...]
+# Writes OUTDIR/curve.csv (demcal's columns) and OUTDIR/summary.json (e0, steps, timings).
+# YADE's y axis is the axial direction here (TSC convention); demcal uses z. Only spheres of one
+# size fraction are supported (the Jimenez spec), which is what the comparison needs.
+import json, math, os, sys, time, tomllib
+
+spec_path, seed, out_dir = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+with open(spec_path, 'rb') as f:
+    spec = tomllib.load(f)
+for item in sys.argv[4:]:
+    key, value = item.split('=', 1)
+    section, name = key.split('.', 1)
+    spec.setdefault(section, {})[name] = tomllib.loads('v = ' + value)['v']
+
+def get(section, name, default=None):
+    value = spec.get(section, {}).get(name, default)
+    if value is None:
+        raise SystemExit(f'{spec_path}: missing {section}.{name}')
+    return value
+
+n = int(get('sample', 'particles'))
+d = float(get('sample', 'diameter_m'))
+spread = float(get('sample', 'diameter_spread', 0.0))
+rho = float(get('sample', 'density_kg_m3'))
+solid_fraction = float(get('sample', 'initial_solid_fraction', 0.3))
+if float(get('sample', 'fine_mass_fraction', 0.0)) > 0:
+    raise SystemExit('bench/yade/triaxial.py: binary mixtures are not supported by this script')
+young = float(get('material', 'young_pa'))
+ratio = float(get('material', 'stiffness_ratio', 0.25))
+phi_shr = float(get('material', 'friction_deg'))
+damping = float(get('material', 'damping', 0.2))
+sigma3 = float(get('triaxial', 'confining_pa'))
+phi_iso = float(get('triaxial', 'compaction_friction_deg', phi_shr))
+rate = float(get('triaxial', 'strain_rate_per_s'))
+final_strain = float(get('triaxial', 'final_axial_strain'))
+criterion = float(get('triaxial', 'stability_criterion', 0.001))
+tolerance = float(get('triaxial', 'stress_tolerance', 0.01))
+check_every = int(get('triaxial', 'check_interval_steps', 200))
+row_step = float(get('triaxial', 'curve_strain_step', 0.0025))
+max_vel = float(get('servo', 'max_wall_speed_m_s', 1.0))
+stress_damping = float(get('servo', 'stress_damping', 0.25))
+strain_damping = float(get('servo', 'strain_damping', 0.99))
+stiffness_interval = int(get('servo', 'stiffness_update_interval', 10))
+dt_factor = float(get('numerics', 'timestep_factor', 0.5))
+
+from yade import pack, utils
+
+r_mean = d / 2
+# Expected solid volume of n radii uniform in r_mean (1 +- spread): E[r^3] = r_mean^3 (1 + spread^2).
+side = (n * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2) / solid_fraction) ** (1.0 / 3.0)
+O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho, label='spheres'))
+O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=0, density=0, label='walls'))
+walls = aabbWalls([Vector3(0, 0, 0), Vector3(side, side, side)], thickness=0, material='walls')
+wall_ids = O.bodies.append(walls)
+sp = pack.SpherePack()
+placed = sp.makeCloud(Vector3(0, 0, 0), Vector3(side, side, side), rMean=r_mean, rRelFuzz=spread, num=n, seed=seed)
+if placed != n:
+    raise SystemExit(f'makeCloud placed {placed} of {n} spheres')
+sp.toSimulation(material='spheres')
+
+triax = TriaxialStressController(
+    maxMultiplier=1.0 + 2e4 / young, finalMaxMultiplier=1.0 + 2e3 / young, thickness=0, stressMask=7,
+    internalCompaction=False, max_vel=max_vel, stressDamping=stress_damping, strainDamping=strain_damping,
+    stiffnessUpdateInterval=stiffness_interval)
+O.engines = [
+    ForceResetter(),
+    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
+                    [Ip2_FrictMat_FrictMat_FrictPhys()], [Law2_ScGeom_FrictPhys_CundallStrack()]),
+    triax,
+    NewtonIntegrator(damping=damping),
+]
+O.dt = dt_factor * utils.PWaveTimeStep()
+triax.goal1 = triax.goal2 = triax.goal3 = -sigma3
+
+# Wall ids from aabbWalls: x-, x+, y-, y+, z-, z+ (TSC's defaults: left 0, right 1, bottom 2, top 3,
+# back 4, front 5).
+def lengths():
+    p = [O.bodies[i].state.pos for i in wall_ids]
+    return p[1][0] - p[0][0], p[3][1] - p[2][1], p[5][2] - p[4][2]
+
+def wall_stress(i):
+    lx, ly, lz = lengths()
+    axis = i // 2
+    area = [ly * lz, lx * lz, lx * ly][axis]
+    return abs(O.forces.f(wall_ids[i])[axis]) / area
+
+solid = sum(4.0 / 3.0 * math.pi * b.shape.radius ** 3 for b in O.bodies if isinstance(b.shape, Sphere))
+
+def void_ratio():
+    lx, ly, lz = lengths()
+    return (lx * ly * lz - solid) / solid
+
+def coordination():
+    # 2 x sphere-sphere contacts / N, as demcal's curve.csv (wall contacts not counted).
+    c = 0
+    for i in O.interactions:
+        if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids:
+            c += 1
+    return 2.0 * c / n
+
+t0 = time.time()
+while True:
+    O.run(check_every, True)
+    unbalanced = utils.unbalancedForce()
+    if all(abs(wall_stress(k) - sigma3) <= tolerance * sigma3 for k in range(6)) and unbalanced < criterion:
+        break
+    if O.iter > 5_000_000:
+        raise SystemExit('isotropic compression did not converge')
+compression_steps = O.iter
+compression_seconds = time.time() - t0
+e0 = void_ratio()
+
+utils.setContactFriction(math.radians(phi_shr))
+O.materials[0].frictionAngle = math.radians(phi_shr)
+lx0, ly0, lz0 = lengths()
+h0, v0 = ly0, lx0 * ly0 * lz0
+triax.stressMask = 5
+triax.goal1 = triax.goal3 = -sigma3
+triax.goal2 = -rate
+
+def row():
+    lx, ly, lz = lengths()
+    s1 = 0.5 * (wall_stress(2) + wall_stress(3))
+    s3 = 0.25 * (wall_stress(0) + wall_stress(1) + wall_stress(4) + wall_stress(5))
+    q = s1 - s3
+    phi = math.degrees(math.asin(max(-1.0, min(1.0, q / (s1 + s3))))) if s1 + s3 > 0 else 0.0
+    return [(h0 - ly) / h0, (v0 - lx * ly * lz) / v0, s1, s3, q, (s1 + 2 * s3) / 3, phi, void_ratio(),
+            coordination(), utils.unbalancedForce()]
+
+rows = [row()]
+rows[0][0] = rows[0][1] = 0.0
+t1 = time.time()
+next_row = row_step
+# Runs in chunks that end near the next row; the chunk length follows the current strain rate.
+dt = O.dt
+steps_per_row = max(1, int(row_step / rate / dt))
+while True:
+    O.run(max(1, min(200, steps_per_row // 4)), True)
+    strain = (h0 - lengths()[1]) / h0
+    if strain >= next_row or strain >= final_strain:
+        rows.append(row())
+        while next_row <= strain:
+            next_row += row_step
+        if strain >= final_strain:
+            break
+shear_seconds = time.time() - t1
+shear_steps = O.iter - compression_steps
+
+os.makedirs(out_dir, exist_ok=True)
+cols = ['axial_strain', 'volumetric_strain', 'sigma1_pa', 'sigma3_pa', 'q_pa', 'p_pa', 'phi_mob_deg',
+        'void_ratio', 'coordination', 'unbalanced_ratio']
+with open(os.path.join(out_dir, 'curve.csv'), 'w') as f:
+    f.write(','.join(cols) + '\n')
+    for r in rows:
+        f.write(','.join(repr(float(x)) for x in r) + '\n')
+with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
+    json.dump({'engine': 'yade ' + version, 'particles': n, 'seed': seed, 'e0': e0, 'dt_s': O.dt,
+               'compression_steps': compression_steps, 'shear_steps': shear_steps,
+               'compression_seconds': compression_seconds, 'shear_seconds': shear_seconds,
+               'shear_particle_steps_per_s': n * shear_steps / shear_seconds}, f, indent=2)
+print(f'yade seed {seed}: e0 {e0:.4f}, {compression_steps} + {shear_steps} steps, '
+      f'shear {n * shear_steps / shear_seconds:.3g} particle-steps/s')
