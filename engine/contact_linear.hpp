@@ -17,16 +17,13 @@ inline double pair_normal_stiffness(const LinearLaw& law, double r1, double r2) 
 // A wall counts as a sphere of the particle's own radius: kn = E R (what YADE applies).
 inline double wall_normal_stiffness(const LinearLaw& law, double r) { return law.young_pa * r; }
 
-// Keeps the stored shear force on the current contact plane. Instead of YADE's rotation by
-// n_old x n_new (which needs the old normal stored per pair) we project onto the new plane and
-// restore the magnitude (LAMMPS gran/hooke/history does the same); both agree to first order in
-// the rotation per step. The spin of the pair about the normal is applied as YADE's twist term.
+// Keeps the stored shear force on the current contact plane: project it onto the new plane (as
+// LAMMPS gran/hooke/history does), then turn it with the pair's spin about the normal (YADE's
+// twist term). YADE instead rotates by n_old x n_new, which needs the old normal per pair; both are
+// first order in the rotation per step and differ in magnitude only at second order (~1e-10 per
+// step here), so we keep the cheaper projection and store no normal.
 inline void rotate_shear_to_plane(Vec3& shear, Vec3 n, Vec3 wi, Vec3 wj, double dt) {
-  double mag2_old = norm2(shear);
-  if (mag2_old == 0.0) return;
   shear -= dot(shear, n) * n;
-  double mag2_new = norm2(shear);
-  if (mag2_new > 0.0) shear = std::sqrt(mag2_old / mag2_new) * shear;
   Vec3 twist = (0.5 * dt * dot(n, wi + wj)) * n;
   shear -= cross(shear, twist);
 }

@@ -35,7 +35,9 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
       const double rr = ri + rad[j];
       const double dist2 = norm2(d);
       if (dist2 >= rr * rr) {
-        shear[k] = Vec3{};  // the contact is lost; a new one starts with no tangential spring
+        // The contact is lost; a new one starts with no tangential spring. Written only when
+        // needed, so that the many listed pairs that do not touch cost no store.
+        if (shear[k].x != 0.0 || shear[k].y != 0.0 || shear[k].z != 0.0) shear[k] = Vec3{};
         continue;
       }
       const PairResult c = linear_pair_force(law, tan_phi, dt, ri, rad[j], d, std::sqrt(dist2), vi,

@@ -153,6 +153,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   const long expected_steps = static_cast<long>(final_true_strain / spec.strain_rate_per_s / model.dt_s);
   const long max_shear_steps = 2 * expected_steps + 100000;
   const long shear_start = s.step;
+  const long builds_start = s.neighbors.builds;
   const auto t_phase = Clock::now();
   res.curve.push_back(measure_row(s, h0, v0));
   res.curve.back().axial_strain = 0.0;  // strains are zero by definition here
@@ -184,6 +185,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     }
   }
   res.shear_steps = s.step - shear_start;
+  res.shear_neighbor_builds = s.neighbors.builds - builds_start;
   res.shear_wall_seconds = since(t_phase);
   res.wall_seconds = since(t_start);
   return res;

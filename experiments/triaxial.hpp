@@ -44,6 +44,7 @@ struct TriaxialResult {
   double e0 = 0;               // void ratio at the end of isotropic compression
   long compression_steps = 0;
   long shear_steps = 0;
+  long shear_neighbor_builds = 0;  // Verlet list rebuilds while shearing
   double dt_s = 0;
   double wall_seconds = 0;
   double shear_wall_seconds = 0;

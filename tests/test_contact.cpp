@@ -85,7 +85,16 @@ TEST(Contact, ShearHistoryStaysOnTheContactPlane) {
   const Vec3 n = (1.0 / std::sqrt(2.0)) * Vec3{1, 1, 0};
   rotate_shear_to_plane(shear, n, Vec3{}, Vec3{}, 1e-3);
   EXPECT_NEAR(dot(shear, n), 0.0, 1e-15);
-  EXPECT_NEAR(norm(shear), 1.0, 1e-15);
+  // A small turn of the normal (1e-5 rad, a large one per step) keeps the magnitude to second order.
+  Vec3 s2{0, 1, 0};
+  const double a = 1e-5;
+  rotate_shear_to_plane(s2, Vec3{std::cos(a), std::sin(a), 0}, Vec3{}, Vec3{}, 1e-3);
+  EXPECT_NEAR(dot(s2, Vec3{std::cos(a), std::sin(a), 0}), 0.0, 1e-15);
+  EXPECT_NEAR(norm(s2), 1.0, 1e-9);
+  // Spin about the normal turns the spring with the pair: angle 0.5 dt n.(wi + wj).
+  Vec3 s3{0, 1, 0};
+  rotate_shear_to_plane(s3, Vec3{1, 0, 0}, Vec3{1e-3, 0, 0}, Vec3{1e-3, 0, 0}, 1.0);
+  EXPECT_NEAR(s3.z, 1e-3, 1e-12);
 }
 
 TEST(Contact, WallStiffnessIsYoungTimesRadius) {

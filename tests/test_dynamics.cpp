@@ -60,7 +60,9 @@ TEST(Dynamics, NeighbourListHoldsEveryClosePair) {
       const double reach = s.radius_m[i] + s.radius_m[j] + m.skin_m;
       const bool close = norm2(s.position_m[j] - s.position_m[i]) < reach * reach;
       expected += close;
-      if (close) EXPECT_TRUE(listed.count({i, j})) << i << " " << j;
+      if (close) {
+        EXPECT_TRUE(listed.count({i, j})) << i << " " << j;
+      }
     }
   EXPECT_EQ(listed.size(), expected);
 }

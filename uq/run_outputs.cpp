@@ -58,12 +58,12 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
       "  \"particles\": {},\n  \"seed\": {},\n  \"e0\": {},\n  \"q_peak_pa\": {},\n"
       "  \"axial_strain_at_peak\": {},\n  \"phi_peak_deg\": {},\n  \"E0_pa\": {},\n  \"q_ult_pa\": {},\n"
       "  \"E50_pa\": {},\n  \"fit_rmse_pa\": {},\n  \"fit_status\": {},\n  \"steps\": {},\n"
-      "  \"compression_steps\": {},\n  \"shear_steps\": {},\n  \"dt_s\": {},\n  \"wall_seconds\": {},\n"
+      "  \"compression_steps\": {},\n  \"shear_steps\": {},\n  \"shear_neighbor_builds\": {},\n  \"dt_s\": {},\n  \"wall_seconds\": {},\n"
       "  \"particle_steps_per_s\": {},\n  \"shear_particle_steps_per_s\": {},\n  \"inertial_number\": {},\n  \"warnings\": {},\n  \"status\": {}\n}}\n",
       r.particles, seed, have ? number(r.e0) : "null", number(m.q_peak_pa), number(m.axial_strain_at_peak),
       number(m.phi_peak_deg), number(m.fit.E0_pa), number(m.fit.q_ult_pa), number(m.E50_pa), number(m.fit.rmse_pa),
       quoted(!have ? "not fitted" : (m.fit.ok ? "ok" : "failed: " + m.fit.message)), steps, r.compression_steps,
-      r.shear_steps, number(r.dt_s), number(r.wall_seconds), number(rate), number(shear_rate), number(r.inertial_number), warnings,
+      r.shear_steps, r.shear_neighbor_builds, number(r.dt_s), number(r.wall_seconds), number(rate), number(shear_rate), number(r.inertial_number), warnings,
       quoted(r.status));
 }
 
