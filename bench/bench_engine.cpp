@@ -8,7 +8,9 @@
 // particle-steps per second, coordination, peak memory and the time per stage.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -63,8 +65,14 @@ int main(int argc, char** argv) {
   const double coordination = coordination_number(s);
   stage_seconds() = StageSeconds{};
   const long builds0 = s.neighbors.builds;
+  // Timed in five chunks: the best chunk is a steadier figure on a shared machine than the total.
   const auto t0 = std::chrono::steady_clock::now();
-  for (long k = 0; k < steps; ++k) step(model, s, false);
+  double best_chunk = INFINITY;
+  for (int chunk = 0; chunk < 5; ++chunk) {
+    const auto c0 = std::chrono::steady_clock::now();
+    for (long k = chunk * steps / 5; k < (chunk + 1) * steps / 5; ++k) step(model, s, false);
+    best_chunk = std::min(best_chunk, std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count());
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
@@ -72,11 +80,12 @@ int main(int argc, char** argv) {
   const StageSeconds& t = stage_seconds();
   std::printf(
       "{\"engine\": \"demcal\", \"particles\": %zu, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, "
+      "\"best_chunk_particle_steps_per_s\": %.4g, "
       "\"coordination\": %.3f, \"pairs_listed\": %zu, \"rebuilds\": %ld, \"dt_s\": %.6g, \"skin_m\": %.4g, "
       "\"peak_rss_bytes\": %.0f, \"rss_bytes_per_particle\": %.0f, "
       "\"walls_m\": [%.17g, %.17g, %.17g, %.17g, %.17g, %.17g], \"young_pa\": %.6g, \"mean_radius_m\": %.6g, "
       "\"stage_seconds\": {\"neighbors\": %.4f, \"forces\": %.4f, \"walls\": %.4f, \"integrate\": %.4f}}\n",
-      s.size(), steps, seconds, s.size() * steps / seconds, coordination, s.neighbors.partner.size(),
+      s.size(), steps, seconds, s.size() * steps / seconds, s.size() * (steps / 5) / best_chunk, coordination, s.neighbors.partner.size(),
       s.neighbors.builds - builds0, model.dt_s, model.skin_m, rss, rss / s.size(), s.walls.position_m[0],
       s.walls.position_m[1], s.walls.position_m[2], s.walls.position_m[3], s.walls.position_m[4], s.walls.position_m[5],
       model.law.young_pa, 0.5 * spec.sizes.diameter_m, t.neighbors, t.forces, t.walls,

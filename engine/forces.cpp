@@ -25,6 +25,13 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
   double sum_contact_force = 0;
   long contacts_pp = 0, contacts_pw = 0;
 
+  // Walls: frictionless planes, normal force only, kn = E R. Done in the same pass as the pairs,
+  // while particle i is in registers, rather than in a second sweep over all particles.
+  Walls& w = s.walls;
+  double wall_force[6] = {0, 0, 0, 0, 0, 0}, wall_k[6] = {0, 0, 0, 0, 0, 0};
+  double wall_lo[3], wall_hi[3];
+  for (int a = 0; a < 3; ++a) wall_lo[a] = w.position_m[2 * a], wall_hi[a] = w.position_m[2 * a + 1];
+
   for (size_t i = 0; i < n; ++i) {
     const Vec3 pi = pos[i], vi = vel[i], wi = ang[i];
     const double ri = rad[i];
@@ -51,37 +58,30 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
         ++contacts_pp;
       }
     }
-    force[i] += fi;
-    torque[i] += ti;
-  }
-
-  // Walls: frictionless planes, normal force only, kn = E R.
-  Walls& w = s.walls;
-  double wall_force[6] = {0, 0, 0, 0, 0, 0}, wall_k[6] = {0, 0, 0, 0, 0, 0};
-  for (size_t i = 0; i < n; ++i) {
-    const double r = rad[i];
     for (int a = 0; a < 3; ++a) {
-      const double x = pos[i][a];
-      const double gap_lo = x - w.position_m[2 * a];
-      const double gap_hi = w.position_m[2 * a + 1] - x;
-      if (gap_lo < r) {
-        const double k = wall_normal_stiffness(law, r);
-        const double f = k * (r - gap_lo);
-        force[i][a] += f;
+      const double gap_lo = pi[a] - wall_lo[a];
+      const double gap_hi = wall_hi[a] - pi[a];
+      if (gap_lo < ri) {
+        const double k = wall_normal_stiffness(law, ri);
+        const double f = k * (ri - gap_lo);
+        fi[a] += f;
         wall_force[2 * a] += f;
         wall_k[2 * a] += k;
         if (with_stats) sum_contact_force += f, ++contacts_pw;
       }
-      if (gap_hi < r) {
-        const double k = wall_normal_stiffness(law, r);
-        const double f = k * (r - gap_hi);
-        force[i][a] -= f;
+      if (gap_hi < ri) {
+        const double k = wall_normal_stiffness(law, ri);
+        const double f = k * (ri - gap_hi);
+        fi[a] -= f;
         wall_force[2 * a + 1] += f;
         wall_k[2 * a + 1] += k;
         if (with_stats) sum_contact_force += f, ++contacts_pw;
       }
     }
+    force[i] += fi;
+    torque[i] += ti;
   }
+
   for (int k = 0; k < 6; ++k) w.force_n[k] = wall_force[k], w.contact_stiffness[k] = wall_k[k];
   if (with_stats) {
     s.stats.sum_contact_force_n = sum_contact_force;

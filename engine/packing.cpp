@@ -116,16 +116,34 @@ Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng) {
   return cloud;
 }
 
+namespace {
+// Spreads the low 10 bits of v so that two zero bits separate each: the Morton interleave.
+uint32_t spread_bits(uint32_t v) {
+  v &= 0x3FF;
+  v = (v | (v << 16)) & 0x030000FF;
+  v = (v | (v << 8)) & 0x0300F00F;
+  v = (v | (v << 4)) & 0x030C30C3;
+  v = (v | (v << 2)) & 0x09249249;
+  return v;
+}
+}  // namespace
+
 State make_state(const Model& model, const Cloud& cloud) {
   const size_t n = cloud.radius_m.size();
-  // Spatial sort: order particles by cell so that the force loop streams through memory.
-  const double rmax = *std::max_element(cloud.radius_m.begin(), cloud.radius_m.end());
-  CubeGrid grid = make_grid(cloud.side_m, 2.0 * rmax, n);
+  // Spatial sort along a Morton (Z-order) curve over cells about one radius wide: particles that
+  // touch sit near each other in memory in all three directions, so the force loop's working set
+  // stays in cache at any N (a row-by-row cell order puts z-neighbours a whole plane apart).
+  const double rmin = *std::min_element(cloud.radius_m.begin(), cloud.radius_m.end());
+  const double cell = std::max(rmin, cloud.side_m / 1024.0);
+  std::vector<uint32_t> key(n);
+  for (size_t i = 0; i < n; ++i) {
+    auto q = [&](double x) { return static_cast<uint32_t>(std::clamp(x / cell, 0.0, 1023.0)); };
+    const Vec3 p = cloud.centre_m[i];
+    key[i] = spread_bits(q(p.x)) | (spread_bits(q(p.y)) << 1) | (spread_bits(q(p.z)) << 2);
+  }
   std::vector<size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::vector<int> cell(n);
-  for (size_t i = 0; i < n; ++i) cell[i] = grid.index(cloud.centre_m[i]);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cell[a] < cell[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
 
   State s;
   s.radius_m.resize(n);
