@@ -16,7 +16,7 @@ struct KeyRule {
   const char* section;
   const char* key;
   Kind kind;
-  const char* fallback;  // default value as TOML text, nullptr = required
+  const char* fallback;  // default as TOML text; "=section.key" copies that key; nullptr = required
   double lo, hi;         // physical range
   bool lo_open, hi_open; // exclusive bounds
   const char* meaning;
@@ -41,7 +41,7 @@ const KeyRule kRules[] = {
     {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees"},
     {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient"},
     {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa"},
-    {"triaxial", "compaction_friction_deg", Kind::number, "-1", 0, 90, false, false, "friction during isotropic compression, degrees (default: friction_deg)"},
+    {"triaxial", "compaction_friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees"},
     {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s"},
     {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops"},
     {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression"},
@@ -188,8 +188,19 @@ void validate(toml::table& root, const std::string& source) {
       root.insert(r.section, toml::table{});
       t = root[r.section].as_table();
     }
-    toml::table v = toml::parse(std::string("v = ") + r.fallback);
-    t->insert(r.key, *v.get("v"));
+    if (r.fallback[0] != '=') {
+      toml::table v = toml::parse(std::string("v = ") + r.fallback);
+      t->insert(r.key, *v.get("v"));
+    }
+  }
+  // Defaults that copy another key, once every plain key is in place.
+  for (const KeyRule& r : kRules) {
+    if (!r.fallback || r.fallback[0] != '=') continue;
+    toml::table* t = root[r.section].as_table();
+    if (t->contains(r.key)) continue;
+    const std::string other = r.fallback + 1;
+    const auto dot = other.find('.');
+    t->insert(r.key, *root[other.substr(0, dot)][other.substr(dot + 1)].node());
   }
 }
 
@@ -246,12 +257,6 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   s.timestep_factor = num(root, "numerics", "timestep_factor");
   s.verlet_skin_factor = num(root, "numerics", "verlet_skin_factor");
 
-  // compaction_friction_deg defaults to the shearing friction; "-1" is only the schema's marker.
-  if (!root["triaxial"].as_table()->contains("compaction_friction_deg") || s.compaction_friction_deg < 0) {
-    s.compaction_friction_deg = s.friction_deg;
-    root["triaxial"].as_table()->insert_or_assign("compaction_friction_deg", s.friction_deg);
-  }
-
   // Checks that involve more than one key.
   if (s.shape != "sphere")
     throw SpecError(source + ": key 'sample.shape': expected \"sphere\" (clumps are not implemented yet), got \"" + s.shape + "\"");
@@ -285,7 +290,10 @@ std::string describe_spec_keys() {
   std::ostringstream s;
   for (const KeyRule& r : kRules)
     s << r.section << "." << r.key << "  " << range_text(r) << "  "
-      << (r.fallback ? std::string("default ") + r.fallback : std::string("required")) << "  " << r.meaning << "\n";
+      << (!r.fallback ? std::string("required")
+                      : r.fallback[0] == '=' ? std::string("default: the value of ") + (r.fallback + 1)
+                                             : std::string("default ") + r.fallback)
+      << "  " << r.meaning << "\n";
   return s.str();
 }
 
