@@ -4,15 +4,20 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
 #include "curve_metrics.hpp"
+#include "registry.hpp"
+#include "replication.hpp"
+#include "report.hpp"
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
 #include "spec.hpp"
+#include "study.hpp"
 #include "triaxial.hpp"
 
 namespace fs = std::filesystem;
@@ -81,6 +86,138 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   return 0;
 }
 
+std::string shell_quote(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,@%+") ==
+                        std::string::npos)
+    return s;
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string command_line(int argc, char** argv) {
+  std::string c;
+  for (int i = 0; i < argc; ++i) c += (i ? " " : "") + shell_quote(argv[i]);
+  return c;
+}
+
+struct StudyOptions {
+  std::string spec_path = DEMCAL_DEFAULT_SPEC;
+  std::vector<std::string> sets;
+  std::string out_dir;
+  std::string db_path;   // default: demcal.sqlite in the output folder's parent
+  int threads = 0;
+  int seeds = 0;
+  uint64_t first_seed = 1;
+  std::vector<long> sizes;
+  double threshold = -1;
+  std::vector<std::string> quantities;
+  bool quiet = false;
+};
+
+std::string default_db(const std::string& out_dir) {
+  return (fs::absolute(out_dir).parent_path() / "demcal.sqlite").string();
+}
+
+ReplicationLog study_log(bool quiet) {
+  ReplicationLog log;
+  log.line = [quiet](const std::string& m) {
+    if (!quiet) std::fprintf(stderr, "%s\n", m.c_str());
+  };
+  if (isatty(fileno(stderr)))
+    log.progress = [](size_t done, size_t total, double eta) {
+      std::fprintf(stderr, "runs %zu of %zu done, about %.0f s left\n", done, total, eta);
+    };
+  return log;
+}
+
+int study_command(const std::string& kind, StudyOptions o, const std::string& command) {
+  std::vector<Override> overrides;
+  for (const std::string& s : o.sets) overrides.push_back(parse_override(s));
+  const TriaxialSpec base = load_spec(o.spec_path, overrides);  // throws SpecError before anything runs
+  const StudyDefaults d = load_study_defaults(o.spec_path);
+  if (o.seeds == 0) o.seeds = d.seeds;
+  if (o.seeds < 2) throw SpecError("--seeds: expected at least 2 replicas (or study.seeds in " + o.spec_path + ")");
+  if (kind == "cov-study") {
+    if (o.sizes.empty()) o.sizes = d.sizes;
+    if (o.sizes.empty()) throw SpecError("--sizes: expected particle counts, e.g. --sizes 500,1000 (or study.sizes in " + o.spec_path + ")");
+    std::sort(o.sizes.begin(), o.sizes.end());
+    o.sizes.erase(std::unique(o.sizes.begin(), o.sizes.end()), o.sizes.end());
+    if (o.threshold < 0) o.threshold = d.threshold;
+    if (!(o.threshold > 0 && o.threshold < 1)) throw SpecError("--threshold: expected a number in (0, 1)");
+    if (o.quantities.empty()) o.quantities = d.quantities;
+    if (o.quantities.empty()) o.quantities = {"E0_pa", "q_ult_pa"};
+    for (const auto& q : o.quantities)
+      if (std::find(kStudyQuantities.begin(), kStudyQuantities.end(), q) == kStudyQuantities.end())
+        throw SpecError("--quantities: unknown quantity '" + q + "' (expected e0, q_peak_pa, phi_peak_deg, E0_pa, q_ult_pa, E50_pa)");
+  }
+  // Every task's spec is validated before anything runs.
+  std::vector<ReplicaTask> tasks;
+  const std::vector<long> sizes = kind == "cov-study" ? o.sizes : std::vector<long>{base.particles};
+  for (long n : sizes) {
+    std::vector<Override> with_n = overrides;
+    with_n.push_back({"sample.particles", std::to_string(n)});
+    const TriaxialSpec spec = load_spec(o.spec_path, with_n);
+    for (uint64_t seed : replica_seeds(o.first_seed, o.seeds))
+      tasks.push_back({spec, seed, "N=" + std::to_string(n) + " seed=" + std::to_string(seed)});
+  }
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
+  Registry registry(o.db_path);
+  const long study_id = registry.ensure_study(kind, fs::absolute(o.out_dir).string(), command);
+  std::fprintf(stderr, "demcal %s %s: %zu runs (%zu sizes x %d seeds), database %s\n", DEMCAL_VERSION, kind.c_str(),
+               tasks.size(), sizes.size(), o.seeds, o.db_path.c_str());
+
+  const auto outcomes = run_replicas(tasks, o.threads, registry, study_id, DEMCAL_VERSION, study_log(o.quiet));
+  std::vector<StoredRun> runs;
+  long cached = 0;
+  for (const auto& r : outcomes) runs.push_back(r.run), cached += r.from_cache;
+  std::fprintf(stderr, "%zu runs: %ld from the database, %zu simulated\n", runs.size(), cached, runs.size() - cached);
+
+  const fs::path dir(o.out_dir);
+  const auto stats = study_stats(runs);
+  write_text_atomically((dir / "runs.csv").string(), runs_csv(runs));
+  StudyInfo info{kind, command, o.spec_path, DEMCAL_VERSION, o.db_path, o.threshold, o.quantities};
+  if (kind == "cov-study") {
+    write_text_atomically((dir / "cov.csv").string(), stats_csv(stats, true));
+    const CriticalSize c = critical_cell_size(stats, o.quantities, o.threshold);
+    write_text_atomically((dir / "critical.json").string(), critical_json(c));
+    std::printf("critical N: %s\n", c.overall ? std::to_string(*c.overall).c_str() : "none of the tested sizes");
+  } else {
+    write_text_atomically((dir / "stats.csv").string(), stats_csv(stats, false));
+  }
+  write_study_file(o.out_dir, info, runs);
+  write_study_report(o.out_dir, info, runs, registry);
+  std::printf("report: %s\n", (dir / "report.md").c_str());
+  return 0;
+}
+
+int report_command(const std::string& dir) {
+  const StudyFile f = read_study_file(dir);
+  Registry registry(f.info.db_path);
+  std::vector<StoredRun> runs;
+  for (const std::string& key : f.run_keys) {
+    auto r = registry.find_run(key);
+    if (!r) throw std::runtime_error(f.info.db_path + ": run " + key + " of the study in " + dir + " is not stored");
+    runs.push_back(*r);
+  }
+  const auto stats = study_stats(runs);
+  const fs::path d(dir);
+  write_text_atomically((d / "runs.csv").string(), runs_csv(runs));
+  if (f.info.kind == "cov-study") {
+    write_text_atomically((d / "cov.csv").string(), stats_csv(stats, true));
+    write_text_atomically((d / "critical.json").string(),
+                          critical_json(critical_cell_size(stats, f.info.quantities, f.info.threshold)));
+  } else {
+    write_text_atomically((d / "stats.csv").string(), stats_csv(stats, false));
+  }
+  write_study_report(dir, f.info, runs, registry);
+  std::printf("report: %s\n", (d / "report.md").c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -102,6 +239,29 @@ int main(int argc, char** argv) {
     std::cout << describe_spec_keys();
   });
 
+  StudyOptions rep, cov;
+  auto study_flags = [](CLI::App* c, StudyOptions& o, const char* default_out) {
+    o.out_dir = default_out;
+    c->add_option("spec", o.spec_path, "spec file (TOML)")->capture_default_str();
+    c->add_option("--seeds", o.seeds, "replicas (seeds first-seed, first-seed+1, ...)");
+    c->add_option("--first-seed", o.first_seed, "seed of the first replica")->capture_default_str();
+    c->add_option("--threads", o.threads, "worker threads (default: all cores; results do not depend on it)");
+    c->add_option("--set", o.sets, "override a spec value, section.key=value (repeatable)");
+    c->add_option("--db", o.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
+    c->add_option("--out", o.out_dir, "output folder")->capture_default_str();
+    c->add_flag("--quiet", o.quiet, "no per-run log lines");
+  };
+  CLI::App* replicate = app.add_subcommand("replicate", "one spec over seeds: runs.csv, stats.csv, report.md");
+  study_flags(replicate, rep, "out/replicate");
+  CLI::App* cov_study = app.add_subcommand("cov-study", "spec over particle counts and seeds: cov.csv, critical.json, report.md");
+  study_flags(cov_study, cov, "out/cov-study");
+  cov_study->add_option("--sizes", cov.sizes, "particle counts, e.g. 500,1000,2000")->delimiter(',');
+  cov_study->add_option("--threshold", cov.threshold, "cov_ci threshold for the critical N (default 0.05)");
+  cov_study->add_option("--quantities", cov.quantities, "quantities for the critical N (default E0_pa,q_ult_pa)")->delimiter(',');
+  std::string report_dir;
+  CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");
+  report->add_option("dir", report_dir, "the study's output folder")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -110,6 +270,9 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run) return run_command(spec_path, seed, sets, out_dir);
+    if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
+    if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
+    if (*report) return report_command(report_dir);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

@@ -58,7 +58,7 @@ const KeyRule kRules[] = {
 };
 
 // Sections that other commands validate (calibration), passed through untouched here.
-const char* kForeignSections[] = {"calibration"};
+const char* kForeignSections[] = {"calibration", "study"};
 
 std::string type_name(const toml::node& n) {
   if (n.is_integer()) return "integer";
@@ -284,6 +284,46 @@ TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& ove
   std::ostringstream text;
   text << in.rdbuf();
   return parse_spec(text.str(), path, overrides);
+}
+
+StudyDefaults load_study_defaults(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SpecError(path + ": cannot open the spec file (missing or unreadable)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  toml::table root = parse_toml(text.str(), path);
+  StudyDefaults d;
+  const toml::table* t = root["study"].as_table();
+  if (!t) return d;
+  for (auto&& [k, v] : *t) {
+    const std::string key(k.str());
+    const std::string where = path + ": key 'study." + key + "'";
+    if (key == "sizes") {
+      const toml::array* a = v.as_array();
+      if (!a || a->empty()) throw SpecError(where + ": expected a non-empty array of particle counts, e.g. [500, 1000]");
+      for (auto& x : *a) {
+        if (!x.is_integer() || *x.value<long>() < 10) throw SpecError(where + ": expected integers >= 10");
+        d.sizes.push_back(*x.value<long>());
+      }
+    } else if (key == "seeds") {
+      if (!v.is_integer() || *v.value<long>() < 2) throw SpecError(where + ": expected an integer >= 2 (replicas per size)");
+      d.seeds = static_cast<int>(*v.value<long>());
+    } else if (key == "threshold") {
+      if (!v.is_number() || !(*v.value<double>() > 0 && *v.value<double>() < 1))
+        throw SpecError(where + ": expected a number in (0, 1), e.g. 0.05");
+      d.threshold = *v.value<double>();
+    } else if (key == "quantities") {
+      const toml::array* a = v.as_array();
+      if (!a) throw SpecError(where + ": expected an array of quantity names, e.g. [\"E0_pa\", \"q_ult_pa\"]");
+      for (auto& x : *a) {
+        if (!x.is_string()) throw SpecError(where + ": expected strings");
+        d.quantities.push_back(*x.value<std::string>());
+      }
+    } else {
+      throw SpecError(path + ": unknown key 'study." + key + "' (known in [study]: sizes, seeds, threshold, quantities)");
+    }
+  }
+  return d;
 }
 
 std::string describe_spec_keys() {

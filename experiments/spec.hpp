@@ -64,6 +64,16 @@ TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& ove
 TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
                         const std::vector<Override>& overrides = {});
 
+// The optional [study] table of a spec: defaults for `demcal cov-study` / `replicate` flags.
+struct StudyDefaults {
+  std::vector<long> sizes;               // particle counts
+  int seeds = 0;                         // replicas per size (0: not given)
+  double threshold = 0.05;               // on cov_ci
+  std::vector<std::string> quantities;   // tracked for the critical N (empty: not given)
+};
+// Reads [study] from a spec file; SpecError names the file and key on anything unexpected.
+StudyDefaults load_study_defaults(const std::string& path);
+
 // One line per key: name, type, default or "required", range, meaning. For `demcal keys`.
 std::string describe_spec_keys();
 

@@ -1,3 +1,4 @@
-# Report layer (issue 3: markdown/CSV/plot reports). No sources yet; see calibrate/CMakeLists.txt.
-add_library(demcal_reports INTERFACE)
-target_link_libraries(demcal_reports INTERFACE demcal_uq fmt::fmt)
+add_library(demcal_reports report.cpp)
+target_include_directories(demcal_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(demcal_reports PUBLIC demcal_uq PRIVATE fmt::fmt tomlplusplus::tomlplusplus)
+demcal_flags(demcal_reports)

@@ -1,5 +1,6 @@
 #pragma once
 // Scalar results of one triaxial curve: peak, the hyperbolic fit (Kondner/Duncan), E50.
+#include <cmath>
 #include <string>
 #include <vector>
 

@@ -1,0 +1,194 @@
+#include "registry.hpp"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <stdexcept>
+
+namespace fs = std::filesystem;
+
+namespace demcal {
+
+namespace {
+
+const char* kSchema = R"(
+CREATE TABLE IF NOT EXISTS experiments (
+  id INTEGER PRIMARY KEY, spec_hash TEXT UNIQUE NOT NULL, spec_toml TEXT NOT NULL, created_at TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+  run_key TEXT PRIMARY KEY, experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+  seed INTEGER NOT NULL, particles INTEGER NOT NULL, engine_version TEXT NOT NULL, status TEXT NOT NULL,
+  finished_at TEXT NOT NULL, wall_seconds REAL, steps INTEGER,
+  e0 REAL, q_peak_pa REAL, axial_strain_at_peak REAL, phi_peak_deg REAL, E0_pa REAL, q_ult_pa REAL,
+  E50_pa REAL, fit_rmse_pa REAL, fit_status TEXT, summary_json TEXT NOT NULL, curve_file TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS studies (
+  id INTEGER PRIMARY KEY, kind TEXT NOT NULL, name TEXT NOT NULL, command TEXT NOT NULL, created_at TEXT NOT NULL,
+  UNIQUE (kind, name));
+CREATE TABLE IF NOT EXISTS study_runs (
+  study_id INTEGER NOT NULL REFERENCES studies(id), run_key TEXT NOT NULL REFERENCES runs(run_key), label TEXT,
+  PRIMARY KEY (study_id, run_key));
+)";
+
+std::string now_utc() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+uint64_t fnv1a(const std::string& s, uint64_t h = 0xcbf29ce484222325ULL) {
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+std::string hex(uint64_t h) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+// A prepared statement that finalizes itself.
+struct Statement {
+  sqlite3_stmt* s = nullptr;
+  Statement(sqlite3* db, const char* sql, const std::string& path) {
+    if (sqlite3_prepare_v2(db, sql, -1, &s, nullptr) != SQLITE_OK)
+      throw std::runtime_error(path + ": SQLite: " + sqlite3_errmsg(db));
+  }
+  ~Statement() { sqlite3_finalize(s); }
+  void text(int i, const std::string& v) { sqlite3_bind_text(s, i, v.c_str(), -1, SQLITE_TRANSIENT); }
+  void integer(int i, long long v) { sqlite3_bind_int64(s, i, v); }
+  void real(int i, double v) {
+    if (std::isfinite(v)) sqlite3_bind_double(s, i, v);
+    else sqlite3_bind_null(s, i);
+  }
+  double col_real(int i) { return sqlite3_column_type(s, i) == SQLITE_NULL ? NAN : sqlite3_column_double(s, i); }
+  std::string col_text(int i) {
+    const unsigned char* t = sqlite3_column_text(s, i);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+};
+
+}  // namespace
+
+std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& engine_version) {
+  uint64_t h = fnv1a(spec_toml);
+  h = fnv1a("\nseed=" + std::to_string(seed), h);
+  h = fnv1a("\nengine=" + engine_version, h);
+  return hex(h);
+}
+
+Registry::Registry(const std::string& path) : path_(path) {
+  std::error_code ec;
+  const fs::path folder = fs::absolute(path).parent_path();
+  fs::create_directories(folder / "curves", ec);
+  if (ec) throw std::runtime_error(path + ": cannot create " + (folder / "curves").string() + ": " + ec.message());
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
+    std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw std::runtime_error(path + ": cannot open the run database: " + msg);
+  }
+  sqlite3_busy_timeout(db_, 10000);
+  exec("PRAGMA journal_mode=WAL;");
+  exec("PRAGMA synchronous=NORMAL;");  // WAL + NORMAL survives a killed process; only power loss can drop the last commits
+  exec("PRAGMA foreign_keys=ON;");
+  exec(kSchema);
+}
+
+Registry::~Registry() { sqlite3_close(db_); }
+
+void Registry::exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw std::runtime_error(path_ + ": SQLite: " + msg);
+  }
+}
+
+std::string Registry::folder() const { return fs::absolute(path_).parent_path().string(); }
+std::string Registry::curve_path(const std::string& key) const { return (fs::path(folder()) / "curves" / (key + ".h5")).string(); }
+
+std::optional<StoredRun> Registry::find_run(const std::string& key) {
+  Statement q(db_,
+              "SELECT r.seed, r.particles, r.engine_version, r.status, r.wall_seconds, r.steps, r.e0, r.q_peak_pa, "
+              "r.axial_strain_at_peak, r.phi_peak_deg, r.E0_pa, r.q_ult_pa, r.E50_pa, r.fit_rmse_pa, r.fit_status, "
+              "r.summary_json, r.curve_file, e.spec_toml FROM runs r JOIN experiments e ON e.id = r.experiment_id "
+              "WHERE r.run_key = ?",
+              path_);
+  q.text(1, key);
+  if (sqlite3_step(q.s) != SQLITE_ROW) return std::nullopt;
+  StoredRun r;
+  r.key = key;
+  r.seed = static_cast<uint64_t>(sqlite3_column_int64(q.s, 0));
+  r.particles = sqlite3_column_int64(q.s, 1);
+  r.engine_version = q.col_text(2);
+  r.status = q.col_text(3);
+  r.wall_seconds = q.col_real(4);
+  r.steps = sqlite3_column_int64(q.s, 5);
+  RunScalars& s = r.scalars;
+  s.e0 = q.col_real(6), s.q_peak_pa = q.col_real(7), s.axial_strain_at_peak = q.col_real(8);
+  s.phi_peak_deg = q.col_real(9), s.E0_pa = q.col_real(10), s.q_ult_pa = q.col_real(11), s.E50_pa = q.col_real(12);
+  s.fit_rmse_pa = q.col_real(13), s.fit_status = q.col_text(14);
+  r.summary_json = q.col_text(15);
+  r.curve_file = q.col_text(16);
+  r.spec_toml = q.col_text(17);
+  return r;
+}
+
+void Registry::store_run(const StoredRun& r) {
+  exec("BEGIN IMMEDIATE;");
+  try {
+    const std::string spec_hash = hex(fnv1a(r.spec_toml));
+    {
+      Statement e(db_, "INSERT OR IGNORE INTO experiments (spec_hash, spec_toml, created_at) VALUES (?, ?, ?)", path_);
+      e.text(1, spec_hash), e.text(2, r.spec_toml), e.text(3, now_utc());
+      if (sqlite3_step(e.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+    }
+    Statement q(db_,
+                "INSERT OR IGNORE INTO runs (run_key, experiment_id, seed, particles, engine_version, status, finished_at, "
+                "wall_seconds, steps, e0, q_peak_pa, axial_strain_at_peak, phi_peak_deg, E0_pa, q_ult_pa, E50_pa, "
+                "fit_rmse_pa, fit_status, summary_json, curve_file) VALUES (?, (SELECT id FROM experiments WHERE "
+                "spec_hash = ?), ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                path_);
+    const RunScalars& s = r.scalars;
+    q.text(1, r.key), q.text(2, spec_hash), q.integer(3, static_cast<long long>(r.seed)), q.integer(4, r.particles);
+    q.text(5, r.engine_version), q.text(6, r.status), q.text(7, now_utc()), q.real(8, r.wall_seconds);
+    q.integer(9, r.steps), q.real(10, s.e0), q.real(11, s.q_peak_pa), q.real(12, s.axial_strain_at_peak);
+    q.real(13, s.phi_peak_deg), q.real(14, s.E0_pa), q.real(15, s.q_ult_pa), q.real(16, s.E50_pa);
+    q.real(17, s.fit_rmse_pa), q.text(18, s.fit_status), q.text(19, r.summary_json), q.text(20, r.curve_file);
+    if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
+    throw;
+  }
+  exec("COMMIT;");
+}
+
+long Registry::ensure_study(const std::string& kind, const std::string& name, const std::string& command) {
+  {
+    Statement q(db_, "INSERT OR IGNORE INTO studies (kind, name, command, created_at) VALUES (?, ?, ?, ?)", path_);
+    q.text(1, kind), q.text(2, name), q.text(3, command), q.text(4, now_utc());
+    if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+  }
+  Statement q(db_, "SELECT id FROM studies WHERE kind = ? AND name = ?", path_);
+  q.text(1, kind), q.text(2, name);
+  if (sqlite3_step(q.s) != SQLITE_ROW) throw std::runtime_error(path_ + ": study row missing after insert");
+  return sqlite3_column_int64(q.s, 0);
+}
+
+void Registry::add_to_study(long study_id, const std::string& key, const std::string& label) {
+  Statement q(db_, "INSERT OR IGNORE INTO study_runs (study_id, run_key, label) VALUES (?, ?, ?)", path_);
+  q.integer(1, study_id), q.text(2, key), q.text(3, label);
+  if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+}
+
+long Registry::count_runs() {
+  Statement q(db_, "SELECT COUNT(*) FROM runs", path_);
+  sqlite3_step(q.s);
+  return sqlite3_column_int64(q.s, 0);
+}
+
+}  // namespace demcal

@@ -1,0 +1,66 @@
+#pragma once
+// The run registry: SQLite in WAL mode. A run is keyed by a hash of (spec after overrides with
+// defaults filled in, seed, engine version); asking for a stored key returns the stored result
+// instead of simulating. Each run's curve is its own HDF5 file under <db dir>/curves/<key>.h5,
+// written and renamed into place before the run's row is inserted in one transaction: a process
+// killed at any moment leaves either no row or a complete row whose curve file exists, and SQLite's
+// journal keeps the database itself intact. Only one thread may use a Registry (the writer).
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+struct sqlite3;
+
+namespace demcal {
+
+struct RunScalars {
+  double e0 = NAN, q_peak_pa = NAN, axial_strain_at_peak = NAN, phi_peak_deg = NAN, E0_pa = NAN, q_ult_pa = NAN,
+         E50_pa = NAN, fit_rmse_pa = NAN;
+  std::string fit_status;
+};
+
+struct StoredRun {
+  std::string key;
+  std::string spec_toml;
+  std::string engine_version;
+  uint64_t seed = 0;
+  long particles = 0;
+  std::string status;  // "ok" or "failed: ..."
+  long steps = 0;
+  double wall_seconds = 0;
+  RunScalars scalars;
+  std::string summary_json;
+  std::string curve_file;  // relative to the database's folder
+};
+
+// 64-bit FNV-1a over the three parts, as 16 hex digits.
+std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& engine_version);
+
+class Registry {
+ public:
+  // Opens or creates the database (and its curves/ folder). Throws std::runtime_error naming the file.
+  explicit Registry(const std::string& path);
+  ~Registry();
+  Registry(const Registry&) = delete;
+  Registry& operator=(const Registry&) = delete;
+
+  std::optional<StoredRun> find_run(const std::string& key);
+  void store_run(const StoredRun& run);  // one transaction; replaces nothing (INSERT OR IGNORE)
+  // Creates the study if new; returns its id.
+  long ensure_study(const std::string& kind, const std::string& name, const std::string& command);
+  void add_to_study(long study_id, const std::string& run_key, const std::string& label);
+  long count_runs();
+
+  const std::string& path() const { return path_; }
+  std::string folder() const;                       // where the database lives
+  std::string curve_path(const std::string& key) const;  // absolute path of a run's HDF5 file
+
+ private:
+  void exec(const std::string& sql);
+  std::string path_;
+  ::sqlite3* db_ = nullptr;
+};
+
+}  // namespace demcal

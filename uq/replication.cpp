@@ -1,0 +1,125 @@
+#include "replication.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "run_h5.hpp"
+#include "run_outputs.hpp"
+
+namespace demcal {
+
+std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas) {
+  std::vector<uint64_t> s;
+  for (int r = 0; r < replicas; ++r) s.push_back(first_seed + static_cast<uint64_t>(r));
+  return s;
+}
+
+StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& engine_version,
+                          const TriaxialResult& result, const CurveMetrics& m) {
+  StoredRun r;
+  r.key = run_key(spec.canonical_toml, seed, engine_version);
+  r.spec_toml = spec.canonical_toml;
+  r.engine_version = engine_version;
+  r.seed = seed;
+  r.particles = static_cast<long>(result.particles);
+  r.status = result.status;
+  r.steps = result.compression_steps + result.shear_steps;
+  r.wall_seconds = result.wall_seconds;
+  if (result.ok()) {
+    RunScalars& s = r.scalars;
+    s.e0 = result.e0, s.q_peak_pa = m.q_peak_pa, s.axial_strain_at_peak = m.axial_strain_at_peak;
+    s.phi_peak_deg = m.phi_peak_deg, s.E50_pa = m.E50_pa;
+    s.E0_pa = m.fit.E0_pa, s.q_ult_pa = m.fit.q_ult_pa, s.fit_rmse_pa = m.fit.rmse_pa;
+    s.fit_status = m.fit.ok ? "ok" : "failed: " + m.fit.message;
+  } else {
+    r.scalars.fit_status = "not fitted";
+  }
+  r.summary_json = summary_json(result, m, seed);
+  r.curve_file = "curves/" + r.key + ".h5";
+  return r;
+}
+
+namespace {
+struct Finished {
+  size_t task;
+  TriaxialResult result;
+  CurveMetrics metrics;
+};
+}  // namespace
+
+std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, int threads, Registry& registry,
+                                         long study_id, const std::string& engine_version, const ReplicationLog& log) {
+  std::vector<ReplicaOutcome> out(tasks.size());
+  std::vector<size_t> todo;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    const std::string key = run_key(tasks[i].spec.canonical_toml, tasks[i].seed, engine_version);
+    auto stored = registry.find_run(key);
+    // A stored row whose curve file went missing is simulated again rather than trusted.
+    if (stored && std::filesystem::exists(registry.curve_path(key))) {
+      out[i] = {*stored, true};
+      registry.add_to_study(study_id, key, tasks[i].label);
+      if (log.line) log.line("cached: " + tasks[i].label + " (run " + key + "), not simulated");
+    } else {
+      todo.push_back(i);
+    }
+  }
+  if (todo.empty()) return out;
+
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min<int>(threads, static_cast<int>(todo.size()));
+  std::atomic<size_t> next{0};
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<Finished> done_queue;
+
+  auto worker = [&] {
+    for (;;) {
+      const size_t k = next.fetch_add(1);
+      if (k >= todo.size()) return;
+      const ReplicaTask& t = tasks[todo[k]];
+      Finished f{todo[k], run_triaxial(t.spec, t.seed), {}};
+      if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        done_queue.push_back(std::move(f));
+      }
+      cv.notify_one();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+
+  // The single writer: curve file first (atomic rename), then the row, so a kill never leaves a
+  // row without its curve.
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t stored = 0; stored < todo.size(); ++stored) {
+    Finished f;
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      cv.wait(lock, [&] { return !done_queue.empty(); });
+      f = std::move(done_queue.front());
+      done_queue.pop_front();
+    }
+    const ReplicaTask& t = tasks[f.task];
+    StoredRun run = make_stored_run(t.spec, t.seed, engine_version, f.result, f.metrics);
+    write_run_h5(registry.curve_path(run.key),
+                 RunFile{run.spec_toml, run.seed, run.status, run.summary_json, engine_version, f.result.curve});
+    registry.store_run(run);
+    registry.add_to_study(study_id, run.key, t.label);
+    out[f.task] = {run, false};
+    if (log.line) log.line("done: " + t.label + " " + run.status);
+    if (log.progress) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      log.progress(stored + 1, todo.size(), el / (stored + 1) * (todo.size() - stored - 1));
+    }
+  }
+  for (auto& th : pool) th.join();
+  return out;
+}
+
+}  // namespace demcal

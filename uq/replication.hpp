@@ -1,0 +1,45 @@
+#pragma once
+// The replication manager: runs many (spec, seed) tasks on a thread pool. Workers only simulate;
+// the calling thread is the single writer that stores each finished run (HDF5 curve file, then
+// its registry row). Tasks already in the registry are returned without simulating. Results are
+// placed by task index, so they are identical for any thread count and order of completion:
+// each run is single-threaded and its randomness comes from its own seed only.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "curve_metrics.hpp"
+#include "registry.hpp"
+#include "spec.hpp"
+#include "triaxial.hpp"
+
+namespace demcal {
+
+struct ReplicaTask {
+  TriaxialSpec spec;
+  uint64_t seed = 0;
+  std::string label;  // e.g. "N=1000 seed=3", for logs and study membership
+};
+
+struct ReplicaOutcome {
+  StoredRun run;
+  bool from_cache = false;
+};
+
+struct ReplicationLog {
+  std::function<void(const std::string&)> line;                 // one message per event (cache hits, done runs)
+  std::function<void(size_t done, size_t total, double eta_s)> progress;  // may be empty
+};
+
+// Seeds of replica r: first_seed + r (each run derives all its streams from its seed).
+std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas);
+
+// Runs every task not yet stored, stores it, adds every task to the study. threads <= 0: all cores.
+std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, int threads, Registry& registry,
+                                         long study_id, const std::string& engine_version, const ReplicationLog& log);
+
+// The stored form of one finished simulation (also used by `demcal run`).
+StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& engine_version,
+                          const TriaxialResult& result, const CurveMetrics& metrics);
+
+}  // namespace demcal

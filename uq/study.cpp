@@ -1,0 +1,108 @@
+#include "study.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+namespace demcal {
+
+const std::vector<std::string> kStudyQuantities = {"e0", "q_peak_pa", "phi_peak_deg", "E0_pa", "q_ult_pa", "E50_pa"};
+
+double scalar_value(const RunScalars& s, const std::string& q) {
+  if (q == "e0") return s.e0;
+  if (q == "q_peak_pa") return s.q_peak_pa;
+  if (q == "phi_peak_deg") return s.phi_peak_deg;
+  if (q == "E0_pa") return s.E0_pa;
+  if (q == "q_ult_pa") return s.q_ult_pa;
+  if (q == "E50_pa") return s.E50_pa;
+  throw std::invalid_argument("unknown quantity '" + q + "' (expected one of e0, q_peak_pa, phi_peak_deg, E0_pa, q_ult_pa, E50_pa)");
+}
+
+std::vector<QuantityStats> study_stats(const std::vector<StoredRun>& runs) {
+  std::map<long, std::vector<const StoredRun*>> by_n;
+  for (const StoredRun& r : runs) by_n[r.particles].push_back(&r);
+  std::vector<QuantityStats> out;
+  for (const auto& [n, group] : by_n)
+    for (const std::string& q : kStudyQuantities) {
+      std::vector<double> v;
+      for (const StoredRun* r : group) v.push_back(r->status == "ok" ? scalar_value(r->scalars, q) : NAN);
+      out.push_back({n, q, sample_stats(v)});
+    }
+  return out;
+}
+
+namespace {
+std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : ""; }
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+}  // namespace
+
+std::string runs_csv(const std::vector<StoredRun>& runs) {
+  std::string t = "N,seed,run_key,status,e0,q_peak_pa,axial_strain_at_peak,phi_peak_deg,E0_pa,q_ult_pa,E50_pa,fit_rmse_pa,fit_status\n";
+  for (const StoredRun& r : runs) {
+    const RunScalars& s = r.scalars;
+    t += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.particles, r.seed, r.key, csv_field(r.status),
+                     num(s.e0), num(s.q_peak_pa), num(s.axial_strain_at_peak), num(s.phi_peak_deg), num(s.E0_pa),
+                     num(s.q_ult_pa), num(s.E50_pa), num(s.fit_rmse_pa), csv_field(s.fit_status));
+  }
+  return t;
+}
+
+std::string stats_csv(const std::vector<QuantityStats>& stats, bool with_n) {
+  std::string t = with_n ? "N,quantity,n,mean,sd,halfwidth95,cov_ci,cov_classic\n" : "quantity,n,mean,sd,halfwidth95,cov_ci,cov_classic\n";
+  for (const QuantityStats& q : stats) {
+    const SampleStats& s = q.stats;
+    if (with_n) t += fmt::format("{},", q.particles);
+    t += fmt::format("{},{},{},{},{},{},{}\n", q.quantity, s.n, num(s.mean), num(s.sd), num(s.halfwidth95), num(s.cov_ci),
+                     num(s.cov_classic));
+  }
+  return t;
+}
+
+CriticalSize critical_cell_size(const std::vector<QuantityStats>& stats, const std::vector<std::string>& quantities,
+                                double threshold) {
+  CriticalSize c;
+  c.threshold = threshold;
+  c.quantities = quantities;
+  std::vector<long> sizes;
+  for (const QuantityStats& q : stats)
+    if (sizes.empty() || sizes.back() != q.particles) sizes.push_back(q.particles);
+  auto covs_of = [&](const std::string& name) {
+    scalar_value(RunScalars{}, name);  // rejects unknown names
+    std::vector<double> v;
+    for (long n : sizes) {
+      double cov = NAN;
+      for (const QuantityStats& q : stats)
+        if (q.particles == n && q.quantity == name) cov = q.stats.cov_ci;
+      v.push_back(cov);
+    }
+    return v;
+  };
+  std::vector<std::vector<double>> all;
+  for (const std::string& name : quantities) {
+    all.push_back(covs_of(name));
+    c.per_quantity.push_back(critical_size(sizes, {all.back()}, threshold));
+  }
+  c.overall = critical_size(sizes, all, threshold);
+  return c;
+}
+
+std::string critical_json(const CriticalSize& c) {
+  auto opt = [](const std::optional<long>& v) { return v ? std::to_string(*v) : std::string("null"); };
+  std::string per;
+  for (size_t i = 0; i < c.quantities.size(); ++i)
+    per += fmt::format("{}    \"{}\": {}", i ? ",\n" : "", c.quantities[i], opt(c.per_quantity[i]));
+  return fmt::format(
+      "{{\n  \"threshold\": {},\n  \"measure\": \"cov_ci = t_0.975 S / sqrt(n) / mean\",\n  \"critical_N\": {{\n{}\n  }},\n"
+      "  \"overall\": {}\n}}\n",
+      c.threshold, per, opt(c.overall));
+}
+
+}  // namespace demcal
