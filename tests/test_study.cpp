@@ -1,0 +1,178 @@
+// Statistics against known answers, the critical-N rule, replication (thread-count invariance,
+// cache hits) and report structure.
+#include <gtest/gtest.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "replication.hpp"
+#include "report.hpp"
+#include "spec.hpp"
+#include "study.hpp"
+
+using namespace demcal;
+namespace fs = std::filesystem;
+
+TEST(Statistics, StudentQuantilesMatchTables) {
+  // Two-sided 95 % values from standard t tables.
+  EXPECT_NEAR(student_t_quantile(0.95, 1), 12.706, 1e-3);
+  EXPECT_NEAR(student_t_quantile(0.95, 4), 2.776, 1e-3);
+  EXPECT_NEAR(student_t_quantile(0.95, 9), 2.262, 1e-3);
+  EXPECT_NEAR(student_t_quantile(0.95, 29), 2.045, 1e-3);
+  EXPECT_NEAR(student_t_quantile(0.99, 4), 4.604, 1e-3);
+}
+
+TEST(Statistics, SampleStatsKnownAnswer) {
+  SampleStats s = sample_stats({2, 4, 4, 4, 5, 5, 7, 9});
+  EXPECT_EQ(s.n, 8);
+  EXPECT_DOUBLE_EQ(s.mean, 5.0);
+  EXPECT_NEAR(s.sd, std::sqrt(32.0 / 7.0), 1e-12);  // unbiased
+  EXPECT_NEAR(s.halfwidth95, 2.365 * std::sqrt(32.0 / 7.0) / std::sqrt(8.0), 1e-3);
+  EXPECT_NEAR(s.cov_ci, s.halfwidth95 / 5.0, 1e-15);
+  EXPECT_NEAR(s.cov_classic, s.sd / 5.0, 1e-15);
+}
+
+TEST(Statistics, NonFiniteValuesAreLeftOutAndCounted) {
+  SampleStats s = sample_stats({1.0, NAN, 3.0});
+  EXPECT_EQ(s.n, 2);
+  EXPECT_DOUBLE_EQ(s.mean, 2.0);
+  SampleStats one = sample_stats({1.0, NAN});
+  EXPECT_EQ(one.n, 1);
+  EXPECT_TRUE(std::isnan(one.halfwidth95));
+}
+
+TEST(Statistics, IntervalCoversTrueMean95Percent) {
+  gsl_rng* r = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(r, 12345);
+  const int trials = 10000;
+  int covered = 0;
+  for (int t = 0; t < trials; ++t) {
+    std::vector<double> v;
+    for (int i = 0; i < 5; ++i) v.push_back(10.0 + gsl_ran_gaussian(r, 2.0));
+    SampleStats s = sample_stats(v);
+    covered += std::abs(s.mean - 10.0) <= s.halfwidth95;
+  }
+  gsl_rng_free(r);
+  EXPECT_NEAR(covered / double(trials), 0.95, 0.01);
+}
+
+TEST(CriticalSize, QualifiesFromASize) {
+  EXPECT_EQ(critical_size({500, 1000, 2000, 5000}, {{0.2, 0.04, 0.03, 0.01}, {0.1, 0.06, 0.04, 0.02}}, 0.05), 2000);
+}
+
+TEST(CriticalSize, NeverQualifies) {
+  EXPECT_FALSE(critical_size({500, 1000}, {{0.2, 0.1}}, 0.05).has_value());
+  EXPECT_FALSE(critical_size({500, 1000}, {{0.01, 0.2}}, 0.05).has_value());  // the largest fails
+}
+
+TEST(CriticalSize, QualifiesThenFailsThenQualifies) {
+  // Below at 500, above at 1000: 500 cannot be N_c; from 2000 on it stays below.
+  EXPECT_EQ(critical_size({500, 1000, 2000, 5000}, {{0.01, 0.08, 0.03, 0.02}}, 0.05), 2000);
+}
+
+TEST(CriticalSize, MissingValueDoesNotQualify) {
+  EXPECT_EQ(critical_size({500, 1000, 2000}, {{0.01, NAN, 0.02}}, 0.05), 2000);
+  EXPECT_EQ(critical_size({500, 1000}, {{0.01, 0.02}}, 0.05), 500);
+}
+
+namespace {
+std::vector<ReplicaTask> small_tasks(int seeds) {
+  const TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
+                                      {{"sample.particles", "150"},
+                                       {"triaxial.final_axial_strain", "0.02"},
+                                       {"triaxial.strain_rate_per_s", "0.02"}});
+  std::vector<ReplicaTask> t;
+  for (uint64_t s : replica_seeds(7, seeds)) t.push_back({spec, s, "seed " + std::to_string(s)});
+  return t;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("demcal_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::vector<StoredRun> runs_of(const std::vector<ReplicaOutcome>& o) {
+  std::vector<StoredRun> r;
+  for (const auto& x : o) r.push_back(x.run);
+  return r;
+}
+}  // namespace
+
+TEST(Replication, ResultsDoNotDependOnThreadCount) {
+  const fs::path d = fresh_dir("threads");
+  const auto tasks = small_tasks(4);
+  Registry one((d / "one" / "db.sqlite").string()), two((d / "two" / "db.sqlite").string());
+  auto a = run_replicas(tasks, 1, one, one.ensure_study("replicate", "a", "test"), "test", {});
+  auto b = run_replicas(tasks, 2, two, two.ensure_study("replicate", "b", "test"), "test", {});
+  EXPECT_EQ(runs_csv(runs_of(a)), runs_csv(runs_of(b)));
+  EXPECT_EQ(stats_csv(study_stats(runs_of(a)), false), stats_csv(study_stats(runs_of(b)), false));
+  fs::remove_all(d);
+}
+
+TEST(Replication, SecondIdenticalStudySimulatesNothing) {
+  const fs::path d = fresh_dir("cache");
+  const auto tasks = small_tasks(3);
+  Registry reg((d / "db.sqlite").string());
+  const long study = reg.ensure_study("replicate", "x", "test");
+  auto first = run_replicas(tasks, 2, reg, study, "test", {});
+  for (const auto& o : first) EXPECT_FALSE(o.from_cache);
+  EXPECT_EQ(reg.count_runs(), 3);
+  std::vector<std::string> lines;
+  ReplicationLog log{[&](const std::string& m) { lines.push_back(m); }, {}};
+  auto second = run_replicas(tasks, 2, reg, study, "test", log);
+  for (const auto& o : second) EXPECT_TRUE(o.from_cache);
+  EXPECT_EQ(reg.count_runs(), 3);
+  EXPECT_EQ(runs_csv(runs_of(first)), runs_csv(runs_of(second)));
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_NE(lines[0].find("not simulated"), std::string::npos);
+  // Another engine version is another run.
+  auto other = run_replicas({tasks[0]}, 1, reg, study, "test-2", {});
+  EXPECT_FALSE(other[0].from_cache);
+  EXPECT_EQ(reg.count_runs(), 4);
+  fs::remove_all(d);
+}
+
+TEST(Report, EveryPlotTheMarkdownNamesExists) {
+  const fs::path d = fresh_dir("report");
+  Registry reg((d / "db.sqlite").string());
+  const TriaxialSpec base = small_tasks(1)[0].spec;
+  std::vector<ReplicaTask> tasks;
+  for (long n : {100L, 150L}) {
+    const TriaxialSpec s = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
+                                     {{"sample.particles", std::to_string(n)},
+                                      {"triaxial.final_axial_strain", "0.02"},
+                                      {"triaxial.strain_rate_per_s", "0.02"}});
+    for (uint64_t seed : replica_seeds(1, 3)) tasks.push_back({s, seed, "N"});
+  }
+  auto runs = runs_of(run_replicas(tasks, 2, reg, reg.ensure_study("cov-study", "r", "t"), "test", {}));
+  for (const std::string kind : {"cov-study", "replicate"}) {
+    const fs::path out = d / kind;
+    fs::create_directories(out);
+    StudyInfo info{kind, "demcal " + kind + " ...", "spec.toml", "test", reg.path(), 0.05, {"E0_pa", "q_ult_pa"}};
+    auto plots = write_study_report(out.string(), info, runs, reg);
+    EXPECT_GE(plots.size(), 2u);
+    std::ifstream md(out / "report.md");
+    std::stringstream text;
+    text << md.rdbuf();
+    const std::string s = text.str();
+    std::regex image(R"(!\[[^\]]*\]\(([^)]+)\))");
+    int named = 0;
+    for (auto it = std::sregex_iterator(s.begin(), s.end(), image); it != std::sregex_iterator(); ++it, ++named) {
+      const fs::path p = out / (*it)[1].str();
+      EXPECT_TRUE(fs::exists(p)) << p;
+      EXPECT_GT(fs::exists(p) ? fs::file_size(p) : 0, 1000u) << p;
+    }
+    EXPECT_EQ(named, static_cast<int>(plots.size()));
+    EXPECT_NE(s.find("demcal " + kind), std::string::npos);  // the reproducing command
+    if (std::string(kind) == "cov-study") {
+      EXPECT_NE(s.find("How many particles"), std::string::npos);
+    }
+  }
+  fs::remove_all(d);
+}
