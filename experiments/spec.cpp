@@ -278,20 +278,22 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   return s;
 }
 
-TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& overrides) {
+namespace {
+std::string read_spec_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SpecError(path + ": cannot open the spec file (missing or unreadable)");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_spec(text.str(), path, overrides);
+  return text.str();
+}
+}  // namespace
+
+TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& overrides) {
+  return parse_spec(read_spec_file(path), path, overrides);
 }
 
 StudyDefaults load_study_defaults(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SpecError(path + ": cannot open the spec file (missing or unreadable)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  toml::table root = parse_toml(text.str(), path);
+  toml::table root = parse_toml(read_spec_file(path), path);
   StudyDefaults d;
   const toml::table* t = root["study"].as_table();
   if (!t) return d;

@@ -93,8 +93,13 @@ std::vector<std::string> cov_plots(const fs::path& dir, const std::vector<Quanti
   std::vector<std::string> files;
   script += kTerminal;
   script += "set logscale x\nset xlabel 'particles N'\n";
-  const std::pair<const char*, const char*> shown[] = {{"E0_pa", "E_0 (MPa)"}, {"q_ult_pa", "q_{ult} (kPa)"}};
-  for (const auto& [q, label] : shown) {
+  struct Shown {
+    const char* quantity;
+    const char* name;   // for the cov axis
+    const char* label;  // with its unit, for the mean axis
+  };
+  const Shown shown[] = {{"E0_pa", "E_0", "E_0 (MPa)"}, {"q_ult_pa", "q_{ult}", "q_{ult} (kPa)"}};
+  for (const auto& [q, name, label] : shown) {
     const double scale = std::string(q) == "E0_pa" ? 1e-6 : 1e-3;
     std::string data = "# N cov_ci_pct mean halfwidth95 (scaled to the plot's unit)\n";
     for (const QuantityStats& s : stats)
@@ -107,7 +112,7 @@ std::vector<std::string> cov_plots(const fs::path& dir, const std::vector<Quanti
         "set output 'cov_{0}.svg'\nset ylabel 'cov_{{ci}} of {1} (%)'\nset yrange [0:*]\nset key top right\n"
         "plot 'cov_{0}.dat' using 1:2 with linespoints pt 7 lw 2 title 'cov_{{ci}} = t S / (sqrt(n) mean)', \\\n"
         "  {2} with lines dt 2 lw 2 lc rgb '#c02020' title 'threshold {2} %'\n",
-        base, label, 100 * threshold);
+        base, name, 100 * threshold);
     script += fmt::format(
         "set output 'mean_{0}.svg'\nset ylabel '{1}'\nset yrange [*:*]\nset key bottom right\n"
         "plot 'cov_{0}.dat' using 1:3:4 with yerrorbars pt 7 lw 2 title 'mean and 95 % interval', "
