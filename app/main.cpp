@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "curve_metrics.hpp"
 #include "registry.hpp"
@@ -46,7 +47,10 @@ ProgressFn terminal_progress() {
   };
 }
 
-int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir) {
+// With --db the run is looked up in (and stored into) the run registry; without it a single run
+// always simulates, so that benchmarks and quick checks never read a cached result.
+int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
+                const std::string& db_path) {
   std::vector<Override> overrides;
   for (const std::string& s : sets) overrides.push_back(parse_override(s));
   const TriaxialSpec spec = load_spec(spec_path, overrides);  // throws SpecError before anything runs
@@ -56,6 +60,24 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
 
   std::fprintf(stderr, "demcal %s: triaxial test, %ld particles, seed %llu, spec %s\n", DEMCAL_VERSION, spec.particles,
                static_cast<unsigned long long>(seed), spec_path.c_str());
+  const fs::path dir(out_dir);
+  std::unique_ptr<Registry> registry;
+  const std::string key = run_key(spec.canonical_toml, seed, DEMCAL_VERSION);
+  if (!db_path.empty()) {
+    registry = std::make_unique<Registry>(db_path);
+    if (auto stored = registry->find_run(key); stored && fs::exists(registry->curve_path(key))) {
+      const RunFile f = read_run_h5(registry->curve_path(key));
+      std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
+      fs::remove(dir / "curve.csv", ec);
+      if (stored->status == "ok") write_curve_csv((dir / "curve.csv").string(), f.curve);
+      write_run_h5((dir / "run.h5").string(), f);
+      write_text_atomically((dir / "summary.json").string(), stored->summary_json);
+      std::fprintf(stderr, "status: %s\n", stored->status.c_str());
+      std::printf("curve: %s\nsummary: %s\nrun: %s\n", (dir / "curve.csv").c_str(), (dir / "summary.json").c_str(),
+                  (dir / "run.h5").c_str());
+      return stored->status == "ok" ? 0 : kExitRunFailed;
+    }
+  }
   ProgressFn progress = terminal_progress();
   TriaxialResult result = run_triaxial(spec, seed, progress);
   if (progress) std::fprintf(stderr, "\r\033[K");
@@ -63,12 +85,16 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
 
   const CurveMetrics metrics = result.ok() ? curve_metrics(result.curve) : CurveMetrics{};
   const std::string summary = summary_json(result, metrics, seed);
-  const fs::path dir(out_dir);
   fs::remove(dir / "curve.csv", ec);  // a failed rerun must not leave an older run's curve behind
   if (result.ok()) write_curve_csv((dir / "curve.csv").string(), result.curve);
   RunFile file{spec.canonical_toml, seed, result.status, summary, DEMCAL_VERSION, result.curve};
   write_run_h5((dir / "run.h5").string(), file);
   write_text_atomically((dir / "summary.json").string(), summary);
+  if (registry) {
+    const StoredRun run = make_stored_run(spec, seed, DEMCAL_VERSION, result, metrics);
+    write_run_h5(registry->curve_path(run.key), file);
+    registry->store_run(run);
+  }
 
   if (!result.ok()) {
     std::fprintf(stderr, "status: %s\nsummary: %s\n", result.status.c_str(), (dir / "summary.json").c_str());
@@ -234,6 +260,8 @@ int main(int argc, char** argv) {
   run->add_option("--seed", seed, "random seed of the sample")->capture_default_str();
   run->add_option("--set", sets, "override a spec value, section.key=value (repeatable)");
   run->add_option("--out", out_dir, "output folder")->capture_default_str();
+  std::string run_db;
+  run->add_option("--db", run_db, "run database: reuse the run if stored, store it if not (default: none, always simulate)");
 
   app.add_subcommand("keys", "list every spec key with its type, default and range")->callback([] {
     std::cout << describe_spec_keys();
@@ -269,7 +297,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadInput;
   }
   try {
-    if (*run) return run_command(spec_path, seed, sets, out_dir);
+    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db);
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);

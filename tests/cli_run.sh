@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# demcal run end to end: outputs, bit-identical reruns, the --db cache, a failed run's exit status.
+set -u
+demcal="$1"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+small=(--set sample.particles=150 --set triaxial.final_axial_strain=0.02 --set triaxial.strain_rate_per_s=0.02)
+
+"$demcal" run "${small[@]}" --seed 3 --out "$work/a" > "$work/log_a" 2>&1 || fail "run a: $(cat "$work/log_a")"
+for f in curve.csv summary.json run.h5; do [ -s "$work/a/$f" ] || fail "missing $f"; done
+head -1 "$work/a/curve.csv" | grep -qx "axial_strain,volumetric_strain,sigma1_pa,sigma3_pa,q_pa,p_pa,phi_mob_deg,void_ratio,coordination,unbalanced_ratio" \
+  || fail "curve.csv header"
+grep -q '"status": "ok"' "$work/a/summary.json" || fail "status ok"
+"$demcal" run "${small[@]}" --seed 3 --out "$work/b" > /dev/null 2>&1 || fail "run b"
+cmp -s "$work/a/curve.csv" "$work/b/curve.csv" || fail "same spec and seed gave different curves"
+
+"$demcal" run "${small[@]}" --seed 3 --db "$work/db.sqlite" --out "$work/c" > "$work/log_c" 2>&1 || fail "run c"
+"$demcal" run "${small[@]}" --seed 3 --db "$work/db.sqlite" --out "$work/d" > "$work/log_d" 2>&1 || fail "run d"
+grep -q "not simulated" "$work/log_d" || fail "second run with --db was simulated again"
+cmp -s "$work/c/curve.csv" "$work/d/curve.csv" || fail "cached curve differs"
+cmp -s "$work/a/curve.csv" "$work/c/curve.csv" || fail "registered run differs from the plain run"
+
+"$demcal" run "${small[@]}" --set triaxial.max_compression_steps=400 --out "$work/e" > "$work/log_e" 2>&1
+code=$?
+[ $code -eq 3 ] || fail "a failed run exits 3, got $code"
+grep -q '"status": "failed: isotropic compression did not converge' "$work/e/summary.json" || fail "failed status in summary"
+[ -e "$work/e/curve.csv" ] && fail "a failed run wrote a curve"
+echo "cli run: ok"
