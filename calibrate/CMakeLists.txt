@@ -1,4 +1,6 @@
-# Calibration layer (issue 4: objectives, parameter spaces, NLopt/Ceres drivers). It has no
-# sources yet; the target exists so that the layering and the library lookups are in place.
-add_library(demcal_calibrate INTERFACE)
-target_link_libraries(demcal_calibrate INTERFACE demcal_uq NLopt::nlopt Ceres::ceres GSL::gsl Eigen3::Eigen)
+# Calibration layer (issue 4). So far: lab target curves. Objectives, parameter spaces and the
+# NLopt/Ceres drivers are still to come.
+add_library(demcal_calibrate lab_curve.cpp)
+target_include_directories(demcal_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(demcal_calibrate PUBLIC demcal_uq PRIVATE NLopt::nlopt Ceres::ceres GSL::gsl Eigen3::Eigen)
+demcal_flags(demcal_calibrate)

@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp)
-target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports GSL::gsl GTest::gtest_main)
+add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp)
+target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports demcal_calibrate GSL::gsl GTest::gtest_main)
 target_compile_definitions(demcal_tests PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_tests)
 gtest_discover_tests(demcal_tests DISCOVERY_TIMEOUT 60)

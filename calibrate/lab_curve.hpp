@@ -1,0 +1,26 @@
+#pragma once
+// A laboratory target curve (DESIGN.md, interface contract): a CSV with a header row naming at
+// least `axial_strain` (fraction) and `q_pa`, optionally `volumetric_strain` (fraction, compression
+// positive); '#' lines are comments. The confining stress comes from the spec or FILE@CONFINING_PA.
+// Every problem raises SpecError naming the file and line: a missing column, a non-numeric cell, a
+// row of the wrong length, strain that does not increase, an empty file.
+#include <string>
+#include <vector>
+
+#include "spec.hpp"
+
+namespace demcal {
+
+struct LabCurve {
+  std::string path;
+  double confining_pa = 0;
+  std::vector<double> axial_strain;
+  std::vector<double> q_pa;
+  std::vector<double> volumetric_strain;  // empty when the file has none
+};
+
+LabCurve read_lab_curve(const std::string& path, double confining_pa);
+// "FILE@CONFINING_PA", e.g. "lab_50kpa.csv@50e3".
+LabCurve read_lab_target(const std::string& file_at_confining);
+
+}  // namespace demcal
