@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 
+#include "calibration.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
 #include "replication.hpp"
@@ -244,6 +245,56 @@ int report_command(const std::string& dir) {
   return 0;
 }
 
+struct CalibrateOptions {
+  std::string spec_path = DEMCAL_DEFAULT_SPEC;
+  std::vector<std::string> params, targets, sets;
+  int seeds = 3;
+  uint64_t first_seed = 1001;  // away from the seeds that study commands start at
+  long budget = 60;
+  int threads = 0;
+  std::string db_path, out_dir = "out/calibrate";
+};
+
+int calibrate_command(const CalibrateOptions& o) {
+  CalibrationProblem problem;
+  problem.spec_path = o.spec_path;
+  for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
+  for (const std::string& p : o.params) problem.parameters.push_back(parse_parameter(p));
+  for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
+  if (o.seeds < 1) throw SpecError("--seeds: expected at least 1 replica per evaluation");
+  problem.seeds = replica_seeds(o.first_seed, o.seeds);
+  load_spec(o.spec_path, problem.overrides);
+  check_problem(problem);  // everything is validated before the first simulation
+  const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
+  if (o.budget < 2 * per_eval)
+    throw SpecError("--budget: " + std::to_string(o.budget) + " simulations do not buy two evaluations of " +
+                    std::to_string(per_eval) + " simulations each");
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
+  std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
+               DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), o.seeds, o.budget, registry.path().c_str());
+  Objective objective(problem, registry, o.threads, DEMCAL_VERSION,
+                      [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
+  const bool tty = isatty(fileno(stderr));
+  auto progress = [&](size_t k, size_t max, const Evaluation& e, const Evaluation& best) {
+    std::string p;
+    for (size_t i = 0; i < e.parameters.size(); ++i) p += fmt::format(" {}={:.5g}", problem.parameters[i].name, e.parameters[i]);
+    if (tty || k == max) std::fprintf(stderr, "evaluation %zu of %zu:%s objective %.4g (best %.4g)\n", k, max, p.c_str(), e.objective, best.objective);
+  };
+  const CalibrationResult result = calibrate(objective, problem, o.budget, progress);
+  long simulated = 0;
+  for (const Evaluation& e : result.evaluations) simulated += e.simulated;
+  const fs::path dir(o.out_dir);
+  write_text_atomically((dir / "evaluations.csv").string(), evaluations_csv(problem, result));
+  write_text_atomically((dir / "best.json").string(), best_json(problem, result, simulated));
+  std::fprintf(stderr, "%zu evaluations, %ld simulations run (the rest from the database); %s\n", result.evaluations.size(),
+               simulated, result.status.c_str());
+  std::printf("best: %s\nevaluations: %s\n", (dir / "best.json").c_str(), (dir / "evaluations.csv").c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -286,6 +337,18 @@ int main(int argc, char** argv) {
   cov_study->add_option("--sizes", cov.sizes, "particle counts, e.g. 500,1000,2000")->delimiter(',');
   cov_study->add_option("--threshold", cov.threshold, "cov_ci threshold for the critical N (default 0.05)");
   cov_study->add_option("--quantities", cov.quantities, "quantities for the critical N (default E0_pa,q_ult_pa)")->delimiter(',');
+  CalibrateOptions cal;
+  CLI::App* calibrate_cmd = app.add_subcommand("calibrate", "tune spec parameters to lab curves: best.json, evaluations.csv");
+  calibrate_cmd->add_option("spec", cal.spec_path, "spec file (TOML)")->capture_default_str();
+  calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable)")->required();
+  calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA (repeatable)")->required();
+  calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time")->capture_default_str();
+  calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
+  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most")->capture_default_str();
+  calibrate_cmd->add_option("--threads", cal.threads, "worker threads (default: all cores)");
+  calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
+  calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
+  calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");
   report->add_option("dir", report_dir, "the study's output folder")->required();
@@ -301,6 +364,7 @@ int main(int argc, char** argv) {
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);
+    if (*calibrate_cmd) return calibrate_command(cal);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

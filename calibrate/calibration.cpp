@@ -1,0 +1,260 @@
+#include "calibration.hpp"
+
+#include <fmt/format.h>
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "run_h5.hpp"
+#include "statistics.hpp"
+
+namespace demcal {
+
+Parameter parse_parameter(const std::string& flag) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  for (size_t i = 0; i <= flag.size(); ++i)
+    if (i == flag.size() || flag[i] == ':') parts.push_back(flag.substr(start, i - start)), start = i + 1;
+  const std::string usage = "--param " + flag + ": expected name:lower:upper[:log], e.g. material.friction_deg:10:45";
+  if (parts.size() < 3 || parts.size() > 4 || parts[0].empty()) throw SpecError(usage);
+  Parameter p;
+  p.name = parts[0];
+  char* end = nullptr;
+  p.lower = std::strtod(parts[1].c_str(), &end);
+  if (*end != '\0' || parts[1].empty()) throw SpecError(usage);
+  p.upper = std::strtod(parts[2].c_str(), &end);
+  if (*end != '\0' || parts[2].empty()) throw SpecError(usage);
+  if (parts.size() == 4) {
+    if (parts[3] != "log" && parts[3] != "linear") throw SpecError(usage + " (scale is log or linear)");
+    p.log_scale = parts[3] == "log";
+  }
+  return p;
+}
+
+double to_unit(const Parameter& p, double x) {
+  return p.log_scale ? std::log(x / p.lower) / std::log(p.upper / p.lower) : (x - p.lower) / (p.upper - p.lower);
+}
+double from_unit(const Parameter& p, double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return p.log_scale ? p.lower * std::pow(p.upper / p.lower, u) : p.lower + u * (p.upper - p.lower);
+}
+
+namespace {
+std::string value_text(double x) { return fmt::format("{:.17g}", x); }
+
+std::vector<Override> overrides_at(const CalibrationProblem& pr, const std::vector<double>& x, const LabCurve& target) {
+  std::vector<Override> o = pr.overrides;
+  for (size_t i = 0; i < pr.parameters.size(); ++i) o.push_back({pr.parameters[i].name, value_text(x[i])});
+  o.push_back({"triaxial.confining_pa", value_text(target.confining_pa)});
+  // Shear a little past the last lab point, so that every point has a simulated neighbour after it.
+  o.push_back({"triaxial.final_axial_strain", value_text(std::min(0.6, target.axial_strain.back() + 0.005))});
+  return o;
+}
+
+// Linear interpolation of a curve column at a strain; the last value beyond the curve's end.
+double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
+  if (c.empty()) return NAN;
+  if (eps <= c.front().axial_strain) return curve_value(c.front(), column);
+  for (size_t k = 1; k < c.size(); ++k)
+    if (c[k].axial_strain >= eps) {
+      const double t = (eps - c[k - 1].axial_strain) / (c[k].axial_strain - c[k - 1].axial_strain);
+      return curve_value(c[k - 1], column) + t * (curve_value(c[k], column) - curve_value(c[k - 1], column));
+    }
+  return curve_value(c.back(), column);
+}
+
+// Mean squared normalised residual of one target against simulated q (and eps_v) values.
+double target_misfit(const LabCurve& t, const std::vector<double>& q, const std::vector<double>& ev) {
+  double q_scale = 0, ev_scale = 0;
+  for (double v : t.q_pa) q_scale = std::max(q_scale, std::abs(v));
+  for (double v : t.volumetric_strain) ev_scale = std::max(ev_scale, std::abs(v));
+  double sum = 0;
+  long count = 0;
+  for (size_t i = 0; i < t.q_pa.size(); ++i) {
+    const double r = (q[i] - t.q_pa[i]) / q_scale;
+    sum += r * r, ++count;
+  }
+  if (ev_scale > 0)
+    for (size_t i = 0; i < t.volumetric_strain.size(); ++i) {
+      const double r = (ev[i] - t.volumetric_strain[i]) / ev_scale;
+      sum += r * r, ++count;
+    }
+  return sum / count;
+}
+}  // namespace
+
+void check_problem(const CalibrationProblem& pr) {
+  if (pr.parameters.empty()) throw SpecError(pr.spec_path + ": no parameters to calibrate (give --param or [calibration] parameters)");
+  if (pr.targets.empty()) throw SpecError(pr.spec_path + ": no target curves (give --target FILE@CONFINING_PA or [calibration] targets)");
+  if (pr.seeds.empty()) throw SpecError(pr.spec_path + ": calibration needs at least one replica seed");
+  for (const Parameter& p : pr.parameters) {
+    if (!(p.lower < p.upper)) throw SpecError("parameter " + p.name + ": expected lower < upper");
+    if (p.log_scale && !(p.lower > 0)) throw SpecError("parameter " + p.name + ": a log scale needs lower > 0");
+    if (p.name == "sample.particles" || p.name == "triaxial.confining_pa")
+      throw SpecError("parameter " + p.name + ": not a calibratable parameter (it is set by the study or the target)");
+  }
+  // Both corners of the box must be valid specs: catches unknown keys and bounds outside a key's range.
+  for (double corner : {0.0, 1.0}) {
+    std::vector<double> x;
+    for (const Parameter& p : pr.parameters) x.push_back(from_unit(p, corner));
+    for (const LabCurve& t : pr.targets) load_spec(pr.spec_path, overrides_at(pr, x, t));
+  }
+}
+
+Objective::Objective(CalibrationProblem problem, Registry& registry, int threads, std::string engine_version,
+                     std::function<void(const std::string&)> log)
+    : problem_(std::move(problem)), registry_(registry), threads_(threads), engine_version_(std::move(engine_version)),
+      log_(std::move(log)) {
+  study_id_ = registry_.ensure_study("calibration", problem_.spec_path, "calibrate");
+}
+
+Evaluation Objective::evaluate(const std::vector<double>& x) {
+  Evaluation e;
+  e.parameters = x;
+  std::vector<ReplicaTask> tasks;
+  for (const LabCurve& t : problem_.targets) {
+    const TriaxialSpec spec = load_spec(problem_.spec_path, overrides_at(problem_, x, t));
+    for (uint64_t seed : problem_.seeds) tasks.push_back({spec, seed, fmt::format("{} seed {}", t.path, seed)});
+  }
+  ReplicationLog quiet;  // per-run lines would drown the calibration log
+  const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, engine_version_, quiet);
+  for (const auto& o : outcomes) (o.from_cache ? e.cached : e.simulated) += 1;
+
+  const size_t reps = problem_.seeds.size();
+  std::vector<double> per_replica(reps, 0.0);
+  last_mean_q_.clear();
+  for (size_t t = 0; t < problem_.targets.size(); ++t) {
+    const LabCurve& lab = problem_.targets[t];
+    std::vector<double> q_mean(lab.axial_strain.size(), 0.0), ev_mean(lab.axial_strain.size(), 0.0);
+    for (size_t r = 0; r < reps; ++r) {
+      const StoredRun& run = outcomes[t * reps + r].run;
+      if (run.status != "ok") {
+        e.status = "infeasible: " + run.status;
+        e.objective = kInfeasiblePenalty;
+        if (log_) log_("infeasible point (penalty " + value_text(kInfeasiblePenalty) + "): " + run.status);
+        return e;
+      }
+      const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(run.key)).curve;
+      std::vector<double> q, ev;
+      for (double eps : lab.axial_strain) q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps));
+      for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps;
+      per_replica[r] += target_misfit(lab, q, ev);
+    }
+    e.objective += target_misfit(lab, q_mean, ev_mean);
+    last_mean_q_.push_back(q_mean);
+  }
+  e.replica_sd = reps > 1 ? sample_stats(per_replica).sd : 0.0;
+  return e;
+}
+
+namespace {
+struct Driver {
+  Objective& objective;
+  const CalibrationProblem& problem;
+  CalibrationResult& result;
+  size_t max_evals;
+  std::string stage;
+  const std::function<void(size_t, size_t, const Evaluation&, const Evaluation&)>& progress;
+};
+
+double nlopt_objective(unsigned n, const double* u, double* grad, void* data) {
+  (void)grad;  // derivative-free algorithms only
+  Driver& d = *static_cast<Driver*>(data);
+  if (d.result.evaluations.size() >= d.max_evals) throw nlopt::forced_stop();
+  std::vector<double> x(n);
+  for (unsigned i = 0; i < n; ++i) x[i] = from_unit(d.problem.parameters[i], u[i]);
+  Evaluation e = d.objective.evaluate(x);
+  d.result.evaluations.push_back(e);
+  d.result.stages.push_back(d.stage);
+  if (e.objective < d.result.evaluations[d.result.best].objective) d.result.best = d.result.evaluations.size() - 1;
+  if (d.progress) d.progress(d.result.evaluations.size(), d.max_evals, e, d.result.evaluations[d.result.best]);
+  return e.objective;
+}
+
+std::string run_stage(nlopt::opt& opt, std::vector<double>& u) {
+  double f = 0;
+  try {
+    const nlopt::result r = opt.optimize(u, f);
+    switch (r) {
+      case nlopt::MAXEVAL_REACHED: return "evaluation budget reached";
+      case nlopt::FTOL_REACHED: return "objective stopped improving beyond its replica noise";
+      case nlopt::XTOL_REACHED: return "parameters converged";
+      default: return "stopped (nlopt code " + std::to_string(static_cast<int>(r)) + ")";
+    }
+  } catch (const nlopt::forced_stop&) {
+    return "simulation budget reached";
+  } catch (const nlopt::roundoff_limited&) {
+    return "stopped by round-off";
+  }
+}
+}  // namespace
+
+CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, long budget,
+                            const std::function<void(size_t, size_t, const Evaluation&, const Evaluation&)>& progress) {
+  const unsigned d = static_cast<unsigned>(pr.parameters.size());
+  const long per_eval = static_cast<long>(pr.seeds.size() * pr.targets.size());
+  CalibrationResult result;
+  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval)), "global", progress};
+  const std::vector<double> lo(d, 0.0), hi(d, 1.0);
+
+  // Global: DIRECT-L over the unit box with about half the evaluations.
+  nlopt::opt global(nlopt::GN_DIRECT_L, d);
+  global.set_lower_bounds(lo);
+  global.set_upper_bounds(hi);
+  global.set_min_objective(nlopt_objective, &drv);
+  global.set_maxeval(static_cast<int>(std::max<size_t>(1, drv.max_evals / 2)));
+  std::vector<double> u(d, 0.5);
+  std::string status = "global: " + run_stage(global, u);
+
+  // Local: BOBYQA (Subplex for one parameter) from the best point, stopping when the gain is below
+  // the noise of a replica mean.
+  if (result.evaluations.size() < drv.max_evals) {
+    const Evaluation& best = result.evaluations[result.best];
+    for (unsigned i = 0; i < d; ++i) u[i] = to_unit(pr.parameters[i], best.parameters[i]);
+    nlopt::opt local(d >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, d);
+    local.set_lower_bounds(lo);
+    local.set_upper_bounds(hi);
+    local.set_min_objective(nlopt_objective, &drv);
+    local.set_maxeval(static_cast<int>(drv.max_evals - result.evaluations.size()));
+    local.set_initial_step(0.05);
+    local.set_xtol_abs(1e-3);
+    const double noise = best.replica_sd / std::sqrt(static_cast<double>(pr.seeds.size()));
+    if (noise > 0) local.set_ftol_abs(0.1 * noise);
+    drv.stage = "local";
+    status += "; local: " + run_stage(local, u);
+  }
+  result.status = status;
+  return result;
+}
+
+std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResult& r) {
+  std::string t = "evaluation,stage";
+  for (const Parameter& p : pr.parameters) t += "," + p.name;
+  t += ",objective,replica_sd,simulated,cached,status\n";
+  for (size_t k = 0; k < r.evaluations.size(); ++k) {
+    const Evaluation& e = r.evaluations[k];
+    t += fmt::format("{},{}", k + 1, r.stages[k]);
+    for (double x : e.parameters) t += fmt::format(",{:.10g}", x);
+    t += fmt::format(",{:.10g},{:.6g},{},{},\"{}\"\n", e.objective, e.replica_sd, e.simulated, e.cached, e.status);
+  }
+  return t;
+}
+
+std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, long simulations) {
+  const Evaluation& b = r.evaluations[r.best];
+  std::string params, se;
+  for (size_t i = 0; i < pr.parameters.size(); ++i) {
+    params += fmt::format("{}    \"{}\": {:.10g}", i ? ",\n" : "", pr.parameters[i].name, b.parameters[i]);
+    se += fmt::format("{}    \"{}\": null", i ? ",\n" : "", pr.parameters[i].name);
+  }
+  return fmt::format(
+      "{{\n  \"parameters\": {{\n{}\n  }},\n  \"standard_errors\": {{\n{}\n  }},\n"
+      "  \"standard_errors_note\": \"not computed yet (Ceres covariance is still to come)\",\n"
+      "  \"objective\": {:.10g},\n  \"objective_replica_sd\": {:.6g},\n  \"evaluations\": {},\n  \"simulations\": {},\n"
+      "  \"best_evaluation\": {},\n  \"status\": \"{}\"\n}}\n",
+      params, se, b.objective, b.replica_sd, r.evaluations.size(), simulations, r.best + 1, r.status);
+}
+
+}  // namespace demcal

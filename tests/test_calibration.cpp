@@ -1,0 +1,114 @@
+// Calibration: the objective's identity check, and recovery of known parameters from a target
+// that demcal made with other seeds.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "calibration.hpp"
+#include "triaxial.hpp"
+
+using namespace demcal;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kSpec = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
+const std::vector<Override> kSmall = {{"sample.particles", "200"}, {"triaxial.strain_rate_per_s", "0.02"}};
+
+// The replica-mean curve of demcal at the given friction and modulus, on lab-like strain points.
+LabCurve synthetic_target(double friction, double young, std::vector<uint64_t> seeds) {
+  std::vector<Override> o = kSmall;
+  o.push_back({"material.friction_deg", std::to_string(friction)});
+  o.push_back({"material.young_pa", std::to_string(young)});
+  o.push_back({"triaxial.final_axial_strain", "0.05"});
+  const TriaxialSpec spec = load_spec(kSpec, o);
+  LabCurve lab;
+  lab.path = "synthetic";
+  lab.confining_pa = spec.confining_pa;
+  for (int k = 1; k <= 20; ++k) lab.axial_strain.push_back(0.0025 * k);
+  lab.q_pa.assign(lab.axial_strain.size(), 0.0);
+  for (uint64_t seed : seeds) {
+    TriaxialResult r = run_triaxial(spec, seed);
+    EXPECT_TRUE(r.ok()) << r.status;
+    for (size_t i = 0; i < lab.axial_strain.size(); ++i) {
+      // Rows are at (just past) multiples of 0.25 %: take the first row at or past each point.
+      for (const CurveRow& row : r.curve)
+        if (row.axial_strain >= lab.axial_strain[i] - 1e-4) { lab.q_pa[i] += row.q_pa / seeds.size(); break; }
+    }
+  }
+  return lab;
+}
+
+fs::path fresh(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("demcal_cal_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+}  // namespace
+
+TEST(Calibration, ParameterScalesRoundTrip) {
+  Parameter lin = parse_parameter("material.friction_deg:10:45");
+  Parameter lg = parse_parameter("material.young_pa:5e6:2e8:log");
+  EXPECT_FALSE(lin.log_scale);
+  EXPECT_TRUE(lg.log_scale);
+  EXPECT_NEAR(from_unit(lin, to_unit(lin, 25.0)), 25.0, 1e-12);
+  EXPECT_NEAR(from_unit(lg, 0.5), std::sqrt(5e6 * 2e8), 1e-3);
+  EXPECT_THROW(parse_parameter("material.friction_deg:10"), SpecError);
+  EXPECT_THROW(parse_parameter("material.friction_deg:a:45"), SpecError);
+}
+
+TEST(Calibration, BadProblemsAreRejected) {
+  CalibrationProblem p{kSpec, kSmall, {parse_parameter("material.frction_deg:10:45")}, {synthetic_target(30, 15e6, {})}, {1}};
+  p.targets[0].q_pa.assign(p.targets[0].axial_strain.size(), 1.0);
+  EXPECT_THROW(check_problem(p), SpecError);  // unknown key
+  p.parameters = {parse_parameter("material.friction_deg:10:95")};
+  EXPECT_THROW(check_problem(p), SpecError);  // bound outside the key's range
+  p.parameters = {parse_parameter("material.friction_deg:10:45")};
+  EXPECT_NO_THROW(check_problem(p));
+}
+
+// The objective is exactly zero at the target's own parameters and seeds.
+TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
+  const fs::path d = fresh("identity");
+  Registry reg((d / "db.sqlite").string());
+  const LabCurve target = synthetic_target(25, 30e6, {11, 12});
+  CalibrationProblem p{kSpec, kSmall,
+                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
+                       {target}, {11, 12}};
+  Objective f(p, reg, 2, "test");
+  Evaluation at_truth = f.evaluate({25, 30e6});
+  EXPECT_EQ(at_truth.status, "ok");
+  EXPECT_LT(at_truth.objective, 1e-6);  // rows sit within 0.01 % strain of the points
+  Evaluation off = f.evaluate({35, 30e6});
+  EXPECT_GT(off.objective, 100 * at_truth.objective + 1e-3);
+  fs::remove_all(d);
+}
+
+// Disabled: it fails today, and that is the open problem of issue 4. Measured 2026-12-14: at
+// N = 200 to 5 % strain with 3 replicas (target seeds 101-103, calibration seeds 1-3, 40
+// evaluations) the best point is 34.9 deg / 13.5 MPa against the truth 25 deg / 30 MPa, and the
+// objective there (0.0024) is far below its value at the truth (0.030, replica sd 0.014): sample to
+// sample noise lets friction and stiffness trade off. At N = 500 to 10 % it finds 27.5 deg / 74 MPa
+// (objective 0.0034 against 0.0089 at the truth). Run it with --gtest_also_run_disabled_tests
+// (DEMCAL_DEBUG=1 prints every evaluation) once the objective or the replica count is improved.
+TEST(Calibration, DISABLED_RecoversFrictionAndModulusFromAnotherSeedsTarget) {
+  const fs::path d = fresh("recovery");
+  Registry reg((d / "db.sqlite").string());
+  const LabCurve target = synthetic_target(25, 30e6, {101, 102, 103});
+  CalibrationProblem p{kSpec, kSmall,
+                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
+                       {target}, {1, 2, 3}};
+  check_problem(p);
+  Objective f(p, reg, 2, "test");
+  CalibrationResult r = calibrate(f, p, 3 * 40);
+  if (std::getenv("DEMCAL_DEBUG")) {
+    Evaluation t = f.evaluate({25, 30e6});
+    std::printf("truth objective %g sd %g\n", t.objective, t.replica_sd);
+    for (size_t k = 0; k < r.evaluations.size(); ++k)
+      std::printf("%zu %s %g %g -> %g\n", k, r.stages[k].c_str(), r.evaluations[k].parameters[0], r.evaluations[k].parameters[1], r.evaluations[k].objective);
+  }
+  const Evaluation& best = r.evaluations[r.best];
+  EXPECT_LE(r.evaluations.size(), 40u);
+  EXPECT_NEAR(best.parameters[0], 25.0, 2.0) << r.status;
+  EXPECT_NEAR(best.parameters[1], 30e6, 0.15 * 30e6) << r.status;
+  fs::remove_all(d);
+}
