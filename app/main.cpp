@@ -203,21 +203,12 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   for (const auto& r : outcomes) runs.push_back(r.run), cached += r.from_cache;
   std::fprintf(stderr, "%zu runs: %ld from the database, %zu simulated\n", runs.size(), cached, runs.size() - cached);
 
-  const fs::path dir(o.out_dir);
-  const auto stats = study_stats(runs);
-  write_text_atomically((dir / "runs.csv").string(), runs_csv(runs));
-  StudyInfo info{kind, command, o.spec_path, DEMCAL_VERSION, o.db_path, o.threshold, o.quantities};
-  if (kind == "cov-study") {
-    write_text_atomically((dir / "cov.csv").string(), stats_csv(stats, true));
-    const CriticalSize c = critical_cell_size(stats, o.quantities, o.threshold);
-    write_text_atomically((dir / "critical.json").string(), critical_json(c));
-    std::printf("critical N: %s\n", c.overall ? std::to_string(*c.overall).c_str() : "none of the tested sizes");
-  } else {
-    write_text_atomically((dir / "stats.csv").string(), stats_csv(stats, false));
-  }
+  const StudyInfo info{kind, command, o.spec_path, DEMCAL_VERSION, o.db_path, o.threshold, o.quantities};
   write_study_file(o.out_dir, info, runs);
-  write_study_report(o.out_dir, info, runs, registry);
-  std::printf("report: %s\n", (dir / "report.md").c_str());
+  const auto critical = write_study_outputs(o.out_dir, info, runs, registry);
+  if (kind == "cov-study")
+    std::printf("critical N: %s\n", critical ? std::to_string(*critical).c_str() : "none of the tested sizes");
+  std::printf("report: %s\n", (fs::path(o.out_dir) / "report.md").c_str());
   return 0;
 }
 
@@ -230,18 +221,8 @@ int report_command(const std::string& dir) {
     if (!r) throw std::runtime_error(f.info.db_path + ": run " + key + " of the study in " + dir + " is not stored");
     runs.push_back(*r);
   }
-  const auto stats = study_stats(runs);
-  const fs::path d(dir);
-  write_text_atomically((d / "runs.csv").string(), runs_csv(runs));
-  if (f.info.kind == "cov-study") {
-    write_text_atomically((d / "cov.csv").string(), stats_csv(stats, true));
-    write_text_atomically((d / "critical.json").string(),
-                          critical_json(critical_cell_size(stats, f.info.quantities, f.info.threshold)));
-  } else {
-    write_text_atomically((d / "stats.csv").string(), stats_csv(stats, false));
-  }
-  write_study_report(dir, f.info, runs, registry);
-  std::printf("report: %s\n", (d / "report.md").c_str());
+  write_study_outputs(dir, f.info, runs, registry);
+  std::printf("report: %s\n", (fs::path(dir) / "report.md").c_str());
   return 0;
 }
 

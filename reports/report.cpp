@@ -190,6 +190,24 @@ std::vector<std::string> write_study_report(const std::string& dir_s, const Stud
   return plots;
 }
 
+std::optional<long> write_study_outputs(const std::string& dir_s, const StudyInfo& info, const std::vector<StoredRun>& runs,
+                                        const Registry& registry) {
+  const fs::path dir(dir_s);
+  const auto stats = study_stats(runs);
+  write_file(dir / "runs.csv", runs_csv(runs));
+  std::optional<long> critical;
+  if (info.kind == "cov-study") {
+    write_file(dir / "cov.csv", stats_csv(stats, true));
+    const CriticalSize c = critical_cell_size(stats, info.quantities, info.threshold);
+    write_file(dir / "critical.json", critical_json(c));
+    critical = c.overall;
+  } else {
+    write_file(dir / "stats.csv", stats_csv(stats, false));
+  }
+  write_study_report(dir_s, info, runs, registry);
+  return critical;
+}
+
 void write_study_file(const std::string& dir, const StudyInfo& info, const std::vector<StoredRun>& runs) {
   toml::table t;
   t.insert("kind", info.kind);

@@ -25,4 +25,11 @@ code=$?
 [ $code -eq 3 ] || fail "a failed run exits 3, got $code"
 grep -q '"status": "failed: isotropic compression did not converge' "$work/e/summary.json" || fail "failed status in summary"
 [ -e "$work/e/curve.csv" ] && fail "a failed run wrote a curve"
+# A study, then `demcal report` rebuilds its tables and plots from the database alone.
+"$demcal" cov-study --sizes 100,150 --seeds 2 "${small[@]:2}" --out "$work/study" > "$work/log_s" 2>&1 || fail "cov-study: $(cat "$work/log_s")"
+cp "$work/study/cov.csv" "$work/cov_first.csv"
+rm -f "$work/study/report.md" "$work/study/"*.svg "$work/study/cov.csv" "$work/study/critical.json"
+"$demcal" report "$work/study" > /dev/null 2>&1 || fail "report"
+cmp -s "$work/study/cov.csv" "$work/cov_first.csv" || fail "report rebuilt a different cov.csv"
+for f in report.md critical.json cov_E0.svg mean_q_ult.svg; do [ -s "$work/study/$f" ] || fail "report did not rebuild $f"; done
 echo "cli run: ok"
