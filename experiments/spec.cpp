@@ -193,6 +193,12 @@ void validate(toml::table& root, const std::string& source) {
       t->insert(r.key, *v.get("v"));
     }
   }
+  // Numbers are stored as floats, so that 30 and 30.0 give the same canonical text (and run key).
+  for (const KeyRule& r : kRules) {
+    if (r.kind != Kind::number) continue;
+    toml::table* t = root[r.section].as_table();
+    if (t && t->contains(r.key) && (*t)[r.key].is_integer()) t->insert_or_assign(r.key, *(*t)[r.key].value<double>());
+  }
   // Defaults that copy another key, once every plain key is in place.
   for (const KeyRule& r : kRules) {
     if (!r.fallback || r.fallback[0] != '=') continue;

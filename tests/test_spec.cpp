@@ -54,9 +54,11 @@ TEST(Spec, OverridesApplyAndChangeTheCanonicalText) {
   TriaxialSpec b = parse_spec(kGood, "good.toml", {parse_override("material.friction_deg=25")});
   EXPECT_DOUBLE_EQ(b.friction_deg, 25.0);
   EXPECT_NE(a.canonical_toml, b.canonical_toml);
+  // Overriding a value with the value it has is the same spec, hence the same run key.
   TriaxialSpec c = parse_spec(kGood, "good.toml", {parse_override("material.friction_deg=30")});
-  EXPECT_EQ(a.canonical_toml.size() > 0, true);
-  EXPECT_DOUBLE_EQ(c.friction_deg, 30.0);
+  EXPECT_EQ(a.canonical_toml, c.canonical_toml);
+  TriaxialSpec d = parse_spec(kGood, "good.toml", {parse_override("material.friction_deg=30.0")});
+  EXPECT_EQ(a.canonical_toml, d.canonical_toml);
 }
 
 TEST(Spec, UnknownKey) {
