@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "calibration.hpp"
+#include "density.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
 #include "replication.hpp"
@@ -276,6 +277,40 @@ int calibrate_command(const CalibrateOptions& o) {
   return 0;
 }
 
+struct DensityOptions {
+  std::string spec_path = DEMCAL_DEFAULT_SPEC;
+  std::vector<std::string> sets;
+  double void_ratio = -1, relative_density = -1;
+  int seeds = 3;
+  uint64_t first_seed = 1;
+  int threads = 0;
+  std::string out_dir = "out/density";
+};
+
+int density_command(const DensityOptions& o) {
+  std::vector<Override> overrides;
+  for (const std::string& s : o.sets) overrides.push_back(parse_override(s));
+  const TriaxialSpec spec = load_spec(o.spec_path, overrides);
+  if ((o.void_ratio >= 0) == (o.relative_density >= 0))
+    throw SpecError("calibrate-density: give exactly one of --void-ratio E or --relative-density DR");
+  if (o.void_ratio >= 0 && !(o.void_ratio > 0)) throw SpecError("--void-ratio: expected a void ratio > 0");
+  if (o.relative_density >= 0 && !(o.relative_density <= 1))
+    throw SpecError("--relative-density: expected a fraction in [0, 1], e.g. 0.5 for Dr = 50 %");
+  if (o.seeds < 1) throw SpecError("--seeds: expected at least 1 replica");
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  std::fprintf(stderr, "demcal %s calibrate-density: %ld particles, %d replicas\n", DEMCAL_VERSION, spec.particles, o.seeds);
+  const DensityResult r = target_density(spec, {o.void_ratio, o.relative_density}, replica_seeds(o.first_seed, o.seeds), o.threads);
+  const fs::path file = fs::path(o.out_dir) / "density.json";
+  write_text_atomically(file.string(), density_json(r));
+  std::fprintf(stderr, "e_min %.4f  e_max %.4f  target %.4f  phi_iso %.2f deg  e reached %.4f +- %.4f  (%d compressions)  %s\n",
+               r.e_min.mean, r.e_max.mean, r.target_void_ratio, r.phi_iso_deg, r.e_reached.mean, r.e_reached.halfwidth95,
+               r.compressions, r.status.c_str());
+  std::printf("density: %s\n", file.c_str());
+  return r.status == "ok" ? 0 : kExitRunFailed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -330,6 +365,16 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
   calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
+  DensityOptions dens;
+  CLI::App* density_cmd = app.add_subcommand("calibrate-density", "find the compaction friction that gives a void ratio: density.json");
+  density_cmd->add_option("spec", dens.spec_path, "spec file (TOML)")->capture_default_str();
+  density_cmd->add_option("--void-ratio", dens.void_ratio, "target void ratio after isotropic compression");
+  density_cmd->add_option("--relative-density", dens.relative_density, "target Dr = (e_max - e)/(e_max - e_min), a fraction");
+  density_cmd->add_option("--seeds", dens.seeds, "replicas per void ratio")->capture_default_str();
+  density_cmd->add_option("--first-seed", dens.first_seed, "seed of the first replica")->capture_default_str();
+  density_cmd->add_option("--threads", dens.threads, "worker threads (default: all cores)");
+  density_cmd->add_option("--set", dens.sets, "override a spec value, section.key=value (repeatable)");
+  density_cmd->add_option("--out", dens.out_dir, "output folder")->capture_default_str();
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");
   report->add_option("dir", report_dir, "the study's output folder")->required();
@@ -346,6 +391,7 @@ int main(int argc, char** argv) {
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);
     if (*calibrate_cmd) return calibrate_command(cal);
+    if (*density_cmd) return density_command(dens);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

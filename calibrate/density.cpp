@@ -1,0 +1,118 @@
+#include "density.hpp"
+
+#include <fmt/format.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_roots.h>
+
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <thread>
+
+#include "triaxial.hpp"
+
+namespace demcal {
+
+SampleStats void_ratio_after_compression(const TriaxialSpec& base, double phi, const std::vector<uint64_t>& seeds,
+                                         int threads, std::string* failure) {
+  TriaxialSpec spec = base;
+  spec.compaction_friction_deg = phi;
+  std::vector<double> e(seeds.size(), NAN);
+  std::vector<std::string> why(seeds.size());
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t k; (k = next.fetch_add(1)) < seeds.size();) {
+      Model model;
+      try {
+        State s = prepare_sample(spec, seeds[k], model);
+        why[k] = compress_isotropically(spec, model, s);
+        if (why[k].empty()) e[k] = void_ratio(s);
+      } catch (const std::runtime_error& ex) {
+        why[k] = ex.what();
+      }
+    }
+  };
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < std::min<int>(threads, static_cast<int>(seeds.size())); ++t) pool.emplace_back(work);
+  for (auto& t : pool) t.join();
+  for (size_t k = 0; k < seeds.size(); ++k)
+    if (!why[k].empty() && failure && failure->empty())
+      *failure = fmt::format("seed {} at phi_iso {:.3g} deg: {}", seeds[k], phi, why[k]);
+  return sample_stats(e);
+}
+
+namespace {
+struct RootContext {
+  const TriaxialSpec& spec;
+  const std::vector<uint64_t>& seeds;
+  int threads;
+  double target;
+  std::map<double, SampleStats> cache;
+  std::string failure;
+  int compressions = 0;
+  SampleStats at(double phi) {
+    auto it = cache.find(phi);
+    if (it != cache.end()) return it->second;
+    compressions += static_cast<int>(seeds.size());
+    SampleStats s = void_ratio_after_compression(spec, phi, seeds, threads, &failure);
+    cache[phi] = s;
+    return s;
+  }
+};
+
+double misfit(double phi, void* data) {
+  auto& c = *static_cast<RootContext*>(data);
+  const SampleStats s = c.at(phi);
+  return std::isfinite(s.mean) ? s.mean - c.target : GSL_NAN;
+}
+}  // namespace
+
+DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& target, const std::vector<uint64_t>& seeds,
+                             int threads, double tolerance_deg) {
+  DensityResult r;
+  RootContext ctx{spec, seeds, threads, 0.0, {}, {}, 0};
+  r.e_min = ctx.at(0.0);
+  r.e_max = ctx.at(90.0);
+  auto finish = [&](const std::string& status) {
+    r.status = status;
+    r.compressions = ctx.compressions;
+    return r;
+  };
+  if (!ctx.failure.empty()) return finish("failed: " + ctx.failure);
+  r.target_void_ratio = target.void_ratio >= 0 ? target.void_ratio
+                                               : r.e_max.mean - target.relative_density * (r.e_max.mean - r.e_min.mean);
+  ctx.target = r.target_void_ratio;
+  if (!(r.target_void_ratio >= r.e_min.mean && r.target_void_ratio <= r.e_max.mean))
+    return finish(fmt::format("failed: target void ratio {:.4f} is outside [e_min {:.4f}, e_max {:.4f}] of this sample",
+                              r.target_void_ratio, r.e_min.mean, r.e_max.mean));
+
+  gsl_set_error_handler_off();
+  gsl_function f{&misfit, &ctx};
+  gsl_root_fsolver* solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+  gsl_root_fsolver_set(solver, &f, 0.0, 90.0);
+  int status = GSL_CONTINUE;
+  for (int iter = 0; iter < 40 && status == GSL_CONTINUE; ++iter) {
+    if (gsl_root_fsolver_iterate(solver) != GSL_SUCCESS || !ctx.failure.empty()) break;
+    status = gsl_root_test_interval(gsl_root_fsolver_x_lower(solver), gsl_root_fsolver_x_upper(solver), tolerance_deg, 0.0);
+  }
+  r.phi_iso_deg = gsl_root_fsolver_root(solver);
+  gsl_root_fsolver_free(solver);
+  if (!ctx.failure.empty()) return finish("failed: " + ctx.failure);
+  r.e_reached = ctx.at(r.phi_iso_deg);
+  return finish(status == GSL_SUCCESS ? "ok" : "failed: the root solver did not converge in 40 iterations");
+}
+
+std::string density_json(const DensityResult& r) {
+  auto num = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("null"); };
+  auto stats = [&](const SampleStats& s) {
+    return fmt::format("{{\"mean\": {}, \"halfwidth95\": {}, \"n\": {}}}", num(s.mean), num(s.halfwidth95), s.n);
+  };
+  return fmt::format(
+      "{{\n  \"e_min\": {},\n  \"e_max\": {},\n  \"target_void_ratio\": {},\n  \"phi_iso_deg\": {},\n"
+      "  \"e_reached\": {},\n  \"compressions\": {},\n  \"status\": \"{}\"\n}}\n",
+      stats(r.e_min), stats(r.e_max), num(r.target_void_ratio), num(r.phi_iso_deg), stats(r.e_reached), r.compressions,
+      r.status);
+}
+
+}  // namespace demcal

@@ -1,0 +1,39 @@
+#pragma once
+// Void-ratio targeting (Kumara et al.): the void ratio after isotropic compression falls as the
+// compaction friction phi_iso falls. e_min and e_max come from compacting at phi_iso = 0 and 90
+// degrees; a target e (or relative density Dr = (e_max - e)/(e_max - e_min)) is reached by solving
+// e(phi_iso) = e_target with GSL's Brent bracketing solver, each e(phi_iso) the mean over replicas.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "spec.hpp"
+#include "statistics.hpp"
+
+namespace demcal {
+
+struct DensityTarget {
+  double void_ratio = -1;        // give one of the two
+  double relative_density = -1;  // fraction, 0..1
+};
+
+struct DensityResult {
+  SampleStats e_min, e_max;      // at phi_iso = 0 and 90 degrees
+  double target_void_ratio = 0;
+  double phi_iso_deg = 0;        // the compaction friction found
+  SampleStats e_reached;         // at phi_iso_deg, over the same replicas
+  int compressions = 0;          // isotropic compressions run
+  std::string status = "ok";     // or "failed: ..."
+};
+
+// Mean void ratio after isotropic compression at compaction friction phi over the seeds (threads
+// in parallel; each compression is independent, so the result does not depend on the count).
+SampleStats void_ratio_after_compression(const TriaxialSpec& spec, double phi_iso_deg, const std::vector<uint64_t>& seeds,
+                                         int threads, std::string* failure);
+
+DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& target, const std::vector<uint64_t>& seeds,
+                             int threads, double tolerance_deg = 0.1);
+
+std::string density_json(const DensityResult& r);
+
+}  // namespace demcal
