@@ -266,11 +266,12 @@ int calibrate_command(const CalibrateOptions& o) {
     if (tty || k == max) std::fprintf(stderr, "evaluation %zu of %zu:%s objective %.4g (best %.4g)\n", k, max, p.c_str(), e.objective, best.objective);
   };
   const CalibrationResult result = calibrate(objective, problem, o.budget, progress);
-  long simulated = 0;
-  for (const Evaluation& e : result.evaluations) simulated += e.simulated;
   const fs::path dir(o.out_dir);
   write_text_atomically((dir / "evaluations.csv").string(), evaluations_csv(problem, result));
-  write_text_atomically((dir / "best.json").string(), best_json(problem, result, simulated));
+  const ParameterUncertainty unc = parameter_uncertainty(objective, problem, result.evaluations[result.best].parameters);
+  if (!unc.ok) std::fprintf(stderr, "standard errors not available: %s\n", unc.message.c_str());
+  const long simulated = objective.simulations_run();  // the optimisers' and the covariance's
+  write_text_atomically((dir / "best.json").string(), best_json(problem, result, simulated, unc));
   std::fprintf(stderr, "%zu evaluations, %ld simulations run (the rest from the database); %s\n", result.evaluations.size(),
                simulated, result.status.c_str());
   std::printf("best: %s\nevaluations: %s\n", (dir / "best.json").c_str(), (dir / "evaluations.csv").c_str());

@@ -1,6 +1,7 @@
 #include "calibration.hpp"
 
 #include <fmt/format.h>
+#include <ceres/ceres.h>
 #include <nlopt.hpp>
 
 #include <algorithm>
@@ -65,8 +66,10 @@ double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
   return curve_value(c.back(), column);
 }
 
-// Mean squared normalised residual of one target against simulated q (and eps_v) values.
-double target_misfit(const LabCurve& t, const std::vector<double>& q, const std::vector<double>& ev) {
+// Mean squared normalised residual of one target against simulated q (and eps_v) values; the
+// residuals themselves are appended to out when it is given.
+double target_misfit(const LabCurve& t, const std::vector<double>& q, const std::vector<double>& ev,
+                     std::vector<double>* out = nullptr) {
   double q_scale = 0, ev_scale = 0;
   for (double v : t.q_pa) q_scale = std::max(q_scale, std::abs(v));
   for (double v : t.volumetric_strain) ev_scale = std::max(ev_scale, std::abs(v));
@@ -75,11 +78,13 @@ double target_misfit(const LabCurve& t, const std::vector<double>& q, const std:
   for (size_t i = 0; i < t.q_pa.size(); ++i) {
     const double r = (q[i] - t.q_pa[i]) / q_scale;
     sum += r * r, ++count;
+    if (out) out->push_back(r);
   }
   if (ev_scale > 0)
     for (size_t i = 0; i < t.volumetric_strain.size(); ++i) {
       const double r = (ev[i] - t.volumetric_strain[i]) / ev_scale;
       sum += r * r, ++count;
+      if (out) out->push_back(r);
     }
   return sum / count;
 }
@@ -121,6 +126,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
   ReplicationLog quiet;  // per-run lines would drown the calibration log
   const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, engine_version_, quiet);
   for (const auto& o : outcomes) (o.from_cache ? e.cached : e.simulated) += 1;
+  simulations_run_ += e.simulated;
 
   const size_t reps = problem_.seeds.size();
   std::vector<double> per_replica(reps, 0.0);
@@ -142,7 +148,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
       for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps;
       per_replica[r] += target_misfit(lab, q, ev);
     }
-    e.objective += target_misfit(lab, q_mean, ev_mean);
+    e.objective += target_misfit(lab, q_mean, ev_mean, &e.residuals);
     last_mean_q_.push_back(q_mean);
   }
   e.replica_sd = reps > 1 ? sample_stats(per_replica).sd : 0.0;
@@ -229,6 +235,93 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   return result;
 }
 
+namespace {
+// The residual vector as a Ceres cost function of the normalised parameters, with a Jacobian by
+// central differences of a fixed step (DEM curves are not smooth at small steps).
+class ResidualCost : public ceres::CostFunction {
+ public:
+  ResidualCost(Objective& f, const CalibrationProblem& pr, size_t m, double step) : f_(f), pr_(pr), step_(step) {
+    set_num_residuals(static_cast<int>(m));
+    mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(pr.parameters.size()));
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const size_t p = pr_.parameters.size(), m = static_cast<size_t>(num_residuals());
+    std::vector<double> u(params[0], params[0] + p);
+    auto at = [&](const std::vector<double>& uu, std::vector<double>& r) {
+      std::vector<double> x(p);
+      for (size_t i = 0; i < p; ++i) x[i] = from_unit(pr_.parameters[i], uu[i]);
+      Evaluation e = f_.evaluate(x);
+      if (e.residuals.size() != m) return false;  // infeasible: Ceres treats it as a failed evaluation
+      r = e.residuals;
+      return true;
+    };
+    std::vector<double> r0;
+    if (!at(u, r0)) return false;
+    std::copy(r0.begin(), r0.end(), residuals);
+    if (jacobians && jacobians[0]) {
+      for (size_t j = 0; j < p; ++j) {
+        // Central where the box allows, one-sided at a bound.
+        std::vector<double> up = u, down = u;
+        up[j] = std::min(1.0, u[j] + step_);
+        down[j] = std::max(0.0, u[j] - step_);
+        std::vector<double> ru, rd;
+        if (!at(up, ru) || !at(down, rd)) return false;
+        for (size_t i = 0; i < m; ++i) jacobians[0][i * p + j] = (ru[i] - rd[i]) / (up[j] - down[j]);
+      }
+    }
+    return true;
+  }
+
+ private:
+  Objective& f_;
+  const CalibrationProblem& pr_;
+  double step_;
+};
+}  // namespace
+
+ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& pr,
+                                           const std::vector<double>& best, double step_unit) {
+  ParameterUncertainty out;
+  const size_t p = pr.parameters.size();
+  const Evaluation at_best = objective.evaluate(best);
+  const size_t m = at_best.residuals.size();
+  if (m <= p) {
+    out.message = at_best.residuals.empty() ? "the best point is infeasible" : "fewer residuals than parameters";
+    return out;
+  }
+  std::vector<double> u(p);
+  for (size_t i = 0; i < p; ++i) u[i] = to_unit(pr.parameters[i], best[i]);
+  ceres::Problem problem;
+  problem.AddResidualBlock(new ResidualCost(objective, pr, m, step_unit), nullptr, u.data());
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.null_space_rank = -1;  // drop directions the data do not constrain rather than fail
+  options.num_threads = 1;
+  ceres::Covariance covariance(options);
+  std::vector<std::pair<const double*, const double*>> blocks = {{u.data(), u.data()}};
+  if (!covariance.Compute(blocks, &problem)) {
+    out.message = "Ceres could not compute the covariance (singular Jacobian or failed evaluation)";
+    return out;
+  }
+  std::vector<double> c(p * p);
+  covariance.GetCovarianceBlock(u.data(), u.data(), c.data());
+  double rss = 0;
+  for (double r : at_best.residuals) rss += r * r;
+  const double s2 = rss / static_cast<double>(m - p);
+  out.correlation.assign(p, std::vector<double>(p, NAN));
+  for (size_t i = 0; i < p; ++i) {
+    const Parameter& par = pr.parameters[i];
+    const double dx_du = par.log_scale ? best[i] * std::log(par.upper / par.lower) : (par.upper - par.lower);
+    out.standard_errors.push_back(std::abs(dx_du) * std::sqrt(std::max(0.0, s2 * c[i * p + i])));
+    for (size_t j = 0; j < p; ++j) {
+      const double d = std::sqrt(c[i * p + i] * c[j * p + j]);
+      out.correlation[i][j] = d > 0 ? c[i * p + j] / d : NAN;
+    }
+  }
+  out.ok = true;
+  return out;
+}
+
 std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResult& r) {
   std::string t = "evaluation,stage";
   for (const Parameter& p : pr.parameters) t += "," + p.name;
@@ -242,19 +335,26 @@ std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResul
   return t;
 }
 
-std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, long simulations) {
+std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, long simulations,
+                      const ParameterUncertainty& u) {
   const Evaluation& b = r.evaluations[r.best];
-  std::string params, se;
+  auto num = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("null"); };
+  std::string params, se, corr;
   for (size_t i = 0; i < pr.parameters.size(); ++i) {
     params += fmt::format("{}    \"{}\": {:.10g}", i ? ",\n" : "", pr.parameters[i].name, b.parameters[i]);
-    se += fmt::format("{}    \"{}\": null", i ? ",\n" : "", pr.parameters[i].name);
+    se += fmt::format("{}    \"{}\": {}", i ? ",\n" : "", pr.parameters[i].name, u.ok ? num(u.standard_errors[i]) : "null");
+    std::string row;
+    for (size_t j = 0; j < pr.parameters.size(); ++j) row += (j ? ", " : "") + (u.ok ? num(u.correlation[i][j]) : "null");
+    corr += fmt::format("{}    [{}]", i ? ",\n" : "", row);
   }
   return fmt::format(
-      "{{\n  \"parameters\": {{\n{}\n  }},\n  \"standard_errors\": {{\n{}\n  }},\n"
-      "  \"standard_errors_note\": \"not computed yet (Ceres covariance is still to come)\",\n"
-      "  \"objective\": {:.10g},\n  \"objective_replica_sd\": {:.6g},\n  \"evaluations\": {},\n  \"simulations\": {},\n"
-      "  \"best_evaluation\": {},\n  \"status\": \"{}\"\n}}\n",
-      params, se, b.objective, b.replica_sd, r.evaluations.size(), simulations, r.best + 1, r.status);
+      "{{\n  \"parameters\": {{\n{}\n  }},\n  \"standard_errors\": {{\n{}\n  }},\n  \"correlation\": [\n{}\n  ],\n"
+      "  \"standard_errors_kind\": \"fit uncertainty: s^2 (J^T J)^-1 at the optimum (Ceres covariance), given these replicas; {}\",\n"
+      "  \"objective\": {:.10g},\n  \"objective_replica_sd\": {:.6g},\n"
+      "  \"objective_replica_sd_kind\": \"spread of the single-replica objective at the optimum: the packing-to-packing noise\",\n"
+      "  \"evaluations\": {},\n  \"simulations\": {},\n  \"best_evaluation\": {},\n  \"status\": \"{}\"\n}}\n",
+      params, se, corr, u.ok ? "ok" : "not available: " + u.message, b.objective, b.replica_sd, r.evaluations.size(),
+      simulations, r.best + 1, r.status);
 }
 
 }  // namespace demcal

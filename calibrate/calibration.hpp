@@ -44,6 +44,7 @@ struct Evaluation {
   double replica_sd = 0;             // spread of the single-replica objectives: the noise of this value
   std::string status = "ok";         // or "infeasible: <reason>" (then objective is the penalty)
   long simulated = 0, cached = 0;
+  std::vector<double> residuals;     // normalised residuals of every target point (empty if infeasible)
 };
 
 constexpr double kInfeasiblePenalty = 1e3;
@@ -55,6 +56,7 @@ class Objective {
   Evaluation evaluate(const std::vector<double>& physical);
   // Replica-mean simulated q at the target's strain points, for the last evaluated point (plots).
   const std::vector<std::vector<double>>& last_mean_q() const { return last_mean_q_; }
+  long simulations_run() const { return simulations_run_; }  // over every evaluate() so far
 
  private:
   CalibrationProblem problem_;
@@ -64,6 +66,7 @@ class Objective {
   std::function<void(const std::string&)> log_;
   long study_id_;
   std::vector<std::vector<double>> last_mean_q_;
+  long simulations_run_ = 0;
 };
 
 struct CalibrationResult {
@@ -79,7 +82,22 @@ struct CalibrationResult {
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& problem, long budget_simulations,
                             const std::function<void(size_t k, size_t max, const Evaluation&, const Evaluation& best)>& progress = {});
 
+// Parameter standard errors from the Jacobian of the residual vector at the optimum:
+// covariance = s^2 (J^T J)^-1 (Ceres Covariance, dense SVD), s^2 = |r|^2 / (m - p), J by central
+// differences of step_unit in the normalised space (steps much smaller than that only see the
+// packing's noise). This is the uncertainty of the fit given the misfit, NOT the spread from other
+// packings: that one is the replica spread of the objective.
+struct ParameterUncertainty {
+  bool ok = false;
+  std::string message;
+  std::vector<double> standard_errors;             // physical units
+  std::vector<std::vector<double>> correlation;    // p x p
+};
+ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& problem,
+                                           const std::vector<double>& best_physical, double step_unit = 0.02);
+
 std::string evaluations_csv(const CalibrationProblem& problem, const CalibrationResult& result);
-std::string best_json(const CalibrationProblem& problem, const CalibrationResult& result, long simulations);
+std::string best_json(const CalibrationProblem& problem, const CalibrationResult& result, long simulations,
+                      const ParameterUncertainty& uncertainty);
 
 }  // namespace demcal

@@ -112,3 +112,26 @@ TEST(Calibration, DISABLED_RecoversFrictionAndModulusFromAnotherSeedsTarget) {
   EXPECT_NEAR(best.parameters[1], 30e6, 0.15 * 30e6) << r.status;
   fs::remove_all(d);
 }
+
+// The covariance path: finite positive standard errors in physical units and a proper correlation
+// matrix, where the residuals are not zero (replica seeds other than the target's).
+TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
+  const fs::path d = fresh("covariance");
+  Registry reg((d / "db.sqlite").string());
+  const LabCurve target = synthetic_target(25, 30e6, {11, 12});
+  CalibrationProblem p{kSpec, kSmall,
+                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
+                       {target}, {1, 2}};
+  Objective f(p, reg, 2, "test");
+  ParameterUncertainty u = parameter_uncertainty(f, p, {25, 30e6});
+  ASSERT_TRUE(u.ok) << u.message;
+  for (double se : u.standard_errors) {
+    EXPECT_TRUE(std::isfinite(se));
+    EXPECT_GT(se, 0.0);
+  }
+  EXPECT_LT(u.standard_errors[0], 25.0);  // a degree-sized error, not the width of the box
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(u.correlation[i][i], 1.0, 1e-9);
+  EXPECT_LE(std::abs(u.correlation[0][1]), 1.0 + 1e-9);
+  EXPECT_NEAR(u.correlation[0][1], u.correlation[1][0], 1e-12);
+  fs::remove_all(d);
+}
