@@ -97,6 +97,11 @@ void check_problem(const CalibrationProblem& pr) {
   for (const Parameter& p : pr.parameters) {
     if (!(p.lower < p.upper)) throw SpecError("parameter " + p.name + ": expected lower < upper");
     if (p.log_scale && !(p.lower > 0)) throw SpecError("parameter " + p.name + ": a log scale needs lower > 0");
+    const std::string kind = spec_key_kind(p.name);
+    if (kind.empty()) throw SpecError("parameter " + p.name + ": no such spec key (see `demcal keys`)");
+    if (kind != "number")
+      throw SpecError("parameter " + p.name + ": a calibrated parameter must be a real-valued spec key, this one is " +
+                      (kind == "integer" ? "an integer" : "a string"));
     if (p.name == "sample.particles" || p.name == "triaxial.confining_pa")
       throw SpecError("parameter " + p.name + ": not a calibratable parameter (it is set by the study or the target)");
   }

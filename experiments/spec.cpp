@@ -334,6 +334,14 @@ StudyDefaults load_study_defaults(const std::string& path) {
   return d;
 }
 
+std::string spec_key_kind(const std::string& dotted) {
+  const auto dot = dotted.find('.');
+  if (dot == std::string::npos) return "";
+  const KeyRule* r = find_rule(dotted.substr(0, dot), dotted.substr(dot + 1));
+  if (!r) return "";
+  return r->kind == Kind::number ? "number" : r->kind == Kind::integer ? "integer" : "string";
+}
+
 std::string describe_spec_keys() {
   std::ostringstream s;
   for (const KeyRule& r : kRules)

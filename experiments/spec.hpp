@@ -74,6 +74,9 @@ struct StudyDefaults {
 // Reads [study] from a spec file; SpecError names the file and key on anything unexpected.
 StudyDefaults load_study_defaults(const std::string& path);
 
+// The kind of a spec key: "number", "integer", "string", or "" when there is no such key.
+std::string spec_key_kind(const std::string& dotted_key);
+
 // One line per key: name, type, default or "required", range, meaning. For `demcal keys`.
 std::string describe_spec_keys();
 

@@ -135,3 +135,54 @@ TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
   EXPECT_NEAR(u.correlation[0][1], u.correlation[1][0], 1e-12);
   fs::remove_all(d);
 }
+
+TEST(Calibration, IntegerAndUnknownKeysAreNotParameters) {
+  CalibrationProblem p{kSpec, kSmall, {parse_parameter("triaxial.check_interval_steps:100:300")}, {synthetic_target(30, 15e6, {})}, {1}};
+  p.targets[0].q_pa.assign(p.targets[0].axial_strain.size(), 1.0);
+  EXPECT_THROW(check_problem(p), SpecError);
+  p.parameters = {parse_parameter("material.nothing:1:2")};
+  EXPECT_THROW(check_problem(p), SpecError);
+}
+
+// Several confining stresses are fitted jointly: the objective is the sum over targets.
+TEST(Calibration, JointObjectiveIsTheSumOverTargets) {
+  const fs::path d = fresh("joint");
+  Registry reg((d / "db.sqlite").string());
+  LabCurve a = synthetic_target(25, 30e6, {11});
+  LabCurve b = a;
+  b.confining_pa = 100e3;  // same points, read as a test at twice the confining stress
+  for (double& q : b.q_pa) q *= 2;
+  const std::vector<Parameter> params = {parse_parameter("material.friction_deg:15:40")};
+  CalibrationProblem pa{kSpec, kSmall, params, {a}, {1}}, pb{kSpec, kSmall, params, {b}, {1}},
+      pab{kSpec, kSmall, params, {a, b}, {1}};
+  Objective fa(pa, reg, 2, "test"), fb(pb, reg, 2, "test"), fab(pab, reg, 2, "test");
+  const double ea = fa.evaluate({28}).objective, eb = fb.evaluate({28}).objective;
+  const Evaluation eab = fab.evaluate({28});
+  EXPECT_GT(ea, 0.0);
+  EXPECT_GT(eb, 0.0);
+  EXPECT_DOUBLE_EQ(eab.objective, ea + eb);
+  EXPECT_EQ(eab.residuals.size(), 2 * a.axial_strain.size());
+  EXPECT_EQ(eab.cached, 2);  // both runs were stored by the single-target objectives
+  fs::remove_all(d);
+}
+
+// A point whose simulations fail is infeasible: a large finite penalty, no crash, and the
+// optimiser carries on.
+TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
+  const fs::path d = fresh("infeasible");
+  Registry reg((d / "db.sqlite").string());
+  std::vector<Override> o = kSmall;
+  o.push_back({"triaxial.max_compression_steps", "2000"});
+  LabCurve target = synthetic_target(25, 30e6, {11});
+  // A stability criterion this strict cannot be met in 2000 steps: every run fails in compression.
+  CalibrationProblem p{kSpec, o, {parse_parameter("triaxial.stability_criterion:1e-9:1e-8:log")}, {target}, {1}};
+  check_problem(p);
+  Objective f(p, reg, 2, "test");
+  const Evaluation e = f.evaluate({3e-9});
+  EXPECT_EQ(e.status.rfind("infeasible: failed: isotropic compression did not converge", 0), 0u) << e.status;
+  EXPECT_EQ(e.objective, kInfeasiblePenalty);
+  CalibrationResult r = calibrate(f, p, 4);
+  EXPECT_EQ(r.evaluations.size(), 4u);
+  for (const Evaluation& ev : r.evaluations) EXPECT_EQ(ev.objective, kInfeasiblePenalty);
+  fs::remove_all(d);
+}
