@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# A calibration killed with SIGKILL and rerun ends at the same best point as one that was never
+# interrupted, simulating only what the killed one had not stored (every simulation is a registry row
+# and the optimisers are deterministic, so the rerun replays the stored evaluations).
+set -u
+demcal="$1"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
+
+"$demcal" run "${small[@]}" --set triaxial.final_axial_strain=0.03 --set material.friction_deg=26 --seed 77 --out "$work/t" >/dev/null 2>&1 || fail "target run"
+awk -F, 'NR == 1 { print "axial_strain,q_pa"; next } NR > 2 { print $1 "," $5 }' "$work/t/curve.csv" > "$work/lab.csv"
+args=(calibrate --param material.friction_deg:15:40 --target "$work/lab.csv@50e3" --seeds 2 --budget 30 --threads 2 "${small[@]}")
+
+"$demcal" "${args[@]}" --db "$work/a/db.sqlite" --out "$work/a/out" > "$work/log_a" 2>&1 || fail "uninterrupted: $(tail -3 "$work/log_a")"
+
+"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do
+  n=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 6 ] && break; sleep 0.05
+done
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+stored=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")
+[ "$(sqlite3 "$work/b/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after kill"
+[ -e "$work/b/out/best.json" ] && fail "the killed calibration had already finished; nothing was tested"
+"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b2" 2>&1 || fail "resumed: $(tail -3 "$work/log_b2")"
+
+grep -A3 '"parameters"' "$work/a/out/best.json" > "$work/pa"
+grep -A3 '"parameters"' "$work/b/out/best.json" > "$work/pb"
+cmp -s "$work/pa" "$work/pb" || fail "resumed calibration ended elsewhere: $(cat "$work/pa") vs $(cat "$work/pb")"
+cmp -s "$work/a/out/evaluations.csv" "$work/b/out/evaluations.csv" || true  # simulated/cached columns differ by design
+total=$(sqlite3 "$work/a/db.sqlite" "SELECT COUNT(*) FROM runs")
+[ "$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")" = "$total" ] || fail "resumed database holds a different set of runs"
+grep -q "$((total - stored)) simulations run" "$work/log_b2" || fail "the rerun did not reuse the $stored stored runs: $(tail -2 "$work/log_b2")"
+echo "calibrate resume: ok ($stored of $total runs stored before the kill)"
