@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "calibration.hpp"
+#include "calibration_report.hpp"
 #include "density.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
@@ -237,7 +238,7 @@ struct CalibrateOptions {
   std::string db_path, out_dir = "out/calibrate";
 };
 
-int calibrate_command(const CalibrateOptions& o) {
+int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   CalibrationProblem problem;
   problem.spec_path = o.spec_path;
   for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
@@ -274,7 +275,28 @@ int calibrate_command(const CalibrateOptions& o) {
   write_text_atomically((dir / "best.json").string(), best_json(problem, result, simulated, unc));
   std::fprintf(stderr, "%zu evaluations, %ld simulations run (the rest from the database); %s\n", result.evaluations.size(),
                simulated, result.status.c_str());
-  std::printf("best: %s\nevaluations: %s\n", (dir / "best.json").c_str(), (dir / "evaluations.csv").c_str());
+
+  // The report's fit curves: the best point again (all its runs are stored, so nothing is simulated).
+  const Evaluation& best = result.evaluations[result.best];
+  objective.evaluate(best.parameters);
+  CalibrationReport rep;
+  rep.command = command, rep.spec_path = o.spec_path, rep.engine_version = DEMCAL_VERSION;
+  rep.db_path = registry.path(), rep.status = result.status;
+  for (const Parameter& p : problem.parameters) rep.parameter_names.push_back(p.name);
+  rep.best = best.parameters;
+  rep.standard_errors = unc.ok ? unc.standard_errors : std::vector<double>(problem.parameters.size(), NAN);
+  rep.correlation = unc.correlation;
+  rep.uncertainty_note = unc.ok ? "available" : "not available: " + unc.message;
+  rep.objective = best.objective, rep.objective_replica_sd = best.replica_sd, rep.simulations = simulated;
+  for (const Evaluation& e : result.evaluations) rep.objective_history.push_back(e.objective);
+  rep.stages = result.stages;
+  if (best.status == "ok")
+    for (size_t t = 0; t < problem.targets.size(); ++t)
+      rep.targets.push_back({problem.targets[t].path, problem.targets[t].confining_pa, problem.targets[t].axial_strain,
+                             problem.targets[t].q_pa, objective.last_replica_q()[t]});
+  write_calibration_report(o.out_dir, rep);
+  std::printf("best: %s\nevaluations: %s\nreport: %s\n", (dir / "best.json").c_str(), (dir / "evaluations.csv").c_str(),
+              (dir / "report.md").c_str());
   return 0;
 }
 
@@ -391,7 +413,7 @@ int main(int argc, char** argv) {
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);
-    if (*calibrate_cmd) return calibrate_command(cal);
+    if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -135,7 +135,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
 
   const size_t reps = problem_.seeds.size();
   std::vector<double> per_replica(reps, 0.0);
-  last_mean_q_.clear();
+  last_replica_q_.assign(problem_.targets.size(), {});
   for (size_t t = 0; t < problem_.targets.size(); ++t) {
     const LabCurve& lab = problem_.targets[t];
     std::vector<double> q_mean(lab.axial_strain.size(), 0.0), ev_mean(lab.axial_strain.size(), 0.0);
@@ -151,10 +151,10 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
       std::vector<double> q, ev;
       for (double eps : lab.axial_strain) q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps));
       for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps;
+      last_replica_q_[t].push_back(q);
       per_replica[r] += target_misfit(lab, q, ev);
     }
     e.objective += target_misfit(lab, q_mean, ev_mean, &e.residuals);
-    last_mean_q_.push_back(q_mean);
   }
   e.replica_sd = reps > 1 ? sample_stats(per_replica).sd : 0.0;
   return e;

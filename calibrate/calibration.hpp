@@ -54,8 +54,9 @@ class Objective {
   Objective(CalibrationProblem problem, Registry& registry, int threads, std::string engine_version,
             std::function<void(const std::string&)> log = {});
   Evaluation evaluate(const std::vector<double>& physical);
-  // Replica-mean simulated q at the target's strain points, for the last evaluated point (plots).
-  const std::vector<std::vector<double>>& last_mean_q() const { return last_mean_q_; }
+  // Simulated q at each target's strain points for the last evaluated point, per target and
+  // replica (for plots of the fit and its replica band).
+  const std::vector<std::vector<std::vector<double>>>& last_replica_q() const { return last_replica_q_; }
   long simulations_run() const { return simulations_run_; }  // over every evaluate() so far
 
  private:
@@ -65,7 +66,7 @@ class Objective {
   std::string engine_version_;
   std::function<void(const std::string&)> log_;
   long study_id_;
-  std::vector<std::vector<double>> last_mean_q_;
+  std::vector<std::vector<std::vector<double>>> last_replica_q_;
   long simulations_run_ = 0;
 };
 

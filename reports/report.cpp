@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <toml++/toml.h>
 
+#include "plotting.hpp"
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
 
@@ -39,8 +40,6 @@ std::vector<double> on_grid(const std::vector<CurveRow>& curve, int column, cons
 }
 
 void write_file(const fs::path& p, const std::string& text) { write_text_atomically(p.string(), text); }
-
-const char* kTerminal = "set terminal svg size 760,500 dynamic font 'sans,13' background rgb 'white'\nset grid\n";
 
 // Replicate: q and eps_v against eps_a for every seed, and their mean on a common strain grid.
 std::vector<std::string> replicate_plots(const fs::path& dir, const std::vector<StoredRun>& runs, const Registry& reg,
@@ -72,7 +71,7 @@ std::vector<std::string> replicate_plots(const fs::path& dir, const std::vector<
   write_file(dir / "curves.dat", curves);
   write_file(dir / "mean_curve.dat", mean);
   const int n = static_cast<int>(all.size());
-  script += kTerminal;
+  script += gnuplot_preamble();
   script += fmt::format(
       "set output 'q_eps.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'deviator stress q (kPa)'\n"
       "set key bottom right\nplot for [i=0:{}] 'curves.dat' index i using 1:2 with lines lc rgb '#a0a0c0' notitle, \\\n"
@@ -91,7 +90,7 @@ std::vector<std::string> replicate_plots(const fs::path& dir, const std::vector<
 std::vector<std::string> cov_plots(const fs::path& dir, const std::vector<QuantityStats>& stats, double threshold,
                                    std::string& script) {
   std::vector<std::string> files;
-  script += kTerminal;
+  script += gnuplot_preamble();
   script += "set logscale x\nset xlabel 'particles N'\n";
   struct Shown {
     const char* quantity;
@@ -147,11 +146,7 @@ std::vector<std::string> write_study_report(const std::string& dir_s, const Stud
   std::string script = "# Draws the plots of report.md: run `gnuplot plots.gp` in this folder.\n";
   std::vector<std::string> plots = cov ? cov_plots(dir, stats, info.threshold, script) : replicate_plots(dir, runs, registry, script);
   write_file(dir / "plots.gp", script);
-  if (!plots.empty()) {
-    const std::string cmd = "cd '" + dir.string() + "' && gnuplot plots.gp 2> gnuplot.log";
-    if (std::system(cmd.c_str()) != 0)
-      throw std::runtime_error((dir / "plots.gp").string() + ": gnuplot failed (is gnuplot-nox installed? see gnuplot.log)");
-  }
+  if (!plots.empty()) run_gnuplot(dir.string(), "plots.gp");
 
   long failed = 0;
   for (const StoredRun& r : runs) failed += r.status != "ok";

@@ -1,0 +1,95 @@
+#include "calibration_report.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "plotting.hpp"
+#include "run_outputs.hpp"
+
+namespace fs = std::filesystem;
+
+namespace demcal {
+
+namespace {
+std::string g(double x) { return std::isfinite(x) ? fmt::format("{:.5g}", x) : "n/a"; }
+}  // namespace
+
+std::vector<std::string> write_calibration_report(const std::string& dir_s, const CalibrationReport& r) {
+  const fs::path dir(dir_s);
+  std::string script = std::string("# Draws the plots of report.md: run `gnuplot calibration_plots.gp` in this folder.\n") +
+                       gnuplot_preamble();
+  std::vector<std::string> plots;
+
+  std::string hist = "# evaluation objective best_so_far stage\n";
+  double best = INFINITY;
+  for (size_t k = 0; k < r.objective_history.size(); ++k) {
+    best = std::min(best, r.objective_history[k]);
+    hist += fmt::format("{} {:.8g} {:.8g} {}\n", k + 1, r.objective_history[k], best, r.stages[k]);
+  }
+  write_text_atomically((dir / "objective.dat").string(), hist);
+  script +=
+      "set output 'objective.svg'\nset xlabel 'evaluation'\nset ylabel 'objective'\nset logscale y\nset key top right\n"
+      "plot 'objective.dat' using 1:2 with points pt 7 title 'each evaluation', "
+      "'' using 1:3 with steps lw 2 title 'best so far'\n"
+      "unset logscale y\n";
+  plots.push_back("objective.svg");
+
+  for (size_t t = 0; t < r.targets.size(); ++t) {
+    const CalibrationTargetPlot& tp = r.targets[t];
+    std::string data = "# axial_strain_pct q_lab_kpa q_mean_kpa q_min_kpa q_max_kpa (best point, over replicas)\n";
+    for (size_t i = 0; i < tp.axial_strain.size(); ++i) {
+      double mean = 0, lo = INFINITY, hi = -INFINITY;
+      for (const auto& rep : tp.q_replicas_pa) mean += rep[i] / tp.q_replicas_pa.size(), lo = std::min(lo, rep[i]), hi = std::max(hi, rep[i]);
+      data += fmt::format("{:.6g} {:.6g} {:.6g} {:.6g} {:.6g}\n", 100 * tp.axial_strain[i], 1e-3 * tp.q_lab_pa[i], 1e-3 * mean,
+                          1e-3 * lo, 1e-3 * hi);
+    }
+    const std::string name = fmt::format("fit_{}", t + 1);
+    write_text_atomically((dir / (name + ".dat")).string(), data);
+    script += fmt::format(
+        "set output '{0}.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'q (kPa)'\nset key bottom right\n"
+        "set title 'target {1} at {2:g} kPa'\n"
+        "plot '{0}.dat' using 1:4:5 with filledcurves lc rgb '#c8d4f0' title 'replica range', \\\n"
+        "  '' using 1:3 with lines lw 3 lc rgb '#1040a0' title 'best fit, replica mean', \\\n"
+        "  '' using 1:2 with points pt 7 lc rgb '#c02020' title 'target'\nunset title\n",
+        name, fs::path(tp.file).filename().string(), 1e-3 * tp.confining_pa);
+    plots.push_back(name + ".svg");
+  }
+  write_text_atomically((dir / "calibration_plots.gp").string(), script);
+  run_gnuplot(dir_s, "calibration_plots.gp");
+
+  std::string md = "# demcal calibration\n\n";
+  md += fmt::format("- spec: `{}`\n- engine: demcal {}\n- database: `{}`\n- {} evaluations, {} simulations run; {}\n\n",
+                    r.spec_path, r.engine_version, r.db_path, r.objective_history.size(), r.simulations, r.status);
+  md += fmt::format("Reproduce (stored runs are reused, missing ones simulated):\n\n```sh\n{}\n```\n\n", r.command);
+  md += "Redraw the plots: `gnuplot calibration_plots.gp` in this folder.\n\n## Best parameters\n\n";
+  md += "| parameter | value | standard error |\n|---|---|---|\n";
+  for (size_t i = 0; i < r.parameter_names.size(); ++i)
+    md += fmt::format("| {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]), g(r.standard_errors[i]));
+  if (r.parameter_names.size() > 1 && !r.correlation.empty()) {
+    md += "\nCorrelation of the estimates:\n\n|  |";
+    for (const auto& n : r.parameter_names) md += " " + n + " |";
+    md += "\n|---|";
+    for (size_t j = 0; j < r.parameter_names.size(); ++j) md += "---|";
+    md += "\n";
+    for (size_t i = 0; i < r.parameter_names.size(); ++i) {
+      md += "| " + r.parameter_names[i] + " |";
+      for (size_t j = 0; j < r.parameter_names.size(); ++j) md += " " + g(r.correlation[i][j]) + " |";
+      md += "\n";
+    }
+  }
+  md += fmt::format(
+      "\nObjective at the best point: {} (spread of the single-replica objective there: {}).\n\n"
+      "Two kinds of uncertainty, not to be mixed up: the standard errors are the fit's, from Ceres' covariance "
+      "of the residual Jacobian at the optimum given these replicas ({}); the replica spread of the objective is "
+      "the packing-to-packing noise, which the standard errors do not contain.\n\n## Plots\n\n",
+      g(r.objective), g(r.objective_replica_sd), r.uncertainty_note);
+  for (const std::string& p : plots) md += fmt::format("![{}]({})\n\n", p, p);
+  md += "Tables: `evaluations.csv` (every evaluation), `best.json`.\n";
+  write_text_atomically((dir / "report.md").string(), md);
+  return plots;
+}
+
+}  // namespace demcal

@@ -1,0 +1,33 @@
+#pragma once
+// report.md of a calibration: parameter table with standard errors and correlations, objective
+// against evaluation, and each target's lab points with the best fit's replica mean and band.
+// Plain data in, so that reports does not depend on the calibration layer.
+#include <string>
+#include <vector>
+
+namespace demcal {
+
+struct CalibrationTargetPlot {
+  std::string file;
+  double confining_pa = 0;
+  std::vector<double> axial_strain, q_lab_pa;
+  std::vector<std::vector<double>> q_replicas_pa;  // per replica, at the lab strains, best point
+};
+
+struct CalibrationReport {
+  std::string command, spec_path, engine_version, db_path, status;
+  std::vector<std::string> parameter_names;
+  std::vector<double> best, standard_errors;       // NaN standard errors: not available
+  std::vector<std::vector<double>> correlation;
+  std::string uncertainty_note;
+  double objective = 0, objective_replica_sd = 0;
+  long simulations = 0;
+  std::vector<double> objective_history;           // per evaluation
+  std::vector<std::string> stages;                 // per evaluation
+  std::vector<CalibrationTargetPlot> targets;
+};
+
+// Writes report.md, the plot data, calibration_plots.gp and the SVGs into dir; returns the plots.
+std::vector<std::string> write_calibration_report(const std::string& dir, const CalibrationReport& report);
+
+}  // namespace demcal

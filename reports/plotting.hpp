@@ -1,0 +1,20 @@
+#pragma once
+// What every report's plots share: the gnuplot terminal settings and running a script.
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+namespace demcal {
+
+inline const char* gnuplot_preamble() {
+  return "set terminal svg size 760,500 dynamic font 'sans,13' background rgb 'white'\nset grid\n";
+}
+
+// Runs `gnuplot script` inside dir; throws naming the script when gnuplot fails or is missing.
+inline void run_gnuplot(const std::string& dir, const std::string& script) {
+  const std::string cmd = "cd '" + dir + "' && gnuplot " + script + " 2> gnuplot.log";
+  if (std::system(cmd.c_str()) != 0)
+    throw std::runtime_error(dir + "/" + script + ": gnuplot failed (is gnuplot-nox installed? see gnuplot.log)");
+}
+
+}  // namespace demcal
