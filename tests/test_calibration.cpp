@@ -38,6 +38,13 @@ LabCurve synthetic_target(double friction, double young, std::vector<uint64_t> s
   return lab;
 }
 
+// Friction and Young's modulus against one target, with the given replica seeds.
+CalibrationProblem friction_and_modulus(const LabCurve& target, std::vector<uint64_t> seeds) {
+  return {kSpec, kSmall,
+          {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
+          {target}, std::move(seeds)};
+}
+
 fs::path fresh(const std::string& name) {
   fs::path d = fs::temp_directory_path() / ("demcal_cal_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
@@ -71,9 +78,7 @@ TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
   const fs::path d = fresh("identity");
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {11, 12});
-  CalibrationProblem p{kSpec, kSmall,
-                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
-                       {target}, {11, 12}};
+  CalibrationProblem p = friction_and_modulus(target, {11, 12});
   Objective f(p, reg, 2, "test");
   Evaluation at_truth = f.evaluate({25, 30e6});
   EXPECT_EQ(at_truth.status, "ok");
@@ -94,9 +99,7 @@ TEST(Calibration, DISABLED_RecoversFrictionAndModulusFromAnotherSeedsTarget) {
   const fs::path d = fresh("recovery");
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {101, 102, 103});
-  CalibrationProblem p{kSpec, kSmall,
-                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
-                       {target}, {1, 2, 3}};
+  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3});
   check_problem(p);
   Objective f(p, reg, 2, "test");
   CalibrationResult r = calibrate(f, p, 3 * 40);
@@ -119,9 +122,7 @@ TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
   const fs::path d = fresh("covariance");
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {11, 12});
-  CalibrationProblem p{kSpec, kSmall,
-                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
-                       {target}, {1, 2}};
+  CalibrationProblem p = friction_and_modulus(target, {1, 2});
   Objective f(p, reg, 2, "test");
   ParameterUncertainty u = parameter_uncertainty(f, p, {25, 30e6});
   ASSERT_TRUE(u.ok) << u.message;
