@@ -231,9 +231,9 @@ int report_command(const std::string& dir) {
 struct CalibrateOptions {
   std::string spec_path = DEMCAL_DEFAULT_SPEC;
   std::vector<std::string> params, targets, sets;
-  int seeds = 3;
+  int seeds = 0;                // 0: [calibration] seeds, else 3
   uint64_t first_seed = 1001;  // away from the seeds that study commands start at
-  long budget = 60;
+  long budget = 0;              // 0: [calibration] budget, else 60
   int threads = 0;
   std::string db_path, out_dir = "out/calibrate";
 };
@@ -242,22 +242,28 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   CalibrationProblem problem;
   problem.spec_path = o.spec_path;
   for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
+  if (o.seeds < 0 || o.budget < 0) throw SpecError("--seeds and --budget: expected positive integers");
+  // Flags win over the spec's [calibration] table, item by item.
+  const CalibrationTable table = load_calibration_table(o.spec_path);
   for (const std::string& p : o.params) problem.parameters.push_back(parse_parameter(p));
+  if (o.params.empty()) problem.parameters = table.parameters;
   for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
-  if (o.seeds < 1) throw SpecError("--seeds: expected at least 1 replica per evaluation");
-  problem.seeds = replica_seeds(o.first_seed, o.seeds);
+  if (o.targets.empty()) problem.targets = table.targets;
+  const int seeds = o.seeds > 0 ? o.seeds : (table.seeds > 0 ? table.seeds : 3);
+  const long budget = o.budget > 0 ? o.budget : (table.budget > 0 ? table.budget : 60);
+  problem.seeds = replica_seeds(o.first_seed, seeds);
   load_spec(o.spec_path, problem.overrides);
   check_problem(problem);  // everything is validated before the first simulation
   const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
-  if (o.budget < 2 * per_eval)
-    throw SpecError("--budget: " + std::to_string(o.budget) + " simulations do not buy two evaluations of " +
+  if (budget < 2 * per_eval)
+    throw SpecError("--budget: " + std::to_string(budget) + " simulations do not buy two evaluations of " +
                     std::to_string(per_eval) + " simulations each");
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
   Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
-               DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), o.seeds, o.budget, registry.path().c_str());
+               DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
   Objective objective(problem, registry, o.threads, DEMCAL_VERSION,
                       [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   const bool tty = isatty(fileno(stderr));
@@ -266,7 +272,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
     for (size_t i = 0; i < e.parameters.size(); ++i) p += fmt::format(" {}={:.5g}", problem.parameters[i].name, e.parameters[i]);
     if (tty || k == max) std::fprintf(stderr, "evaluation %zu of %zu:%s objective %.4g (best %.4g)\n", k, max, p.c_str(), e.objective, best.objective);
   };
-  const CalibrationResult result = calibrate(objective, problem, o.budget, progress);
+  const CalibrationResult result = calibrate(objective, problem, budget, progress);
   const fs::path dir(o.out_dir);
   write_text_atomically((dir / "evaluations.csv").string(), evaluations_csv(problem, result));
   const ParameterUncertainty unc = parameter_uncertainty(objective, problem, result.evaluations[result.best].parameters);
@@ -379,11 +385,11 @@ int main(int argc, char** argv) {
   CalibrateOptions cal;
   CLI::App* calibrate_cmd = app.add_subcommand("calibrate", "tune spec parameters to lab curves: best.json, evaluations.csv");
   calibrate_cmd->add_option("spec", cal.spec_path, "spec file (TOML)")->capture_default_str();
-  calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable)")->required();
-  calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA (repeatable)")->required();
-  calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time")->capture_default_str();
+  calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable; default: [calibration] parameters)");
+  calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA (repeatable; default: [calibration] targets)");
+  calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else 3)");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
-  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most")->capture_default_str();
+  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else 60)");
   calibrate_cmd->add_option("--threads", cal.threads, "worker threads (default: all cores)");
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
   calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <toml++/toml.h>
 
 #include "run_h5.hpp"
 #include "statistics.hpp"
@@ -32,6 +34,53 @@ Parameter parse_parameter(const std::string& flag) {
     p.log_scale = parts[3] == "log";
   }
   return p;
+}
+
+CalibrationTable load_calibration_table(const std::string& spec_path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(spec_path);
+  } catch (const toml::parse_error& e) {
+    throw SpecError(spec_path + ": not valid TOML: " + std::string(e.description()));
+  }
+  CalibrationTable c;
+  const toml::table* t = root["calibration"].as_table();
+  if (!t) return c;
+  const std::filesystem::path folder = std::filesystem::path(spec_path).parent_path();
+  for (auto&& [k, v] : *t) {
+    const std::string key(k.str()), where = spec_path + ": key 'calibration." + key + "'";
+    if (key == "parameters" || key == "targets") {
+      const toml::array* a = v.as_array();
+      if (!a) throw SpecError(where + ": expected an array of tables");
+      for (auto& item : *a) {
+        const toml::table* e = item.as_table();
+        if (!e) throw SpecError(where + ": expected tables, e.g. { name = \"material.friction_deg\", lower = 10.0, upper = 45.0 }");
+        if (key == "parameters") {
+          Parameter p;
+          auto name = (*e)["name"].value<std::string>();
+          auto lo = (*e)["lower"].value<double>(), hi = (*e)["upper"].value<double>();
+          const std::string scale = (*e)["scale"].value_or(std::string("linear"));
+          if (!name || !lo || !hi || (scale != "linear" && scale != "log"))
+            throw SpecError(where + ": each parameter needs name, lower, upper and optionally scale = \"linear\" or \"log\"");
+          p.name = *name, p.lower = *lo, p.upper = *hi, p.log_scale = scale == "log";
+          c.parameters.push_back(p);
+        } else {
+          auto file = (*e)["file"].value<std::string>();
+          auto pa = (*e)["confining_pa"].value<double>();
+          if (!file || !pa) throw SpecError(where + ": each target needs file and confining_pa");
+          const std::filesystem::path f(*file);
+          c.targets.push_back(read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa));
+        }
+      }
+    } else if (key == "seeds" || key == "budget") {
+      if (!v.is_integer() || *v.value<long>() < 1) throw SpecError(where + ": expected a positive integer");
+      if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());
+      else c.budget = *v.value<long>();
+    } else {
+      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known: parameters, targets, seeds, budget)");
+    }
+  }
+  return c;
 }
 
 double to_unit(const Parameter& p, double x) {

@@ -28,6 +28,17 @@ Parameter parse_parameter(const std::string& flag);
 double to_unit(const Parameter& p, double x);
 double from_unit(const Parameter& p, double u);
 
+// The spec's optional [calibration] table (DESIGN.md): parameters = [{name, lower, upper, scale}],
+// targets = [{file, confining_pa}] (file relative to the spec's folder), seeds, budget. Zero or empty
+// where not given. SpecError names the file and key on anything unexpected.
+struct CalibrationTable {
+  std::vector<Parameter> parameters;
+  std::vector<LabCurve> targets;
+  int seeds = 0;
+  long budget = 0;
+};
+CalibrationTable load_calibration_table(const std::string& spec_path);
+
 struct CalibrationProblem {
   std::string spec_path;
   std::vector<Override> overrides;   // --set values, applied before the parameters

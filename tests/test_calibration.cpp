@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "calibration.hpp"
 #include "triaxial.hpp"
@@ -185,5 +187,35 @@ TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
   CalibrationResult r = calibrate(f, p, 4);
   EXPECT_EQ(r.evaluations.size(), 4u);
   for (const Evaluation& ev : r.evaluations) EXPECT_EQ(ev.objective, kInfeasiblePenalty);
+  fs::remove_all(d);
+}
+
+TEST(Calibration, SpecCalibrationTable) {
+  const fs::path d = fresh("table");
+  fs::create_directories(d);
+  std::ifstream base(kSpec);
+  std::stringstream text;
+  text << base.rdbuf();
+  std::ofstream(d / "lab.csv") << "axial_strain,q_pa\n0.01,1000\n0.02,1500\n";
+  const std::string table = R"(
+[calibration]
+parameters = [ { name = "material.friction_deg", lower = 10.0, upper = 45.0 },
+               { name = "material.young_pa", lower = 5e6, upper = 2e8, scale = "log" } ]
+targets = [ { file = "lab.csv", confining_pa = 50e3 } ]
+seeds = 4
+budget = 80
+)";
+  std::ofstream(d / "spec.toml") << text.str() << table;
+  const CalibrationTable c = load_calibration_table((d / "spec.toml").string());
+  ASSERT_EQ(c.parameters.size(), 2u);
+  EXPECT_TRUE(c.parameters[1].log_scale);
+  EXPECT_EQ(c.parameters[0].upper, 45.0);
+  ASSERT_EQ(c.targets.size(), 1u);  // the file is found beside the spec
+  EXPECT_EQ(c.targets[0].q_pa[1], 1500.0);
+  EXPECT_EQ(c.seeds, 4);
+  EXPECT_EQ(c.budget, 80);
+  EXPECT_NO_THROW(load_spec((d / "spec.toml").string()));  // `run` accepts the table and ignores it
+  std::ofstream(d / "bad.toml") << text.str() << "[calibration]\nsedes = 3\n";
+  EXPECT_THROW(load_calibration_table((d / "bad.toml").string()), SpecError);
   fs::remove_all(d);
 }
