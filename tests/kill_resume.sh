@@ -6,7 +6,7 @@ set -u
 demcal="$1"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-args=(cov-study --sizes 150,200 --seeds 4 --threads 2 --set triaxial.final_axial_strain=0.03
+args=(cov-study --sizes 150,200 --seeds 4 --threads 2 --set triaxial.final_axial_strain=0.06
       --set triaxial.strain_rate_per_s=0.02 --db "$work/db.sqlite" --out "$work/study")
 rows() { sqlite3 "$work/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0; }
 
