@@ -4,12 +4,12 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 
-#include <atomic>
 #include <cmath>
 #include <map>
 #include <thread>
 
 #include "triaxial.hpp"
+#include "workers.hpp"
 
 namespace demcal {
 
@@ -19,22 +19,16 @@ SampleStats void_ratio_after_compression(const TriaxialSpec& base, double phi, c
   spec.compaction_friction_deg = phi;
   std::vector<double> e(seeds.size(), NAN);
   std::vector<std::string> why(seeds.size());
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t k; (k = next.fetch_add(1)) < seeds.size();) {
-      Model model;
-      try {
-        State s = prepare_sample(spec, seeds[k], model);
-        why[k] = compress_isotropically(spec, model, s);
-        if (why[k].empty()) e[k] = void_ratio(s);
-      } catch (const std::runtime_error& ex) {
-        why[k] = ex.what();
-      }
+  std::vector<std::thread> pool = start_workers(seeds.size(), threads, [&](size_t k) {
+    Model model;
+    try {
+      State s = prepare_sample(spec, seeds[k], model);
+      why[k] = compress_isotropically(spec, model, s);
+      if (why[k].empty()) e[k] = void_ratio(s);
+    } catch (const std::runtime_error& ex) {
+      why[k] = ex.what();
     }
-  };
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::min<int>(threads, static_cast<int>(seeds.size())); ++t) pool.emplace_back(work);
+  });
   for (auto& t : pool) t.join();
   for (size_t k = 0; k < seeds.size(); ++k)
     if (!why[k].empty() && failure && failure->empty())

@@ -37,8 +37,9 @@ double integrate_particles(const Model& model, State& s) {
     damp(alpha, ang[i], lambda, half_dt);
     ang[i] += dt * alpha;
     const double d2 = norm2(pos[i] - at_build[i]);
-    // NaN fails every comparison; (!(d2 <= max)) also catches it, so a blow-up forces a rebuild
-    // and is then reported by check_state.
+    // NaN fails every comparison; (!(d2 <= max)) catches it and turns it into infinity, so a
+    // blow-up is never taken for a small move. step() skips the rebuild for a non-finite value and
+    // check_state reports the blow-up.
     if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
   }
   return max_disp2;

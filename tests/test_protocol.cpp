@@ -63,7 +63,7 @@ TEST(Protocol, SameSpecAndSeedGiveBitIdenticalCurves) {
 
 TEST(Protocol, BlowUpIsReportedAsFailed) {
   // A time step 40 times the stable one makes the contacts explode.
-  TriaxialSpec spec = small_spec(200, 0.02, {{"numerics.timestep_factor", "1.0"}, {"material.damping", "0.0"}});
+  TriaxialSpec spec = small_spec(200, 0.02, {{"material.damping", "0.0"}});
   spec.timestep_factor = 20.0;  // beyond the schema's range on purpose: only a test can ask this
   TriaxialResult r = run_triaxial(spec, 1);
   EXPECT_FALSE(r.ok());

@@ -1,6 +1,5 @@
 #include "replication.hpp"
 
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -10,6 +9,7 @@
 
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
+#include "workers.hpp"
 
 namespace demcal {
 
@@ -70,29 +70,19 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   }
   if (todo.empty()) return out;
 
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::min<int>(threads, static_cast<int>(todo.size()));
-  std::atomic<size_t> next{0};
   std::mutex mu;
   std::condition_variable cv;
   std::deque<Finished> done_queue;
-
-  auto worker = [&] {
-    for (;;) {
-      const size_t k = next.fetch_add(1);
-      if (k >= todo.size()) return;
-      const ReplicaTask& t = tasks[todo[k]];
-      Finished f{todo[k], run_triaxial(t.spec, t.seed), {}};
-      if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        done_queue.push_back(std::move(f));
-      }
-      cv.notify_one();
+  std::vector<std::thread> pool = start_workers(todo.size(), threads, [&](size_t k) {
+    const ReplicaTask& t = tasks[todo[k]];
+    Finished f{todo[k], run_triaxial(t.spec, t.seed), {}};
+    if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      done_queue.push_back(std::move(f));
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    cv.notify_one();
+  });
 
   // The single writer: curve file first (atomic rename), then the row, so a kill never leaves a
   // row without its curve.
