@@ -234,6 +234,7 @@ struct CalibrateOptions {
   int seeds = 0;                // 0: [calibration] seeds, else 3
   uint64_t first_seed = 1001;  // away from the seeds that study commands start at
   long budget = 0;              // 0: [calibration] budget, else 60
+  double target_replicas = 0;   // 0: [calibration] target_replicas, else 1
   int threads = 0;
   std::string db_path, out_dir = "out/calibrate";
 };
@@ -252,12 +253,16 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   const int seeds = o.seeds > 0 ? o.seeds : (table.seeds > 0 ? table.seeds : 3);
   const long budget = o.budget > 0 ? o.budget : (table.budget > 0 ? table.budget : 60);
   problem.seeds = replica_seeds(o.first_seed, seeds);
+  if (o.target_replicas != 0 && !(o.target_replicas >= 1)) throw SpecError("--target-replicas: expected a number >= 1");
+  problem.target_replicas = o.target_replicas > 0 ? o.target_replicas : (table.target_replicas > 0 ? table.target_replicas : 1);
   load_spec(o.spec_path, problem.overrides);
   check_problem(problem);  // everything is validated before the first simulation
   const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
-  if (budget < 2 * per_eval)
-    throw SpecError("--budget: " + std::to_string(budget) + " simulations do not buy two evaluations of " +
-                    std::to_string(per_eval) + " simulations each");
+  const long min_evals = 2 + static_cast<long>(problem.parameters.size());  // two, and the uncertainty's Jacobian
+  if (budget < min_evals * per_eval)
+    throw SpecError("--budget: " + std::to_string(budget) + " simulations do not buy " + std::to_string(min_evals) +
+                    " evaluations (two, and one per parameter for the uncertainty) of " + std::to_string(per_eval) +
+                    " simulations each");
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
@@ -290,7 +295,11 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   rep.db_path = registry.path(), rep.status = result.status;
   for (const Parameter& p : problem.parameters) rep.parameter_names.push_back(p.name);
   rep.best = best.parameters;
-  rep.standard_errors = unc.ok ? unc.standard_errors : std::vector<double>(problem.parameters.size(), NAN);
+  const std::vector<double> none(problem.parameters.size(), NAN);
+  rep.standard_errors = unc.ok ? unc.standard_errors : none;
+  rep.packing_standard_errors = unc.ok ? unc.packing_standard_errors : none;
+  rep.interval_halfwidths = unc.ok ? unc.interval_halfwidths : none;
+  rep.replicas = seeds, rep.target_replicas = problem.target_replicas;
   rep.correlation = unc.correlation;
   rep.uncertainty_note = unc.ok ? "available" : "not available: " + unc.message;
   rep.objective = best.objective, rep.objective_replica_sd = best.replica_sd, rep.simulations = simulated;
@@ -388,6 +397,7 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable; default: [calibration] parameters)");
   calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA (repeatable; default: [calibration] targets)");
   calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else 3)");
+  calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target is the mean of, for the packing-noise interval (default: [calibration] target_replicas, else 1)");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
   calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else 60)");
   calibrate_cmd->add_option("--threads", cal.threads, "worker threads (default: all cores)");

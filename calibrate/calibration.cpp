@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <ceres/ceres.h>
+#include <Eigen/Dense>
 #include <nlopt.hpp>
 
 #include <algorithm>
@@ -72,12 +73,15 @@ CalibrationTable load_calibration_table(const std::string& spec_path) {
           c.targets.push_back(read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa));
         }
       }
+    } else if (key == "target_replicas") {
+      if (!v.is_number() || !(*v.value<double>() >= 1)) throw SpecError(where + ": expected a number >= 1");
+      c.target_replicas = *v.value<double>();
     } else if (key == "seeds" || key == "budget") {
       if (!v.is_integer() || *v.value<long>() < 1) throw SpecError(where + ": expected a positive integer");
       if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());
       else c.budget = *v.value<long>();
     } else {
-      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known: parameters, targets, seeds, budget)");
+      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known: parameters, targets, seeds, budget, target_replicas)");
     }
   }
   return c;
@@ -115,27 +119,25 @@ double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
   return curve_value(c.back(), column);
 }
 
-// Mean squared normalised residual of one target against simulated q (and eps_v) values; the
-// residuals themselves are appended to out when it is given.
+// Mean squared normalised residual of one target against simulated q (and eps_v) values. The
+// residuals appended to out carry the weight 1/sqrt(count), so that their squares sum to the
+// misfit and a least-squares solver minimises exactly the objective.
 double target_misfit(const LabCurve& t, const std::vector<double>& q, const std::vector<double>& ev,
                      std::vector<double>* out = nullptr) {
   double q_scale = 0, ev_scale = 0;
   for (double v : t.q_pa) q_scale = std::max(q_scale, std::abs(v));
   for (double v : t.volumetric_strain) ev_scale = std::max(ev_scale, std::abs(v));
-  double sum = 0;
-  long count = 0;
-  for (size_t i = 0; i < t.q_pa.size(); ++i) {
-    const double r = (q[i] - t.q_pa[i]) / q_scale;
-    sum += r * r, ++count;
-    if (out) out->push_back(r);
-  }
+  std::vector<double> r;
+  for (size_t i = 0; i < t.q_pa.size(); ++i) r.push_back((q[i] - t.q_pa[i]) / q_scale);
   if (ev_scale > 0)
-    for (size_t i = 0; i < t.volumetric_strain.size(); ++i) {
-      const double r = (ev[i] - t.volumetric_strain[i]) / ev_scale;
-      sum += r * r, ++count;
-      if (out) out->push_back(r);
-    }
-  return sum / count;
+    for (size_t i = 0; i < t.volumetric_strain.size(); ++i) r.push_back((ev[i] - t.volumetric_strain[i]) / ev_scale);
+  const double weight = 1.0 / std::sqrt(static_cast<double>(r.size()));
+  double sum = 0;
+  for (double x : r) {
+    sum += (weight * x) * (weight * x);
+    if (out) out->push_back(weight * x);
+  }
+  return sum;
 }
 }  // namespace
 
@@ -166,7 +168,19 @@ Objective::Objective(CalibrationProblem problem, Registry& registry, int threads
                      std::function<void(const std::string&)> log)
     : problem_(std::move(problem)), registry_(registry), threads_(threads), engine_version_(std::move(engine_version)),
       log_(std::move(log)) {
-  study_id_ = registry_.ensure_study("calibration", problem_.spec_path, "calibrate");
+  // Everything that changes the sequence of evaluations names the study.
+  std::string id = problem_.spec_path + "\n";
+  for (const Override& o : problem_.overrides) id += o.key + "=" + o.value + "\n";
+  for (const Parameter& p : problem_.parameters)
+    id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
+  for (const LabCurve& t : problem_.targets) {
+    id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
+    for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
+    for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
+    id += "\n";
+  }
+  for (uint64_t s : problem_.seeds) id += std::to_string(s) + " ";
+  study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " " + content_hash(id), "calibrate");
 }
 
 Evaluation Objective::evaluate(const std::vector<double>& x) {
@@ -184,6 +198,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
 
   const size_t reps = problem_.seeds.size();
   std::vector<double> per_replica(reps, 0.0);
+  e.replica_residuals.assign(reps, {});
   last_replica_q_.assign(problem_.targets.size(), {});
   for (size_t t = 0; t < problem_.targets.size(); ++t) {
     const LabCurve& lab = problem_.targets[t];
@@ -193,7 +208,9 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
       if (run.status != "ok") {
         e.status = "infeasible: " + run.status;
         e.objective = kInfeasiblePenalty;
+        e.replica_residuals.clear();
         if (log_) log_("infeasible point (penalty " + value_text(kInfeasiblePenalty) + "): " + run.status);
+        record(e);
         return e;
       }
       const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(run.key)).curve;
@@ -201,15 +218,33 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
       for (double eps : lab.axial_strain) q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps));
       for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps;
       last_replica_q_[t].push_back(q);
-      per_replica[r] += target_misfit(lab, q, ev);
+      per_replica[r] += target_misfit(lab, q, ev, &e.replica_residuals[r]);
     }
     e.objective += target_misfit(lab, q_mean, ev_mean, &e.residuals);
   }
   e.replica_sd = reps > 1 ? sample_stats(per_replica).sd : 0.0;
+  record(e);
   return e;
 }
 
+void Objective::record(const Evaluation& e) {
+  if (stage_.empty()) return;
+  EvaluationRow row;
+  row.evaluation = ++recorded_;
+  row.stage = stage_;
+  row.parameters_json = "{";
+  for (size_t i = 0; i < e.parameters.size(); ++i)
+    row.parameters_json += fmt::format("{}\"{}\": {:.17g}", i ? ", " : "", problem_.parameters[i].name, e.parameters[i]);
+  row.parameters_json += "}";
+  for (uint64_t s : problem_.seeds) row.seeds += (row.seeds.empty() ? "" : " ") + std::to_string(s);
+  row.objective = e.objective, row.replica_sd = e.replica_sd, row.status = e.status;
+  row.simulated = e.simulated, row.cached = e.cached;
+  registry_.store_evaluation(study_id_, row);
+}
+
 namespace {
+// Shared by both stages: every objective call goes through here, so the budget, the evaluation
+// list and the progress line see all of them.
 struct Driver {
   Objective& objective;
   const CalibrationProblem& problem;
@@ -217,29 +252,34 @@ struct Driver {
   size_t max_evals;
   std::string stage;
   const std::function<void(size_t, size_t, const Evaluation&, const Evaluation&)>& progress;
+
+  bool budget_left(size_t evaluations = 1) const { return result.evaluations.size() + evaluations <= max_evals; }
+  const Evaluation& best() const { return result.evaluations[result.best]; }
+  const Evaluation& evaluate_unit(const std::vector<double>& u) {
+    std::vector<double> x(u.size());
+    for (size_t i = 0; i < u.size(); ++i) x[i] = from_unit(problem.parameters[i], u[i]);
+    result.evaluations.push_back(objective.evaluate(x));
+    result.stages.push_back(stage);
+    const Evaluation& e = result.evaluations.back();
+    if (e.objective < best().objective) result.best = result.evaluations.size() - 1;
+    if (progress) progress(result.evaluations.size(), max_evals, e, best());
+    return e;
+  }
 };
 
 double nlopt_objective(unsigned n, const double* u, double* grad, void* data) {
-  (void)grad;  // derivative-free algorithms only
+  (void)grad;  // derivative-free
   Driver& d = *static_cast<Driver*>(data);
-  if (d.result.evaluations.size() >= d.max_evals) throw nlopt::forced_stop();
-  std::vector<double> x(n);
-  for (unsigned i = 0; i < n; ++i) x[i] = from_unit(d.problem.parameters[i], u[i]);
-  Evaluation e = d.objective.evaluate(x);
-  d.result.evaluations.push_back(e);
-  d.result.stages.push_back(d.stage);
-  if (e.objective < d.result.evaluations[d.result.best].objective) d.result.best = d.result.evaluations.size() - 1;
-  if (d.progress) d.progress(d.result.evaluations.size(), d.max_evals, e, d.result.evaluations[d.result.best]);
-  return e.objective;
+  if (!d.budget_left()) throw nlopt::forced_stop();
+  return d.evaluate_unit(std::vector<double>(u, u + n)).objective;
 }
 
-std::string run_stage(nlopt::opt& opt, std::vector<double>& u) {
+std::string run_global(nlopt::opt& opt, std::vector<double>& u) {
   double f = 0;
   try {
     const nlopt::result r = opt.optimize(u, f);
     switch (r) {
-      case nlopt::MAXEVAL_REACHED: return "evaluation budget reached";
-      case nlopt::FTOL_REACHED: return "objective stopped improving beyond its replica noise";
+      case nlopt::MAXEVAL_REACHED: return "its share of the budget used";
       case nlopt::XTOL_REACHED: return "parameters converged";
       default: return "stopped (nlopt code " + std::to_string(static_cast<int>(r)) + ")";
     }
@@ -249,6 +289,78 @@ std::string run_stage(nlopt::opt& opt, std::vector<double>& u) {
     return "stopped by round-off";
   }
 }
+
+// The residual vector for Ceres, in the normalised space, with a forward-difference Jacobian of a
+// fixed step pointing into the box (DEM curves are rough at small steps: a step much smaller than
+// about 0.05 of the range differentiates packing noise). Evaluations past the budget fail, which
+// Ceres treats as an unusable step; the callback below ends the solve before that normally happens.
+class LocalResiduals : public ceres::CostFunction {
+ public:
+  LocalResiduals(Driver& d, size_t m, double step) : d_(d), step_(step) {
+    set_num_residuals(static_cast<int>(m));
+    mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(d.problem.parameters.size()));
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const size_t p = d_.problem.parameters.size(), m = static_cast<size_t>(num_residuals());
+    const std::vector<double> u(params[0], params[0] + p);
+    std::vector<double> r0;
+    if (!at(u, r0)) return false;
+    std::copy(r0.begin(), r0.end(), residuals);
+    if (jacobians && jacobians[0])
+      for (size_t j = 0; j < p; ++j) {
+        std::vector<double> v = u;
+        const double h = u[j] + step_ <= 1.0 ? step_ : -step_;
+        v[j] = u[j] + h;
+        std::vector<double> r;
+        if (!at(v, r)) return false;
+        for (size_t i = 0; i < m; ++i) jacobians[0][i * p + j] = (r[i] - r0[i]) / h;
+      }
+    return true;
+  }
+
+ private:
+  bool at(const std::vector<double>& u, std::vector<double>& r) const {
+    // A point already evaluated costs nothing (its runs are stored): reuse it without spending budget.
+    for (const Evaluation& e : d_.result.evaluations) {
+      bool same = true;
+      for (size_t i = 0; i < u.size(); ++i) same = same && e.parameters[i] == from_unit(d_.problem.parameters[i], u[i]);
+      if (same) {
+        r = e.residuals;
+        return r.size() == static_cast<size_t>(num_residuals());
+      }
+    }
+    if (!d_.budget_left()) return false;
+    r = d_.evaluate_unit(u).residuals;
+    return r.size() == static_cast<size_t>(num_residuals());  // infeasible: a failed step for Ceres
+  }
+  Driver& d_;
+  double step_;
+};
+
+// Ends the local stage when an iteration gains less than a tenth of the replica noise of the
+// objective (more iterations would fit the packings, not the target), or when the budget cannot
+// pay for another step and Jacobian.
+class NoiseStop : public ceres::IterationCallback {
+ public:
+  NoiseStop(const Driver& d, std::string& why) : d_(d), why_(why) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration == 0) return ceres::SOLVER_CONTINUE;
+    const double noise = d_.best().replica_sd / std::sqrt(static_cast<double>(d_.problem.seeds.size()));
+    if (s.step_is_successful && 2 * s.cost_change < 0.1 * noise) {
+      why_ = "objective stopped improving beyond its replica noise";
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    if (!d_.budget_left(1 + d_.problem.parameters.size())) {
+      why_ = "simulation budget reached";
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const Driver& d_;
+  std::string& why_;
+};
 }  // namespace
 
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, long budget,
@@ -256,87 +368,94 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   const unsigned d = static_cast<unsigned>(pr.parameters.size());
   const long per_eval = static_cast<long>(pr.seeds.size() * pr.targets.size());
   CalibrationResult result;
-  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval)), "global", progress};
-  const std::vector<double> lo(d, 0.0), hi(d, 1.0);
+  // The uncertainty's Jacobian (d more evaluations, often all stored already) is paid from the budget too.
+  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval - d)), "global", progress};
 
-  // Global: DIRECT-L over the unit box with about half the evaluations.
+  // Global: DIRECT-L over the unit box with about half the evaluations: deterministic, no tuning,
+  // and it samples the whole box before it refines, which a start inside a wrong basin needs.
   nlopt::opt global(nlopt::GN_DIRECT_L, d);
-  global.set_lower_bounds(lo);
-  global.set_upper_bounds(hi);
+  global.set_lower_bounds(std::vector<double>(d, 0.0));
+  global.set_upper_bounds(std::vector<double>(d, 1.0));
   global.set_min_objective(nlopt_objective, &drv);
   global.set_maxeval(static_cast<int>(std::max<size_t>(1, drv.max_evals / 2)));
   std::vector<double> u(d, 0.5);
-  std::string status = "global: " + run_stage(global, u);
+  objective.set_stage("global");
+  std::string status = "global: " + run_global(global, u);
 
-  // Local: BOBYQA (Subplex for one parameter) from the best point, stopping when the gain is below
-  // the noise of a replica mean.
-  if (result.evaluations.size() < drv.max_evals) {
-    const Evaluation& best = result.evaluations[result.best];
-    for (unsigned i = 0; i < d; ++i) u[i] = to_unit(pr.parameters[i], best.parameters[i]);
-    nlopt::opt local(d >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, d);
-    local.set_lower_bounds(lo);
-    local.set_upper_bounds(hi);
-    local.set_min_objective(nlopt_objective, &drv);
-    local.set_maxeval(static_cast<int>(drv.max_evals - result.evaluations.size()));
-    local.set_initial_step(0.05);
-    local.set_xtol_abs(1e-3);
-    const double noise = best.replica_sd / std::sqrt(static_cast<double>(pr.seeds.size()));
-    if (noise > 0) local.set_ftol_abs(0.1 * noise);
+  // Local: Levenberg-Marquardt (Ceres) on the residual vector from the best point, inside the box.
+  // It uses the residuals' structure, so a few Jacobians reach the minimum along the shallow
+  // directions (friction) that a derivative-free local search crawls along.
+  const Evaluation& start = drv.best();
+  if (drv.budget_left(1 + d) && start.status == "ok") {
+    for (unsigned i = 0; i < d; ++i) u[i] = to_unit(pr.parameters[i], start.parameters[i]);
     drv.stage = "local";
-    status += "; local: " + run_stage(local, u);
+    objective.set_stage("local");
+    std::string why = "converged";
+    ceres::Problem problem;
+    problem.AddResidualBlock(new LocalResiduals(drv, start.residuals.size(), kJacobianStep), nullptr, u.data());
+    for (unsigned i = 0; i < d; ++i) {
+      problem.SetParameterLowerBound(u.data(), static_cast<int>(i), 0.0);
+      problem.SetParameterUpperBound(u.data(), static_cast<int>(i), 1.0);
+    }
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    options.max_num_iterations = 100;
+    options.parameter_tolerance = 1e-3;
+    options.num_threads = 1;
+    options.logging_type = ceres::SILENT;
+    NoiseStop stop(drv, why);
+    options.callbacks.push_back(&stop);
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    if (why == "converged") why = summary.termination_type == ceres::CONVERGENCE ? "converged" : summary.message;
+    status += "; local: " + why;
+  } else if (start.status != "ok") {
+    status += "; local: skipped, every point of the global stage was infeasible";
   }
+  objective.set_stage("");
   result.status = status;
   return result;
 }
 
 namespace {
-// The residual vector as a Ceres cost function of the normalised parameters, with a Jacobian by
-// central differences of a fixed step (DEM curves are not smooth at small steps).
-class ResidualCost : public ceres::CostFunction {
+// The residual vector, linearised at the optimum: r(u) = r0 + J (u - u0). Ceres' covariance only
+// needs the Jacobian at u0, which is computed beforehand by forward differences of a fixed step
+// (DEM curves are not smooth at small steps), so Ceres itself triggers no simulations.
+class LinearisedResiduals : public ceres::CostFunction {
  public:
-  ResidualCost(Objective& f, const CalibrationProblem& pr, size_t m, double step) : f_(f), pr_(pr), step_(step) {
-    set_num_residuals(static_cast<int>(m));
-    mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(pr.parameters.size()));
+  LinearisedResiduals(std::vector<double> r0, std::vector<double> jacobian_row_major, size_t p)
+      : r0_(std::move(r0)), j_(std::move(jacobian_row_major)) {
+    set_num_residuals(static_cast<int>(r0_.size()));
+    mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(p));
   }
-  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const size_t p = pr_.parameters.size(), m = static_cast<size_t>(num_residuals());
-    std::vector<double> u(params[0], params[0] + p);
-    auto at = [&](const std::vector<double>& uu, std::vector<double>& r) {
-      std::vector<double> x(p);
-      for (size_t i = 0; i < p; ++i) x[i] = from_unit(pr_.parameters[i], uu[i]);
-      Evaluation e = f_.evaluate(x);
-      if (e.residuals.size() != m) return false;  // infeasible: Ceres treats it as a failed evaluation
-      r = e.residuals;
-      return true;
-    };
-    std::vector<double> r0;
-    if (!at(u, r0)) return false;
-    std::copy(r0.begin(), r0.end(), residuals);
-    if (jacobians && jacobians[0]) {
-      for (size_t j = 0; j < p; ++j) {
-        // Central where the box allows, one-sided at a bound.
-        std::vector<double> up = u, down = u;
-        up[j] = std::min(1.0, u[j] + step_);
-        down[j] = std::max(0.0, u[j] - step_);
-        std::vector<double> ru, rd;
-        if (!at(up, ru) || !at(down, rd)) return false;
-        for (size_t i = 0; i < m; ++i) jacobians[0][i * p + j] = (ru[i] - rd[i]) / (up[j] - down[j]);
-      }
-    }
+  bool Evaluate(double const* const*, double* residuals, double** jacobians) const override {
+    std::copy(r0_.begin(), r0_.end(), residuals);
+    if (jacobians && jacobians[0]) std::copy(j_.begin(), j_.end(), jacobians[0]);
     return true;
   }
 
  private:
-  Objective& f_;
-  const CalibrationProblem& pr_;
-  double step_;
+  std::vector<double> r0_, j_;
 };
+
+std::vector<double> physical_at(const CalibrationProblem& pr, const std::vector<double>& u) {
+  std::vector<double> x(u.size());
+  for (size_t i = 0; i < u.size(); ++i) x[i] = from_unit(pr.parameters[i], u[i]);
+  return x;
+}
 }  // namespace
 
 ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& pr,
                                            const std::vector<double>& best, double step_unit) {
   ParameterUncertainty out;
   const size_t p = pr.parameters.size();
+  const long simulations_before = objective.simulations_run();
+  objective.set_stage("jacobian");
+  struct StageReset {
+    Objective& o;
+    ~StageReset() { o.set_stage(""); }
+  } reset{objective};
   const Evaluation at_best = objective.evaluate(best);
   const size_t m = at_best.residuals.size();
   if (m <= p) {
@@ -345,8 +464,28 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
   }
   std::vector<double> u(p);
   for (size_t i = 0; i < p; ++i) u[i] = to_unit(pr.parameters[i], best[i]);
+
+  // Jacobian in the normalised space: forward differences pointing into the box, the local stage's
+  // own step, so that when the optimum is the local stage's last point every run is stored already.
+  Eigen::MatrixXd J(m, p);
+  for (size_t j = 0; j < p; ++j) {
+    std::vector<double> v = u;
+    const double h = u[j] + step_unit <= 1.0 ? step_unit : -step_unit;
+    v[j] = u[j] + h;
+    const Evaluation ev = objective.evaluate(physical_at(pr, v));
+    out.simulations = objective.simulations_run() - simulations_before;
+    if (ev.residuals.size() != m) {
+      out.message = "a point of the finite-difference Jacobian is infeasible";
+      return out;
+    }
+    for (size_t i = 0; i < m; ++i) J(i, j) = (ev.residuals[i] - at_best.residuals[i]) / h;
+  }
+  std::vector<double> j_row_major(m * p);
+  for (size_t i = 0; i < m; ++i)
+    for (size_t j = 0; j < p; ++j) j_row_major[i * p + j] = J(i, j);
+
   ceres::Problem problem;
-  problem.AddResidualBlock(new ResidualCost(objective, pr, m, step_unit), nullptr, u.data());
+  problem.AddResidualBlock(new LinearisedResiduals(at_best.residuals, j_row_major, p), nullptr, u.data());
   ceres::Covariance::Options options;
   options.algorithm_type = ceres::DENSE_SVD;
   options.null_space_rank = -1;  // drop directions the data do not constrain rather than fail
@@ -354,22 +493,45 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
   ceres::Covariance covariance(options);
   std::vector<std::pair<const double*, const double*>> blocks = {{u.data(), u.data()}};
   if (!covariance.Compute(blocks, &problem)) {
-    out.message = "Ceres could not compute the covariance (singular Jacobian or failed evaluation)";
+    out.message = "Ceres could not compute the covariance (singular Jacobian)";
     return out;
   }
+  Eigen::MatrixXd C(p, p);  // (J^T J)^-1 in the normalised space
   std::vector<double> c(p * p);
   covariance.GetCovarianceBlock(u.data(), u.data(), c.data());
+  for (size_t i = 0; i < p; ++i)
+    for (size_t j = 0; j < p; ++j) C(i, j) = c[i * p + j];
+
   double rss = 0;
   for (double r : at_best.residuals) rss += r * r;
-  const double s2 = rss / static_cast<double>(m - p);
+  const Eigen::MatrixXd fit = C * (rss / static_cast<double>(m - p));
+
+  // Packing noise: the replicas' residual vectors about their mean, propagated through the
+  // least-squares solution A = (J^T J)^-1 J^T.
+  const size_t reps = at_best.replica_residuals.size();
+  Eigen::MatrixXd packing = Eigen::MatrixXd::Constant(p, p, NAN);
+  if (reps >= 2) {
+    Eigen::MatrixXd D(m, reps);
+    for (size_t r = 0; r < reps; ++r)
+      for (size_t i = 0; i < m; ++i) D(i, r) = at_best.replica_residuals[r][i] - at_best.residuals[i];
+    const Eigen::MatrixXd S = D * D.transpose() / static_cast<double>(reps - 1);
+    const Eigen::MatrixXd A = C * J.transpose();
+    packing = A * S * A.transpose() * (1.0 / static_cast<double>(reps) + 1.0 / pr.target_replicas);
+  }
+  const double t = student_t_quantile(0.95, reps >= 2 ? static_cast<int>(reps - 1) : static_cast<int>(m - p));
+
   out.correlation.assign(p, std::vector<double>(p, NAN));
   for (size_t i = 0; i < p; ++i) {
     const Parameter& par = pr.parameters[i];
-    const double dx_du = par.log_scale ? best[i] * std::log(par.upper / par.lower) : (par.upper - par.lower);
-    out.standard_errors.push_back(std::abs(dx_du) * std::sqrt(std::max(0.0, s2 * c[i * p + i])));
+    const double dx_du = std::abs(par.log_scale ? best[i] * std::log(par.upper / par.lower) : (par.upper - par.lower));
+    const double se_fit = dx_du * std::sqrt(std::max(0.0, fit(i, i)));
+    const double se_packing = reps >= 2 ? dx_du * std::sqrt(std::max(0.0, packing(i, i))) : NAN;
+    out.standard_errors.push_back(se_fit);
+    out.packing_standard_errors.push_back(se_packing);
+    out.interval_halfwidths.push_back(t * std::sqrt(se_fit * se_fit + (reps >= 2 ? se_packing * se_packing : 0.0)));
     for (size_t j = 0; j < p; ++j) {
-      const double d = std::sqrt(c[i * p + i] * c[j * p + j]);
-      out.correlation[i][j] = d > 0 ? c[i * p + j] / d : NAN;
+      const double d = std::sqrt(C(i, i) * C(j, j));
+      out.correlation[i][j] = d > 0 ? C(i, j) / d : NAN;
     }
   }
   out.ok = true;
@@ -393,22 +555,34 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
                       const ParameterUncertainty& u) {
   const Evaluation& b = r.evaluations[r.best];
   auto num = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("null"); };
-  std::string params, se, corr;
+  auto per_parameter = [&](const std::vector<double>& v) {
+    std::string t;
+    for (size_t i = 0; i < pr.parameters.size(); ++i)
+      t += fmt::format("{}    \"{}\": {}", i ? ",\n" : "", pr.parameters[i].name, u.ok ? num(v[i]) : "null");
+    return t;
+  };
+  std::string params, corr;
   for (size_t i = 0; i < pr.parameters.size(); ++i) {
     params += fmt::format("{}    \"{}\": {:.10g}", i ? ",\n" : "", pr.parameters[i].name, b.parameters[i]);
-    se += fmt::format("{}    \"{}\": {}", i ? ",\n" : "", pr.parameters[i].name, u.ok ? num(u.standard_errors[i]) : "null");
     std::string row;
     for (size_t j = 0; j < pr.parameters.size(); ++j) row += (j ? ", " : "") + (u.ok ? num(u.correlation[i][j]) : "null");
     corr += fmt::format("{}    [{}]", i ? ",\n" : "", row);
   }
   return fmt::format(
-      "{{\n  \"parameters\": {{\n{}\n  }},\n  \"standard_errors\": {{\n{}\n  }},\n  \"correlation\": [\n{}\n  ],\n"
-      "  \"standard_errors_kind\": \"fit uncertainty: s^2 (J^T J)^-1 at the optimum (Ceres covariance), given these replicas; {}\",\n"
+      "{{\n  \"parameters\": {{\n{}\n  }},\n  \"standard_errors\": {{\n{}\n  }},\n"
+      "  \"standard_errors_kind\": \"fit: s^2 (J^T J)^-1 at the optimum (Ceres covariance), residuals taken as independent; {}\",\n"
+      "  \"packing_standard_errors\": {{\n{}\n  }},\n"
+      "  \"packing_standard_errors_kind\": \"packing noise: the replicas' residual covariance through (J^T J)^-1 J^T, times 1/replicas + 1/target_replicas\",\n"
+      "  \"interval_95_halfwidths\": {{\n{}\n  }},\n"
+      "  \"interval_95_kind\": \"t(0.975, replicas - 1) x sqrt(fit^2 + packing^2)\",\n"
+      "  \"correlation\": [\n{}\n  ],\n"
       "  \"objective\": {:.10g},\n  \"objective_replica_sd\": {:.6g},\n"
       "  \"objective_replica_sd_kind\": \"spread of the single-replica objective at the optimum: the packing-to-packing noise\",\n"
+      "  \"replicas\": {},\n  \"target_replicas\": {:g},\n"
       "  \"evaluations\": {},\n  \"simulations\": {},\n  \"best_evaluation\": {},\n  \"status\": \"{}\"\n}}\n",
-      params, se, corr, u.ok ? "ok" : "not available: " + u.message, b.objective, b.replica_sd, r.evaluations.size(),
-      simulations, r.best + 1, r.status);
+      params, per_parameter(u.standard_errors), u.ok ? "ok" : "not available: " + u.message,
+      per_parameter(u.packing_standard_errors), per_parameter(u.interval_halfwidths), corr, b.objective, b.replica_sd,
+      pr.seeds.size(), pr.target_replicas, r.evaluations.size(), simulations, r.best + 1, r.status);
 }
 
 }  // namespace demcal

@@ -36,6 +36,7 @@ struct CalibrationTable {
   std::vector<LabCurve> targets;
   int seeds = 0;
   long budget = 0;
+  double target_replicas = 0;  // 0: not given
 };
 CalibrationTable load_calibration_table(const std::string& spec_path);
 
@@ -45,6 +46,9 @@ struct CalibrationProblem {
   std::vector<Parameter> parameters;
   std::vector<LabCurve> targets;
   std::vector<uint64_t> seeds;       // the replicas of every evaluation
+  // How many independent specimens (or DEM runs) each target curve is the mean of: its own packing
+  // noise is the replicas' spread / sqrt(target_replicas). 1 for a single lab test.
+  double target_replicas = 1;
 };
 // Checks names (numeric spec keys) and bounds by building the spec at both corners. SpecError on failure.
 void check_problem(const CalibrationProblem& problem);
@@ -55,10 +59,14 @@ struct Evaluation {
   double replica_sd = 0;             // spread of the single-replica objectives: the noise of this value
   std::string status = "ok";         // or "infeasible: <reason>" (then objective is the penalty)
   long simulated = 0, cached = 0;
-  std::vector<double> residuals;     // normalised residuals of every target point (empty if infeasible)
+  std::vector<double> residuals;     // normalised, weighted so that their squares sum to the objective (empty if infeasible)
+  std::vector<std::vector<double>> replica_residuals;  // the same, of each replica's own curve
 };
 
 constexpr double kInfeasiblePenalty = 1e3;
+// Finite-difference step in the normalised space, for the local stage and the uncertainty: DEM
+// curves are rough at small steps, and a step much below this differentiates packing noise.
+constexpr double kJacobianStep = 0.05;
 
 class Objective {
  public:
@@ -69,8 +77,13 @@ class Objective {
   // replica (for plots of the fit and its replica band).
   const std::vector<std::vector<std::vector<double>>>& last_replica_q() const { return last_replica_q_; }
   long simulations_run() const { return simulations_run_; }  // over every evaluate() so far
+  // While a stage is set, every evaluate() is also an `evaluations` row of this calibration's study
+  // (numbered in order); the study is named by the spec and a hash of the whole problem.
+  void set_stage(std::string stage) { stage_ = std::move(stage); }
+  long study_id() const { return study_id_; }
 
  private:
+  void record(const Evaluation& e);
   CalibrationProblem problem_;
   Registry& registry_;
   int threads_;
@@ -79,34 +92,47 @@ class Objective {
   long study_id_;
   std::vector<std::vector<std::vector<double>>> last_replica_q_;
   long simulations_run_ = 0;
+  std::string stage_;
+  long recorded_ = 0;
 };
 
 struct CalibrationResult {
   std::vector<Evaluation> evaluations;  // in order, with stage names below
-  std::vector<std::string> stages;      // "global" (NLopt DIRECT-L) or "local" (NLopt BOBYQA)
+  std::vector<std::string> stages;      // "global" (NLopt DIRECT-L) or "local" (Ceres Levenberg-Marquardt)
   size_t best = 0;
   std::string status;                   // how the optimisers stopped
 };
 
-// Global stage NLopt GN_DIRECT_L on the normalised box (deterministic, no tuning, good at the
-// handful of parameters calibration has), then NLopt LN_BOBYQA from the best point. budget counts
-// simulations: each evaluation costs seeds x targets of them.
+// Global stage NLopt GN_DIRECT_L on the normalised box with half the evaluations (deterministic, no
+// tuning, good at the handful of parameters calibration has), then Ceres Levenberg-Marquardt on the
+// residual vector from the best point, bounded to the box, forward differences of 0.05 of each
+// range, stopping when an iteration gains less than a tenth of the objective's replica noise.
+// budget counts simulations, including the d evaluations parameter_uncertainty needs afterwards:
+// each evaluation costs seeds x targets of them.
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& problem, long budget_simulations,
                             const std::function<void(size_t k, size_t max, const Evaluation&, const Evaluation& best)>& progress = {});
 
-// Parameter standard errors from the Jacobian of the residual vector at the optimum:
-// covariance = s^2 (J^T J)^-1 (Ceres Covariance, dense SVD), s^2 = |r|^2 / (m - p), J by central
-// differences of step_unit in the normalised space (steps much smaller than that only see the
-// packing's noise). This is the uncertainty of the fit given the misfit, NOT the spread from other
-// packings: that one is the replica spread of the objective.
+// Parameter uncertainty at the optimum from the Jacobian J of the residual vector (forward
+// differences of step_unit in the normalised space, into the box).
+// Two kinds, reported side by side:
+// - fit: s^2 (J^T J)^-1 (Ceres Covariance, dense SVD), s^2 = |r|^2 / (m - p): how well the curve
+//   pins the parameters given the misfit, treating residuals as independent;
+// - packing: A S A^T (1/R + 1/target_replicas), A = (J^T J)^-1 J^T, S the covariance over the R
+//   replicas of their residual vectors: how far the estimate moves when the simulated packings (and
+//   the target's own packings, for DEM-made targets) are drawn again. Correlated along the curve, as
+//   packing noise is; needs R >= 2.
+// The 95 % interval is t(0.975, R - 1) sqrt(fit^2 + packing^2) (t(0.975, m - p) fit alone for R = 1).
 struct ParameterUncertainty {
   bool ok = false;
   std::string message;
-  std::vector<double> standard_errors;             // physical units
-  std::vector<std::vector<double>> correlation;    // p x p
+  std::vector<double> standard_errors;             // fit kind, physical units
+  std::vector<double> packing_standard_errors;     // packing kind, physical units (NaN if R < 2)
+  std::vector<double> interval_halfwidths;         // 95 %, physical units
+  std::vector<std::vector<double>> correlation;    // p x p, of the fit covariance
+  long simulations = 0;                            // run for the Jacobian (not from the registry)
 };
 ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& problem,
-                                           const std::vector<double>& best_physical, double step_unit = 0.02);
+                                           const std::vector<double>& best_physical, double step_unit = kJacobianStep);
 
 std::string evaluations_csv(const CalibrationProblem& problem, const CalibrationResult& result);
 std::string best_json(const CalibrationProblem& problem, const CalibrationResult& result, long simulations,

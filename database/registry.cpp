@@ -29,6 +29,11 @@ CREATE TABLE IF NOT EXISTS studies (
 CREATE TABLE IF NOT EXISTS study_runs (
   study_id INTEGER NOT NULL REFERENCES studies(id), run_key TEXT NOT NULL REFERENCES runs(run_key), label TEXT,
   PRIMARY KEY (study_id, run_key));
+CREATE TABLE IF NOT EXISTS evaluations (
+  study_id INTEGER NOT NULL REFERENCES studies(id), evaluation INTEGER NOT NULL, stage TEXT NOT NULL,
+  parameters_json TEXT NOT NULL, seeds TEXT NOT NULL, objective REAL, replica_sd REAL, status TEXT NOT NULL,
+  simulated INTEGER NOT NULL, cached INTEGER NOT NULL, recorded_at TEXT NOT NULL,
+  PRIMARY KEY (study_id, evaluation));
 )";
 
 std::string now_utc() {
@@ -71,6 +76,8 @@ struct Statement {
 };
 
 }  // namespace
+
+std::string content_hash(const std::string& text) { return hex(fnv1a(text)); }
 
 std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& engine_version) {
   uint64_t h = fnv1a(spec_toml);
@@ -183,6 +190,35 @@ void Registry::add_to_study(long study_id, const std::string& key, const std::st
   Statement q(db_, "INSERT OR IGNORE INTO study_runs (study_id, run_key, label) VALUES (?, ?, ?)", path_);
   q.integer(1, study_id), q.text(2, key), q.text(3, label);
   if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+}
+
+void Registry::store_evaluation(long study_id, const EvaluationRow& e) {
+  Statement q(db_,
+              "INSERT OR REPLACE INTO evaluations (study_id, evaluation, stage, parameters_json, seeds, objective, "
+              "replica_sd, status, simulated, cached, recorded_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+              path_);
+  q.integer(1, study_id), q.integer(2, e.evaluation), q.text(3, e.stage), q.text(4, e.parameters_json);
+  q.text(5, e.seeds), q.real(6, e.objective), q.real(7, e.replica_sd), q.text(8, e.status);
+  q.integer(9, e.simulated), q.integer(10, e.cached), q.text(11, now_utc());
+  if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+}
+
+std::vector<EvaluationRow> Registry::evaluations(long study_id) {
+  Statement q(db_,
+              "SELECT evaluation, stage, parameters_json, seeds, objective, replica_sd, status, simulated, cached "
+              "FROM evaluations WHERE study_id = ? ORDER BY evaluation",
+              path_);
+  q.integer(1, study_id);
+  std::vector<EvaluationRow> rows;
+  while (sqlite3_step(q.s) == SQLITE_ROW) {
+    EvaluationRow e;
+    e.evaluation = sqlite3_column_int64(q.s, 0);
+    e.stage = q.col_text(1), e.parameters_json = q.col_text(2), e.seeds = q.col_text(3);
+    e.objective = q.col_real(4), e.replica_sd = q.col_real(5), e.status = q.col_text(6);
+    e.simulated = sqlite3_column_int64(q.s, 7), e.cached = sqlite3_column_int64(q.s, 8);
+    rows.push_back(e);
+  }
+  return rows;
 }
 
 long Registry::count_runs() {

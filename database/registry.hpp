@@ -35,6 +35,18 @@ struct StoredRun {
   std::string curve_file;  // relative to the database's folder
 };
 
+// One evaluation of an optimiser's objective (a calibration): its parameters as a JSON object, the
+// replica seeds, the objective and its replica spread, and how many of its runs were simulated.
+struct EvaluationRow {
+  long evaluation = 0;  // 1-based, in the optimiser's order
+  std::string stage, parameters_json, seeds;
+  double objective = NAN, replica_sd = NAN;
+  std::string status;
+  long simulated = 0, cached = 0;
+};
+
+// 64-bit FNV-1a of a text, as 16 hex digits.
+std::string content_hash(const std::string& text);
 // 64-bit FNV-1a over the three parts, as 16 hex digits.
 std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& engine_version);
 
@@ -51,6 +63,9 @@ class Registry {
   // Creates the study if new; returns its id.
   long ensure_study(const std::string& kind, const std::string& name, const std::string& command);
   void add_to_study(long study_id, const std::string& run_key, const std::string& label);
+  // A rerun of the same study replaces its rows evaluation by evaluation.
+  void store_evaluation(long study_id, const EvaluationRow& evaluation);
+  std::vector<EvaluationRow> evaluations(long study_id);
   long count_runs();
 
   const std::string& path() const { return path_; }

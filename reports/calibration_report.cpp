@@ -65,9 +65,11 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
                     r.spec_path, r.engine_version, r.db_path, r.objective_history.size(), r.simulations, r.status);
   md += fmt::format("Reproduce (stored runs are reused, missing ones simulated):\n\n```sh\n{}\n```\n\n", r.command);
   md += "Redraw the plots: `gnuplot calibration_plots.gp` in this folder.\n\n## Best parameters\n\n";
-  md += "| parameter | value | standard error |\n|---|---|---|\n";
+  md += "| parameter | value | 95 % interval | standard error, fit | standard error, packing noise |\n|---|---|---|---|---|\n";
   for (size_t i = 0; i < r.parameter_names.size(); ++i)
-    md += fmt::format("| {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]), g(r.standard_errors[i]));
+    md += fmt::format("| {} | {} | {} to {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]),
+                      g(r.best[i] - r.interval_halfwidths[i]), g(r.best[i] + r.interval_halfwidths[i]),
+                      g(r.standard_errors[i]), g(r.packing_standard_errors[i]));
   if (r.parameter_names.size() > 1 && !r.correlation.empty()) {
     md += "\nCorrelation of the estimates:\n\n|  |";
     for (const auto& n : r.parameter_names) md += " " + n + " |";
@@ -76,16 +78,22 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
     md += "\n";
     for (size_t i = 0; i < r.parameter_names.size(); ++i) {
       md += "| " + r.parameter_names[i] + " |";
-      for (size_t j = 0; j < r.parameter_names.size(); ++j) md += " " + g(r.correlation[i][j]) + " |";
+      for (size_t j = 0; j < r.parameter_names.size(); ++j) md += fmt::format(" {} |", g(r.correlation[i][j]));
       md += "\n";
     }
   }
   md += fmt::format(
       "\nObjective at the best point: {} (spread of the single-replica objective there: {}).\n\n"
-      "Two kinds of uncertainty, not to be mixed up: the standard errors are the fit's, from Ceres' covariance "
-      "of the residual Jacobian at the optimum given these replicas ({}); the replica spread of the objective is "
-      "the packing-to-packing noise, which the standard errors do not contain.\n\n## Plots\n\n",
-      g(r.objective), g(r.objective_replica_sd), r.uncertainty_note);
+      "Two kinds of uncertainty ({}):\n\n"
+      "- **fit**: s^2 (J^T J)^-1 from Ceres' covariance of the residual Jacobian at the optimum, the residuals "
+      "taken as independent: how sharply the curve pins the parameters given the misfit;\n"
+      "- **packing noise**: how far the estimate moves when the packings are drawn again. The {} replicas' "
+      "residual vectors (correlated along the curve, as packing noise is) are propagated through the "
+      "least-squares solution (J^T J)^-1 J^T, with variance 1/{} + 1/{:g} (replicas, and the specimens or runs "
+      "the target is the mean of).\n\n"
+      "The interval is t(0.975, replicas - 1) x sqrt(fit^2 + packing^2). It says nothing about model error: "
+      "if the model cannot reproduce the target at any parameters, the residual at the optimum shows it.\n\n## Plots\n\n",
+      g(r.objective), g(r.objective_replica_sd), r.uncertainty_note, r.replicas, r.replicas, r.target_replicas);
   for (const std::string& p : plots) md += fmt::format("![{}]({})\n\n", p, p);
   md += "Tables: `evaluations.csv` (every evaluation), `best.json`.\n";
   write_text_atomically((dir / "report.md").string(), md);

@@ -17,7 +17,10 @@ struct CalibrationTargetPlot {
 struct CalibrationReport {
   std::string command, spec_path, engine_version, db_path, status;
   std::vector<std::string> parameter_names;
-  std::vector<double> best, standard_errors;       // NaN standard errors: not available
+  std::vector<double> best, standard_errors;       // fit kind; NaN: not available
+  std::vector<double> packing_standard_errors, interval_halfwidths;  // packing kind; 95 % interval
+  int replicas = 0;
+  double target_replicas = 1;
   std::vector<std::vector<double>> correlation;
   std::string uncertainty_note;
   double objective = 0, objective_replica_sd = 0;

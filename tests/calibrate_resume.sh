@@ -33,5 +33,9 @@ total=$(sqlite3 "$work/a/db.sqlite" "SELECT COUNT(*) FROM runs")
 [ "$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")" = "$total" ] || fail "resumed database holds a different set of runs"
 grep -q "$((total - stored)) simulations run" "$work/log_b2" || fail "the rerun did not reuse the $stored stored runs: $(tail -2 "$work/log_b2")"
 for f in report.md objective.svg fit_1.svg best.json evaluations.csv; do [ -s "$work/b/out/$f" ] || fail "missing $f"; done
+rows=$(( $(wc -l < "$work/b/out/evaluations.csv") - 1 ))
+dbrows=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM evaluations WHERE stage IN ('global', 'local')")
+[ "$rows" = "$dbrows" ] || fail "evaluations table holds $dbrows optimiser rows, evaluations.csv $rows"
+[ "$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM evaluations WHERE stage = 'jacobian'")" -ge 2 ] || fail "no jacobian rows in the evaluations table"
 grep -q '!\[fit_1.svg\](fit_1.svg)' "$work/b/out/report.md" || fail "report.md does not show the fit"
 echo "calibrate resume: ok ($stored of $total runs stored before the kill)"

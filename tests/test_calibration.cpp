@@ -15,10 +15,16 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kSpec = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
 const std::vector<Override> kSmall = {{"sample.particles", "200"}, {"triaxial.strain_rate_per_s", "0.02"}};
+// The README's calibration example: 1000 spheres compacted without friction (dense), so that peak and
+// dilation depend on friction and the early slope on stiffness, more than on the packing drawn.
+const std::vector<Override> kDense = {{"sample.particles", "1000"}, {"triaxial.strain_rate_per_s", "0.02"},
+                                      {"triaxial.compaction_friction_deg", "0"}};
 
-// The replica-mean curve of demcal at the given friction and modulus, on lab-like strain points.
-LabCurve synthetic_target(double friction, double young, std::vector<uint64_t> seeds) {
-  std::vector<Override> o = kSmall;
+// The replica-mean curve of demcal at the given friction and modulus, on lab-like strain points
+// (0.25 % to 20 x step), with the volumetric strain when asked for.
+LabCurve synthetic_target(double friction, double young, std::vector<uint64_t> seeds,
+                          const std::vector<Override>& base = kSmall, bool with_volumetric = false) {
+  std::vector<Override> o = base;
   o.push_back({"material.friction_deg", std::to_string(friction)});
   o.push_back({"material.young_pa", std::to_string(young)});
   o.push_back({"triaxial.final_axial_strain", "0.05"});
@@ -28,13 +34,18 @@ LabCurve synthetic_target(double friction, double young, std::vector<uint64_t> s
   lab.confining_pa = spec.confining_pa;
   for (int k = 1; k <= 20; ++k) lab.axial_strain.push_back(0.0025 * k);
   lab.q_pa.assign(lab.axial_strain.size(), 0.0);
+  if (with_volumetric) lab.volumetric_strain.assign(lab.axial_strain.size(), 0.0);
   for (uint64_t seed : seeds) {
     TriaxialResult r = run_triaxial(spec, seed);
     EXPECT_TRUE(r.ok()) << r.status;
     for (size_t i = 0; i < lab.axial_strain.size(); ++i) {
       // Rows are at (just past) multiples of 0.25 %: take the first row at or past each point.
       for (const CurveRow& row : r.curve)
-        if (row.axial_strain >= lab.axial_strain[i] - 1e-4) { lab.q_pa[i] += row.q_pa / seeds.size(); break; }
+        if (row.axial_strain >= lab.axial_strain[i] - 1e-4) {
+          lab.q_pa[i] += row.q_pa / seeds.size();
+          if (with_volumetric) lab.volumetric_strain[i] += row.volumetric_strain / seeds.size();
+          break;
+        }
     }
   }
   return lab;
@@ -97,24 +108,33 @@ TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
 // sample noise lets friction and stiffness trade off. At N = 500 to 10 % it finds 27.5 deg / 74 MPa
 // (objective 0.0034 against 0.0089 at the truth). Run it with --gtest_also_run_disabled_tests
 // (DEMCAL_DEBUG=1 prints every evaluation) once the objective or the replica count is improved.
-TEST(Calibration, DISABLED_RecoversFrictionAndModulusFromAnotherSeedsTarget) {
+// Parameter recovery: a target made by demcal at 25 degrees and 30 MPa from six seeds, calibrated
+// with three other seeds from the box centre (27.5 degrees, 32 MPa) within the cost target
+// (60 simulations, 1000 spheres). About 2.5 minutes on 2 cores.
+TEST(Calibration, RecoversFrictionAndModulusFromAnotherSeedsTarget) {
   const fs::path d = fresh("recovery");
   Registry reg((d / "db.sqlite").string());
-  const LabCurve target = synthetic_target(25, 30e6, {101, 102, 103});
-  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3});
+  const LabCurve target = synthetic_target(25, 30e6, {101, 102, 103, 104, 105, 106}, kDense, true);
+  CalibrationProblem p{kSpec, kDense,
+                       {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
+                       {target}, {1, 2, 3}, 6};
   check_problem(p);
   Objective f(p, reg, 2, "test");
-  CalibrationResult r = calibrate(f, p, 3 * 40);
+  CalibrationResult r = calibrate(f, p, 60);
+  const Evaluation& best = r.evaluations[r.best];
+  const ParameterUncertainty u = parameter_uncertainty(f, p, best.parameters);  // paid from the same budget
   if (std::getenv("DEMCAL_DEBUG")) {
-    Evaluation t = f.evaluate({25, 30e6});
-    std::printf("truth objective %g sd %g\n", t.objective, t.replica_sd);
     for (size_t k = 0; k < r.evaluations.size(); ++k)
       std::printf("%zu %s %g %g -> %g\n", k, r.stages[k].c_str(), r.evaluations[k].parameters[0], r.evaluations[k].parameters[1], r.evaluations[k].objective);
+    std::printf("interval halfwidths %g %g (fit se %g %g, packing se %g %g)\n", u.interval_halfwidths[0], u.interval_halfwidths[1],
+                u.standard_errors[0], u.standard_errors[1], u.packing_standard_errors[0], u.packing_standard_errors[1]);
   }
-  const Evaluation& best = r.evaluations[r.best];
-  EXPECT_LE(r.evaluations.size(), 40u);
+  EXPECT_LE(f.simulations_run(), 60);
   EXPECT_NEAR(best.parameters[0], 25.0, 2.0) << r.status;
   EXPECT_NEAR(best.parameters[1], 30e6, 0.15 * 30e6) << r.status;
+  ASSERT_TRUE(u.ok) << u.message;
+  EXPECT_LE(std::abs(best.parameters[0] - 25.0), u.interval_halfwidths[0]) << "the 95 % interval misses the true friction";
+  EXPECT_LE(std::abs(best.parameters[1] - 30e6), u.interval_halfwidths[1]) << "the 95 % interval misses the true modulus";
   fs::remove_all(d);
 }
 
@@ -128,10 +148,15 @@ TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
   Objective f(p, reg, 2, "test");
   ParameterUncertainty u = parameter_uncertainty(f, p, {25, 30e6});
   ASSERT_TRUE(u.ok) << u.message;
-  for (double se : u.standard_errors) {
-    EXPECT_TRUE(std::isfinite(se));
-    EXPECT_GT(se, 0.0);
-  }
+  for (const auto* kind : {&u.standard_errors, &u.packing_standard_errors, &u.interval_halfwidths})
+    for (double se : *kind) {
+      EXPECT_TRUE(std::isfinite(se));
+      EXPECT_GT(se, 0.0);
+    }
+  // The interval is t(0.975, 1) = 12.7 times the combined standard error with two replicas.
+  for (size_t i = 0; i < 2; ++i)
+    EXPECT_NEAR(u.interval_halfwidths[i], 12.7062 * std::hypot(u.standard_errors[i], u.packing_standard_errors[i]),
+                1e-3 * u.interval_halfwidths[i]);
   EXPECT_LT(u.standard_errors[0], 25.0);  // a degree-sized error, not the width of the box
   for (int i = 0; i < 2; ++i) EXPECT_NEAR(u.correlation[i][i], 1.0, 1e-9);
   EXPECT_LE(std::abs(u.correlation[0][1]), 1.0 + 1e-9);
@@ -184,9 +209,22 @@ TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
   const Evaluation e = f.evaluate({3e-9});
   EXPECT_EQ(e.status.rfind("infeasible: failed: isotropic compression did not converge", 0), 0u) << e.status;
   EXPECT_EQ(e.objective, kInfeasiblePenalty);
-  CalibrationResult r = calibrate(f, p, 4);
-  EXPECT_EQ(r.evaluations.size(), 4u);
+  // 5 simulations: 4 evaluations, one kept for the uncertainty; the global stage spends its 2, and
+  // with no feasible point the local stage has nowhere to start.
+  CalibrationResult r = calibrate(f, p, 5);
+  EXPECT_EQ(r.evaluations.size(), 2u);
   for (const Evaluation& ev : r.evaluations) EXPECT_EQ(ev.objective, kInfeasiblePenalty);
+  EXPECT_NE(r.status.find("local: skipped, every point of the global stage was infeasible"), std::string::npos) << r.status;
+  // Each evaluation is a database row with its status.
+  const std::vector<EvaluationRow> rows = reg.evaluations(f.study_id());
+  ASSERT_EQ(rows.size(), 2u);
+  for (const EvaluationRow& row : rows) {
+    EXPECT_EQ(row.stage, "global");
+    EXPECT_EQ(row.status.rfind("infeasible: failed:", 0), 0u) << row.status;
+    EXPECT_EQ(row.objective, kInfeasiblePenalty);
+    EXPECT_EQ(row.seeds, "1");
+    EXPECT_NE(row.parameters_json.find("\"triaxial.stability_criterion\": "), std::string::npos) << row.parameters_json;
+  }
   fs::remove_all(d);
 }
 
