@@ -2,6 +2,7 @@ add_executable(demcal main.cpp)
 # The executable sits at build/demcal: tests and scripts rely on that name and place.
 set_target_properties(demcal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(demcal PRIVATE DEMCAL_VERSION="${PROJECT_VERSION}"
-  DEMCAL_DEFAULT_SPEC="${PROJECT_SOURCE_DIR}/experiments/jimenez/clean_ballast.toml")
+  DEMCAL_DEFAULT_SPEC="${PROJECT_SOURCE_DIR}/experiments/jimenez/clean_ballast.toml"
+  DEMCAL_DEFAULT_CALIBRATION_SPEC="${PROJECT_SOURCE_DIR}/experiments/jimenez/dense_calibration.toml")
 target_link_libraries(demcal PRIVATE demcal_uq demcal_database demcal_calibrate demcal_reports CLI11::CLI11 fmt::fmt)
 demcal_flags(demcal)

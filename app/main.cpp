@@ -229,7 +229,7 @@ int report_command(const std::string& dir) {
 }
 
 struct CalibrateOptions {
-  std::string spec_path = DEMCAL_DEFAULT_SPEC;
+  std::string spec_path = DEMCAL_DEFAULT_CALIBRATION_SPEC;
   std::vector<std::string> params, targets, sets;
   int seeds = 0;                // 0: [calibration] seeds, else 3
   uint64_t first_seed = 1001;  // away from the seeds that study commands start at

@@ -302,7 +302,11 @@ class LocalResiduals : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const size_t p = d_.problem.parameters.size(), m = static_cast<size_t>(num_residuals());
-    const std::vector<double> u(params[0], params[0] + p);
+    // The box is kept by clamping rather than by Ceres' bounds: with bounds Ceres line-searches each
+    // step, and every line-search point costs a Jacobian. Beyond the box the residuals are those at
+    // its face, already stored, so a step out of the box costs nothing and fails.
+    std::vector<double> u(params[0], params[0] + p);
+    for (double& x : u) x = std::clamp(x, 0.0, 1.0);
     std::vector<double> r0;
     if (!at(u, r0)) return false;
     std::copy(r0.begin(), r0.end(), residuals);
@@ -371,21 +375,22 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   // The uncertainty's Jacobian (d more evaluations, often all stored already) is paid from the budget too.
   Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval - d)), "global", progress};
 
-  // Global: DIRECT-L over the unit box with about half the evaluations: deterministic, no tuning,
-  // and it samples the whole box before it refines, which a start inside a wrong basin needs.
+  // Global: DIRECT-L over the unit box with a quarter of the evaluations, at least its first sweep
+  // (the centre and two points along each axis): deterministic, no tuning, and it samples the whole
+  // box before it refines. The local stage gets the rest: it gains far more per evaluation.
   nlopt::opt global(nlopt::GN_DIRECT_L, d);
   global.set_lower_bounds(std::vector<double>(d, 0.0));
   global.set_upper_bounds(std::vector<double>(d, 1.0));
   global.set_min_objective(nlopt_objective, &drv);
-  global.set_maxeval(static_cast<int>(std::max<size_t>(1, drv.max_evals / 2)));
+  global.set_maxeval(static_cast<int>(std::min(drv.max_evals, std::max<size_t>(2 * d + 1, drv.max_evals / 4))));
   std::vector<double> u(d, 0.5);
   objective.set_stage("global");
   std::string status = "global: " + run_global(global, u);
 
-  // Local: Levenberg-Marquardt (Ceres) on the residual vector from the best point, inside the box.
+  // Local: Ceres trust-region Gauss-Newton (dogleg) on the residual vector from the best point, in the box.
   // It uses the residuals' structure, so a few Jacobians reach the minimum along the shallow
   // directions (friction) that a derivative-free local search crawls along.
-  const Evaluation& start = drv.best();
+  const Evaluation start = drv.best();  // a copy: the evaluation list grows below
   if (drv.budget_left(1 + d) && start.status == "ok") {
     for (unsigned i = 0; i < d; ++i) u[i] = to_unit(pr.parameters[i], start.parameters[i]);
     drv.stage = "local";
@@ -393,13 +398,14 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
     std::string why = "converged";
     ceres::Problem problem;
     problem.AddResidualBlock(new LocalResiduals(drv, start.residuals.size(), kJacobianStep), nullptr, u.data());
-    for (unsigned i = 0; i < d; ++i) {
-      problem.SetParameterLowerBound(u.data(), static_cast<int>(i), 0.0);
-      problem.SetParameterUpperBound(u.data(), static_cast<int>(i), 1.0);
-    }
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::DENSE_QR;
-    options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    options.trust_region_strategy_type = ceres::DOGLEG;
+    // A true trust region in the normalised box (no Jacobi scaling): steps of at most a fifth of
+    // the box at first, half at most, so that one bad linearisation cannot throw the search to a face.
+    options.jacobi_scaling = false;
+    options.initial_trust_region_radius = 0.2;
+    options.max_trust_region_radius = 0.5;
     options.max_num_iterations = 100;
     options.parameter_tolerance = 1e-3;
     options.num_threads = 1;
@@ -410,6 +416,12 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
     ceres::Solve(options, &problem, &summary);
     if (why == "converged") why = summary.termination_type == ceres::CONVERGENCE ? "converged" : summary.message;
     status += "; local: " + why;
+    // The estimate is the local stage's final point, not the lowest objective seen: the Jacobian's
+    // probes sit a fixed step away, and one of them scoring lower is noise at the step's scale.
+    std::vector<double> x(d);
+    for (unsigned i = 0; i < d; ++i) x[i] = from_unit(pr.parameters[i], std::clamp(u[i], 0.0, 1.0));
+    for (size_t k = 0; k < result.evaluations.size(); ++k)
+      if (result.evaluations[k].parameters == x && result.evaluations[k].objective <= start.objective) result.best = k;
   } else if (start.status != "ok") {
     status += "; local: skipped, every point of the global stage was infeasible";
   }

@@ -98,15 +98,15 @@ class Objective {
 
 struct CalibrationResult {
   std::vector<Evaluation> evaluations;  // in order, with stage names below
-  std::vector<std::string> stages;      // "global" (NLopt DIRECT-L) or "local" (Ceres Levenberg-Marquardt)
-  size_t best = 0;
+  std::vector<std::string> stages;      // "global" (NLopt DIRECT-L) or "local" (Ceres trust-region dogleg)
+  size_t best = 0;                      // the estimate: the local stage's final point, else the global stage's best
   std::string status;                   // how the optimisers stopped
 };
 
-// Global stage NLopt GN_DIRECT_L on the normalised box with half the evaluations (deterministic, no
-// tuning, good at the handful of parameters calibration has), then Ceres Levenberg-Marquardt on the
-// residual vector from the best point, bounded to the box, forward differences of 0.05 of each
-// range, stopping when an iteration gains less than a tenth of the objective's replica noise.
+// Global stage NLopt GN_DIRECT_L on the normalised box with a quarter of the evaluations (at least
+// 2d + 1), then Ceres trust-region Gauss-Newton (Powell's dogleg, radius 0.2 of the box at first) on
+// the residual vector from the best point, clamped to the box, forward differences of kJacobianStep,
+// stopping when an iteration gains less than a tenth of the objective's replica noise.
 // budget counts simulations, including the d evaluations parameter_uncertainty needs afterwards:
 // each evaluation costs seeds x targets of them.
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& problem, long budget_simulations,
