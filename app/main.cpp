@@ -308,7 +308,8 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (best.status == "ok")
     for (size_t t = 0; t < problem.targets.size(); ++t)
       rep.targets.push_back({problem.targets[t].path, problem.targets[t].confining_pa, problem.targets[t].axial_strain,
-                             problem.targets[t].q_pa, objective.last_replica_q()[t]});
+                             problem.targets[t].q_pa, objective.last_replica_q()[t], problem.targets[t].volumetric_strain,
+                             objective.last_replica_ev()[t]});
   write_calibration_report(o.out_dir, rep);
   std::printf("best: %s\nevaluations: %s\nreport: %s\n", (dir / "best.json").c_str(), (dir / "evaluations.csv").c_str(),
               (dir / "report.md").c_str());

@@ -200,6 +200,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
   std::vector<double> per_replica(reps, 0.0);
   e.replica_residuals.assign(reps, {});
   last_replica_q_.assign(problem_.targets.size(), {});
+  last_replica_ev_.assign(problem_.targets.size(), {});
   for (size_t t = 0; t < problem_.targets.size(); ++t) {
     const LabCurve& lab = problem_.targets[t];
     std::vector<double> q_mean(lab.axial_strain.size(), 0.0), ev_mean(lab.axial_strain.size(), 0.0);
@@ -218,6 +219,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
       for (double eps : lab.axial_strain) q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps));
       for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps;
       last_replica_q_[t].push_back(q);
+      last_replica_ev_[t].push_back(ev);
       per_replica[r] += target_misfit(lab, q, ev, &e.replica_residuals[r]);
     }
     e.objective += target_misfit(lab, q_mean, ev_mean, &e.residuals);

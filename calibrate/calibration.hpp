@@ -76,6 +76,7 @@ class Objective {
   // Simulated q at each target's strain points for the last evaluated point, per target and
   // replica (for plots of the fit and its replica band).
   const std::vector<std::vector<std::vector<double>>>& last_replica_q() const { return last_replica_q_; }
+  const std::vector<std::vector<std::vector<double>>>& last_replica_ev() const { return last_replica_ev_; }
   long simulations_run() const { return simulations_run_; }  // over every evaluate() so far
   // While a stage is set, every evaluate() is also an `evaluations` row of this calibration's study
   // (numbered in order); the study is named by the spec and a hash of the whole problem.
@@ -90,7 +91,7 @@ class Objective {
   std::string engine_version_;
   std::function<void(const std::string&)> log_;
   long study_id_;
-  std::vector<std::vector<std::vector<double>>> last_replica_q_;
+  std::vector<std::vector<std::vector<double>>> last_replica_q_, last_replica_ev_;
   long simulations_run_ = 0;
   std::string stage_;
   long recorded_ = 0;

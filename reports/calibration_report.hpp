@@ -12,6 +12,8 @@ struct CalibrationTargetPlot {
   double confining_pa = 0;
   std::vector<double> axial_strain, q_lab_pa;
   std::vector<std::vector<double>> q_replicas_pa;  // per replica, at the lab strains, best point
+  std::vector<double> ev_lab;                      // empty when the target has no volumetric strain
+  std::vector<std::vector<double>> ev_replicas;
 };
 
 struct CalibrationReport {

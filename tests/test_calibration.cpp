@@ -209,15 +209,15 @@ TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
   const Evaluation e = f.evaluate({3e-9});
   EXPECT_EQ(e.status.rfind("infeasible: failed: isotropic compression did not converge", 0), 0u) << e.status;
   EXPECT_EQ(e.objective, kInfeasiblePenalty);
-  // 5 simulations: 4 evaluations, one kept for the uncertainty; the global stage spends its 2, and
-  // with no feasible point the local stage has nowhere to start.
+  // 5 simulations: 4 evaluations, one kept for the uncertainty; the global stage spends its first
+  // sweep (the centre and two points), and with no feasible point the local stage has nowhere to start.
   CalibrationResult r = calibrate(f, p, 5);
-  EXPECT_EQ(r.evaluations.size(), 2u);
+  EXPECT_EQ(r.evaluations.size(), 3u);
   for (const Evaluation& ev : r.evaluations) EXPECT_EQ(ev.objective, kInfeasiblePenalty);
   EXPECT_NE(r.status.find("local: skipped, every point of the global stage was infeasible"), std::string::npos) << r.status;
   // Each evaluation is a database row with its status.
   const std::vector<EvaluationRow> rows = reg.evaluations(f.study_id());
-  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(rows.size(), 3u);
   for (const EvaluationRow& row : rows) {
     EXPECT_EQ(row.stage, "global");
     EXPECT_EQ(row.status.rfind("infeasible: failed:", 0), 0u) << row.status;

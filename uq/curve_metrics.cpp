@@ -55,8 +55,16 @@ HyperbolicFit fit_hyperbolic(const std::vector<double>& eps, const std::vector<d
   for (size_t i = 0; i < eps.size(); ++i)
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<HyperbolicResidual, 1, 2>(new HyperbolicResidual{eps[i], q[i]}),
                              nullptr, p);
+  // Three decades either side of the start: a curve that softens after its peak drives E0 to
+  // infinity (a rigid-plastic "hyperbola"), which must end as a failed fit, not as overflow.
+  const double span = std::log(1e3), start[2] = {p[0], p[1]};
+  for (int k = 0; k < 2; ++k) {
+    problem.SetParameterLowerBound(p, k, start[k] - span);
+    problem.SetParameterUpperBound(p, k, start[k] + span);
+  }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
+  options.logging_type = ceres::SILENT;
   options.max_num_iterations = 200;
   options.function_tolerance = 1e-12;
   options.parameter_tolerance = 1e-12;
@@ -72,6 +80,12 @@ HyperbolicFit fit_hyperbolic(const std::vector<double>& eps, const std::vector<d
   fit.rmse_pa = std::sqrt(2.0 * summary.final_cost / static_cast<double>(eps.size()));
   fit.ok = std::isfinite(fit.E0_pa) && std::isfinite(fit.q_ult_pa);
   if (!fit.ok) fit.message = "non-finite fit parameters";
+  for (int k = 0; k < 2; ++k)
+    if (fit.ok && std::abs(std::abs(p[k] - start[k]) - span) < 1e-6 * span) {
+      fit.ok = false;
+      fit.message = std::string(k == 0 ? "E0" : "q_ult") +
+                    " ran to the fit's bound (1000 x its start): the curve is not hyperbolic (it softens after its peak)";
+    }
   return fit;
 }
 
