@@ -323,7 +323,7 @@ struct DensityOptions {
   int seeds = 3;
   uint64_t first_seed = 1;
   int threads = 0;
-  std::string out_dir = "out/density";
+  std::string db_path, out_dir = "out/density";
 };
 
 int density_command(const DensityOptions& o) {
@@ -339,13 +339,16 @@ int density_command(const DensityOptions& o) {
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
-  std::fprintf(stderr, "demcal %s calibrate-density: %ld particles, %d replicas\n", DEMCAL_VERSION, spec.particles, o.seeds);
-  const DensityResult r = target_density(spec, {o.void_ratio, o.relative_density}, replica_seeds(o.first_seed, o.seeds), o.threads);
+  Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
+  std::fprintf(stderr, "demcal %s calibrate-density: %ld particles, %d replicas, database %s\n", DEMCAL_VERSION,
+               spec.particles, o.seeds, registry.path().c_str());
+  const DensityResult r = target_density(spec, {o.void_ratio, o.relative_density}, replica_seeds(o.first_seed, o.seeds),
+                                         o.threads, 0.1, &registry, DEMCAL_VERSION);
   const fs::path file = fs::path(o.out_dir) / "density.json";
   write_text_atomically(file.string(), density_json(r));
-  std::fprintf(stderr, "e_min %.4f  e_max %.4f  target %.4f  phi_iso %.2f deg  e reached %.4f +- %.4f  (%d compressions)  %s\n",
+  std::fprintf(stderr, "e_min %.4f  e_max %.4f  target %.4f  phi_iso %.2f deg  e reached %.4f +- %.4f  (%d compressions, %d from the database)  %s\n",
                r.e_min.mean, r.e_max.mean, r.target_void_ratio, r.phi_iso_deg, r.e_reached.mean, r.e_reached.halfwidth95,
-               r.compressions, r.status.c_str());
+               r.compressions, r.reused, r.status.c_str());
   std::printf("density: %s\n", file.c_str());
   return r.status == "ok" ? 0 : kExitRunFailed;
 }
@@ -414,6 +417,7 @@ int main(int argc, char** argv) {
   density_cmd->add_option("--first-seed", dens.first_seed, "seed of the first replica")->capture_default_str();
   density_cmd->add_option("--threads", dens.threads, "worker threads (default: all cores)");
   density_cmd->add_option("--set", dens.sets, "override a spec value, section.key=value (repeatable)");
+  density_cmd->add_option("--db", dens.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   density_cmd->add_option("--out", dens.out_dir, "output folder")->capture_default_str();
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");

@@ -238,7 +238,7 @@ void Objective::record(const Evaluation& e) {
   for (size_t i = 0; i < e.parameters.size(); ++i)
     row.parameters_json += fmt::format("{}\"{}\": {:.17g}", i ? ", " : "", problem_.parameters[i].name, e.parameters[i]);
   row.parameters_json += "}";
-  for (uint64_t s : problem_.seeds) row.seeds += (row.seeds.empty() ? "" : " ") + std::to_string(s);
+  for (uint64_t s : problem_.seeds) row.seeds += fmt::format("{}{}", row.seeds.empty() ? "" : " ", s);
   row.objective = e.objective, row.replica_sd = e.replica_sd, row.status = e.status;
   row.simulated = e.simulated, row.cached = e.cached;
   registry_.store_evaluation(study_id_, row);

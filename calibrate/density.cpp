@@ -41,17 +41,43 @@ struct RootContext {
   const TriaxialSpec& spec;
   const std::vector<uint64_t>& seeds;
   int threads;
-  double target;
-  std::map<double, SampleStats> cache;
-  std::string failure;
-  int compressions = 0;
+  double target = 0;
+  Registry* registry = nullptr;
+  long study_id = 0;
+  std::map<double, SampleStats> cache{};
+  std::vector<EvaluationRow> stored{};
+  std::string failure{};
+  int compressions = 0, reused = 0;
+
+  static std::string parameters_json(double phi) {
+    return fmt::format("{{\"triaxial.compaction_friction_deg\": {:.17g}}}", phi);
+  }
   SampleStats at(double phi) {
     auto it = cache.find(phi);
     if (it != cache.end()) return it->second;
+    const std::string params = parameters_json(phi);
+    for (const EvaluationRow& row : stored)
+      if (row.parameters_json == params && row.status == "ok") {
+        reused += static_cast<int>(seeds.size());
+        return cache[phi] = stats_from_moments(static_cast<int>(seeds.size()), row.objective, row.replica_sd);
+      }
     compressions += static_cast<int>(seeds.size());
-    SampleStats s = void_ratio_after_compression(spec, phi, seeds, threads, &failure);
-    cache[phi] = s;
-    return s;
+    std::string why;
+    SampleStats s = void_ratio_after_compression(spec, phi, seeds, threads, &why);
+    if (failure.empty()) failure = why;
+    if (registry) {
+      EvaluationRow row;
+      row.evaluation = static_cast<long>(stored.size()) + 1;
+      row.stage = "density";
+      row.parameters_json = params;
+      for (uint64_t seed : seeds) row.seeds += fmt::format("{}{}", row.seeds.empty() ? "" : " ", seed);
+      row.objective = s.mean, row.replica_sd = s.sd;
+      row.status = why.empty() ? "ok" : "failed: " + why;
+      row.simulated = static_cast<long>(seeds.size());
+      registry->store_evaluation(study_id, row);
+      stored.push_back(row);
+    }
+    return cache[phi] = s;
   }
 };
 
@@ -63,14 +89,22 @@ double misfit(double phi, void* data) {
 }  // namespace
 
 DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& target, const std::vector<uint64_t>& seeds,
-                             int threads, double tolerance_deg) {
+                             int threads, double tolerance_deg, Registry* registry, const std::string& engine_version) {
   DensityResult r;
-  RootContext ctx{spec, seeds, threads, 0.0, {}, {}, 0};
+  RootContext ctx{spec, seeds, threads};
+  if (registry) {
+    std::string id = spec.canonical_toml + "\nengine=" + engine_version + "\nseeds=";
+    for (uint64_t seed : seeds) id += std::to_string(seed) + " ";
+    ctx.registry = registry;
+    ctx.study_id = registry->ensure_study("density", spec.source + " " + content_hash(id), "calibrate-density");
+    ctx.stored = registry->evaluations(ctx.study_id);
+  }
   r.e_min = ctx.at(0.0);
   r.e_max = ctx.at(90.0);
   auto finish = [&](const std::string& status) {
     r.status = status;
     r.compressions = ctx.compressions;
+    r.reused = ctx.reused;
     return r;
   };
   if (!ctx.failure.empty()) return finish("failed: " + ctx.failure);
@@ -104,9 +138,9 @@ std::string density_json(const DensityResult& r) {
   };
   return fmt::format(
       "{{\n  \"e_min\": {},\n  \"e_max\": {},\n  \"target_void_ratio\": {},\n  \"phi_iso_deg\": {},\n"
-      "  \"e_reached\": {},\n  \"compressions\": {},\n  \"status\": \"{}\"\n}}\n",
+      "  \"e_reached\": {},\n  \"compressions\": {},\n  \"compressions_from_database\": {},\n  \"status\": \"{}\"\n}}\n",
       stats(r.e_min), stats(r.e_max), num(r.target_void_ratio), num(r.phi_iso_deg), stats(r.e_reached), r.compressions,
-      r.status);
+      r.reused, r.status);
 }
 
 }  // namespace demcal

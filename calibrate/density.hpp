@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "registry.hpp"
 #include "spec.hpp"
 #include "statistics.hpp"
 
@@ -23,6 +24,7 @@ struct DensityResult {
   double phi_iso_deg = 0;        // the compaction friction found
   SampleStats e_reached;         // at phi_iso_deg, over the same replicas
   int compressions = 0;          // isotropic compressions run
+  int reused = 0;                // void ratios read back from the database instead
   std::string status = "ok";     // or "failed: ..."
 };
 
@@ -31,8 +33,12 @@ struct DensityResult {
 SampleStats void_ratio_after_compression(const TriaxialSpec& spec, double phi_iso_deg, const std::vector<uint64_t>& seeds,
                                          int threads, std::string* failure);
 
+// With a registry, every e(phi_iso) evaluation is an `evaluations` row (stage "density", objective =
+// mean void ratio, replica_sd = its S) of a study named by the spec, the seeds and the engine
+// version; a rerun reads the stored ones back instead of compressing again.
 DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& target, const std::vector<uint64_t>& seeds,
-                             int threads, double tolerance_deg = 0.1);
+                             int threads, double tolerance_deg = 0.1, Registry* registry = nullptr,
+                             const std::string& engine_version = "");
 
 std::string density_json(const DensityResult& r);
 

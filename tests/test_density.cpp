@@ -2,6 +2,10 @@
 // [e_min, e_max] fails with a reason.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include "density.hpp"
 
 using namespace demcal;
@@ -41,4 +45,27 @@ TEST(Density, SameSeedsSameVoidRatioWhateverTheThreads) {
   EXPECT_TRUE(why.empty()) << why;
   EXPECT_EQ(a.mean, b.mean);
   EXPECT_EQ(a.sd, b.sd);
+}
+
+// Every e(phi_iso) is a database row; a rerun reads them back, compresses nothing and lands on
+// the same answer, bit for bit.
+TEST(Density, EvaluationsAreDatabaseRowsAndARerunReusesThem) {
+  const std::string dir = ::testing::TempDir() + "demcal_density_db_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  Registry reg(dir + "/db.sqlite");
+  DensityTarget t;
+  t.relative_density = 0.5;
+  const DensityResult a = target_density(small(), t, {1, 2}, 2, 0.1, &reg, "test");
+  ASSERT_EQ(a.status, "ok");
+  EXPECT_EQ(a.reused, 0);
+  const DensityResult b = target_density(small(), t, {1, 2}, 2, 0.1, &reg, "test");
+  EXPECT_EQ(b.compressions, 0);
+  EXPECT_EQ(b.reused, a.compressions);
+  EXPECT_EQ(b.phi_iso_deg, a.phi_iso_deg);
+  EXPECT_EQ(b.e_reached.mean, a.e_reached.mean);
+  EXPECT_EQ(b.e_reached.halfwidth95, a.e_reached.halfwidth95);
+  // Other seeds are another study: nothing is reused.
+  const DensityResult c = target_density(small(), t, {3, 4}, 2, 0.1, &reg, "test");
+  EXPECT_EQ(c.reused, 0);
+  std::filesystem::remove_all(dir);
 }

@@ -16,12 +16,21 @@ SampleStats sample_stats(const std::vector<double>& values, double confidence) {
   SampleStats s;
   s.n = static_cast<int>(v.size());
   if (s.n == 0) return s;
-  s.mean = gsl_stats_mean(v.data(), 1, v.size());
-  if (s.n < 2) return s;
-  s.sd = gsl_stats_sd_m(v.data(), 1, v.size(), s.mean);  // unbiased (n - 1)
-  s.halfwidth95 = student_t_quantile(confidence, s.n - 1) * s.sd / std::sqrt(static_cast<double>(s.n));
-  s.cov_ci = s.halfwidth95 / std::abs(s.mean);
-  s.cov_classic = s.sd / std::abs(s.mean);
+  const double mean = gsl_stats_mean(v.data(), 1, v.size());
+  const double sd = s.n < 2 ? NAN : gsl_stats_sd_m(v.data(), 1, v.size(), mean);  // unbiased (n - 1)
+  return stats_from_moments(s.n, mean, sd, confidence);
+}
+
+SampleStats stats_from_moments(int n, double mean, double sd, double confidence) {
+  SampleStats s;
+  s.n = n;
+  if (n == 0) return s;
+  s.mean = mean;
+  if (n < 2) return s;
+  s.sd = sd;
+  s.halfwidth95 = student_t_quantile(confidence, n - 1) * sd / std::sqrt(static_cast<double>(n));
+  s.cov_ci = s.halfwidth95 / std::abs(mean);
+  s.cov_classic = sd / std::abs(mean);
   return s;
 }
 

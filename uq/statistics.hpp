@@ -17,6 +17,8 @@ struct SampleStats {
 // Non-finite values (a failed fit, a failed run) are left out and not counted in n.
 // With n < 2 only the mean (n = 1) is defined; the rest stay NaN.
 SampleStats sample_stats(const std::vector<double>& values, double confidence = 0.95);
+// The same from n, the mean and S (e.g. read back from the database).
+SampleStats stats_from_moments(int n, double mean, double sd, double confidence = 0.95);
 
 // Two-sided Student-t quantile t_{(1+confidence)/2, dof} (GSL).
 double student_t_quantile(double confidence, int dof);
