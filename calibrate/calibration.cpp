@@ -344,8 +344,9 @@ class LocalResiduals : public ceres::CostFunction {
 };
 
 // Ends the local stage when an iteration gains less than a tenth of the replica noise of the
-// objective (more iterations would fit the packings, not the target), or when the budget cannot
-// pay for another step and Jacobian.
+// objective (more iterations would fit the packings, not the target), when failed steps have shrunk
+// the trust region below half the finite-difference step (the model cannot resolve smaller steps),
+// or when the budget cannot pay for another step and Jacobian.
 class NoiseStop : public ceres::IterationCallback {
  public:
   NoiseStop(const Driver& d, std::string& why) : d_(d), why_(why) {}
@@ -354,6 +355,10 @@ class NoiseStop : public ceres::IterationCallback {
     const double noise = d_.best().replica_sd / std::sqrt(static_cast<double>(d_.problem.seeds.size()));
     if (s.step_is_successful && 2 * s.cost_change < 0.1 * noise) {
       why_ = "objective stopped improving beyond its replica noise";
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    if (s.trust_region_radius < 0.5 * kJacobianStep) {
+      why_ = "steps shrank below the finite-difference step (the objective is noise at that scale)";
       return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     }
     if (!d_.budget_left(1 + d_.problem.parameters.size())) {
