@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "contact_linear.hpp"
+#include "contact_rolling.hpp"
 #include "engine.hpp"
 
 namespace demcal {
@@ -20,6 +21,10 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
   const uint32_t* start = s.neighbors.row_start.data();
   const uint32_t* partner = s.neighbors.partner.data();
   Vec3* shear = s.neighbors.shear_force_n.data();
+  // Rolling resistance is on when the list carries its history (build_neighbors allocates it for
+  // a law with rolling stiffness); without it this loop is the plain linear law, bit for bit.
+  Vec3* rolling = s.neighbors.rolling_moment_nm.empty() ? nullptr : s.neighbors.rolling_moment_nm.data();
+  const double eta = s.rolling_friction;
 
   for (size_t i = 0; i < n; ++i) force[i] = Vec3{}, torque[i] = Vec3{};
   double sum_contact_force = 0;
@@ -45,14 +50,20 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
         // The contact is lost; a new one starts with no tangential spring. Written only when
         // needed, so that the many listed pairs that do not touch cost no store.
         if (shear[k].x != 0.0 || shear[k].y != 0.0 || shear[k].z != 0.0) shear[k] = Vec3{};
+        if (rolling) rolling[k] = Vec3{};
         continue;
       }
-      const PairResult c = linear_pair_force(law, tan_phi, dt, ri, rad[j], d, std::sqrt(dist2), vi,
-                                             vel[j], wi, ang[j], shear[k]);
+      const double dist = std::sqrt(dist2);
+      const PairResult c = linear_pair_force(law, tan_phi, dt, ri, rad[j], d, dist, vi, vel[j], wi, ang[j], shear[k]);
       fi += c.force_on_i;
       ti += c.torque_i;
       force[j] -= c.force_on_i;
       torque[j] += c.torque_j;
+      if (rolling) {
+        update_rolling_moment(law, eta, dt, ri, rad[j], (1.0 / dist) * d, c.normal_force_n, wi, ang[j], rolling[k]);
+        ti += rolling[k];
+        torque[j] -= rolling[k];
+      }
       if (with_stats) {
         sum_contact_force += std::sqrt(c.normal_force_n * c.normal_force_n + norm2(shear[k]));
         ++contacts_pp;

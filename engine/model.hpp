@@ -11,6 +11,9 @@ namespace demcal {
 struct LinearLaw {
   double young_pa = 15e6;
   double stiffness_ratio = 0.25;  // ks/kn, YADE's FrictMat "poisson"
+  // Rolling resistance between particles (contact_rolling.hpp): kr = rolling_stiffness * ks * R1 R2.
+  // Its plastic limit (rolling_friction) lives in State, since the protocol switches it like friction.
+  double rolling_stiffness = 0;
 };
 
 // Defaults are those of YADE's TriaxialStressController, so the same spec gives YADE's sample.

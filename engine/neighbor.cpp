@@ -57,7 +57,8 @@ void build_neighbors(const Model& model, State& s) {
 
   std::vector<uint32_t> new_start(n + 1, 0);
   std::vector<uint32_t> new_partner;
-  std::vector<Vec3> new_shear;
+  std::vector<Vec3> new_shear, new_rolling;
+  const bool with_rolling = model.law.rolling_stiffness > 0;
   new_partner.reserve(nl.partner.size() + n);
   new_shear.reserve(nl.partner.size() + n);
   const bool have_old = nl.row_start.size() == n + 1;
@@ -88,6 +89,7 @@ void build_neighbors(const Model& model, State& s) {
       const bool kept = old_k < old_end && nl.partner[old_k] == j;
       new_partner.push_back(j);
       new_shear.push_back(kept ? nl.shear_force_n[old_k] : Vec3{});
+      if (with_rolling) new_rolling.push_back(kept && !nl.rolling_moment_nm.empty() ? nl.rolling_moment_nm[old_k] : Vec3{});
     }
     new_start[i + 1] = static_cast<uint32_t>(new_partner.size());
   }
@@ -95,6 +97,7 @@ void build_neighbors(const Model& model, State& s) {
   nl.row_start = std::move(new_start);
   nl.partner = std::move(new_partner);
   nl.shear_force_n = std::move(new_shear);
+  nl.rolling_moment_nm = std::move(new_rolling);
   nl.position_at_build = s.position_m;
   ++nl.builds;
 }

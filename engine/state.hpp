@@ -45,6 +45,7 @@ struct NeighborList {
   std::vector<uint32_t> row_start;   // n + 1 entries
   std::vector<uint32_t> partner;     // j of each pair, ascending within a row
   std::vector<Vec3> shear_force_n;   // tangential force of each pair (zero when not touching)
+  std::vector<Vec3> rolling_moment_nm;  // rolling moment on i of each pair; empty without rolling resistance
   std::vector<Vec3> position_at_build;
   long builds = 0;
 };
@@ -69,6 +70,7 @@ struct State {
 
   Walls walls;
   NeighborList neighbors;
+  double rolling_friction = 0;  // particle-particle rolling limit eta (contact_rolling.hpp); switched like friction
   double friction_tan = 0;  // particle-particle tan(phi); the protocol switches phi_iso -> phi_shr
   StepStats stats;
 

@@ -40,8 +40,11 @@ const KeyRule kRules[] = {
     {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "ks/kn"},
     {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees"},
     {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient"},
+    {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance"},
+    {"material", "rolling_friction", Kind::number, "0.0", 0, 2, false, false, "rolling moment limit eta * Fn * min(R1, R2) (YADE etaRoll); 0 = no rolling resistance"},
     {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa"},
     {"triaxial", "compaction_friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees"},
+    {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression"},
     {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s"},
     {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops"},
     {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression"},
@@ -247,8 +250,11 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   s.stiffness_ratio = num(root, "material", "stiffness_ratio");
   s.friction_deg = num(root, "material", "friction_deg");
   s.damping = num(root, "material", "damping");
+  s.rolling_stiffness = num(root, "material", "rolling_stiffness");
+  s.rolling_friction = num(root, "material", "rolling_friction");
   s.confining_pa = num(root, "triaxial", "confining_pa");
   s.compaction_friction_deg = num(root, "triaxial", "compaction_friction_deg");
+  s.compaction_rolling_friction = num(root, "triaxial", "compaction_rolling_friction");
   s.strain_rate_per_s = num(root, "triaxial", "strain_rate_per_s");
   s.final_axial_strain = num(root, "triaxial", "final_axial_strain");
   s.stability_criterion = num(root, "triaxial", "stability_criterion");

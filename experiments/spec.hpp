@@ -33,10 +33,13 @@ struct TriaxialSpec {
   double stiffness_ratio = 0.25;
   double friction_deg = 0;
   double damping = 0.2;
+  double rolling_stiffness = 0;       // kr = value * ks * R1 R2
+  double rolling_friction = 0;        // |M_roll| <= value * Fn * min(R1, R2)
 
   // [triaxial]
   double confining_pa = 0;
   double compaction_friction_deg = 0;
+  double compaction_rolling_friction = 0;
   double strain_rate_per_s = 0;
   double final_axial_strain = 0;
   double stability_criterion = 0.001;

@@ -46,6 +46,7 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
   Model m;
   m.law.young_pa = spec.young_pa;
   m.law.stiffness_ratio = spec.stiffness_ratio;
+  m.law.rolling_stiffness = spec.rolling_friction > 0 || spec.compaction_rolling_friction > 0 ? spec.rolling_stiffness : 0.0;
   m.density_kg_m3 = spec.density_kg_m3;
   m.damping = spec.damping;
   m.servo = spec.servo;
@@ -68,6 +69,7 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
 
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {
   s.friction_tan = tan_deg(spec.compaction_friction_deg);
+  s.rolling_friction = spec.compaction_rolling_friction;
   for (int k = 0; k < 6; ++k) {
     s.walls.mode[k] = WallMode::stress_servo;
     s.walls.target_stress_pa[k] = spec.confining_pa;
@@ -144,6 +146,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
 
   // ---- shearing ----
   s.friction_tan = tan_deg(spec.friction_deg);  // existing springs are capped at the next step
+  s.rolling_friction = spec.rolling_friction;
   const double h0 = s.walls.length(2), v0 = s.walls.volume();
   for (int k = 0; k < 4; ++k) s.walls.mode[k] = WallMode::stress_servo;
   s.walls.mode[4] = s.walls.mode[5] = WallMode::strain_rate;

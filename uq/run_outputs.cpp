@@ -38,7 +38,7 @@ void write_curve_csv(const std::string& path, const std::vector<CurveRow>& curve
   for (int c = 0; c < 10; ++c) text += std::string(c ? "," : "") + kCurveColumns[c];
   text += "\n";
   for (const CurveRow& r : curve) {
-    for (int c = 0; c < 10; ++c) text += (c ? "," : "") + fmt::format("{:.17g}", curve_value(r, c));
+    for (int c = 0; c < 10; ++c) text += fmt::format("{}{:.17g}", c ? "," : "", curve_value(r, c));
     text += "\n";
   }
   write_text_atomically(path, text);
