@@ -7,9 +7,14 @@ volumetric strain compression positive as in the files. Then `demcal calibrate` 
 Young's modulus of experiments/toyoura/dense_sand.toml to the three curves at once, and this script
 prints, per confining stress, the lab and fitted peak friction angles and the curve errors.
 
+With --rolling-stiffness A the spheres get rolling resistance (kr = A ks R1 R2, switched off during
+compaction so that the packing is the plain-sphere one) and its limit material.rolling_friction is
+a third calibrated parameter, in [0, 1.5].
+
 Usage (from the repository root, after building):
   /usr/bin/python3 bench/toyoura/fit.py [--out bench/out/toyoura] [--seeds 2] [--budget 120]
                                         [--lab ../shared/reference/lab_toyoura] [--threads 2]
+                                        [--rolling-stiffness 0.5]
 """
 import argparse, json, math, os, subprocess, sys, time
 
@@ -47,6 +52,7 @@ def main():
     ap.add_argument('--budget', type=int, default=120)
     ap.add_argument('--threads', type=int, default=2)
     ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'))
+    ap.add_argument('--rolling-stiffness', type=float, default=0.0)
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     targets, labs = [], {}
@@ -64,6 +70,12 @@ def main():
            '--param', 'material.friction_deg:10:60', '--param', 'material.young_pa:1e8:1e10:log', *targets,
            '--seeds', str(a.seeds), '--budget', str(a.budget), '--threads', str(a.threads),
            '--db', os.path.join(a.out, 'demcal.sqlite'), '--out', os.path.join(a.out, 'calibration')]
+    fixed = []
+    if a.rolling_stiffness > 0:
+        cmd += ['--param', 'material.rolling_friction:0:1.5']
+        fixed = [f'material.rolling_stiffness={a.rolling_stiffness!r}', 'triaxial.compaction_rolling_friction=0']
+        for s in fixed:
+            cmd += ['--set', s]
     print('$ ' + ' '.join(cmd), flush=True)
     t0 = time.time()
     subprocess.run(cmd, check=True)
@@ -77,7 +89,7 @@ def main():
     # (the calibration's first replica, so it is the same curve the objective saw).
     print('\n| sigma3 (MPa) | lab peak phi (deg) | fit peak phi (deg) | shortfall (deg) | q RMS error (% of lab peak) |')
     print('|---|---|---|---|---|')
-    sets = [f'{k}={v!r}' for k, v in best['parameters'].items()]
+    sets = fixed + [f'{k}={v!r}' for k, v in best['parameters'].items()]
     for sigma3, lab in labs.items():
         out = os.path.join(a.out, f'best_{sigma3 / 1e6:g}MPa')
         run = [a.demcal, 'run', os.path.join(ROOT, 'experiments', 'toyoura', 'dense_sand.toml'), '--seed', '1001',

@@ -37,8 +37,15 @@ young = float(get('material', 'young_pa'))
 ratio = float(get('material', 'stiffness_ratio', 0.25))
 phi_shr = float(get('material', 'friction_deg'))
 damping = float(get('material', 'damping', 0.2))
+alpha_roll = float(get('material', 'rolling_stiffness', 0.0))
+eta_roll = float(get('material', 'rolling_friction', 0.0))
 sigma3 = float(get('triaxial', 'confining_pa'))
 phi_iso = float(get('triaxial', 'compaction_friction_deg', phi_shr))
+eta_iso = float(get('triaxial', 'compaction_rolling_friction', eta_roll))
+# Rolling resistance: CohFrictMat without cohesion and the bending moment of
+# Law2_ScGeom6D_CohFrictPhys_CohesionMoment (kr = alphaKr ks R1 R2, |M| <= etaRoll Fn min R), as
+# demcal's contact_rolling.hpp. Walls stay FrictMat: no moment against them, as in demcal.
+rolling = alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0)
 rate = float(get('triaxial', 'strain_rate_per_s'))
 final_strain = float(get('triaxial', 'final_axial_strain'))
 criterion = float(get('triaxial', 'stability_criterion', 0.001))
@@ -56,7 +63,12 @@ from yade import pack, utils
 r_mean = d / 2
 # Expected solid volume of n radii uniform in r_mean (1 +- spread): E[r^3] = r_mean^3 (1 + spread^2).
 side = (n * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2) / solid_fraction) ** (1.0 / 3.0)
-O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho, label='spheres'))
+if rolling:
+    O.materials.append(CohFrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho,
+                                   alphaKr=alpha_roll, etaRoll=eta_iso, momentRotationLaw=True, isCohesive=False,
+                                   label='spheres'))
+else:
+    O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho, label='spheres'))
 O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=0, density=0, label='walls'))
 walls = aabbWalls([Vector3(0, 0, 0), Vector3(side, side, side)], thickness=0, material='walls')
 wall_ids = O.bodies.append(walls)
@@ -73,8 +85,12 @@ triax = TriaxialStressController(
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys()], [Law2_ScGeom_FrictPhys_CundallStrack()]),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom6D(), Ig2_Box_Sphere_ScGeom6D()] if rolling else
+                    [Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
+                    [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()] if rolling else
+                    [Ip2_FrictMat_FrictMat_FrictPhys()],
+                    [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(useIncrementalForm=True, always_use_moment_law=True),
+                     Law2_ScGeom_FrictPhys_CundallStrack()] if rolling else [Law2_ScGeom_FrictPhys_CundallStrack()]),
     triax,
     NewtonIntegrator(damping=damping),
 ]
@@ -121,6 +137,12 @@ e0 = void_ratio()
 
 utils.setContactFriction(math.radians(phi_shr))
 O.materials[0].frictionAngle = math.radians(phi_shr)
+if rolling:
+    # The rolling limit switches like friction: the material for new contacts, maxRollPl for existing ones.
+    O.materials[0].etaRoll = eta_roll
+    for i in O.interactions:
+        if i.isReal and isinstance(i.phys, CohFrictPhys):
+            i.phys.maxRollPl = eta_roll * min(O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius)
 lx0, ly0, lz0 = lengths()
 h0, v0 = ly0, lx0 * ly0 * lz0
 triax.stressMask = 5
