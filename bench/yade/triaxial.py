@@ -44,7 +44,8 @@ phi_iso = float(get('triaxial', 'compaction_friction_deg', phi_shr))
 eta_iso = float(get('triaxial', 'compaction_rolling_friction', eta_roll))
 # Rolling resistance: CohFrictMat without cohesion and the bending moment of
 # Law2_ScGeom6D_CohFrictPhys_CohesionMoment (kr = alphaKr ks R1 R2, |M| <= etaRoll Fn min R), as
-# demcal's contact_rolling.hpp. Walls stay FrictMat: no moment against them, as in demcal.
+# demcal's contact_rolling.hpp; alphaKtw = 0: no twisting spring (YADE's default is 2, unbounded).
+# Walls stay FrictMat: no moment against them, as in demcal.
 rolling = alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0)
 rate = float(get('triaxial', 'strain_rate_per_s'))
 final_strain = float(get('triaxial', 'final_axial_strain'))
@@ -65,7 +66,7 @@ r_mean = d / 2
 side = (n * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2) / solid_fraction) ** (1.0 / 3.0)
 if rolling:
     O.materials.append(CohFrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho,
-                                   alphaKr=alpha_roll, etaRoll=eta_iso, momentRotationLaw=True, isCohesive=False,
+                                   alphaKr=alpha_roll, etaRoll=eta_iso, alphaKtw=0, momentRotationLaw=True, isCohesive=False,
                                    label='spheres'))
 else:
     O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho, label='spheres'))
