@@ -13,6 +13,7 @@
 
 #include "calibration.hpp"
 #include "calibration_report.hpp"
+#include "clump_template.hpp"
 #include "density.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
@@ -353,6 +354,29 @@ int density_command(const DensityOptions& o) {
   return r.status == "ok" ? 0 : kExitRunFailed;
 }
 
+// demcal shape: a clump template's union mass properties and 2-D shape indices as JSON on stdout.
+int shape_command(const std::string& name, int orientations) {
+  if (orientations < 2) throw SpecError("--orientations: expected at least 2");
+  const ClumpTemplate t = find_clump_template(name, DEMCAL_SHAPES_DIR);
+  const ClumpMassProperties m = union_mass_properties(t);
+  const ProjectionIndices p = projection_indices(t, orientations);
+  auto vec = [](Vec3 v) { return fmt::format("[{:.8g}, {:.8g}, {:.8g}]", v.x, v.y, v.z); };
+  std::printf(
+      "{\n  \"template\": \"%s\",\n  \"spheres\": %zu,\n  \"union_volume_m3\": %.8g,\n  \"union_volume_error_m3\": %.3g,\n"
+      "  \"sum_of_sphere_volumes_m3\": %.8g,\n  \"centroid_m\": %s,\n"
+      "  \"principal_inertia_per_density_m5\": [%.8g, %.8g, %.8g],\n  \"principal_inertia_errors_m5\": [%.3g, %.3g, %.3g],\n"
+      "  \"principal_axes\": [%s, %s, %s],\n  \"circularity\": %.4f,\n  \"circularity_sd\": %.4f,\n"
+      "  \"axis_ratio\": %.4f,\n  \"axis_ratio_sd\": %.4f,\n  \"orientations\": %d,\n"
+      "  \"method\": \"union of spheres on %d randomly shifted voxel grids of %.4g m (errors: standard errors over the shifts); "
+      "circularity 4 pi A / P^2 and axis ratio b/a of the equal-moment ellipse of the silhouette, mean and sd over random orientations\"\n}\n",
+      t.name.c_str(), t.radius_m.size(), m.volume_m3, m.volume_error_m3, m.sum_of_spheres_m3, vec(m.centroid_m).c_str(),
+      m.principal_inertia_m5[0], m.principal_inertia_m5[1], m.principal_inertia_m5[2], m.inertia_error_m5[0],
+      m.inertia_error_m5[1], m.inertia_error_m5[2], vec(m.principal_axes[0]).c_str(), vec(m.principal_axes[1]).c_str(),
+      vec(m.principal_axes[2]).c_str(), p.circularity_mean, p.circularity_sd, p.axis_ratio_mean, p.axis_ratio_sd,
+      p.orientations, m.shifts, m.cell_m);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -419,6 +443,11 @@ int main(int argc, char** argv) {
   density_cmd->add_option("--set", dens.sets, "override a spec value, section.key=value (repeatable)");
   density_cmd->add_option("--db", dens.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   density_cmd->add_option("--out", dens.out_dir, "output folder")->capture_default_str();
+  std::string shape_name;
+  int shape_orientations = 200;
+  CLI::App* shape = app.add_subcommand("shape", "a clump template's volume, centroid, inertia and 2-D shape indices (JSON)");
+  shape->add_option("template", shape_name, "a CSV of x_m, y_m, z_m, radius_m, or a template in experiments/shapes/")->required();
+  shape->add_option("--orientations", shape_orientations, "random orientations for the 2-D indices")->capture_default_str();
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");
   report->add_option("dir", report_dir, "the study's output folder")->required();
@@ -436,6 +465,7 @@ int main(int argc, char** argv) {
     if (*report) return report_command(report_dir);
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
+    if (*shape) return shape_command(shape_name, shape_orientations);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

@@ -3,6 +3,7 @@
 #include "rng.hpp"
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -128,6 +129,100 @@ ClumpMassProperties union_mass_properties(const ClumpTemplate& t, int cells_per_
       return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(d.inertia).eigenvalues()(a);
     });
   }
+  return out;
+}
+
+namespace {
+struct Disc {
+  double x, y, r;
+};
+
+// Perimeter of a union of discs: for each circle, the length of its arcs outside every other disc.
+double union_perimeter(const std::vector<Disc>& d) {
+  double perimeter = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    std::vector<std::pair<double, double>> covered;  // angular intervals of circle i inside another disc
+    bool hidden = false;
+    for (size_t j = 0; j < d.size() && !hidden; ++j) {
+      if (j == i) continue;
+      const double dx = d[j].x - d[i].x, dy = d[j].y - d[i].y, dist = std::hypot(dx, dy);
+      if (dist + d[i].r <= d[j].r && (dist > 0 || j < i || d[j].r > d[i].r)) hidden = true;  // inside j (twins: keep one)
+      else if (dist < d[i].r + d[j].r && dist + d[j].r > d[i].r) {
+        const double centre = std::atan2(dy, dx);
+        const double half = std::acos(std::clamp((dist * dist + d[i].r * d[i].r - d[j].r * d[j].r) / (2 * dist * d[i].r), -1.0, 1.0));
+        double a = centre - half, b = centre + half;
+        while (a < 0) a += 2 * M_PI, b += 2 * M_PI;
+        if (b > 2 * M_PI) covered.push_back({a, 2 * M_PI}), covered.push_back({0, b - 2 * M_PI});
+        else covered.push_back({a, b});
+      }
+    }
+    if (hidden) continue;
+    std::sort(covered.begin(), covered.end());
+    double free_angle = 2 * M_PI, reach = 0;
+    for (const auto& [a, b] : covered) {
+      const double lo = std::max(a, reach);
+      if (b > lo) free_angle -= b - lo;
+      reach = std::max(reach, b);
+    }
+    perimeter += std::max(0.0, free_angle) * d[i].r;
+  }
+  return perimeter;
+}
+
+// A uniformly random rotation (a unit quaternion with Gaussian components), as a 3x3 matrix.
+Eigen::Matrix3d random_rotation(Rng& rng) {
+  auto gauss = [&] {
+    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+  };
+  Eigen::Quaterniond q(gauss(), gauss(), gauss(), gauss());
+  q.normalize();
+  return q.toRotationMatrix();
+}
+}  // namespace
+
+ProjectionIndices projection_indices(const ClumpTemplate& t, int orientations, int raster) {
+  if (t.radius_m.empty()) throw std::invalid_argument("clump template '" + t.name + "': no spheres");
+  Rng rng(0x5eed, RngStream::cloud);
+  std::vector<double> cs, ars;
+  for (int k = 0; k < orientations; ++k) {
+    const Eigen::Matrix3d rot = random_rotation(rng);
+    std::vector<Disc> d;
+    double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
+    for (size_t i = 0; i < t.radius_m.size(); ++i) {
+      const Eigen::Vector3d p = rot * Eigen::Vector3d(t.centre_m[i].x, t.centre_m[i].y, t.centre_m[i].z);
+      d.push_back({p.x(), p.y(), t.radius_m[i]});
+      lo_x = std::min(lo_x, p.x() - t.radius_m[i]), hi_x = std::max(hi_x, p.x() + t.radius_m[i]);
+      lo_y = std::min(lo_y, p.y() - t.radius_m[i]), hi_y = std::max(hi_y, p.y() + t.radius_m[i]);
+    }
+    const double h = std::max(hi_x - lo_x, hi_y - lo_y) / raster;
+    double area = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    for (double y = lo_y + 0.5 * h; y < hi_y; y += h)
+      for (double x = lo_x + 0.5 * h; x < hi_x; x += h) {
+        bool in = false;
+        for (const Disc& c : d) in = in || (x - c.x) * (x - c.x) + (y - c.y) * (y - c.y) < c.r * c.r;
+        if (!in) continue;
+        area += h * h, sx += h * h * x, sy += h * h * y;
+        sxx += h * h * x * x, syy += h * h * y * y, sxy += h * h * x * y;
+      }
+    const double mx = sx / area, my = sy / area;
+    const double cxx = sxx / area - mx * mx, cyy = syy / area - my * my, cxy = sxy / area - mx * my;
+    // Principal second moments of the silhouette; an ellipse's are a^2/4 and b^2/4.
+    const double mean = 0.5 * (cxx + cyy), dev = std::sqrt(0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy);
+    const double perimeter = union_perimeter(d);
+    cs.push_back(4 * M_PI * area / (perimeter * perimeter));
+    ars.push_back(std::sqrt(std::max(0.0, mean - dev) / (mean + dev)));
+  }
+  auto mean_sd = [](const std::vector<double>& v, double& m, double& s) {
+    m = 0, s = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) s += (x - m) * (x - m);
+    s = v.size() > 1 ? std::sqrt(s / (v.size() - 1)) : 0.0;
+  };
+  ProjectionIndices out;
+  out.orientations = orientations;
+  mean_sd(cs, out.circularity_mean, out.circularity_sd);
+  mean_sd(ars, out.axis_ratio_mean, out.axis_ratio_sd);
   return out;
 }
 

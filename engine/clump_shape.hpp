@@ -35,4 +35,16 @@ struct ClumpMassProperties {
 // std::invalid_argument on an empty template or a radius <= 0.
 ClumpMassProperties union_mass_properties(const ClumpTemplate& t, int cells_per_diameter = 60, int shifts = 8);
 
+// 2-D shape indices of the clump's silhouette, as an image analysis of grains lying on a sheet
+// gives them (Kumara & Hayano, ImageJ): circularity C = 4 pi A / P^2 and axis ratio b/a of the
+// ellipse with the silhouette's second moments of area, averaged over random orientations. The
+// silhouette is the union of the projected discs: P is exact (the arcs of each circle not covered
+// by another), A and the second moments come from a raster of `raster` pixels across it.
+struct ProjectionIndices {
+  double circularity_mean = 0, circularity_sd = 0;
+  double axis_ratio_mean = 0, axis_ratio_sd = 0;
+  int orientations = 0;
+};
+ProjectionIndices projection_indices(const ClumpTemplate& t, int orientations = 200, int raster = 256);
+
 }  // namespace demcal

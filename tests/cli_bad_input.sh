@@ -25,6 +25,9 @@ expect_bad "lab.csv:3" calibrate --param material.friction_deg:15:40 --target "$
 expect_bad "missing_lab.csv" calibrate --param material.friction_deg:15:40 --target "$work/missing_lab.csv@50e3" --out "$work/o5"
 printf 'axial_strain,q_pa\n0,0\n0.01,1000\n' > "$work/good_lab.csv"
 expect_bad "material.frction_deg" calibrate --param material.frction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o5"
+expect_bad "shipped: " shape no_such_shape
+printf "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,0.01\n" > "$work/bad_shape.csv"
+expect_bad "bad_shape.csv:3" shape "$work/bad_shape.csv"
 expect_bad "--seeds" replicate --seeds 1 --out "$work/o6"
 [ -e "$work/o5" ] && fail "an output folder was created for a bad calibration"
 echo "cli bad input: ok"

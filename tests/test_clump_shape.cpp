@@ -1,11 +1,15 @@
 // Clump templates: mass properties of the union of spheres against analytic values (one sphere,
-// two overlapping spheres: the lens is counted once) and against a much finer grid.
+// two overlapping spheres: the lens is counted once) and against a much finer grid; 2-D shape
+// indices; the shipped templates; template files with errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
 
 #include "clump_shape.hpp"
+#include "clump_template.hpp"
 
 using namespace demcal;
 
@@ -55,4 +59,53 @@ TEST(ClumpShape, StatedErrorCoversAFinerGrid) {
 TEST(ClumpShape, BadTemplatesAreRefused) {
   EXPECT_THROW(union_mass_properties({"empty", {}, {}}), std::invalid_argument);
   EXPECT_THROW(union_mass_properties({"negative", {{0, 0, 0}}, {-1.0}}), std::invalid_argument);
+}
+
+TEST(ClumpShape, SphereSilhouetteIsACircle) {
+  const ProjectionIndices p = projection_indices({"one", {{0, 0, 0}}, {0.01}}, 20);
+  EXPECT_NEAR(p.circularity_mean, 1.0, 5e-3);  // raster area against the exact perimeter
+  EXPECT_NEAR(p.axis_ratio_mean, 1.0, 5e-3);
+}
+
+// A chain of three touching spheres is elongated and not round; a flat view of it would give
+// b/a = 1/3, random views give more.
+TEST(ClumpShape, ChainSilhouetteIsElongated) {
+  const ProjectionIndices p = projection_indices({"chain", {{-0.02, 0, 0}, {0, 0, 0}, {0.02, 0, 0}}, {0.01, 0.01, 0.01}}, 200);
+  EXPECT_LT(p.axis_ratio_mean, 0.7);
+  EXPECT_GT(p.axis_ratio_mean, 1.0 / 3.0);
+  EXPECT_LT(p.circularity_mean, 0.9);
+}
+
+// The shipped templates: Kumara's 4-sphere clump keeps the indices of their Table 3 it was chosen
+// for, and McDowell & Li's tetrahedral clump has the longest axis d50 and an isotropic inertia.
+TEST(ClumpShape, ShippedTemplates) {
+  const ClumpTemplate k = read_clump_template(DEMCAL_SOURCE_DIR "/experiments/shapes/kumara_clump4.csv");
+  const ProjectionIndices pk = projection_indices(k, 400);
+  EXPECT_NEAR(pk.circularity_mean, 0.819, 0.01);
+  EXPECT_NEAR(pk.axis_ratio_mean, 0.826, 0.01);
+  const ClumpTemplate m = find_clump_template("mcdowell_tetra10", DEMCAL_SOURCE_DIR "/experiments/shapes");
+  ASSERT_EQ(m.radius_m.size(), 10u);
+  double longest = 0;
+  for (size_t i = 0; i < 10; ++i)
+    for (size_t j = 0; j < 10; ++j) longest = std::max(longest, norm(m.centre_m[i] - m.centre_m[j]) + m.radius_m[i] + m.radius_m[j]);
+  EXPECT_NEAR(longest, 13.33e-3, 1e-9);
+  const ClumpMassProperties p = union_mass_properties(m);
+  EXPECT_NEAR(p.principal_inertia_m5[0], p.principal_inertia_m5[2], 4 * (p.inertia_error_m5[0] + p.inertia_error_m5[2]));
+}
+
+TEST(ClumpShape, BadTemplateFilesNameTheLine) {
+  const std::string dir = ::testing::TempDir();
+  const std::string bad = dir + "/demcal_bad_template.csv";
+  std::ofstream(bad) << "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,zero,0.01\n";
+  try {
+    read_clump_template(bad);
+    FAIL() << "no error";
+  } catch (const SpecError& e) {
+    EXPECT_NE(std::string(e.what()).find("demcal_bad_template.csv:3"), std::string::npos) << e.what();
+  }
+  std::ofstream(bad) << "x_m,y_m,radius_m\n0,0,0.01\n";
+  EXPECT_THROW(read_clump_template(bad), SpecError);
+  std::ofstream(bad) << "x_m,y_m,z_m,radius_m\n0,0,0,-0.01\n";
+  EXPECT_THROW(read_clump_template(bad), SpecError);
+  EXPECT_THROW(find_clump_template("no_such_shape", DEMCAL_SOURCE_DIR "/experiments/shapes"), SpecError);
 }
