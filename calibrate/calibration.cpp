@@ -181,6 +181,9 @@ Objective::Objective(CalibrationProblem problem, Registry& registry, int threads
   }
   for (uint64_t s : problem_.seeds) id += std::to_string(s) + " ";
   study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " " + content_hash(id), "calibrate");
+  // The table holds the latest calibration of this problem: a rerun (after a kill, or with another
+  // budget) writes its evaluations afresh, replaying stored runs, so no stale row outlives it.
+  registry_.clear_evaluations(study_id_);
 }
 
 Evaluation Objective::evaluate(const std::vector<double>& x) {

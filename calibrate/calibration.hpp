@@ -79,7 +79,8 @@ class Objective {
   const std::vector<std::vector<std::vector<double>>>& last_replica_ev() const { return last_replica_ev_; }
   long simulations_run() const { return simulations_run_; }  // over every evaluate() so far
   // While a stage is set, every evaluate() is also an `evaluations` row of this calibration's study
-  // (numbered in order); the study is named by the spec and a hash of the whole problem.
+  // (numbered in order); the study is named by the spec and a hash of the whole problem, and its
+  // rows are cleared when an Objective for it is made.
   void set_stage(std::string stage) { stage_ = std::move(stage); }
   long study_id() const { return study_id_; }
 

@@ -203,6 +203,12 @@ void Registry::store_evaluation(long study_id, const EvaluationRow& e) {
   if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
 }
 
+void Registry::clear_evaluations(long study_id) {
+  Statement q(db_, "DELETE FROM evaluations WHERE study_id = ?", path_);
+  q.integer(1, study_id);
+  if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+}
+
 std::vector<EvaluationRow> Registry::evaluations(long study_id) {
   Statement q(db_,
               "SELECT evaluation, stage, parameters_json, seeds, objective, replica_sd, status, simulated, cached "

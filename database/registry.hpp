@@ -66,6 +66,7 @@ class Registry {
   // A rerun of the same study replaces its rows evaluation by evaluation.
   void store_evaluation(long study_id, const EvaluationRow& evaluation);
   std::vector<EvaluationRow> evaluations(long study_id);
+  void clear_evaluations(long study_id);
   long count_runs();
 
   const std::string& path() const { return path_; }
