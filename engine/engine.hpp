@@ -7,6 +7,7 @@
 
 #include "model.hpp"
 #include "rng.hpp"
+#include "clump_shape.hpp"
 #include "state.hpp"
 
 namespace demcal {
@@ -38,6 +39,12 @@ Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng);
 // so that neighbours sit near each other in memory.
 State make_state(const Model& model, const Cloud& cloud);
 
+// The same with every sphere of the cloud replaced by a clump of the template, of equal volume
+// (its union volume) and a random orientation, centred where the sphere was (McDowell & Li's
+// method). Members are spheres in the particle arrays; solid volume is the sum of union volumes.
+State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
+                       const ClumpMassProperties& properties, Rng& orientation_rng);
+
 // YADE's PWaveTimeStep: min over particles of R sqrt(rho / E).
 double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa);
 
@@ -67,6 +74,8 @@ double coordination_number(const State& state);
 double void_ratio(const State& state);
 double kinetic_energy_j(const State& state);
 Vec3 total_momentum(const State& state);
+// About the origin: spins and orbital parts of free spheres and clumps.
+Vec3 total_angular_momentum(const State& state);
 
 // Per-stage wall time, for benchmarks and profiling.
 struct StageSeconds {

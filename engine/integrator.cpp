@@ -1,7 +1,10 @@
 // Leapfrog integration with Cundall non-viscous damping, in YADE NewtonIntegrator's form
 // (cundallDamp2nd): each acceleration component is scaled by 1 - lambda sign(a_i (v_i + a_i dt/2)),
 // i.e. damping opposes the motion at mid-step; then v += a dt, x += v dt. Same for rotation.
-// Spheres need no orientation: their contact geometry does not depend on it.
+// Spheres need no orientation: their contact geometry does not depend on it. Clumps sum their
+// members' forces and torques, are damped the same way on their centroid velocity and (to first
+// order, on the torque) on their angular velocity, move by a leapfrog and rigid_rotation.hpp, and
+// place their members from the new pose.
 #include <cmath>
 
 #include "engine.hpp"
@@ -28,7 +31,9 @@ double integrate_particles(const Model& model, State& s) {
   const Vec3* torque = s.torque_nm.data();
   const Vec3* at_build = s.neighbors.position_at_build.data();
   double max_disp2 = 0;
+  const bool clumped = !s.clump_of.empty();
   for (size_t i = 0; i < n; ++i) {
+    if (clumped && s.clump_of[i] >= 0) continue;
     Vec3 a = s.inv_mass[i] * force[i];
     damp(a, vel[i], lambda, half_dt);
     vel[i] += dt * a;
@@ -41,6 +46,34 @@ double integrate_particles(const Model& model, State& s) {
     // blow-up is never taken for a small move. step() skips the rebuild for a non-finite value and
     // check_state reports the blow-up.
     if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
+  }
+  Clumps& c = s.clumps;
+  for (size_t k = 0; k < c.size(); ++k) {
+    Vec3 f{}, t{};
+    for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {
+      const uint32_t i = c.member[m];
+      f += force[i];
+      t += torque[i] + cross(pos[i] - c.position_m[k], force[i]);
+    }
+    Vec3 a = c.inv_mass[k] * f;
+    damp(a, c.velocity_m_s[k], lambda, half_dt);
+    c.velocity_m_s[k] += dt * a;
+    c.position_m[k] += dt * c.velocity_m_s[k];
+    const Vec3 w = c.rotation[k].angular_velocity_world();
+    t.x *= 1.0 - lambda * sign(t.x * w.x);
+    t.y *= 1.0 - lambda * sign(t.y * w.y);
+    t.z *= 1.0 - lambda * sign(t.z * w.z);
+    advance_rotation(c.rotation[k], t, dt);
+    const Vec3 w_new = c.rotation[k].angular_velocity_world();
+    for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {
+      const uint32_t i = c.member[m];
+      const Vec3 arm = to_world(c.rotation[k].orientation, c.member_offset_body[m]);
+      pos[i] = c.position_m[k] + arm;
+      vel[i] = c.velocity_m_s[k] + cross(w_new, arm);
+      ang[i] = w_new;
+      const double d2 = norm2(pos[i] - at_build[i]);
+      if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
+    }
   }
   return max_disp2;
 }

@@ -59,6 +59,7 @@ void build_neighbors(const Model& model, State& s) {
   std::vector<uint32_t> new_partner;
   std::vector<Vec3> new_shear, new_rolling;
   const bool with_rolling = model.law.rolling_stiffness > 0;
+  const bool clumped = !s.clump_of.empty();
   new_partner.reserve(nl.partner.size() + n);
   new_shear.reserve(nl.partner.size() + n);
   const bool have_old = nl.row_start.size() == n + 1;
@@ -76,6 +77,7 @@ void build_neighbors(const Model& model, State& s) {
           for (uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
             const uint32_t j = in_cell[k];
             if (j <= i) continue;
+            if (clumped && s.clump_of[i] >= 0 && s.clump_of[i] == s.clump_of[j]) continue;  // one rigid body
             const double reach = ri + s.radius_m[j] + skin;
             if (norm2(s.position_m[j] - pi) < reach * reach) row.push_back(j);
           }

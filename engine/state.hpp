@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "rigid_rotation.hpp"
 #include "vec3.hpp"
 
 namespace demcal {
@@ -57,6 +58,19 @@ struct StepStats {
   long contacts_pw = 0;  // particle-wall contacts
 };
 
+// Rigid clumps (issue 5): their member spheres stay in the particle arrays (so contacts, walls and
+// neighbour lists are unchanged), but are moved with their clump rather than integrated one by one.
+struct Clumps {
+  std::vector<uint32_t> member_start;     // CSR over clumps, size clumps + 1
+  std::vector<uint32_t> member;           // sphere indices
+  std::vector<Vec3> member_offset_body;   // per member: its centre relative to the clump's centroid, body frame
+  std::vector<Vec3> position_m;           // centroid
+  std::vector<Vec3> velocity_m_s;
+  std::vector<RigidRotation> rotation;    // orientation, body-frame angular momentum, principal inertia
+  std::vector<double> inv_mass;
+  size_t size() const { return position_m.size(); }
+};
+
 struct State {
   // Particle arrays, all of length n.
   std::vector<double> radius_m;
@@ -67,6 +81,8 @@ struct State {
   std::vector<Vec3> angular_velocity;  // rad/s
   std::vector<Vec3> force_n;           // total force of the last force stage (before damping)
   std::vector<Vec3> torque_nm;
+  std::vector<int32_t> clump_of;       // per sphere: its clump, or -1; empty when there are no clumps
+  Clumps clumps;
 
   Walls walls;
   NeighborList neighbors;
