@@ -1,5 +1,9 @@
 #include "spec.hpp"
 
+#include <filesystem>
+
+#include "clump_template.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -27,7 +31,8 @@ constexpr double inf = INFINITY;
 // The schema: every key a triaxial spec may hold. Keep in step with TriaxialSpec and the README.
 const KeyRule kRules[] = {
     {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains"},
-    {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\""},
+    {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\" or \"clump\""},
+    {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/"},
     {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m"},
     {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)"},
     {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3"},
@@ -270,8 +275,24 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   s.verlet_skin_factor = num(root, "numerics", "verlet_skin_factor");
 
   // Checks that involve more than one key.
-  if (s.shape != "sphere")
-    throw SpecError(source + ": key 'sample.shape': expected \"sphere\" (clumps are not implemented yet), got \"" + s.shape + "\"");
+  if (s.shape != "sphere" && s.shape != "clump")
+    throw SpecError(source + ": key 'sample.shape': expected \"sphere\" or \"clump\", got \"" + s.shape + "\"");
+  const std::string clump_name = text(root, "sample", "clump_template");
+  if (s.shape == "sphere" && !clump_name.empty())
+    throw SpecError(source + ": key 'sample.clump_template': set, but sample.shape is \"sphere\" (use shape = \"clump\")");
+  if (s.shape == "clump") {
+    if (clump_name.empty())
+      throw SpecError(source + ": key 'sample.clump_template': expected a template file or name when sample.shape = \"clump\"");
+    if (s.sizes.fine_mass_fraction > 0)
+      throw SpecError(source + ": key 'sample.fine_mass_fraction': binary mixtures of clumps are not supported yet");
+    const std::filesystem::path p(clump_name), beside = std::filesystem::path(source).parent_path() / p;
+    try {
+      s.clump = find_clump_template(p.is_relative() && std::filesystem::is_regular_file(beside) ? beside.string() : clump_name,
+                                    DEMCAL_SHAPES_DIR);
+    } catch (const SpecError& e) {
+      throw SpecError(source + ": key 'sample.clump_template': " + e.what());
+    }
+  }
   if (s.law != "linear")
     throw SpecError(source + ": key 'material.law': expected \"linear\", got \"" + s.law + "\"");
   if (s.sizes.fine_mass_fraction > 0) {
@@ -287,6 +308,16 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   std::ostringstream canonical;
   canonical << root;
   s.canonical_toml = canonical.str();
+  // The template's geometry is part of the experiment: a changed file is a different run.
+  if (s.shape == "clump") {
+    std::ostringstream g;
+    g.precision(17);
+    g << "\n# clump template geometry (x_m, y_m, z_m, radius_m):";
+    for (size_t k = 0; k < s.clump.radius_m.size(); ++k)
+      g << " " << s.clump.centre_m[k].x << "," << s.clump.centre_m[k].y << "," << s.clump.centre_m[k].z << ","
+        << s.clump.radius_m[k] << ";";
+    s.canonical_toml += g.str() + "\n";
+  }
   return s;
 }
 

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+
+#include "clump_shape.hpp"
 #include <vector>
 
 #include "engine.hpp"
@@ -22,7 +24,8 @@ struct TriaxialSpec {
 
   // [sample]
   long particles = 0;
-  std::string shape = "sphere";
+  std::string shape = "sphere";      // or "clump"
+  ClumpTemplate clump;               // shape = "clump": the template, read when the spec is loaded
   SizeDistribution sizes;
   double density_kg_m3 = 0;
   double initial_solid_fraction = 0.3;

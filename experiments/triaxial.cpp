@@ -64,7 +64,14 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   model = build_model(spec, radii);
   Rng cloud_rng(seed, RngStream::cloud);
   Cloud cloud = random_cloud(radii, spec.initial_solid_fraction, cloud_rng);
-  return make_state(model, cloud);
+  if (spec.shape != "clump") return make_state(model, cloud);
+  // Each sphere of the cloud becomes a randomly oriented clump of its volume (McDowell & Li).
+  // The time step and skin follow the member spheres, which are smaller than the grains.
+  Rng orientation_rng(seed, RngStream::shuffle);
+  State s = make_clump_state(model, cloud, spec.clump, union_mass_properties(spec.clump), orientation_rng);
+  model = build_model(spec, s.radius_m);
+  build_neighbors(model, s);
+  return s;
 }
 
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {

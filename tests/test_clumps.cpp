@@ -2,8 +2,12 @@
 // collide conserve linear and angular momentum; no contacts inside a clump; clump samples.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
+
 #include "clump_template.hpp"
 #include "helpers.hpp"
+#include "triaxial.hpp"
 
 using namespace demcal;
 using namespace demcal::testing;
@@ -93,4 +97,48 @@ TEST(Clumps, CollisionConservesMomentumAndAngularMomentum) {
   EXPECT_NEAR(norm(l1 - l0), 0.0, 1e-6 * l_scale);
   EXPECT_LT(s.clumps.velocity_m_s[0].x, 0.45);   // the collision slowed (or turned back) the first clump
   EXPECT_LT(kinetic_energy_j(s), 1.01 * 2 * 0.5 * p_scale * 0.5);  // and made no energy
+}
+
+namespace {
+const std::string kSpecPath = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
+std::vector<Override> dense_small(const std::string& shape) {
+  std::vector<Override> o = {{"sample.particles", "150"}, {"triaxial.compaction_friction_deg", "0"},
+                             {"triaxial.strain_rate_per_s", "0.02"}, {"triaxial.final_axial_strain", "0.05"},
+                             {"material.friction_deg", "25"}, {"material.young_pa", "30e6"}, {"sample.shape", shape}};
+  if (shape == "\"clump\"") o.push_back({"sample.clump_template", "\"kumara_clump4\""});
+  return o;
+}
+}  // namespace
+
+// Kumara & Hayano's finding at test size: the same micro-parameters and cloud, with every sphere
+// replaced by their 4-sphere clump, give a much higher peak friction angle.
+TEST(Clumps, ClumpSampleIsStrongerThanSpheres) {
+  const TriaxialResult spheres = run_triaxial(load_spec(kSpecPath, dense_small("\"sphere\"")), 5);
+  const TriaxialResult clumps = run_triaxial(load_spec(kSpecPath, dense_small("\"clump\"")), 5);
+  ASSERT_TRUE(spheres.ok()) << spheres.status;
+  ASSERT_TRUE(clumps.ok()) << clumps.status;
+  double ps = 0, pc = 0;
+  for (const CurveRow& r : spheres.curve) ps = std::max(ps, r.phi_mob_deg);
+  for (const CurveRow& r : clumps.curve) pc = std::max(pc, r.phi_mob_deg);
+  if (std::getenv("DEMCAL_DEBUG")) std::printf("peak phi spheres %.2f, clumps %.2f\n", ps, pc);
+  EXPECT_GT(pc, ps + 8.0);
+  EXPECT_GT(clumps.curve.front().void_ratio, 0.0);
+}
+
+TEST(Clumps, SpecErrorsNameTheKey) {
+  auto message = [](std::vector<Override> o) {
+    try {
+      load_spec(kSpecPath, o);
+    } catch (const SpecError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message({{"sample.shape", "\"clump\""}}).find("sample.clump_template"), std::string::npos);
+  EXPECT_NE(message({{"sample.clump_template", "\"kumara_clump4\""}}).find("sample.clump_template"), std::string::npos);
+  EXPECT_NE(message({{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"no_such\""}}).find("shipped: "), std::string::npos);
+  EXPECT_NE(message({{"sample.shape", "\"cube\""}}).find("sample.shape"), std::string::npos);
+  // The template's geometry is part of the hashed spec.
+  const TriaxialSpec c = load_spec(kSpecPath, dense_small("\"clump\""));
+  EXPECT_NE(c.canonical_toml.find("# clump template geometry"), std::string::npos);
 }
