@@ -1,9 +1,9 @@
 #include "clump_shape.hpp"
 
+#include "rigid_rotation.hpp"
 #include "rng.hpp"
 
 #include <Eigen/Dense>
-#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -169,16 +169,6 @@ double union_perimeter(const std::vector<Disc>& d) {
   return perimeter;
 }
 
-// A uniformly random rotation (a unit quaternion with Gaussian components), as a 3x3 matrix.
-Eigen::Matrix3d random_rotation(Rng& rng) {
-  auto gauss = [&] {
-    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-  };
-  Eigen::Quaterniond q(gauss(), gauss(), gauss(), gauss());
-  q.normalize();
-  return q.toRotationMatrix();
-}
 }  // namespace
 
 ProjectionIndices projection_indices(const ClumpTemplate& t, int orientations, int raster) {
@@ -186,14 +176,14 @@ ProjectionIndices projection_indices(const ClumpTemplate& t, int orientations, i
   Rng rng(0x5eed, RngStream::cloud);
   std::vector<double> cs, ars;
   for (int k = 0; k < orientations; ++k) {
-    const Eigen::Matrix3d rot = random_rotation(rng);
+    const Quaternion rot = random_orientation(rng);
     std::vector<Disc> d;
     double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
     for (size_t i = 0; i < t.radius_m.size(); ++i) {
-      const Eigen::Vector3d p = rot * Eigen::Vector3d(t.centre_m[i].x, t.centre_m[i].y, t.centre_m[i].z);
-      d.push_back({p.x(), p.y(), t.radius_m[i]});
-      lo_x = std::min(lo_x, p.x() - t.radius_m[i]), hi_x = std::max(hi_x, p.x() + t.radius_m[i]);
-      lo_y = std::min(lo_y, p.y() - t.radius_m[i]), hi_y = std::max(hi_y, p.y() + t.radius_m[i]);
+      const Vec3 p = to_world(rot, t.centre_m[i]);
+      d.push_back({p.x, p.y, t.radius_m[i]});
+      lo_x = std::min(lo_x, p.x - t.radius_m[i]), hi_x = std::max(hi_x, p.x + t.radius_m[i]);
+      lo_y = std::min(lo_y, p.y - t.radius_m[i]), hi_y = std::max(hi_y, p.y + t.radius_m[i]);
     }
     const double h = std::max(hi_x - lo_x, hi_y - lo_y) / raster;
     double area = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;

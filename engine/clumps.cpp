@@ -7,16 +7,6 @@ namespace demcal {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-
-// A uniformly random orientation: a unit quaternion with Gaussian components (Box-Muller).
-Quaternion random_orientation(Rng& rng) {
-  auto gauss = [&] {
-    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
-  };
-  const double a = gauss(), b = gauss(), c = gauss(), d = gauss();
-  return normalized({a, b, c, d});
-}
 }  // namespace
 
 State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,

@@ -6,8 +6,10 @@
 // whole, half, half steps, each exact for its axis. It is symplectic and time-reversible, keeps
 // |L| exactly and the kinetic energy to O(dt^2) without drift, where integrating omega directly
 // (as for spheres) would not. Torques enter as a kick of the body-frame angular momentum.
+#include <algorithm>
 #include <cmath>
 
+#include "rng.hpp"
 #include "vec3.hpp"
 
 namespace demcal {
@@ -24,6 +26,17 @@ inline Quaternion operator*(Quaternion a, Quaternion b) {
 inline Quaternion normalized(Quaternion q) {
   const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
   return {q.w / n, q.x / n, q.y / n, q.z / n};
+}
+
+// A uniformly random orientation: a unit quaternion with Gaussian components (Box-Muller), drawn
+// in a fixed order so that a seed gives one orientation.
+inline Quaternion random_orientation(Rng& rng) {
+  auto gauss = [&] {
+    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+  };
+  const double a = gauss(), b = gauss(), c = gauss(), d = gauss();
+  return normalized({a, b, c, d});
 }
 
 // v from the body frame to the world frame (q v q*), and back.
