@@ -32,9 +32,12 @@ double integrate_particles(const Model& model, State& s) {
   const Vec3* at_build = s.neighbors.position_at_build.data();
   double max_disp2 = 0;
   const bool clumped = !s.clump_of.empty();
+  const Vec3 g = model.gravity_m_s2;
+  const bool gravity = g.x != 0.0 || g.y != 0.0 || g.z != 0.0;
   for (size_t i = 0; i < n; ++i) {
     if (clumped && s.clump_of[i] >= 0) continue;
     Vec3 a = s.inv_mass[i] * force[i];
+    if (gravity) a += g;
     damp(a, vel[i], lambda, half_dt);
     vel[i] += dt * a;
     pos[i] += dt * vel[i];
@@ -56,6 +59,7 @@ double integrate_particles(const Model& model, State& s) {
       t += torque[i] + cross(pos[i] - c.position_m[k], force[i]);
     }
     Vec3 a = c.inv_mass[k] * f;
+    if (gravity) a += g;
     damp(a, c.velocity_m_s[k], lambda, half_dt);
     c.velocity_m_s[k] += dt * a;
     c.position_m[k] += dt * c.velocity_m_s[k];

@@ -4,6 +4,8 @@
 // (particles, walls, contacts) lives in State.
 #include <string>
 
+#include "vec3.hpp"
+
 namespace demcal {
 
 // Linear spring + Coulomb friction with YADE FrictPhys conventions:
@@ -30,6 +32,7 @@ struct Model {
   double damping = 0.2;          // Cundall non-viscous damping coefficient
   double dt_s = 0;               // time step, from timestep_factor * PWaveTimeStep
   double skin_m = 0;             // Verlet skin; list rebuilt when a particle moved more than skin/2
+  Vec3 gravity_m_s2;             // zero for the triaxial test; for settling and heaps
   ServoOptions servo;
 };
 

@@ -142,3 +142,29 @@ TEST(Clumps, SpecErrorsNameTheKey) {
   const TriaxialSpec c = load_spec(kSpecPath, dense_small("\"clump\""));
   EXPECT_NE(c.canonical_toml.find("# clump template geometry"), std::string::npos);
 }
+
+// Dropped on the floor under gravity, with damping, a clump comes to rest on it: no kinetic
+// energy left, the floor carries its weight, and it rests on more than one member (it tipped over
+// onto a face rather than balancing on one sphere).
+TEST(Clumps, ClumpDroppedOnAWallSettles) {
+  Model m = plain_model(1e7, 0.25, 0.3);
+  m.gravity_m_s2 = {0, 0, -9.81};
+  m.dt_s = 2e-5;
+  Cloud cloud;
+  cloud.radius_m = {0.05};
+  cloud.centre_m = {{0.5, 0.5, 0.2}};
+  cloud.side_m = 1.0;
+  const ClumpTemplate t = kumara();
+  Rng rng(4, RngStream::shuffle);
+  State s = make_clump_state(m, cloud, t, union_mass_properties(t), rng);
+  s.friction_tan = std::tan(0.5);
+  for (int k = 0; k < 150000; ++k) step(m, s, false);
+  const double weight = 9.81 / s.clumps.inv_mass[0];
+  if (std::getenv("DEMCAL_DEBUG")) std::printf("KE %g J, floor %g N, weight %g N, centroid z %g\n", kinetic_energy_j(s), s.walls.force_n[4], weight, s.clumps.position_m[0].z);
+  EXPECT_LT(kinetic_energy_j(s), 1e-9 * weight * 0.1);
+  EXPECT_NEAR(s.walls.force_n[4], weight, 1e-3 * weight);  // the bottom wall (z-)
+  int touching = 0;
+  for (size_t i = 0; i < s.size(); ++i) touching += s.position_m[i].z < s.radius_m[i];
+  EXPECT_GE(touching, 2);
+  EXPECT_LT(s.clumps.position_m[0].z, 0.2);
+}
