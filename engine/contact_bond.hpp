@@ -1,0 +1,76 @@
+#pragma once
+// Contact law option for breakable asperities (issue 5): the parallel bond of Potyondy & Cundall
+// (2004), a cemented disc of radius Rb = radius_factor * min(R1, R2) between two spheres that
+// carries force and moment in parallel with the contact, elastic until it breaks:
+//   area A = pi Rb^2, I = pi Rb^4 / 4, J = pi Rb^4 / 2,
+//   dFn = kn A dUn (along n, tension positive), dFs = -ks A dUs, dMn = -ks J dThetaN, dMs = -kn I dThetaS,
+//   sigma_max = Fn / A + |Ms| Rb / I (tension),  tau_max = |Fs| / A + |Mn| Rb / J,
+//   broken when sigma_max >= normal_strength or tau_max >= shear_strength; then it carries nothing.
+// The increments come from the relative motion over one step, as for the linear law's shear spring.
+// Not yet attached to clumps: templates with asperities and their samples are the next step.
+#include <cmath>
+
+#include "contact_linear.hpp"
+#include "vec3.hpp"
+
+namespace demcal {
+
+struct BondLaw {
+  double normal_stiffness_pa_m = 0;  // kn per unit area, Pa/m
+  double shear_stiffness_pa_m = 0;   // ks per unit area, Pa/m
+  double normal_strength_pa = 0;     // tensile strength
+  double shear_strength_pa = 0;
+  double radius_factor = 1.0;        // Rb = factor * min(R1, R2)
+};
+
+struct BondState {
+  double normal_force_n = 0;  // tension positive
+  Vec3 shear_force_n;         // on i, in the contact plane
+  double twist_moment_nm = 0; // about n, on i
+  Vec3 bending_moment_nm;     // on i, in the contact plane
+  bool broken = false;
+};
+
+struct BondGeometry {
+  double radius_m, area_m2, inertia_m4, polar_m4;
+};
+inline BondGeometry bond_geometry(const BondLaw& law, double ri, double rj) {
+  const double rb = law.radius_factor * std::min(ri, rj), pi = 3.14159265358979323846;
+  return {rb, pi * rb * rb, 0.25 * pi * rb * rb * rb * rb, 0.5 * pi * rb * rb * rb * rb};
+}
+
+// Largest tensile and shear stresses on the bond's rim.
+inline double bond_tensile_stress(const BondGeometry& g, const BondState& b) {
+  return b.normal_force_n / g.area_m2 + norm(b.bending_moment_nm) * g.radius_m / g.inertia_m4;
+}
+inline double bond_shear_stress(const BondGeometry& g, const BondState& b) {
+  return norm(b.shear_force_n) / g.area_m2 + std::abs(b.twist_moment_nm) * g.radius_m / g.polar_m4;
+}
+
+// One step. n: unit normal from i to j; vrel: velocity of j relative to i at the contact point;
+// wi, wj: angular velocities. Returns true when the bond broke in this step.
+inline bool update_bond(const BondLaw& law, double ri, double rj, Vec3 n, Vec3 vrel, Vec3 wi, Vec3 wj, double dt,
+                        BondState& b) {
+  if (b.broken) return false;
+  const BondGeometry g = bond_geometry(law, ri, rj);
+  // Keep the stored vectors on the current contact plane, as the shear spring of the linear law.
+  rotate_shear_to_plane(b.shear_force_n, n, wi, wj, dt);
+  rotate_shear_to_plane(b.bending_moment_nm, n, wi, wj, dt);
+  const double dun = dot(vrel, n) * dt;  // opening positive
+  const Vec3 dus = dt * (vrel - dot(vrel, n) * n);
+  const Vec3 wrel = wi - wj;
+  const double dtheta_n = dot(wrel, n) * dt;
+  const Vec3 dtheta_s = dt * (wrel - dot(wrel, n) * n);
+  b.normal_force_n += law.normal_stiffness_pa_m * g.area_m2 * dun;
+  b.shear_force_n += (law.shear_stiffness_pa_m * g.area_m2) * dus;   // on i: pulled along j's motion
+  b.twist_moment_nm -= law.shear_stiffness_pa_m * g.polar_m4 * dtheta_n;
+  b.bending_moment_nm -= (law.normal_stiffness_pa_m * g.inertia_m4) * dtheta_s;
+  if (bond_tensile_stress(g, b) >= law.normal_strength_pa || bond_shear_stress(g, b) >= law.shear_strength_pa) {
+    b = BondState{};
+    b.broken = true;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace demcal
