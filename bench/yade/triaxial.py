@@ -9,7 +9,8 @@
 # Usage: yade -j1 -n -x bench/yade/triaxial.py SPEC SEED OUTDIR [section.key=value ...]
 # Writes OUTDIR/curve.csv (demcal's columns) and OUTDIR/summary.json (e0, steps, timings).
 # YADE's y axis is the axial direction here (TSC convention); demcal uses z. Only spheres of one
-# size fraction are supported (the Jimenez spec), which is what the comparison needs.
+# size fraction are supported (the Jimenez spec), which is what the comparison needs; sample.shape =
+# "clump" uses YADE's replaceByClumps with the demcal template.
 import json, math, os, sys, time, tomllib
 
 spec_path, seed, out_dir = sys.argv[1], int(sys.argv[2]), sys.argv[3]
@@ -33,6 +34,23 @@ rho = float(get('sample', 'density_kg_m3'))
 solid_fraction = float(get('sample', 'initial_solid_fraction', 0.3))
 if float(get('sample', 'fine_mass_fraction', 0.0)) > 0:
     raise SystemExit('bench/yade/triaxial.py: binary mixtures are not supported by this script')
+shape = get('sample', 'shape', 'sphere')
+clump_rows = []
+if shape == 'clump':
+    # The demcal template (a CSV beside the spec, or a name in experiments/shapes/), read here the same way.
+    name = get('sample', 'clump_template')
+    here = os.path.dirname(os.path.abspath(sys.argv[0]))  # under yade -x, __file__ is yade itself
+    candidates = [os.path.join(os.path.dirname(os.path.abspath(spec_path)), name), name,
+                  os.path.join(here, '..', '..', 'experiments', 'shapes', name + '.csv')]
+    path = next((c for c in candidates if os.path.isfile(c)), None)
+    if path is None:
+        raise SystemExit(f'{spec_path}: clump template {name} not found')
+    with open(path) as f:
+        lines = [l for l in f if l.strip() and not l.lstrip().startswith('#')]
+    header = [h.strip() for h in lines[0].split(',')]
+    for l in lines[1:]:
+        row = dict(zip(header, (float(c) for c in l.split(','))))
+        clump_rows.append(((row['x_m'], row['y_m'], row['z_m']), row['radius_m']))
 young = float(get('material', 'young_pa'))
 ratio = float(get('material', 'stiffness_ratio', 0.25))
 phi_shr = float(get('material', 'friction_deg'))
@@ -78,6 +96,13 @@ placed = sp.makeCloud(Vector3(0, 0, 0), Vector3(side, side, side), rMean=r_mean,
 if placed != n:
     raise SystemExit(f'makeCloud placed {placed} of {n} spheres')
 sp.toSimulation(material='spheres')
+if clump_rows:
+    # YADE's own replacement: a randomly oriented clump of the sphere's volume, mass and inertia from a
+    # voxel grid (discretization) so that overlaps count once, as demcal's union volume.
+    r_ref = max(r for _, r in clump_rows)
+    template = clumpTemplate(relRadii=[r / r_ref for _, r in clump_rows],
+                             relPositions=[tuple(c / r_ref for c in p) for p, _ in clump_rows])
+    O.bodies.replaceByClumps([template], [1.0], discretization=30)
 
 triax = TriaxialStressController(
     maxMultiplier=1.0 + 2e4 / young, finalMaxMultiplier=1.0 + 2e3 / young, thickness=0, stressMask=7,
@@ -110,7 +135,9 @@ def wall_stress(i):
     area = [ly * lz, lx * lz, lx * ly][axis]
     return abs(O.forces.f(wall_ids[i])[axis]) / area
 
-solid = sum(4.0 / 3.0 * math.pi * b.shape.radius ** 3 for b in O.bodies if isinstance(b.shape, Sphere))
+# Solid volume: standalone spheres, and clumps by their mass (their union volume).
+solid = sum(4.0 / 3.0 * math.pi * b.shape.radius ** 3 for b in O.bodies if isinstance(b.shape, Sphere) and b.isStandalone)
+solid += sum(b.state.mass / rho for b in O.bodies if b.isClump)
 
 def void_ratio():
     lx, ly, lz = lengths()
