@@ -82,7 +82,7 @@ TEST(Clumps, CollisionConservesMomentumAndAngularMomentum) {
   m.dt_s = 2e-5;
   // 0.05 m apart as spheres, so that no orientation makes the clumps overlap at the start.
   State s = two_clumps(m, 0.05, {0.5, 0.0, 0.0}, {0.0, 0.0, 1e-3});
-  ASSERT_EQ(s.neighbors.partner.empty() ? 0 : 1, 0) << "the clumps start in reach of each other";
+  ASSERT_TRUE(s.neighbors.partner.empty()) << "the clumps start in reach of each other";
   const Vec3 p0 = total_momentum(s), l0 = total_angular_momentum(s);
   // Scales: the momentum of one clump, and that times the cell size.
   const double p_scale = 0.5 / s.clumps.inv_mass[0], l_scale = p_scale * 1.0;
