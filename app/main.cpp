@@ -355,6 +355,8 @@ int density_command(const DensityOptions& o) {
 }
 
 // demcal shape: a clump template's union mass properties and 2-D shape indices as JSON on stdout.
+// Mass properties are the rigid core's (asperities are bodies of their own); the 2-D indices are
+// the whole grain's silhouette, asperities included.
 int shape_command(const std::string& name, int orientations) {
   if (orientations < 2) throw SpecError("--orientations: expected at least 2");
   const ClumpTemplate t = find_clump_template(name, DEMCAL_SHAPES_DIR);
@@ -362,14 +364,15 @@ int shape_command(const std::string& name, int orientations) {
   const ProjectionIndices p = projection_indices(t, orientations);
   auto vec = [](Vec3 v) { return fmt::format("[{:.8g}, {:.8g}, {:.8g}]", v.x, v.y, v.z); };
   std::printf(
-      "{\n  \"template\": \"%s\",\n  \"spheres\": %zu,\n  \"union_volume_m3\": %.8g,\n  \"union_volume_error_m3\": %.3g,\n"
+      "{\n  \"template\": \"%s\",\n  \"spheres\": %zu,\n  \"asperities\": %zu,\n  \"asperity_volume_m3\": %.8g,\n"
+      "  \"union_volume_m3\": %.8g,\n  \"union_volume_error_m3\": %.3g,\n"
       "  \"sum_of_sphere_volumes_m3\": %.8g,\n  \"centroid_m\": %s,\n"
       "  \"principal_inertia_per_density_m5\": [%.8g, %.8g, %.8g],\n  \"principal_inertia_errors_m5\": [%.3g, %.3g, %.3g],\n"
       "  \"principal_axes\": [%s, %s, %s],\n  \"circularity\": %.4f,\n  \"circularity_sd\": %.4f,\n"
       "  \"axis_ratio\": %.4f,\n  \"axis_ratio_sd\": %.4f,\n  \"orientations\": %d,\n"
       "  \"method\": \"union of spheres on %d randomly shifted voxel grids of %.4g m (errors: standard errors over the shifts); "
       "circularity 4 pi A / P^2 and axis ratio b/a of the equal-moment ellipse of the silhouette, mean and sd over random orientations\"\n}\n",
-      t.name.c_str(), t.radius_m.size(), m.volume_m3, m.volume_error_m3, m.sum_of_spheres_m3, vec(m.centroid_m).c_str(),
+      t.name.c_str(), t.radius_m.size(), asperity_count(t), asperity_volume_m3(t), m.volume_m3, m.volume_error_m3, m.sum_of_spheres_m3, vec(m.centroid_m).c_str(),
       m.principal_inertia_m5[0], m.principal_inertia_m5[1], m.principal_inertia_m5[2], m.inertia_error_m5[0],
       m.inertia_error_m5[1], m.inertia_error_m5[2], vec(m.principal_axes[0]).c_str(), vec(m.principal_axes[1]).c_str(),
       vec(m.principal_axes[2]).c_str(), p.circularity_mean, p.circularity_sd, p.axis_ratio_mean, p.axis_ratio_sd,

@@ -63,7 +63,7 @@ void write_run_h5(const std::string& path, const RunFile& run) {
   const hsize_t n = run.curve.size();
   hid_t space = H5Screate_simple(1, &n, nullptr);
   std::vector<double> column(n);
-  for (int c = 0; c < 10; ++c) {
+  for (int c = 0; c < kCurveColumnCount; ++c) {
     for (size_t i = 0; i < n; ++i) column[i] = curve_value(run.curve[i], c);
     hid_t ds = check_id(H5Dcreate2(group, kCurveColumns[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                         path, "creating a curve dataset");
@@ -88,7 +88,9 @@ RunFile read_run_h5(const std::string& path) {
   check(H5Aread(attr, H5T_NATIVE_UINT64, &run.seed), path, "reading the seed");
   H5Aclose(attr);
   hid_t group = check_id(H5Gopen2(file, "curve", H5P_DEFAULT), path, "opening /curve");
-  for (int c = 0; c < 10; ++c) {
+  for (int c = 0; c < kCurveColumnCount; ++c) {
+    // Files written before the broken_bond_fraction column (issue 5) lack it: their runs had no bonds.
+    if (std::string(kCurveColumns[c]) == "broken_bond_fraction" && H5Lexists(group, kCurveColumns[c], H5P_DEFAULT) <= 0) continue;
     hid_t ds = check_id(H5Dopen2(group, kCurveColumns[c], H5P_DEFAULT), path, "opening a curve dataset");
     hid_t space = H5Dget_space(ds);
     hsize_t n = 0;

@@ -85,7 +85,29 @@ Derived derive(const Moments& m) {
 }
 }  // namespace
 
+ClumpTemplate core_spheres(const ClumpTemplate& t) {
+  ClumpTemplate core;
+  core.name = t.name;
+  for (size_t k = 0; k < t.radius_m.size(); ++k)
+    if (!is_asperity(t, k)) core.centre_m.push_back(t.centre_m[k]), core.radius_m.push_back(t.radius_m[k]);
+  return core;
+}
+
+double asperity_volume_m3(const ClumpTemplate& t) {
+  double v = 0;
+  for (size_t k = 0; k < t.radius_m.size(); ++k)
+    if (is_asperity(t, k)) v += 4.0 / 3.0 * M_PI * t.radius_m[k] * t.radius_m[k] * t.radius_m[k];
+  return v;
+}
+
+size_t asperity_count(const ClumpTemplate& t) {
+  size_t n = 0;
+  for (size_t k = 0; k < t.radius_m.size(); ++k) n += is_asperity(t, k);
+  return n;
+}
+
 ClumpMassProperties union_mass_properties(const ClumpTemplate& t, int cells_per_diameter, int shifts) {
+  if (!t.asperity_host.empty()) return union_mass_properties(core_spheres(t), cells_per_diameter, shifts);
   if (t.radius_m.empty() || t.radius_m.size() != t.centre_m.size())
     throw std::invalid_argument("clump template '" + t.name + "': no spheres");
   double r_min = INFINITY;

@@ -16,7 +16,17 @@ struct ClumpTemplate {
   std::string name;
   std::vector<Vec3> centre_m;    // sphere centres in the template frame
   std::vector<double> radius_m;
+  // Breakable asperities: per sphere, the index of the core sphere it is bonded to, or -1 for a
+  // core sphere. Empty when the template has none. Asperities are separate bodies, not part of
+  // the rigid clump (McDowell & Li).
+  std::vector<int> asperity_host = {};
 };
+
+inline bool is_asperity(const ClumpTemplate& t, size_t k) { return !t.asperity_host.empty() && t.asperity_host[k] >= 0; }
+// The rigid body alone: the template without its asperities.
+ClumpTemplate core_spheres(const ClumpTemplate& t);
+double asperity_volume_m3(const ClumpTemplate& t);  // sum of the asperity spheres' volumes
+size_t asperity_count(const ClumpTemplate& t);
 
 struct ClumpMassProperties {
   double volume_m3 = 0;
@@ -32,7 +42,8 @@ struct ClumpMassProperties {
 
 // cells_per_diameter voxels across the smallest sphere's diameter, averaged over `shifts` grids
 // offset by a fixed pseudo-random sequence (so the result is deterministic). Throws
-// std::invalid_argument on an empty template or a radius <= 0.
+// std::invalid_argument on an empty template or a radius <= 0. Asperities are left out: these are
+// the rigid body's properties.
 ClumpMassProperties union_mass_properties(const ClumpTemplate& t, int cells_per_diameter = 60, int shifts = 8);
 
 // 2-D shape indices of the clump's silhouette, as an image analysis of grains lying on a sheet

@@ -7,29 +7,14 @@
 //   sigma_max = Fn / A + |Ms| Rb / I (tension),  tau_max = |Fs| / A + |Mn| Rb / J,
 //   broken when sigma_max >= normal_strength or tau_max >= shear_strength; then it carries nothing.
 // The increments come from the relative motion over one step, as for the linear law's shear spring.
-// Not yet attached to clumps: templates with asperities and their samples are the next step.
+// bonds.cpp applies it to the bonds of a State (asperities on clumps).
 #include <cmath>
 
 #include "contact_linear.hpp"
+#include "state.hpp"
 #include "vec3.hpp"
 
 namespace demcal {
-
-struct BondLaw {
-  double normal_stiffness_pa_m = 0;  // kn per unit area, Pa/m
-  double shear_stiffness_pa_m = 0;   // ks per unit area, Pa/m
-  double normal_strength_pa = 0;     // tensile strength
-  double shear_strength_pa = 0;
-  double radius_factor = 1.0;        // Rb = factor * min(R1, R2)
-};
-
-struct BondState {
-  double normal_force_n = 0;  // tension positive
-  Vec3 shear_force_n;         // on i, in the contact plane
-  double twist_moment_nm = 0; // about n, on i
-  Vec3 bending_moment_nm;     // on i, in the contact plane
-  bool broken = false;
-};
 
 struct BondGeometry {
   double radius_m, area_m2, inertia_m4, polar_m4;

@@ -47,6 +47,9 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
 
 // YADE's PWaveTimeStep: min over particles of R sqrt(rho / E).
 double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa);
+// The same for the bonded asperities of a State, with the bond's stiffness added to the contact's
+// (bonds.cpp); infinity without bonds.
+double bond_time_step(const Model& model, const State& state);
 
 // ---- one time step (step.cpp) ----
 // Stages: neighbour update (when stale), forces, wall control, integration, wall motion.
@@ -56,6 +59,8 @@ void step(const Model& model, State& state, bool with_stats);
 // Stage functions, exposed for tests.
 void build_neighbors(const Model& model, State& state);
 void compute_forces(const Model& model, State& state, bool with_stats);
+// Adds the parallel bonds' forces and moments; breaks bonds past their strength (bonds.cpp).
+void add_bond_forces(const Model& model, State& state);
 void control_walls(const Model& model, State& state);
 // Returns the largest squared displacement of a particle since the last neighbour build.
 double integrate_particles(const Model& model, State& state);

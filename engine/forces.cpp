@@ -93,6 +93,7 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
     torque[i] += ti;
   }
 
+  if (s.bonds.size()) add_bond_forces(model, s);
   for (int k = 0; k < 6; ++k) w.force_n[k] = wall_force[k], w.contact_stiffness[k] = wall_k[k];
   if (with_stats) {
     s.stats.sum_contact_force_n = sum_contact_force;

@@ -26,8 +26,18 @@ struct ServoOptions {
   int stiffness_update_interval = 10; // steps between updates of the wall stiffness (always in the first 100)
 };
 
+// Parallel bonds of breakable asperities (contact_bond.hpp), Potyondy & Cundall (2004).
+struct BondLaw {
+  double normal_stiffness_pa_m = 0;  // kn per unit area, Pa/m
+  double shear_stiffness_pa_m = 0;   // ks per unit area, Pa/m
+  double normal_strength_pa = 0;     // tensile strength
+  double shear_strength_pa = 0;
+  double radius_factor = 1.0;        // Rb = factor * min(R1, R2)
+};
+
 struct Model {
   LinearLaw law;
+  BondLaw bond;                  // used only by a State that has bonds
   double density_kg_m3 = 2600;
   double damping = 0.2;          // Cundall non-viscous damping coefficient
   double dt_s = 0;               // time step, from timestep_factor * PWaveTimeStep

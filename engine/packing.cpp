@@ -184,23 +184,27 @@ State make_state(const Model& model, const Cloud& cloud) {
 }
 
 // Clump samples: each sphere of the cloud replaced by a randomly oriented clump of equal volume.
+// Asperities of the template become free spheres bonded to their host member.
 State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
                        const ClumpMassProperties& props, Rng& orientation_rng) {
   const size_t bodies = cloud.radius_m.size(), per = shape.radius_m.size();
-  // Member offsets from the template's centroid, in its principal frame (the clump's body frame).
+  // Sphere offsets from the core's centroid, in its principal frame (the clump's body frame).
   std::vector<Vec3> offset(per);
   for (size_t m = 0; m < per; ++m) {
     const Vec3 d = shape.centre_m[m] - props.centroid_m;
     offset[m] = {dot(d, props.principal_axes[0]), dot(d, props.principal_axes[1]), dot(d, props.principal_axes[2])};
   }
+  // The grain's volume is the core's union plus its asperities (which touch the core, not overlap).
+  const double template_volume = props.volume_m3 + asperity_volume_m3(shape);
   State s;
   Clumps& c = s.clumps;
   c.member_start.push_back(0);
+  std::vector<uint32_t> index_of(per);
   for (size_t k = 0; k < bodies; ++k) {
     const double r = cloud.radius_m[k];
     const double volume = 4.0 / 3.0 * kPi * r * r * r;
-    const double scale = std::cbrt(volume / props.volume_m3);
-    const double mass = model.density_kg_m3 * volume;
+    const double scale = std::cbrt(volume / template_volume);
+    const double core_mass = model.density_kg_m3 * props.volume_m3 * scale * scale * scale;
     RigidRotation rot;
     rot.orientation = random_orientation(orientation_rng);
     const double i5 = model.density_kg_m3 * std::pow(scale, 5);
@@ -208,24 +212,34 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
     c.position_m.push_back(cloud.centre_m[k]);
     c.velocity_m_s.push_back({});
     c.rotation.push_back(rot);
-    c.inv_mass.push_back(1.0 / mass);
+    c.inv_mass.push_back(1.0 / core_mass);
     for (size_t m = 0; m < per; ++m) {
       const double rm = scale * shape.radius_m[m];
       const Vec3 body = scale * offset[m];
       const double vm = 4.0 / 3.0 * kPi * rm * rm * rm, mm = model.density_kg_m3 * vm;
-      c.member.push_back(static_cast<uint32_t>(s.radius_m.size()));
-      c.member_offset_body.push_back(body);
-      s.clump_of.push_back(static_cast<int32_t>(k));
+      index_of[m] = static_cast<uint32_t>(s.radius_m.size());
+      if (is_asperity(shape, m)) {
+        s.clump_of.push_back(-1);
+      } else {
+        c.member.push_back(index_of[m]);
+        c.member_offset_body.push_back(body);
+        s.clump_of.push_back(static_cast<int32_t>(k));
+      }
       s.radius_m.push_back(rm);
-      s.inv_mass.push_back(1.0 / mm);  // unused while the sphere is a member: the clump carries the mass
+      s.inv_mass.push_back(1.0 / mm);  // a member's is unused: its clump carries the mass
       s.inv_inertia.push_back(1.0 / (0.4 * mm * rm * rm));
       s.position_m.push_back(cloud.centre_m[k] + to_world(rot.orientation, body));
     }
+    for (size_t m = 0; m < per; ++m)
+      if (is_asperity(shape, m)) {
+        s.bonds.host.push_back(index_of[static_cast<size_t>(shape.asperity_host[m])]);
+        s.bonds.asperity.push_back(index_of[m]);
+        s.bonds.state.push_back({});
+      }
     c.member_start.push_back(static_cast<uint32_t>(c.member.size()));
     s.solid_volume_m3 += volume;  // the union's, by construction of the scale
   }
   return close_in_cube(model, std::move(s), cloud.side_m);
 }
-
 
 }  // namespace demcal

@@ -71,6 +71,27 @@ struct Clumps {
   size_t size() const { return position_m.size(); }
 };
 
+// One parallel bond's carried force and moment (contact_bond.hpp), on the host side.
+struct BondState {
+  double normal_force_n = 0;  // tension positive
+  Vec3 shear_force_n;         // on i, in the contact plane
+  double twist_moment_nm = 0; // about n, on i
+  Vec3 bending_moment_nm;     // on i, in the contact plane
+  bool broken = false;
+};
+
+// Breakable asperities (issue 5): an asperity is a free sphere bonded to a member sphere of its
+// clump (its host). While the bond holds, the pair also has the ordinary linear contact, which acts
+// in compression only (PFC's parallel bond); once broken, the asperity is a free particle.
+struct Bonds {
+  std::vector<uint32_t> host;      // sphere i of each bond (a clump member)
+  std::vector<uint32_t> asperity;  // sphere j (a free sphere)
+  std::vector<BondState> state;
+  long broken = 0;
+  size_t size() const { return host.size(); }
+  double broken_fraction() const { return host.empty() ? 0.0 : static_cast<double>(broken) / static_cast<double>(host.size()); }
+};
+
 struct State {
   // Particle arrays, all of length n.
   std::vector<double> radius_m;
@@ -83,6 +104,7 @@ struct State {
   std::vector<Vec3> torque_nm;
   std::vector<int32_t> clump_of;       // per sphere: its clump, or -1; empty when there are no clumps
   Clumps clumps;
+  Bonds bonds;
 
   Walls walls;
   NeighborList neighbors;

@@ -61,6 +61,11 @@ const KeyRule kRules[] = {
     {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)"},
     {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)"},
     {"servo", "stiffness_update_interval", Kind::integer, "10", 1, 1e6, false, false, "steps between wall stiffness updates"},
+    {"bonds", "normal_stiffness_pa_m", Kind::number, "1.8e13", 0, inf, true, false, "asperity parallel bond: normal stiffness per area, Pa/m (McDowell & Li)"},
+    {"bonds", "shear_stiffness_pa_m", Kind::number, "=bonds.normal_stiffness_pa_m", 0, inf, true, false, "asperity parallel bond: shear stiffness per area, Pa/m"},
+    {"bonds", "normal_strength_pa", Kind::number, "5e7", 0, inf, true, false, "asperity parallel bond: tensile strength on the rim, Pa"},
+    {"bonds", "shear_strength_pa", Kind::number, "=bonds.normal_strength_pa", 0, inf, true, false, "asperity parallel bond: shear strength on the rim, Pa"},
+    {"bonds", "radius_factor", Kind::number, "1.0", 0, 1, true, false, "asperity parallel bond radius = factor * min(R1, R2)"},
     {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * PWaveTimeStep"},
     {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter"},
 };
@@ -161,7 +166,7 @@ void validate(toml::table& root, const std::string& source) {
     if (is_foreign_section(section)) continue;
     if (!is_known_section(section))
       throw SpecError(source + ": unknown section or key '" + section +
-                      "' (expected [sample], [material], [triaxial], [servo], [numerics], [calibration])");
+                      "' (expected [sample], [material], [triaxial], [bonds], [servo], [numerics], [calibration])");
     const toml::table* t = node.as_table();
     if (!t) throw SpecError(source + ": '" + section + "' must be a table ([" + section + "])");
     for (auto&& [kk, value] : *t) {
@@ -237,6 +242,7 @@ Override parse_override(const std::string& s) {
 TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source, const std::vector<Override>& overrides) {
   toml::table root = parse_toml(toml_text, source);
   for (const Override& o : overrides) apply_override(root, o, source);
+  const bool bonds_given = root.contains("bonds");
   validate(root, source);
 
   TriaxialSpec s;
@@ -271,6 +277,11 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   s.servo.stress_damping = num(root, "servo", "stress_damping");
   s.servo.strain_damping = num(root, "servo", "strain_damping");
   s.servo.stiffness_update_interval = static_cast<int>(num(root, "servo", "stiffness_update_interval"));
+  s.bonds.normal_stiffness_pa_m = num(root, "bonds", "normal_stiffness_pa_m");
+  s.bonds.shear_stiffness_pa_m = num(root, "bonds", "shear_stiffness_pa_m");
+  s.bonds.normal_strength_pa = num(root, "bonds", "normal_strength_pa");
+  s.bonds.shear_strength_pa = num(root, "bonds", "shear_strength_pa");
+  s.bonds.radius_factor = num(root, "bonds", "radius_factor");
   s.timestep_factor = num(root, "numerics", "timestep_factor");
   s.verlet_skin_factor = num(root, "numerics", "verlet_skin_factor");
 
@@ -305,6 +316,15 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
       throw SpecError(source + ": key 'sample.particles': too few grains to hold both fractions at this mass fraction");
   }
 
+  // [bonds] belongs to grains with asperities: elsewhere it is an error to set, and its defaults stay
+  // out of the canonical text so that specs without asperities keep their run keys.
+  const bool asperities = s.shape == "clump" && asperity_count(s.clump) > 0;
+  if (!asperities) {
+    if (bonds_given)
+      throw SpecError(source + ": section [bonds]: set, but the grains have no asperities (use a clump template with an asperity column)");
+    root.erase("bonds");
+  }
+
   std::ostringstream canonical;
   canonical << root;
   s.canonical_toml = canonical.str();
@@ -312,10 +332,13 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   if (s.shape == "clump") {
     std::ostringstream g;
     g.precision(17);
-    g << "\n# clump template geometry (x_m, y_m, z_m, radius_m):";
-    for (size_t k = 0; k < s.clump.radius_m.size(); ++k)
+    g << "\n# clump template geometry (x_m, y_m, z_m, radius_m" << (asperities ? ", asperity host" : "") << "):";
+    for (size_t k = 0; k < s.clump.radius_m.size(); ++k) {
       g << " " << s.clump.centre_m[k].x << "," << s.clump.centre_m[k].y << "," << s.clump.centre_m[k].z << ","
-        << s.clump.radius_m[k] << ";";
+        << s.clump.radius_m[k];
+      if (asperities) g << "," << s.clump.asperity_host[k];
+      g << ";";
+    }
     s.canonical_toml += g.str() + "\n";
   }
   return s;

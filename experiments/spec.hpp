@@ -51,6 +51,9 @@ struct TriaxialSpec {
   double curve_strain_step = 0.0025;
   long max_compression_steps = 0;  // 0: chosen from the sample (see triaxial.cpp)
 
+  // [bonds] (only for clump templates with asperities)
+  BondLaw bonds;
+
   // [servo]
   ServoOptions servo;
 

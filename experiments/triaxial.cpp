@@ -6,8 +6,9 @@
 
 namespace demcal {
 
-const char* const kCurveColumns[10] = {"axial_strain", "volumetric_strain", "sigma1_pa", "sigma3_pa", "q_pa",
-                                       "p_pa", "phi_mob_deg", "void_ratio", "coordination", "unbalanced_ratio"};
+const char* const kCurveColumns[kCurveColumnCount] = {
+    "axial_strain", "volumetric_strain", "sigma1_pa", "sigma3_pa", "q_pa", "p_pa",
+    "phi_mob_deg", "void_ratio", "coordination", "unbalanced_ratio", "broken_bond_fraction"};
 
 namespace {
 
@@ -37,6 +38,7 @@ CurveRow measure_row(const State& s, double h0, double v0) {
   r.void_ratio = void_ratio(s);
   r.coordination = coordination_number(s);
   r.unbalanced_ratio = unbalanced_force_ratio(s);
+  r.broken_bond_fraction = s.bonds.broken_fraction();
   return r;
 }
 
@@ -50,6 +52,7 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
   m.density_kg_m3 = spec.density_kg_m3;
   m.damping = spec.damping;
   m.servo = spec.servo;
+  m.bond = spec.bonds;
   m.dt_s = spec.timestep_factor * pwave_time_step(radii, spec.density_kg_m3, spec.young_pa);
   double mean_d = 0;
   for (double r : radii) mean_d += 2.0 * r;
@@ -70,6 +73,8 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   Rng orientation_rng(seed, RngStream::shuffle);
   State s = make_clump_state(model, cloud, spec.clump, union_mass_properties(spec.clump), orientation_rng);
   model = build_model(spec, s.radius_m);
+  // Asperities are held by their bonds as well as their contacts: a stiffer, lighter oscillator.
+  if (s.bonds.size()) model.dt_s = std::min(model.dt_s, spec.timestep_factor * bond_time_step(model, s));
   build_neighbors(model, s);
   return s;
 }

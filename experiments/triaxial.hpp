@@ -17,11 +17,13 @@ namespace demcal {
 
 struct CurveRow {
   double axial_strain, volumetric_strain, sigma1_pa, sigma3_pa, q_pa, p_pa, phi_mob_deg, void_ratio,
-      coordination, unbalanced_ratio;
+      coordination, unbalanced_ratio,
+      broken_bond_fraction;  // asperity bonds broken since the sample was made (0 without asperities)
 };
+constexpr int kCurveColumnCount = 11;
 // Column names of curve.csv, in the order of CurveRow.
-extern const char* const kCurveColumns[10];
-static_assert(sizeof(CurveRow) == 10 * sizeof(double), "CurveRow is read as 10 consecutive doubles");
+extern const char* const kCurveColumns[kCurveColumnCount];
+static_assert(sizeof(CurveRow) == kCurveColumnCount * sizeof(double), "CurveRow is read as consecutive doubles");
 // Column c of a row, in the order of kCurveColumns.
 inline double curve_value(const CurveRow& r, int c) { return (&r.axial_strain)[c]; }
 inline double& curve_value(CurveRow& r, int c) { return (&r.axial_strain)[c]; }

@@ -8,7 +8,7 @@ small=(--set sample.particles=150 --set triaxial.final_axial_strain=0.02 --set t
 
 "$demcal" run "${small[@]}" --seed 3 --out "$work/a" > "$work/log_a" 2>&1 || fail "run a: $(cat "$work/log_a")"
 for f in curve.csv summary.json run.h5; do [ -s "$work/a/$f" ] || fail "missing $f"; done
-head -1 "$work/a/curve.csv" | grep -qx "axial_strain,volumetric_strain,sigma1_pa,sigma3_pa,q_pa,p_pa,phi_mob_deg,void_ratio,coordination,unbalanced_ratio" \
+head -1 "$work/a/curve.csv" | grep -qx "axial_strain,volumetric_strain,sigma1_pa,sigma3_pa,q_pa,p_pa,phi_mob_deg,void_ratio,coordination,unbalanced_ratio,broken_bond_fraction" \
   || fail "curve.csv header"
 grep -q '"status": "ok"' "$work/a/summary.json" || fail "status ok"
 "$demcal" run "${small[@]}" --seed 3 --out "$work/b" > /dev/null 2>&1 || fail "run b"

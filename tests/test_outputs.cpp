@@ -72,7 +72,7 @@ TEST(RunFile, Hdf5RoundTrip) {
   f.engine_version = "test";
   for (int i = 0; i < 5; ++i) {
     CurveRow r{};
-    for (int c = 0; c < 10; ++c) curve_value(r, c) = i * 10 + c + 0.5;
+    for (int c = 0; c < kCurveColumnCount; ++c) curve_value(r, c) = i * 10 + c + 0.5;
     f.curve.push_back(r);
   }
   const auto path = (std::filesystem::temp_directory_path() / "demcal_test_run.h5").string();
@@ -83,6 +83,6 @@ TEST(RunFile, Hdf5RoundTrip) {
   EXPECT_EQ(g.status, f.status);
   EXPECT_EQ(g.summary_json, f.summary_json);
   ASSERT_EQ(g.curve.size(), 5u);
-  for (int c = 0; c < 10; ++c) EXPECT_EQ(curve_value(g.curve[4], c), curve_value(f.curve[4], c));
+  for (int c = 0; c < kCurveColumnCount; ++c) EXPECT_EQ(curve_value(g.curve[4], c), curve_value(f.curve[4], c));
   std::filesystem::remove(path);
 }

@@ -35,10 +35,10 @@ void write_text_atomically(const std::string& path, const std::string& text) {
 
 void write_curve_csv(const std::string& path, const std::vector<CurveRow>& curve) {
   std::string text;
-  for (int c = 0; c < 10; ++c) text += std::string(c ? "," : "") + kCurveColumns[c];
+  for (int c = 0; c < kCurveColumnCount; ++c) text += std::string(c ? "," : "") + kCurveColumns[c];
   text += "\n";
   for (const CurveRow& r : curve) {
-    for (int c = 0; c < 10; ++c) text += fmt::format("{}{:.17g}", c ? "," : "", curve_value(r, c));
+    for (int c = 0; c < kCurveColumnCount; ++c) text += fmt::format("{}{:.17g}", c ? "," : "", curve_value(r, c));
     text += "\n";
   }
   write_text_atomically(path, text);
