@@ -25,7 +25,8 @@ void add_bond_forces(const Model& model, State& s) {
     const Vec3 arm_i = c - s.position_m[i], arm_j = c - s.position_m[j];
     const Vec3 vrel = (s.velocity_m_s[j] + cross(s.angular_velocity[j], arm_j)) -
                       (s.velocity_m_s[i] + cross(s.angular_velocity[i], arm_i));
-    if (update_bond(model.bond, ri, rj, n, vrel, s.angular_velocity[i], s.angular_velocity[j], dt, st)) {
+    const double opening = dist - b.rest_distance_m[k];
+    if (update_bond(model.bond, ri, rj, n, opening, vrel, s.angular_velocity[i], s.angular_velocity[j], dt, st)) {
       ++b.broken;
       continue;
     }

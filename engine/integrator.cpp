@@ -37,7 +37,7 @@ double integrate_particles(const Model& model, State& s) {
   for (size_t i = 0; i < n; ++i) {
     if (clumped && s.clump_of[i] >= 0) continue;
     Vec3 a = s.inv_mass[i] * force[i];
-    if (gravity) a += g;
+    if (gravity && s.inv_mass[i] != 0.0) a += g;  // a body of zero inverse mass is held in place
     damp(a, vel[i], lambda, half_dt);
     vel[i] += dt * a;
     pos[i] += dt * vel[i];
@@ -59,7 +59,7 @@ double integrate_particles(const Model& model, State& s) {
       t += torque[i] + cross(pos[i] - c.position_m[k], force[i]);
     }
     Vec3 a = c.inv_mass[k] * f;
-    if (gravity) a += g;
+    if (gravity && c.inv_mass[k] != 0.0) a += g;
     damp(a, c.velocity_m_s[k], lambda, half_dt);
     c.velocity_m_s[k] += dt * a;
     c.position_m[k] += dt * c.velocity_m_s[k];

@@ -235,6 +235,7 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
         s.bonds.host.push_back(index_of[static_cast<size_t>(shape.asperity_host[m])]);
         s.bonds.asperity.push_back(index_of[m]);
         s.bonds.state.push_back({});
+        s.bonds.rest_distance_m.push_back(norm(s.position_m[index_of[m]] - s.position_m[s.bonds.host.back()]));
       }
     c.member_start.push_back(static_cast<uint32_t>(c.member.size()));
     s.solid_volume_m3 += volume;  // the union's, by construction of the scale

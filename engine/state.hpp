@@ -86,6 +86,7 @@ struct BondState {
 struct Bonds {
   std::vector<uint32_t> host;      // sphere i of each bond (a clump member)
   std::vector<uint32_t> asperity;  // sphere j (a free sphere)
+  std::vector<double> rest_distance_m;  // centre distance at which the bond carries no normal force
   std::vector<BondState> state;
   long broken = 0;
   size_t size() const { return host.size(); }

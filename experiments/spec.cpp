@@ -33,6 +33,7 @@ const KeyRule kRules[] = {
     {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains"},
     {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\" or \"clump\""},
     {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/"},
+    {"sample", "clump_placement", Kind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": \"replace\" puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), \"insert\" gives each clump a non-overlapping sphere that bounds it"},
     {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m"},
     {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)"},
     {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3"},
@@ -243,6 +244,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   toml::table root = parse_toml(toml_text, source);
   for (const Override& o : overrides) apply_override(root, o, source);
   const bool bonds_given = root.contains("bonds");
+  const bool placement_given = root["sample"]["clump_placement"].node() != nullptr;
   validate(root, source);
 
   TriaxialSpec s;
@@ -291,6 +293,14 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   const std::string clump_name = text(root, "sample", "clump_template");
   if (s.shape == "sphere" && !clump_name.empty())
     throw SpecError(source + ": key 'sample.clump_template': set, but sample.shape is \"sphere\" (use shape = \"clump\")");
+  s.clump_placement = text(root, "sample", "clump_placement");
+  if (s.clump_placement != "replace" && s.clump_placement != "insert")
+    throw SpecError(source + ": key 'sample.clump_placement': expected \"replace\" or \"insert\", got \"" + s.clump_placement + "\"");
+  if (s.shape == "sphere") {
+    if (placement_given)
+      throw SpecError(source + ": key 'sample.clump_placement': set, but sample.shape is \"sphere\" (use shape = \"clump\")");
+    root["sample"].as_table()->erase("clump_placement");  // sphere specs keep their canonical text and run keys
+  }
   if (s.shape == "clump") {
     if (clump_name.empty())
       throw SpecError(source + ": key 'sample.clump_template': expected a template file or name when sample.shape = \"clump\"");

@@ -32,7 +32,8 @@ TEST(Bond, BreaksInTensionAtItsStrength) {
   BondState b;
   long k = 0;
   double last_stress = 0;
-  while (!update_bond(l, kR, kR, kN, v * kN, {}, {}, kDt, b)) {
+  double u = 0;
+  while (!update_bond(l, kR, kR, kN, u += v * kDt, v * kN, {}, {}, kDt, b)) {
     ++k;
     last_stress = bond_tensile_stress(g, b);
     ASSERT_NEAR(b.normal_force_n, l.normal_stiffness_pa_m * g.area_m2 * v * kDt * k, 1e-9 * b.normal_force_n);
@@ -45,7 +46,7 @@ TEST(Bond, BreaksInTensionAtItsStrength) {
   EXPECT_TRUE(b.broken);
   EXPECT_EQ(b.normal_force_n, 0.0);
   // A broken bond carries nothing, whatever happens next.
-  EXPECT_FALSE(update_bond(l, kR, kR, kN, -1.0 * kN, {}, {}, kDt, b));
+  EXPECT_FALSE(update_bond(l, kR, kR, kN, 0.0, -1.0 * kN, {}, {}, kDt, b));
   EXPECT_EQ(b.normal_force_n, 0.0);
 }
 
@@ -57,10 +58,11 @@ TEST(Bond, BelowItsStrengthNeverBreaks) {
   const double v = 1e-3;
   const long half = static_cast<long>(0.9 * l.normal_strength_pa / (l.normal_stiffness_pa_m * v * kDt));
   BondState b;
+  double u = 0;
   for (int cycle = 0; cycle < 20; ++cycle) {
-    for (long k = 0; k < half; ++k) ASSERT_FALSE(update_bond(l, kR, kR, kN, v * kN, {}, {}, kDt, b));
-    for (long k = 0; k < 2 * half; ++k) ASSERT_FALSE(update_bond(l, kR, kR, kN, -v * kN, {}, {}, kDt, b));
-    for (long k = 0; k < half; ++k) ASSERT_FALSE(update_bond(l, kR, kR, kN, v * kN, {}, {}, kDt, b));
+    for (long k = 0; k < half; ++k) ASSERT_FALSE(update_bond(l, kR, kR, kN, u += v * kDt, v * kN, {}, {}, kDt, b));
+    for (long k = 0; k < 2 * half; ++k) ASSERT_FALSE(update_bond(l, kR, kR, kN, u -= v * kDt, -v * kN, {}, {}, kDt, b));
+    for (long k = 0; k < half; ++k) ASSERT_FALSE(update_bond(l, kR, kR, kN, u += v * kDt, v * kN, {}, {}, kDt, b));
   }
   EXPECT_NEAR(b.normal_force_n, 0.0, 1e-9 * l.normal_strength_pa * g.area_m2);
   EXPECT_FALSE(b.broken);
@@ -74,7 +76,7 @@ TEST(Bond, BreaksInBendingAtItsStrength) {
   const double w = 1e-2;  // rad/s of i about x
   BondState b;
   long k = 0;
-  while (!update_bond(l, kR, kR, kN, {}, {w, 0, 0}, {}, kDt, b)) ++k;
+  while (!update_bond(l, kR, kR, kN, 0.0, {}, {w, 0, 0}, {}, kDt, b)) ++k;
   const double theta_c = l.normal_strength_pa / (l.normal_stiffness_pa_m * g.radius_m);
   EXPECT_NEAR(static_cast<double>(k + 1) * w * kDt, theta_c, w * kDt);
 }
@@ -85,7 +87,7 @@ TEST(Bond, BreaksInShearAtItsStrength) {
   const double v = 1e-3;
   BondState b;
   long k = 0;
-  while (!update_bond(l, kR, kR, kN, {v, 0, 0}, {}, {}, kDt, b)) ++k;
+  while (!update_bond(l, kR, kR, kN, 0.0, {v, 0, 0}, {}, {}, kDt, b)) ++k;
   const double us_c = l.shear_strength_pa / l.shear_stiffness_pa_m;
   EXPECT_NEAR(static_cast<double>(k + 1) * v * kDt, us_c, v * kDt);
 }
