@@ -15,6 +15,8 @@
 #include "calibration_report.hpp"
 #include "clump_template.hpp"
 #include "density.hpp"
+#include "heap.hpp"
+#include "heap_report.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
 #include "replication.hpp"
@@ -380,6 +382,50 @@ int shape_command(const std::string& name, int orientations) {
   return 0;
 }
 
+// demcal heap: the angle of repose of the spec's grains (experiments/heap.hpp).
+int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
+                 bool plot) {
+  std::vector<Override> spec_overrides, all;
+  for (const std::string& s : sets) {
+    all.push_back(parse_override(s));
+    if (all.back().key.rfind("heap.", 0) != 0) spec_overrides.push_back(all.back());
+  }
+  const TriaxialSpec spec = load_spec(spec_path, spec_overrides);
+  const HeapOptions options = load_heap_options(spec_path, all);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw SpecError(out_dir + ": cannot create the output folder: " + ec.message());
+  std::string command = "demcal heap " + spec_path + " --seed " + std::to_string(seed);
+  for (const std::string& s : sets) command += " --set " + s;
+  command += " --out " + out_dir;
+  std::fprintf(stderr, "demcal %s: heap test, %ld grains, seed %llu, spec %s\n", DEMCAL_VERSION, spec.particles,
+               static_cast<unsigned long long>(seed), spec_path.c_str());
+  ProgressFn progress;
+  if (isatty(fileno(stderr)))
+    progress = [last = std::chrono::steady_clock::time_point{}](const Progress& p) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::milliseconds(250)) return;
+      last = now;
+      std::fprintf(stderr, "\r\033[K%-9s step %9ld  kinetic energy / rest %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced,
+                   p.steps_per_s);
+      std::fflush(stderr);
+    };
+  const HeapResult r = run_heap(spec, options, seed, progress);
+  if (progress) std::fprintf(stderr, "\r\033[K");
+  write_heap_outputs(out_dir, r, command, plot);
+  if (!r.ok()) {
+    std::fprintf(stderr, "status: %s\n", r.status.c_str());
+    return kExitRunFailed;
+  }
+  std::fprintf(stderr, "angle of repose %.2f +- %.2f deg (cone %.2f deg), height %.4g m, toe radius %.4g m%s\n"
+               "%zu grains, %zu carpet spheres, %ld + %ld steps in %.1f s, %ld bonds broken\n",
+               r.angle_deg, r.angle_se_deg, r.cone_angle_deg, r.height_m, r.toe_radius_m,
+               r.touched_walls ? " (the heap reached the walls: widen it with a smaller heap.column_aspect_ratio)" : "",
+               r.grains, r.carpet_spheres, r.settle_steps, r.release_steps, r.wall_seconds, r.broken_bonds);
+  std::printf("heap: %s/heap.json\n", out_dir.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -398,6 +444,17 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_dir, "output folder")->capture_default_str();
   std::string run_db;
   run->add_option("--db", run_db, "run database: reuse the run if stored, store it if not (default: none, always simulate)");
+
+  std::string heap_spec = DEMCAL_DEFAULT_HEAP_SPEC, heap_out = "out/heap";
+  uint64_t heap_seed = 1;
+  std::vector<std::string> heap_sets;
+  bool heap_no_plot = false;
+  CLI::App* heap = app.add_subcommand("heap", "heap test: the angle of repose of a spec's grains (heap.json, profile.csv, heap.svg)");
+  heap->add_option("spec", heap_spec, "spec file (TOML) with the grains, material and an optional [heap] table")->capture_default_str();
+  heap->add_option("--seed", heap_seed, "random seed")->capture_default_str();
+  heap->add_option("--set", heap_sets, "override a spec or heap value, section.key=value (repeatable)");
+  heap->add_option("--out", heap_out, "output folder")->capture_default_str();
+  heap->add_flag("--no-plot", heap_no_plot, "skip heap.svg (no gnuplot needed)");
 
   app.add_subcommand("keys", "list every spec key with its type, default and range")->callback([] {
     std::cout << describe_spec_keys();
@@ -469,6 +526,7 @@ int main(int argc, char** argv) {
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
     if (*shape) return shape_command(shape_name, shape_orientations);
+    if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

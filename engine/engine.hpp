@@ -42,8 +42,24 @@ State make_state(const Model& model, const Cloud& cloud);
 // The same with every sphere of the cloud replaced by a clump of the template, of equal volume
 // (its union volume) and a random orientation, centred where the sphere was (McDowell & Li's
 // method). Members are spheres in the particle arrays; solid volume is the sum of union volumes.
+// orientations: one per cloud sphere, or null to draw them from orientation_rng.
 State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
-                       const ClumpMassProperties& properties, Rng& orientation_rng);
+                       const ClumpMassProperties& properties, Rng& orientation_rng,
+                       const std::vector<Quaternion>* orientations = nullptr);
+
+// Random sequential insertion of grains into a box [0, box]: spheres of the given radii, or (with
+// a template) clumps of those equal-volume radii, each at a uniform random position and
+// orientation, kept when none of its spheres leaves the box or overlaps a placed sphere (direct
+// insertion: no two grains overlap, however far a clump reaches beyond its equal-volume sphere).
+// Throws std::runtime_error when a grain finds no room in 20000 tries.
+struct BoxCloud {
+  std::vector<double> radius_m;  // equal-volume radius of each grain, in placement order
+  std::vector<Vec3> centre_m;    // sphere centre or clump centroid
+  std::vector<Quaternion> orientation;
+  Vec3 box_m;
+};
+BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,
+                          const ClumpMassProperties* properties, Rng& rng);
 
 // YADE's PWaveTimeStep: min over particles of R sqrt(rho / E).
 double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa);

@@ -69,7 +69,8 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
         ++contacts_pp;
       }
     }
-    for (int a = 0; a < 3; ++a) {
+    // Fixed spheres (zero inverse mass: a heap's floor carpet) do not meet walls.
+    for (int a = 0; a < 3 && s.inv_mass[i] != 0.0; ++a) {
       const double gap_lo = pi[a] - wall_lo[a];
       const double gap_hi = wall_hi[a] - pi[a];
       if (gap_lo < ri) {

@@ -5,6 +5,8 @@ namespace demcal {
 
 namespace {
 bool free_sphere(const State& s, size_t i) { return s.clump_of.empty() || s.clump_of[i] < 0; }
+// Fixed spheres (zero inverse mass) are not bodies that move: no momentum, no energy.
+bool moving_sphere(const State& s, size_t i) { return free_sphere(s, i) && s.inv_mass[i] != 0.0; }
 }  // namespace
 
 // Per body: a clump's resultant is the sum over its members (their own resultants include the
@@ -35,7 +37,7 @@ double void_ratio(const State& s) { return (s.walls.volume() - s.solid_volume_m3
 double kinetic_energy_j(const State& s) {
   double e = 0;
   for (size_t i = 0; i < s.size(); ++i)
-    if (free_sphere(s, i))
+    if (moving_sphere(s, i))
       e += 0.5 * norm2(s.velocity_m_s[i]) / s.inv_mass[i] + 0.5 * norm2(s.angular_velocity[i]) / s.inv_inertia[i];
   for (size_t k = 0; k < s.clumps.size(); ++k)
     e += 0.5 * norm2(s.clumps.velocity_m_s[k]) / s.clumps.inv_mass[k] + s.clumps.rotation[k].kinetic_energy();
@@ -45,7 +47,7 @@ double kinetic_energy_j(const State& s) {
 Vec3 total_momentum(const State& s) {
   Vec3 p{};
   for (size_t i = 0; i < s.size(); ++i)
-    if (free_sphere(s, i)) p += (1.0 / s.inv_mass[i]) * s.velocity_m_s[i];
+    if (moving_sphere(s, i)) p += (1.0 / s.inv_mass[i]) * s.velocity_m_s[i];
   for (size_t k = 0; k < s.clumps.size(); ++k) p += (1.0 / s.clumps.inv_mass[k]) * s.clumps.velocity_m_s[k];
   return p;
 }
@@ -53,7 +55,7 @@ Vec3 total_momentum(const State& s) {
 Vec3 total_angular_momentum(const State& s) {
   Vec3 l{};
   for (size_t i = 0; i < s.size(); ++i)
-    if (free_sphere(s, i))
+    if (moving_sphere(s, i))
       l += (1.0 / s.inv_inertia[i]) * s.angular_velocity[i] + (1.0 / s.inv_mass[i]) * cross(s.position_m[i], s.velocity_m_s[i]);
   for (size_t k = 0; k < s.clumps.size(); ++k)
     l += s.clumps.rotation[k].momentum_world() +

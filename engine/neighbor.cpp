@@ -78,6 +78,7 @@ void build_neighbors(const Model& model, State& s) {
             const uint32_t j = in_cell[k];
             if (j <= i) continue;
             if (clumped && s.clump_of[i] >= 0 && s.clump_of[i] == s.clump_of[j]) continue;  // one rigid body
+            if (s.inv_mass[i] == 0.0 && s.inv_mass[j] == 0.0) continue;  // two fixed spheres never interact
             const double reach = ri + s.radius_m[j] + skin;
             if (norm2(s.position_m[j] - pi) < reach * reach) row.push_back(j);
           }

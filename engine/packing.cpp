@@ -183,19 +183,29 @@ State make_state(const Model& model, const Cloud& cloud) {
   return close_in_cube(model, std::move(s), cloud.side_m);
 }
 
-// Clump samples: each sphere of the cloud replaced by a randomly oriented clump of equal volume.
-// Asperities of the template become free spheres bonded to their host member.
-State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
-                       const ClumpMassProperties& props, Rng& orientation_rng) {
-  const size_t bodies = cloud.radius_m.size(), per = shape.radius_m.size();
-  // Sphere offsets from the core's centroid, in its principal frame (the clump's body frame).
-  std::vector<Vec3> offset(per);
-  for (size_t m = 0; m < per; ++m) {
+namespace {
+// Sphere offsets from the core's centroid in its principal frame (the clump's body frame), and the
+// scale that gives a grain of equal-volume radius r: the core's union plus its asperities (which
+// touch the core, not overlap it).
+std::vector<Vec3> body_offsets(const ClumpTemplate& shape, const ClumpMassProperties& props) {
+  std::vector<Vec3> offset(shape.radius_m.size());
+  for (size_t m = 0; m < offset.size(); ++m) {
     const Vec3 d = shape.centre_m[m] - props.centroid_m;
     offset[m] = {dot(d, props.principal_axes[0]), dot(d, props.principal_axes[1]), dot(d, props.principal_axes[2])};
   }
-  // The grain's volume is the core's union plus its asperities (which touch the core, not overlap).
-  const double template_volume = props.volume_m3 + asperity_volume_m3(shape);
+  return offset;
+}
+double clump_scale(double r, const ClumpTemplate& shape, const ClumpMassProperties& props) {
+  return std::cbrt(4.0 / 3.0 * kPi * r * r * r / (props.volume_m3 + asperity_volume_m3(shape)));
+}
+}  // namespace
+
+// Clump samples: each sphere of the cloud replaced by a randomly oriented clump of equal volume.
+// Asperities of the template become free spheres bonded to their host member.
+State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
+                       const ClumpMassProperties& props, Rng& orientation_rng, const std::vector<Quaternion>* orientations) {
+  const size_t bodies = cloud.radius_m.size(), per = shape.radius_m.size();
+  const std::vector<Vec3> offset = body_offsets(shape, props);
   State s;
   Clumps& c = s.clumps;
   c.member_start.push_back(0);
@@ -203,10 +213,10 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
   for (size_t k = 0; k < bodies; ++k) {
     const double r = cloud.radius_m[k];
     const double volume = 4.0 / 3.0 * kPi * r * r * r;
-    const double scale = std::cbrt(volume / template_volume);
-    const double core_mass = model.density_kg_m3 * props.volume_m3 * scale * scale * scale;
+    const double scale = clump_scale(r, shape, props);
+    const double core_mass = model.density_kg_m3 * (volume - asperity_volume_m3(shape) * scale * scale * scale);
     RigidRotation rot;
-    rot.orientation = random_orientation(orientation_rng);
+    rot.orientation = orientations ? (*orientations)[k] : random_orientation(orientation_rng);
     const double i5 = model.density_kg_m3 * std::pow(scale, 5);
     rot.inertia = {i5 * props.principal_inertia_m5[0], i5 * props.principal_inertia_m5[1], i5 * props.principal_inertia_m5[2]};
     c.position_m.push_back(cloud.centre_m[k]);
@@ -241,6 +251,69 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
     s.solid_volume_m3 += volume;  // the union's, by construction of the scale
   }
   return close_in_cube(model, std::move(s), cloud.side_m);
+}
+
+BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,
+                          const ClumpMassProperties* props, Rng& rng) {
+  if (radii.empty()) throw std::runtime_error("random_box_cloud: no grains");
+  std::vector<Vec3> offset{{0, 0, 0}};
+  std::vector<double> unit_radius{1.0};
+  if (shape) offset = body_offsets(*shape, *props), unit_radius = shape->radius_m;
+  auto scale_of = [&](double r) { return shape ? clump_scale(r, *shape, *props) : r; };
+  double rmax = 0;
+  for (double r : radii)
+    for (double u : unit_radius) rmax = std::max(rmax, scale_of(r) * u);
+  // Placed spheres in a uniform grid of cells at least a diameter wide: overlaps are looked for in
+  // the 27 cells around each new sphere.
+  const double cell = 2.0 * rmax;
+  int dims[3];
+  for (int a = 0; a < 3; ++a) dims[a] = std::max(1, static_cast<int>(box_m[a] / cell));
+  auto cell_of = [&](Vec3 p, int a) { return std::clamp(static_cast<int>(p[a] / box_m[a] * dims[a]), 0, dims[a] - 1); };
+  std::vector<std::vector<std::pair<Vec3, double>>> grid(static_cast<size_t>(dims[0]) * dims[1] * dims[2]);
+  auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * dims[1] + y) * dims[0] + x; };
+
+  std::vector<size_t> order(radii.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return radii[a] > radii[b]; });
+  BoxCloud out;
+  out.box_m = box_m;
+  constexpr int kMaxAttempts = 20000;
+  std::vector<std::pair<Vec3, double>> spheres;
+  for (size_t k : order) {
+    const double scale = scale_of(radii[k]);
+    bool placed = false;
+    for (int attempt = 0; attempt < kMaxAttempts && !placed; ++attempt) {
+      const Quaternion q = shape ? random_orientation(rng) : Quaternion{};
+      const Vec3 c{rng.uniform(0, box_m.x), rng.uniform(0, box_m.y), rng.uniform(0, box_m.z)};
+      spheres.clear();
+      bool fits = true;
+      for (size_t m = 0; m < offset.size() && fits; ++m) {
+        const Vec3 p = c + to_world(q, scale * offset[m]);
+        const double r = scale * unit_radius[m];
+        for (int a = 0; a < 3; ++a) fits = fits && p[a] - r >= 0 && p[a] + r <= box_m[a];
+        spheres.push_back({p, r});
+      }
+      for (size_t m = 0; m < spheres.size() && fits; ++m) {
+        const auto [p, r] = spheres[m];
+        const int cx = cell_of(p, 0), cy = cell_of(p, 1), cz = cell_of(p, 2);
+        for (int z = std::max(0, cz - 1); fits && z <= std::min(dims[2] - 1, cz + 1); ++z)
+          for (int y = std::max(0, cy - 1); fits && y <= std::min(dims[1] - 1, cy + 1); ++y)
+            for (int x = std::max(0, cx - 1); fits && x <= std::min(dims[0] - 1, cx + 1); ++x)
+              for (const auto& [po, ro] : grid[index(x, y, z)])
+                if (norm2(po - p) < (r + ro) * (r + ro)) { fits = false; break; }
+      }
+      if (!fits) continue;
+      for (const auto& sp : spheres) grid[index(cell_of(sp.first, 0), cell_of(sp.first, 1), cell_of(sp.first, 2))].push_back(sp);
+      out.radius_m.push_back(radii[k]);
+      out.centre_m.push_back(c);
+      out.orientation.push_back(q);
+      placed = true;
+    }
+    if (!placed)
+      throw std::runtime_error("random_box_cloud: could not place grain " + std::to_string(out.centre_m.size() + 1) + " of " +
+                               std::to_string(radii.size()) + " in the box; make the box larger");
+  }
+  return out;
 }
 
 }  // namespace demcal

@@ -96,7 +96,7 @@ struct Bonds {
 struct State {
   // Particle arrays, all of length n.
   std::vector<double> radius_m;
-  std::vector<double> inv_mass;     // 1/kg
+  std::vector<double> inv_mass;     // 1/kg; 0 for a fixed sphere (no motion, no gravity, no walls)
   std::vector<double> inv_inertia;  // 1/(kg m^2), spheres: I = 2/5 m r^2
   std::vector<Vec3> position_m;
   std::vector<Vec3> velocity_m_s;

@@ -72,7 +72,7 @@ const KeyRule kRules[] = {
 };
 
 // Sections that other commands validate (calibration), passed through untouched here.
-const char* kForeignSections[] = {"calibration", "study"};
+const char* kForeignSections[] = {"calibration", "study", "heap"};
 
 std::string type_name(const toml::node& n) {
   if (n.is_integer()) return "integer";

@@ -61,37 +61,39 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
   return m;
 }
 
-State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
-  Rng size_rng(seed, RngStream::sizes);
-  std::vector<double> radii = sample_radii(spec.sizes, static_cast<size_t>(spec.particles), size_rng);
-  model = build_model(spec, radii);
-  Rng cloud_rng(seed, RngStream::cloud);
-  if (spec.shape != "clump") return make_state(model, random_cloud(radii, spec.initial_solid_fraction, cloud_rng));
-  // Each sphere of the cloud becomes a randomly oriented clump of its volume (McDowell & Li).
-  // "insert" draws the cloud for the spheres that bound the clumps, so that no two clumps overlap
-  // at the start (their solid fraction is then lower than initial_solid_fraction); "replace" draws it
-  // for the equal-volume spheres, and clumps that reach beyond them may overlap their neighbours.
+double cloud_inflation(const TriaxialSpec& spec) {
+  if (spec.shape != "clump" || spec.clump_placement != "insert") return 1.0;
   const ClumpMassProperties props = union_mass_properties(spec.clump);
-  double inflate = 1.0;
-  if (spec.clump_placement == "insert") {
-    double reach = 0;
-    for (size_t k = 0; k < spec.clump.radius_m.size(); ++k)
-      reach = std::max(reach, norm(spec.clump.centre_m[k] - props.centroid_m) + spec.clump.radius_m[k]);
-    const double volume = props.volume_m3 + asperity_volume_m3(spec.clump);
-    inflate = reach / std::cbrt(3.0 * volume / (4.0 * 3.14159265358979323846));
-  }
-  std::vector<double> bounding(radii);
-  for (double& r : bounding) r *= inflate;
-  Cloud cloud = random_cloud(bounding, spec.initial_solid_fraction, cloud_rng);
-  for (double& r : cloud.radius_m) r /= inflate;  // back to the grains' equal-volume radii
+  double reach = 0;
+  for (size_t k = 0; k < spec.clump.radius_m.size(); ++k)
+    reach = std::max(reach, norm(spec.clump.centre_m[k] - props.centroid_m) + spec.clump.radius_m[k]);
+  const double volume = props.volume_m3 + asperity_volume_m3(spec.clump);
+  return reach / std::cbrt(3.0 * volume / (4.0 * 3.14159265358979323846));
+}
+
+State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grain_radii, Cloud cloud, double inflation,
+                       uint64_t seed, Model& model, const std::vector<Quaternion>* orientations) {
+  model = build_model(spec, grain_radii);
+  if (spec.shape != "clump") return make_state(model, cloud);
+  for (double& r : cloud.radius_m) r /= inflation;  // back to the grains' equal-volume radii
   // The time step and skin follow the member spheres, which are smaller than the grains.
   Rng orientation_rng(seed, RngStream::shuffle);
-  State s = make_clump_state(model, cloud, spec.clump, props, orientation_rng);
+  State s = make_clump_state(model, cloud, spec.clump, union_mass_properties(spec.clump), orientation_rng, orientations);
   model = build_model(spec, s.radius_m);
   // Asperities are held by their bonds as well as their contacts: a stiffer, lighter oscillator.
   if (s.bonds.size()) model.dt_s = std::min(model.dt_s, spec.timestep_factor * bond_time_step(model, s));
   build_neighbors(model, s);
   return s;
+}
+
+State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
+  Rng size_rng(seed, RngStream::sizes);
+  const std::vector<double> radii = sample_radii(spec.sizes, static_cast<size_t>(spec.particles), size_rng);
+  const double inflation = cloud_inflation(spec);
+  std::vector<double> bounding(radii);
+  for (double& r : bounding) r *= inflation;
+  Rng cloud_rng(seed, RngStream::cloud);
+  return state_from_cloud(spec, radii, random_cloud(bounding, spec.initial_solid_fraction, cloud_rng), inflation, seed, model);
 }
 
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {

@@ -65,6 +65,16 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
 // The loose cloud and State of the test before compression (for tests and benchmarks).
 State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model_out);
 
+// Sample building, shared with other protocols. Clouds are drawn for spheres `inflation` times the
+// grains' equal-volume spheres: 1, or with clump_placement = "insert" the clump's bounding sphere.
+double cloud_inflation(const TriaxialSpec& spec);
+// Spheres, or clumps (with their asperities and bonds) of the cloud spheres' volumes after
+// deflation; sets the Model (time step from the smallest sphere and the bonds). grain_radii: the
+// grains' equal-volume radii in the order they were drawn (the sphere Model is built from them).
+// orientations: the clumps', or null to draw them at random.
+State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grain_radii, Cloud cloud, double inflation,
+                       uint64_t seed, Model& model_out, const std::vector<Quaternion>* orientations = nullptr);
+
 // Phase 2 alone: servo all six walls to sigma3 at friction phi_iso until the stability criterion
 // holds. Returns "" on success or the reason it failed. Used by the test and by density targeting.
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& state,

@@ -32,8 +32,10 @@ ap.add_argument("--out", default=os.path.join(root, "bench", "out", "mcdowell"))
 ap.add_argument("--particles", type=int, default=750)
 ap.add_argument("--final-strain", type=float, default=0.10)
 ap.add_argument("--asperity-counts", action="store_true")
+ap.add_argument("--spec", default=spec, help="spec file (default: experiments/mcdowell/scaled_ballast.toml)")
 args = ap.parse_args()
 os.makedirs(args.out, exist_ok=True)
+spec = args.spec
 
 # A spec without [bonds] for the clump without asperities ([bonds] is an error there).
 with open(spec) as f:

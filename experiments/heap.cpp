@@ -1,0 +1,268 @@
+#include "heap.hpp"
+
+#include <gsl/gsl_fit.h>
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace demcal {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct HeapKey {
+  const char* key;
+  double HeapOptions::*field;
+  double lo, hi;  // open interval, except hi when finite (closed)
+  const char* meaning;
+};
+const HeapKey kHeapKeys[] = {
+    {"column_aspect_ratio", &HeapOptions::column_aspect_ratio, 0.25, 10, "height / width of the settled column"},
+    {"release_speed_m_s", &HeapOptions::release_speed_m_s, 0, INFINITY, "outward speed of the released walls, m/s"},
+    {"gravity_m_s2", &HeapOptions::gravity_m_s2, 0, INFINITY, "gravitational acceleration, m/s2"},
+    {"column_solid_fraction", &HeapOptions::column_solid_fraction, 0.01, 0.5, "solid fraction of the loose column the grains are inserted into"},
+    {"carpet_diameter_factor", &HeapOptions::carpet_diameter_factor, 0.05, 2, "floor carpet sphere diameter / mean grain diameter"},
+    {"rest_kinetic_ratio", &HeapOptions::rest_kinetic_ratio, 0, 1, "at rest: kinetic energy per grain below ratio * m g d"},
+    {"max_time_s", &HeapOptions::max_time_s, 0, INFINITY, "simulated time allowed for each of settling and release, s"},
+};
+
+std::string known_heap_keys() {
+  std::string out;
+  for (const HeapKey& k : kHeapKeys) out += (out.empty() ? "" : ", ") + std::string(k.key);
+  return out;
+}
+
+void set_heap_key(HeapOptions& o, const std::string& key, double value, const std::string& where) {
+  for (const HeapKey& k : kHeapKeys) {
+    if (key != k.key) continue;
+    if (!(value > k.lo && value <= k.hi)) {
+      std::ostringstream m;
+      m << where << ": expected a number in (" << k.lo << ", " << k.hi << "] (" << k.meaning << "), got " << value;
+      throw SpecError(m.str());
+    }
+    o.*k.field = value;
+    return;
+  }
+  throw SpecError(where + ": unknown key (known in [heap]: " + known_heap_keys() + ")");
+}
+
+using Clock = std::chrono::steady_clock;
+
+// Kinetic energy at rest: below ratio * sum over grains of m g d.
+double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, double ratio) {
+  double mass = 0;
+  for (size_t k = 0; k < s.clumps.size(); ++k) mass += 1.0 / s.clumps.inv_mass[k];
+  for (size_t i = 0; i < grain_spheres; ++i)
+    if (s.clump_of.empty() || s.clump_of[i] < 0) mass += 1.0 / s.inv_mass[i];
+  return ratio * mass * g * d;
+}
+
+// Translational kinetic energy of the grains. Rotation is left out: a grain spinning about its
+// contact normal meets no resistance in the linear law (nothing slides at the contact point), keeps
+// its spin for ever, and changes nothing in the heap.
+double translational_energy_j(const State& s, size_t grain_spheres) {
+  double e = 0;
+  for (size_t k = 0; k < s.clumps.size(); ++k) e += 0.5 * norm2(s.clumps.velocity_m_s[k]) / s.clumps.inv_mass[k];
+  for (size_t i = 0; i < grain_spheres; ++i)
+    if (s.clump_of.empty() || s.clump_of[i] < 0) e += 0.5 * norm2(s.velocity_m_s[i]) / s.inv_mass[i];
+  return e;
+}
+
+}  // namespace
+
+HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides) {
+  HeapOptions o;
+  toml::table root;
+  try {
+    root = toml::parse_file(spec_path);
+  } catch (const toml::parse_error& e) {
+    throw SpecError(spec_path + ": " + std::string(e.description()));
+  }
+  if (const toml::node* n = root.get("heap")) {
+    const toml::table* t = n->as_table();
+    if (!t) throw SpecError(spec_path + ": 'heap' must be a table ([heap])");
+    for (auto&& [k, v] : *t) {
+      const std::string where = spec_path + ": key 'heap." + std::string(k.str()) + "'";
+      if (!v.is_number()) throw SpecError(where + ": expected a number");
+      set_heap_key(o, std::string(k.str()), *v.value<double>(), where);
+    }
+  }
+  for (const Override& ov : overrides) {
+    if (ov.key.rfind("heap.", 0) != 0) continue;
+    const std::string where = "--set " + ov.key;
+    char* end = nullptr;
+    const double value = std::strtod(ov.value.c_str(), &end);
+    if (ov.value.empty() || *end != '\0') throw SpecError(where + ": expected a number, got '" + ov.value + "'");
+    set_heap_key(o, ov.key.substr(5), value, where);
+  }
+  return o;
+}
+
+void measure_heap(const std::vector<Vec3>& pos, const std::vector<double>& rad, double axis_x, double axis_y,
+                  double floor_m, double ring_m, HeapResult& r) {
+  std::vector<double> top;
+  for (size_t i = 0; i < pos.size(); ++i) {
+    const double rho = std::hypot(pos[i].x - axis_x, pos[i].y - axis_y);
+    const size_t ring = static_cast<size_t>(rho / ring_m);
+    if (ring >= top.size()) top.resize(ring + 1, -INFINITY);
+    top[ring] = std::max(top[ring], pos[i].z + rad[i] - floor_m);
+  }
+  r.height_m = 0;
+  for (double t : top) r.height_m = std::max(r.height_m, t);
+  // The toe: the last ring, going out from the axis without a gap, that holds a grain.
+  size_t toe = 0;
+  while (toe + 1 < top.size() && std::isfinite(top[toe + 1])) ++toe;
+  r.toe_radius_m = (static_cast<double>(toe) + 1.0) * ring_m;
+  r.cone_angle_deg = std::atan(r.height_m / r.toe_radius_m) * 180.0 / kPi;
+  std::vector<double> x, y;
+  r.profile.clear();
+  for (size_t k = 0; k <= toe && k < top.size(); ++k) {
+    const bool flank = top[k] >= 0.2 * r.height_m && top[k] <= 0.8 * r.height_m;
+    r.profile.push_back({(static_cast<double>(k) + 0.5) * ring_m, top[k], flank});
+    if (flank) x.push_back((static_cast<double>(k) + 0.5) * ring_m), y.push_back(top[k]);
+  }
+  if (x.size() < 3) {
+    r.status = "failed: the heap has no flank to fit (fewer than 3 rings between 20 % and 80 % of its height)";
+    return;
+  }
+  double c0, c1, cov00, cov01, cov11, sumsq;
+  gsl_fit_linear(x.data(), 1, y.data(), 1, x.size(), &c0, &c1, &cov00, &cov01, &cov11, &sumsq);
+  // gsl_fit_linear estimates the covariance from the scatter about the line (s^2 = sumsq / (n - 2)).
+  const double se = std::sqrt(cov11);
+  r.angle_deg = std::atan(-c1) * 180.0 / kPi;
+  r.angle_se_deg = se / (1.0 + c1 * c1) * 180.0 / kPi;
+}
+
+HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t seed, const ProgressFn& progress) {
+  const auto t_start = Clock::now();
+  HeapResult res;
+  auto fail = [&](const std::string& why) {
+    res.status = "failed: " + why;
+    res.wall_seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+    return res;
+  };
+
+  // The column: grains inserted at random (no overlaps, clumps by their own spheres) into a box of
+  // square footprint W, filled to column_solid_fraction; it settles to about 0.58 solid, so W is
+  // chosen for a settled height of aspect_ratio W.
+  const size_t n = static_cast<size_t>(spec.particles);
+  Rng size_rng(seed, RngStream::sizes);
+  const std::vector<double> radii = sample_radii(spec.sizes, n, size_rng);
+  double mean_d = 0, solid = 0;
+  for (double r : radii) mean_d += 2.0 * r / static_cast<double>(n), solid += 4.0 / 3.0 * kPi * r * r * r;
+  const double width = std::cbrt(solid / (0.58 * opt.column_aspect_ratio));
+  const double loose_height = opt.column_aspect_ratio * width * 0.58 / opt.column_solid_fraction;
+  const bool clumps = spec.shape == "clump";
+  const ClumpMassProperties props = clumps ? union_mass_properties(spec.clump) : ClumpMassProperties{};
+  Rng cloud_rng(seed, RngStream::cloud);
+  BoxCloud box;
+  try {
+    box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clump : nullptr, clumps ? &props : nullptr, cloud_rng);
+  } catch (const std::runtime_error& e) {
+    return fail(std::string(e.what()) + " (lower heap.column_solid_fraction)");
+  }
+
+  const double carpet_d = opt.carpet_diameter_factor * mean_d;
+  // Room for a heap as flat as 20 degrees at a bulk solid fraction of 0.58.
+  const double r20 = std::cbrt(3.0 * solid / 0.58 / (kPi * std::tan(20.0 * kPi / 180.0)));
+  const double half_domain = std::max(1.3 * r20, width);
+  const double centre = half_domain, floor_top = carpet_d;
+  Cloud column;
+  column.radius_m = box.radius_m;
+  for (const Vec3& p : box.centre_m) column.centre_m.push_back({centre - 0.5 * width + p.x, centre - 0.5 * width + p.y, floor_top + p.z});
+  column.side_m = width;
+
+  Model model;
+  State s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr);
+  model.gravity_m_s2 = {0, 0, -opt.gravity_m_s2};
+  const size_t grain_spheres = s.size();
+  res.grains = n;
+
+  // The carpet: a square grid of touching fixed spheres over the whole floor.
+  const int per_side = static_cast<int>(std::ceil(2.0 * half_domain / carpet_d));
+  for (int a = 0; a < per_side; ++a)
+    for (int b = 0; b < per_side; ++b) {
+      s.radius_m.push_back(0.5 * carpet_d);
+      s.inv_mass.push_back(0.0);
+      s.inv_inertia.push_back(0.0);
+      s.position_m.push_back({(a + 0.5) * carpet_d, (b + 0.5) * carpet_d, 0.5 * carpet_d});
+      s.velocity_m_s.push_back({});
+      s.angular_velocity.push_back({});
+      s.force_n.push_back({});
+      s.torque_nm.push_back({});
+      if (!s.clump_of.empty()) s.clump_of.push_back(-1);
+    }
+  res.carpet_spheres = s.size() - grain_spheres;
+  // Walls: the column's four sides, the floor under the carpet, a lid far above.
+  Walls& w = s.walls;
+  w.position_m = {centre - 0.5 * width, centre + 0.5 * width, centre - 0.5 * width, centre + 0.5 * width, 0.0,
+                  floor_top + loose_height + width};
+  for (int k = 0; k < 6; ++k) w.mode[k] = WallMode::fixed, w.inward_speed_m_s[k] = 0.0;
+  s.friction_tan = std::tan(spec.friction_deg * kPi / 180.0);
+  s.rolling_friction = spec.rolling_friction;
+  s.neighbors = NeighborList{};
+  build_neighbors(model, s);
+  res.dt_s = model.dt_s;
+
+  const double rest = rest_energy_j(s, grain_spheres, opt.gravity_m_s2, mean_d, opt.rest_kinetic_ratio);
+  const long max_steps = static_cast<long>(opt.max_time_s / model.dt_s);
+  const long interval = spec.check_interval_steps;
+  auto run_until_rest = [&](const char* phase, bool releasing, long& steps) -> std::string {
+    const long start = s.step;
+    const auto t_phase = Clock::now();
+    for (;;) {
+      step(model, s, false);
+      if (releasing)
+        for (int k = 0; k < 4; ++k) {
+          const bool out = (k % 2 == 0) ? w.position_m[k] <= 0.0 : w.position_m[k] >= 2.0 * half_domain;
+          if (w.mode[k] == WallMode::velocity && out) w.mode[k] = WallMode::fixed, w.inward_speed_m_s[k] = 0.0;
+        }
+      if ((s.step - start) % interval != 0) continue;
+      const std::string bad = check_state(s);
+      if (!bad.empty()) return bad + " during " + phase;
+      bool walls_moving = false;
+      for (int k = 0; k < 4; ++k) walls_moving = walls_moving || w.mode[k] != WallMode::fixed;
+      const double ke = translational_energy_j(s, grain_spheres);
+      if (!std::isfinite(ke)) return std::string("non-finite kinetic energy during ") + phase;
+      if (!walls_moving && ke < rest && s.step - start > interval) {
+        steps = s.step - start;
+        return {};
+      }
+      if (s.step - start > max_steps) {
+        std::ostringstream m;
+        m << "the grains did not come to rest in " << opt.max_time_s << " s of " << phase << " (kinetic energy " << ke
+          << " J, rest below " << rest << " J)";
+        return m.str();
+      }
+      if (progress && (s.step - start) % (interval * 10) == 0) {
+        const double el = std::chrono::duration<double>(Clock::now() - t_phase).count();
+        progress({phase, s.step, 0.0, 0.0, ke / rest, (s.step - start) / std::max(el, 1e-9), -1.0});
+      }
+    }
+  };
+
+  if (std::string bad = run_until_rest("settling", false, res.settle_steps); !bad.empty()) return fail(bad);
+  for (int k = 0; k < 4; ++k) w.mode[k] = WallMode::velocity, w.prescribed_speed_m_s[k] = -opt.release_speed_m_s;
+  if (std::string bad = run_until_rest("release", true, res.release_steps); !bad.empty()) return fail(bad);
+
+  res.broken_bonds = s.bonds.broken;
+  res.sphere_position_m.assign(s.position_m.begin(), s.position_m.begin() + static_cast<long>(grain_spheres));
+  res.sphere_radius_m.assign(s.radius_m.begin(), s.radius_m.begin() + static_cast<long>(grain_spheres));
+  for (size_t i = 0; i < grain_spheres; ++i)
+    for (int a = 0; a < 2; ++a)
+      if (s.position_m[i][a] - s.radius_m[i] < w.position_m[2 * a] + mean_d ||
+          s.position_m[i][a] + s.radius_m[i] > w.position_m[2 * a + 1] - mean_d)
+        res.touched_walls = true;
+  res.axis_x_m = res.axis_y_m = centre;
+  res.floor_m = floor_top;
+  measure_heap(res.sphere_position_m, res.sphere_radius_m, centre, centre, floor_top, 0.5 * mean_d, res);
+  res.wall_seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+  return res;
+}
+
+}  // namespace demcal
