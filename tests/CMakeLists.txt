@@ -9,5 +9,5 @@ gtest_discover_tests(demcal_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 add_test(NAME kill_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:demcal>)
-add_test(NAME cli_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run.sh $<TARGET_FILE:demcal>)
+add_test(NAME cli_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 add_test(NAME calibrate_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_resume.sh $<TARGET_FILE:demcal>)

@@ -29,5 +29,8 @@ expect_bad "shipped: " shape no_such_shape
 printf "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,0.01\n" > "$work/bad_shape.csv"
 expect_bad "bad_shape.csv:3" shape "$work/bad_shape.csv"
 expect_bad "--seeds" replicate --seeds 1 --out "$work/o6"
+expect_bad "heap.nothing" heap "$src/experiments/jimenez/clean_ballast.toml" --set heap.nothing=1 --out "$work/o7"
+expect_bad "[bonds]" run "$src/experiments/jimenez/clean_ballast.toml" --set bonds.normal_strength_pa=1e6 --out "$work/o8"
+[ -e "$work/o7" ] && fail "an output folder was created for a bad heap spec"
 [ -e "$work/o5" ] && fail "an output folder was created for a bad calibration"
 echo "cli bad input: ok"

@@ -2,6 +2,7 @@
 # demcal run end to end: outputs, bit-identical reruns, the --db cache, a failed run's exit status.
 set -u
 demcal="$1"
+src="$2"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 small=(--set sample.particles=150 --set triaxial.final_axial_strain=0.02 --set triaxial.strain_rate_per_s=0.02)
@@ -32,4 +33,10 @@ rm -f "$work/study/report.md" "$work/study/"*.svg "$work/study/cov.csv" "$work/s
 "$demcal" report "$work/study" > /dev/null 2>&1 || fail "report"
 cmp -s "$work/study/cov.csv" "$work/cov_first.csv" || fail "report rebuilt a different cov.csv"
 for f in report.md critical.json cov_E0.svg mean_q_ult.svg; do [ -s "$work/study/$f" ] || fail "report did not rebuild $f"; done
+# A small heap: the angle, the profile and its plot, with the command that reproduces them.
+"$demcal" heap "$src/experiments/jimenez/clean_ballast.toml" --set sample.particles=150 --set heap.release_speed_m_s=0.2 \
+  --out "$work/heap" > "$work/log_h" 2>&1 || fail "heap: $(cat "$work/log_h")"
+grep -q '"status": "ok"' "$work/heap/heap.json" || fail "heap status"
+grep -q '"command": "demcal heap ' "$work/heap/heap.json" || fail "heap.json records its command"
+for f in profile.csv spheres.csv heap.svg; do [ -s "$work/heap/$f" ] || fail "heap did not write $f"; done
 echo "cli run: ok"
