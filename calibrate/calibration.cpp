@@ -119,18 +119,22 @@ double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
   return curve_value(c.back(), column);
 }
 
-// Mean squared normalised residual of one target against simulated q (and eps_v) values. The
+// Mean squared normalised residual of one target against simulated q (and eps_v, and broken-bond
+// fraction) values; each quantity is scaled by its largest target value (the broken fraction by at
+// least 0.05, so that a target with almost nothing broken does not magnify noise). The
 // residuals appended to out carry the weight 1/sqrt(count), so that their squares sum to the
 // misfit and a least-squares solver minimises exactly the objective.
 double target_misfit(const LabCurve& t, const std::vector<double>& q, const std::vector<double>& ev,
-                     std::vector<double>* out = nullptr) {
-  double q_scale = 0, ev_scale = 0;
+                     const std::vector<double>& bb, std::vector<double>* out = nullptr) {
+  double q_scale = 0, ev_scale = 0, bb_scale = 0.05;
   for (double v : t.q_pa) q_scale = std::max(q_scale, std::abs(v));
   for (double v : t.volumetric_strain) ev_scale = std::max(ev_scale, std::abs(v));
+  for (double v : t.broken_bond_fraction) bb_scale = std::max(bb_scale, v);
   std::vector<double> r;
   for (size_t i = 0; i < t.q_pa.size(); ++i) r.push_back((q[i] - t.q_pa[i]) / q_scale);
   if (ev_scale > 0)
     for (size_t i = 0; i < t.volumetric_strain.size(); ++i) r.push_back((ev[i] - t.volumetric_strain[i]) / ev_scale);
+  for (size_t i = 0; i < t.broken_bond_fraction.size(); ++i) r.push_back((bb[i] - t.broken_bond_fraction[i]) / bb_scale);
   const double weight = 1.0 / std::sqrt(static_cast<double>(r.size()));
   double sum = 0;
   for (double x : r) {
@@ -177,6 +181,8 @@ Objective::Objective(CalibrationProblem problem, Registry& registry, int threads
     id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
     for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
     for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
+    if (!t.broken_bond_fraction.empty()) id += " broken";
+    for (double v : t.broken_bond_fraction) id += fmt::format(" {:.17g}", v);
     id += "\n";
   }
   for (uint64_t s : problem_.seeds) id += std::to_string(s) + " ";
@@ -206,7 +212,8 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
   last_replica_ev_.assign(problem_.targets.size(), {});
   for (size_t t = 0; t < problem_.targets.size(); ++t) {
     const LabCurve& lab = problem_.targets[t];
-    std::vector<double> q_mean(lab.axial_strain.size(), 0.0), ev_mean(lab.axial_strain.size(), 0.0);
+    std::vector<double> q_mean(lab.axial_strain.size(), 0.0), ev_mean(lab.axial_strain.size(), 0.0),
+        bb_mean(lab.axial_strain.size(), 0.0);
     for (size_t r = 0; r < reps; ++r) {
       const StoredRun& run = outcomes[t * reps + r].run;
       if (run.status != "ok") {
@@ -218,14 +225,15 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
         return e;
       }
       const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(run.key)).curve;
-      std::vector<double> q, ev;
-      for (double eps : lab.axial_strain) q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps));
-      for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps;
+      std::vector<double> q, ev, bb;  // curve columns 4, 1 and 10 (kCurveColumns)
+      for (double eps : lab.axial_strain)
+        q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps)), bb.push_back(at_strain(curve, 10, eps));
+      for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps, bb_mean[i] += bb[i] / reps;
       last_replica_q_[t].push_back(q);
       last_replica_ev_[t].push_back(ev);
-      per_replica[r] += target_misfit(lab, q, ev, &e.replica_residuals[r]);
+      per_replica[r] += target_misfit(lab, q, ev, bb, &e.replica_residuals[r]);
     }
-    e.objective += target_misfit(lab, q_mean, ev_mean, &e.residuals);
+    e.objective += target_misfit(lab, q_mean, ev_mean, bb_mean, &e.residuals);
   }
   e.replica_sd = reps > 1 ? sample_stats(per_replica).sd : 0.0;
   record(e);

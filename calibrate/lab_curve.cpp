@@ -10,12 +10,12 @@ namespace demcal {
 
 LabCurve read_lab_curve(const std::string& path, double confining_pa) {
   if (!(confining_pa > 0)) throw SpecError(path + ": the confining stress must be > 0 Pa");
-  const NumericCsv t = read_numeric_csv(path, {"axial_strain", "q_pa"}, {"volumetric_strain"}, "lab curve",
-                                        "the header must name the columns axial_strain and q_pa (optionally volumetric_strain)");
+  const NumericCsv t = read_numeric_csv(path, {"axial_strain", "q_pa"}, {"volumetric_strain", "broken_bond_fraction"}, "lab curve",
+                                        "the header must name the columns axial_strain and q_pa (optionally volumetric_strain, broken_bond_fraction)");
   LabCurve c;
   c.path = path;
   c.confining_pa = confining_pa;
-  const int col_ev = t.index("volumetric_strain");
+  const int col_ev = t.index("volumetric_strain"), col_bb = t.index("broken_bond_fraction");
   for (size_t k = 0; k < t.rows.size(); ++k) {
     const std::string where = path + ":" + std::to_string(t.line_numbers[k]);
     const double eps = t.rows[k][0];
@@ -26,6 +26,11 @@ LabCurve read_lab_curve(const std::string& path, double confining_pa) {
     c.axial_strain.push_back(eps);
     c.q_pa.push_back(t.rows[k][1]);
     if (col_ev >= 0) c.volumetric_strain.push_back(t.rows[k][static_cast<size_t>(col_ev)]);
+    if (col_bb >= 0) {
+      const double b = t.rows[k][static_cast<size_t>(col_bb)];
+      if (!(b >= 0 && b <= 1)) throw SpecError(where + ": broken_bond_fraction is a fraction in [0, 1], got " + fmt::format("{:g}", b));
+      c.broken_bond_fraction.push_back(b);
+    }
   }
   if (c.axial_strain.size() < 2) throw SpecError(path + ": the lab curve needs at least 2 data rows");
   return c;

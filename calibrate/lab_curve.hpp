@@ -1,7 +1,7 @@
 #pragma once
 // A laboratory target curve (DESIGN.md, interface contract): a CSV with a header row naming at
 // least `axial_strain` (fraction) and `q_pa`, optionally `volumetric_strain` (fraction, compression
-// positive); '#' lines are comments. The confining stress comes from the spec or FILE@CONFINING_PA.
+// positive) and `broken_bond_fraction`; '#' lines are comments. The confining stress comes from the spec or FILE@CONFINING_PA.
 // Every problem raises SpecError naming the file and line: a missing column, a non-numeric cell, a
 // row of the wrong length, strain that does not increase, an empty file.
 #include <string>
@@ -17,6 +17,9 @@ struct LabCurve {
   std::vector<double> axial_strain;
   std::vector<double> q_pa;
   std::vector<double> volumetric_strain;  // empty when the file has none
+  // Optional column broken_bond_fraction (asperity breakage, e.g. McDowell & Li's Fig. 7c/f as a
+  // fraction); empty when the file has none.
+  std::vector<double> broken_bond_fraction;
 };
 
 LabCurve read_lab_curve(const std::string& path, double confining_pa);

@@ -66,3 +66,14 @@ TEST(LabCurve, EmptyAndMissingFiles) {
   EXPECT_THROW(read_lab_target("lab.csv"), SpecError);
   EXPECT_THROW(read_lab_target("lab.csv@-5"), SpecError);
 }
+
+// Asperity breakage as a target: an optional fraction column, refused outside [0, 1].
+TEST(LabCurve, BrokenBondFractionColumn) {
+  const auto p = file_with("broken", "axial_strain,q_pa,broken_bond_fraction\n0.01,1000,0.1\n0.02,1500,0.25\n");
+  const LabCurve c = read_lab_curve(p, 200e3);
+  ASSERT_EQ(c.broken_bond_fraction.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.broken_bond_fraction[1], 0.25);
+  EXPECT_TRUE(c.volumetric_strain.empty());
+  EXPECT_HAS(error_of(file_with("broken_bad", "axial_strain,q_pa,broken_bond_fraction\n0.01,1000,0.1\n0.02,1500,25\n")),
+             ":3: broken_bond_fraction is a fraction");
+}
