@@ -25,6 +25,7 @@ ap.add_argument("--particles", type=int, default=300)
 ap.add_argument("--seeds", type=int, default=1)
 ap.add_argument("--jobs", type=int, default=1)
 ap.add_argument("--out", default=os.path.join(root, "bench", "out", "repose"))
+ap.add_argument("--counts", default="0,1,3,6,8", help="asperity counts")
 ap.add_argument("--spec", default=os.path.join(root, "experiments", "mcdowell", "scaled_ballast.toml"))
 args = ap.parse_args()
 os.makedirs(args.out, exist_ok=True)
@@ -35,7 +36,7 @@ with open(no_bonds_spec, "w") as f:
     f.write(re.sub(r"\n\[bonds\]\n(?:[^\[\n].*\n)*", "\n", text).replace('"mcdowell_tetra10_a8"', '"mcdowell_tetra10"')
             .replace("diameter_m = 0.011\n", "diameter_m = 0.010787\n"))
 soft = ["--set", "material.young_pa=3.7e7"]
-runs = [(n, seed) for n in (0, 1, 3, 6, 8) for seed in range(1, args.seeds + 1)]
+runs = [(int(n), seed) for n in args.counts.split(",") for seed in range(1, args.seeds + 1)]
 
 
 def run(case):
@@ -51,7 +52,7 @@ def run(case):
     return case, " ".join(cmd), json.load(open(os.path.join(out, "heap.json")))
 
 
-print(f"Command: python3 bench/mcdowell/repose.py --particles {args.particles} --seeds {args.seeds}")
+print(f"Command: python3 bench/mcdowell/repose.py --particles {args.particles} --seeds {args.seeds} --counts {args.counts}")
 print()
 print("| asperities | seed | angle of repose, flank fit (deg) | cone angle (deg) | height (m) | toe radius (m) | broken bonds | touched walls | steps | run time (s) |")
 print("|---|---|---|---|---|---|---|---|---|---|")
