@@ -69,8 +69,9 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
         ++contacts_pp;
       }
     }
-    // Fixed spheres (zero inverse mass: a heap's floor carpet) do not meet walls.
-    for (int a = 0; a < 3 && s.inv_mass[i] != 0.0; ++a) {
+    // Spheres marked wall-free (a heap's floor carpet, which reaches beyond the side walls) meet none.
+    const bool meets_walls = s.wall_free.empty() || !s.wall_free[i];
+    for (int a = 0; a < 3 && meets_walls; ++a) {
       const double gap_lo = pi[a] - wall_lo[a];
       const double gap_hi = wall_hi[a] - pi[a];
       if (gap_lo < ri) {

@@ -96,7 +96,7 @@ struct Bonds {
 struct State {
   // Particle arrays, all of length n.
   std::vector<double> radius_m;
-  std::vector<double> inv_mass;     // 1/kg; 0 for a fixed sphere (no motion, no gravity, no walls)
+  std::vector<double> inv_mass;     // 1/kg; 0 for a fixed sphere (no motion, no gravity, no energy)
   std::vector<double> inv_inertia;  // 1/(kg m^2), spheres: I = 2/5 m r^2
   std::vector<Vec3> position_m;
   std::vector<Vec3> velocity_m_s;
@@ -104,6 +104,7 @@ struct State {
   std::vector<Vec3> force_n;           // total force of the last force stage (before damping)
   std::vector<Vec3> torque_nm;
   std::vector<int32_t> clump_of;       // per sphere: its clump, or -1; empty when there are no clumps
+  std::vector<char> wall_free;         // per sphere: 1 = meets no wall (a heap's carpet); empty: all meet walls
   Clumps clumps;
   Bonds bonds;
 

@@ -61,7 +61,7 @@ std::string check_state(const State& s) {
       m << "non-finite position or velocity of particle " << i << " at step " << s.step;
       return m.str();
     }
-    for (int a = 0; a < 3 && s.inv_mass[i] != 0.0; ++a) {  // fixed spheres may lie outside the walls
+    for (int a = 0; a < 3 && (s.wall_free.empty() || !s.wall_free[i]); ++a) {  // wall-free spheres may lie outside
       // A particle whose centre is past a wall by more than its diameter has escaped.
       const double margin = 2.0 * s.radius_m[i];
       if (p[a] < w.position_m[2 * a] - margin || p[a] > w.position_m[2 * a + 1] + margin) {

@@ -197,6 +197,8 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
       s.torque_nm.push_back({});
       if (!s.clump_of.empty()) s.clump_of.push_back(-1);
     }
+  s.wall_free.assign(s.size(), 0);
+  for (size_t i = grain_spheres; i < s.size(); ++i) s.wall_free[i] = 1;
   res.carpet_spheres = s.size() - grain_spheres;
   // Walls: the column's four sides, the floor under the carpet, a lid far above.
   Walls& w = s.walls;
