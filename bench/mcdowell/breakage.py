@@ -17,7 +17,6 @@ import csv
 import json
 import math
 import os
-import re
 import subprocess
 import sys
 
@@ -37,14 +36,11 @@ args = ap.parse_args()
 os.makedirs(args.out, exist_ok=True)
 spec = args.spec
 
-# A spec without [bonds] for the clump without asperities ([bonds] is an error there).
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+from bare_core import write_bare_core_spec  # noqa: E402
+
 with open(spec) as f:
-    text = f.read()
-no_bonds = re.sub(r"\n\[bonds\]\n(?:[^\[\n].*\n)*", "\n", text)
-no_bonds_spec = os.path.join(args.out, "scaled_ballast_no_asperities.toml")
-with open(no_bonds_spec, "w") as f:
-    # The same core size: the equal-volume diameter of the core union alone (6.571e-7 m3).
-    f.write(no_bonds.replace('"mcdowell_tetra10_a8"', '"mcdowell_tetra10"').replace("diameter_m = 0.011\n", "diameter_m = 0.010787\n"))
+    no_bonds_spec = write_bare_core_spec(f.read(), os.path.join(args.out, "scaled_ballast_no_asperities.toml"))
 
 cases = [("none", 0, None)]
 cases += [("a8", 8, s) for s in (5e8, 5e7, 5e6, 5e5)]

@@ -14,7 +14,6 @@ import concurrent.futures as cf
 import json
 import math
 import os
-import re
 import subprocess
 import sys
 
@@ -29,12 +28,11 @@ ap.add_argument("--counts", default="0,1,3,6,8", help="asperity counts")
 ap.add_argument("--spec", default=os.path.join(root, "experiments", "mcdowell", "scaled_ballast.toml"))
 args = ap.parse_args()
 os.makedirs(args.out, exist_ok=True)
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+from bare_core import write_bare_core_spec  # noqa: E402
+
 with open(args.spec) as f:
-    text = f.read()
-no_bonds_spec = os.path.join(args.out, "scaled_ballast_no_asperities.toml")
-with open(no_bonds_spec, "w") as f:
-    f.write(re.sub(r"\n\[bonds\]\n(?:[^\[\n].*\n)*", "\n", text).replace('"mcdowell_tetra10_a8"', '"mcdowell_tetra10"')
-            .replace("diameter_m = 0.011\n", "diameter_m = 0.010787\n"))
+    no_bonds_spec = write_bare_core_spec(f.read(), os.path.join(args.out, "scaled_ballast_no_asperities.toml"))
 soft = ["--set", "material.young_pa=3.7e7"]
 runs = [(int(n), seed) for n in args.counts.split(",") for seed in range(1, args.seeds + 1)]
 
