@@ -94,6 +94,7 @@ double unbalanced_force_ratio(const State& state);
 double coordination_number(const State& state);
 double void_ratio(const State& state);
 double kinetic_energy_j(const State& state);
+double translational_kinetic_energy_j(const State& state);  // the same without rotation
 Vec3 total_momentum(const State& state);
 // About the origin: spins and orbital parts of free spheres and clumps.
 Vec3 total_angular_momentum(const State& state);

@@ -44,6 +44,14 @@ double kinetic_energy_j(const State& s) {
   return e;
 }
 
+double translational_kinetic_energy_j(const State& s) {
+  double e = 0;
+  for (size_t i = 0; i < s.size(); ++i)
+    if (moving_sphere(s, i)) e += 0.5 * norm2(s.velocity_m_s[i]) / s.inv_mass[i];
+  for (size_t k = 0; k < s.clumps.size(); ++k) e += 0.5 * norm2(s.clumps.velocity_m_s[k]) / s.clumps.inv_mass[k];
+  return e;
+}
+
 Vec3 total_momentum(const State& s) {
   Vec3 p{};
   for (size_t i = 0; i < s.size(); ++i)

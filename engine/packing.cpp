@@ -210,11 +210,12 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
   Clumps& c = s.clumps;
   c.member_start.push_back(0);
   std::vector<uint32_t> index_of(per);
+  const double asperity_volume = asperity_volume_m3(shape);
   for (size_t k = 0; k < bodies; ++k) {
     const double r = cloud.radius_m[k];
     const double volume = 4.0 / 3.0 * kPi * r * r * r;
     const double scale = clump_scale(r, shape, props);
-    const double core_mass = model.density_kg_m3 * (volume - asperity_volume_m3(shape) * scale * scale * scale);
+    const double core_mass = model.density_kg_m3 * (volume - asperity_volume * scale * scale * scale);
     RigidRotation rot;
     rot.orientation = orientations ? (*orientations)[k] : random_orientation(orientation_rng);
     const double i5 = model.density_kg_m3 * std::pow(scale, 5);
@@ -260,9 +261,9 @@ BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const Cl
   std::vector<double> unit_radius{1.0};
   if (shape) offset = body_offsets(*shape, *props), unit_radius = shape->radius_m;
   auto scale_of = [&](double r) { return shape ? clump_scale(r, *shape, *props) : r; };
+  const double unit_max = *std::max_element(unit_radius.begin(), unit_radius.end());
   double rmax = 0;
-  for (double r : radii)
-    for (double u : unit_radius) rmax = std::max(rmax, scale_of(r) * u);
+  for (double r : radii) rmax = std::max(rmax, scale_of(r) * unit_max);
   // Placed spheres in a uniform grid of cells at least a diameter wide: overlaps are looked for in
   // the 27 cells around each new sphere.
   const double cell = 2.0 * rmax;

@@ -62,17 +62,6 @@ double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, d
   return ratio * mass * g * d;
 }
 
-// Translational kinetic energy of the grains. Rotation is left out: a grain spinning about its
-// contact normal meets no resistance in the linear law (nothing slides at the contact point), keeps
-// its spin for ever, and changes nothing in the heap.
-double translational_energy_j(const State& s, size_t grain_spheres) {
-  double e = 0;
-  for (size_t k = 0; k < s.clumps.size(); ++k) e += 0.5 * norm2(s.clumps.velocity_m_s[k]) / s.clumps.inv_mass[k];
-  for (size_t i = 0; i < grain_spheres; ++i)
-    if (s.clump_of.empty() || s.clump_of[i] < 0) e += 0.5 * norm2(s.velocity_m_s[i]) / s.inv_mass[i];
-  return e;
-}
-
 }  // namespace
 
 HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides) {
@@ -158,11 +147,11 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   const double width = std::cbrt(solid / (0.58 * opt.column_aspect_ratio));
   const double loose_height = opt.column_aspect_ratio * width * 0.58 / opt.column_solid_fraction;
   const bool clumps = spec.shape == "clump";
-  const ClumpMassProperties props = clumps ? union_mass_properties(spec.clump) : ClumpMassProperties{};
   Rng cloud_rng(seed, RngStream::cloud);
   BoxCloud box;
   try {
-    box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clump : nullptr, clumps ? &props : nullptr, cloud_rng);
+    box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clump : nullptr,
+                           clumps ? &spec.clump_properties : nullptr, cloud_rng);
   } catch (const std::runtime_error& e) {
     return fail(std::string(e.what()) + " (lower heap.column_solid_fraction)");
   }
@@ -229,7 +218,10 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
       if (!bad.empty()) return bad + " during " + phase;
       bool walls_moving = false;
       for (int k = 0; k < 4; ++k) walls_moving = walls_moving || w.mode[k] != WallMode::fixed;
-      const double ke = translational_energy_j(s, grain_spheres);
+      // Rotation is left out: a grain spinning about its contact normal meets no resistance in the
+      // linear law (nothing slides at the contact point), keeps its spin for ever, and changes
+      // nothing in the heap.
+      const double ke = translational_kinetic_energy_j(s);
       if (!std::isfinite(ke)) return std::string("non-finite kinetic energy during ") + phase;
       if (!walls_moving && ke < rest && s.step - start > interval) {
         steps = s.step - start;

@@ -313,6 +313,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     } catch (const SpecError& e) {
       throw SpecError(source + ": key 'sample.clump_template': " + e.what());
     }
+    s.clump_properties = union_mass_properties(s.clump);
   }
   if (s.law != "linear")
     throw SpecError(source + ": key 'material.law': expected \"linear\", got \"" + s.law + "\"");

@@ -26,6 +26,7 @@ struct TriaxialSpec {
   long particles = 0;
   std::string shape = "sphere";      // or "clump"
   ClumpTemplate clump;               // shape = "clump": the template, read when the spec is loaded
+  ClumpMassProperties clump_properties;  // and its core's mass properties, computed once then
   std::string clump_placement = "replace";  // or "insert" (see prepare_sample)
   SizeDistribution sizes;
   double density_kg_m3 = 0;

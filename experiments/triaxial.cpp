@@ -63,7 +63,7 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
 
 double cloud_inflation(const TriaxialSpec& spec) {
   if (spec.shape != "clump" || spec.clump_placement != "insert") return 1.0;
-  const ClumpMassProperties props = union_mass_properties(spec.clump);
+  const ClumpMassProperties& props = spec.clump_properties;
   double reach = 0;
   for (size_t k = 0; k < spec.clump.radius_m.size(); ++k)
     reach = std::max(reach, norm(spec.clump.centre_m[k] - props.centroid_m) + spec.clump.radius_m[k]);
@@ -78,7 +78,7 @@ State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grai
   for (double& r : cloud.radius_m) r /= inflation;  // back to the grains' equal-volume radii
   // The time step and skin follow the member spheres, which are smaller than the grains.
   Rng orientation_rng(seed, RngStream::shuffle);
-  State s = make_clump_state(model, cloud, spec.clump, union_mass_properties(spec.clump), orientation_rng, orientations);
+  State s = make_clump_state(model, cloud, spec.clump, spec.clump_properties, orientation_rng, orientations);
   model = build_model(spec, s.radius_m);
   // Asperities are held by their bonds as well as their contacts: a stiffer, lighter oscillator.
   if (s.bonds.size()) model.dt_s = std::min(model.dt_s, spec.timestep_factor * bond_time_step(model, s));

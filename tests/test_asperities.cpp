@@ -196,7 +196,7 @@ TEST(Asperities, HangingAsperityIsHeldByItsBondOrFalls) {
       EXPECT_GT(norm(s.position_m[a] - s.position_m[h]) - s.bonds.rest_distance_m[0], 0.9 * fallen);
       EXPECT_GT(fallen, 0.25 * s.radius_m[a]);
       EXPECT_NEAR(dot(s.velocity_m_s[a], down), 0.7 * 9.81 * s.time_s, 0.05 * 0.7 * 9.81 * s.time_s);
-      EXPECT_EQ(1.0 / s.inv_mass[a], weight / 9.81);          // with its mass
+      EXPECT_EQ(s.bonds.state[0].normal_force_n, 0.0);  // a broken bond carries nothing
     }
   }
 }
