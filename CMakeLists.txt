@@ -23,6 +23,9 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # XXH3-128 for run keys
 
 # Warnings and flags for our own targets only. -ffp-contract=off keeps results bit-identical
 # whatever the compiler decides about fused multiply-adds.

@@ -1,0 +1,29 @@
+#pragma once
+// The physics id: the name of the numbers this build produces. It is part of every run key, so a
+// run database never hands a build the runs of other physics (DESIGN.md's run cache).
+//
+// The rule (Box2D's determinism test is the model): the golden runs of tests/test_golden.cpp are
+// short runs of every physics path (sphere triaxial test, mixture, clump, asperity bonds, rolling
+// resistance, heap); their state hashes are pinned below. When a change alters any of them, ctest
+// fails and prints the new hashes; then the change alters stored results, and the same commit bumps
+// kPhysicsId and pins the new hashes beside it. A change that keeps every hash keeps the id, so a
+// refactor keeps the database's runs.
+namespace demcal {
+
+inline constexpr const char* kPhysicsId = "physics-1";
+
+struct GoldenHash {
+  const char* run;
+  const char* xxh3_128;  // of the golden run's final state, 32 hex digits
+};
+
+inline constexpr GoldenHash kGoldenHashes[] = {
+    {"sphere_triaxial", "7743bed30d06459572b56817dbeaa2a0"},
+    {"binary_mixture", "131c95ff3b8aa6e7555fa9228fc5ff06"},
+    {"clump", "2e1df37423d25f70e95e388581fae776"},
+    {"asperity_bonds", "859e7df54c89b3b570eee1dc74196224"},
+    {"rolling_resistance", "188d706ae24266b272df9008f05a61b0"},
+    {"heap", "1f05f1490f3d19e49adcbacdc5e6cac3"},
+};
+
+}  // namespace demcal
