@@ -17,6 +17,7 @@
 #include "density.hpp"
 #include "heap.hpp"
 #include "heap_report.hpp"
+#include "physics_id.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
 #include "replication.hpp"
@@ -53,6 +54,26 @@ ProgressFn terminal_progress() {
   };
 }
 
+// A database may hold runs of other physics: say so once, since none of them will be reused.
+void note_stale_runs(Registry& registry) {
+  const long stale = registry.stale_runs(kPhysicsId);
+  if (stale > 0)
+    std::fprintf(stderr, "note: %s holds %ld runs made by other physics than %s; they are kept but never reused (demcal db %s lists them)\n",
+                 registry.path().c_str(), stale, kPhysicsId, registry.path().c_str());
+}
+
+// demcal db FILE: what a run database holds, per physics id, and whether SQLite finds it intact.
+int db_command(const std::string& path) {
+  if (!fs::exists(path)) throw SpecError(path + ": no such run database");
+  Registry registry(path);
+  std::printf("database: %s\nphysics id of this build: %s\n", path.c_str(), kPhysicsId);
+  for (const auto& [id, n] : registry.runs_by_physics_id())
+    std::printf("  %-24s %8ld runs%s\n", id.c_str(), n, id == kPhysicsId ? "" : "  (stale: never reused by this build)");
+  const std::string check = registry.integrity_check();
+  std::printf("integrity_check: %s\n", check.c_str());
+  return check == "ok" ? 0 : 1;
+}
+
 // With --db the run is looked up in (and stored into) the run registry; without it a single run
 // always simulates, so that benchmarks and quick checks never read a cached result.
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
@@ -61,16 +82,18 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   for (const std::string& s : sets) overrides.push_back(parse_override(s));
   const TriaxialSpec spec = load_spec(spec_path, overrides);  // throws SpecError before anything runs
   std::error_code ec;
+  const bool out_existed = fs::exists(out_dir);
   fs::create_directories(out_dir, ec);
   if (ec) throw SpecError(out_dir + ": cannot create the output folder: " + ec.message());
 
-  std::fprintf(stderr, "demcal %s: triaxial test, %ld particles, seed %llu, spec %s\n", DEMCAL_VERSION, spec.particles,
+  std::fprintf(stderr, "demcal %s (%s): triaxial test, %ld particles, seed %llu, spec %s\n", DEMCAL_VERSION, kPhysicsId, spec.particles,
                static_cast<unsigned long long>(seed), spec_path.c_str());
   const fs::path dir(out_dir);
   std::unique_ptr<Registry> registry;
-  const std::string key = run_key(spec.canonical_toml, seed, DEMCAL_VERSION);
+  const std::string key = run_key(spec.canonical_toml, seed, kPhysicsId);
   if (!db_path.empty()) {
     registry = std::make_unique<Registry>(db_path);
+    note_stale_runs(*registry);
     if (auto stored = registry->find_run(key); stored && fs::exists(registry->curve_path(key))) {
       const RunFile f = read_run_h5(registry->curve_path(key));
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
@@ -87,17 +110,21 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   ProgressFn progress = terminal_progress();
   TriaxialResult result = run_triaxial(spec, seed, progress);
   if (progress) std::fprintf(stderr, "\r\033[K");
+  if (result.bad_input) {  // nothing written, and no empty folder left behind
+    if (!out_existed) fs::remove(out_dir, ec);
+    throw SpecError(result.status.substr(std::string("bad input: ").size()));
+  }
   for (const std::string& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
 
   const CurveMetrics metrics = result.ok() ? curve_metrics(result.curve) : CurveMetrics{};
   const std::string summary = summary_json(result, metrics, seed);
   fs::remove(dir / "curve.csv", ec);  // a failed rerun must not leave an older run's curve behind
   if (result.ok()) write_curve_csv((dir / "curve.csv").string(), result.curve);
-  RunFile file{spec.canonical_toml, seed, result.status, summary, DEMCAL_VERSION, result.curve};
+  RunFile file{spec.canonical_toml, seed, result.status, summary, kPhysicsId, result.curve};
   write_run_h5((dir / "run.h5").string(), file);
   write_text_atomically((dir / "summary.json").string(), summary);
   if (registry) {
-    const StoredRun run = make_stored_run(spec, seed, DEMCAL_VERSION, result, metrics);
+    const StoredRun run = make_stored_run(spec, seed, kPhysicsId, result, metrics);
     write_run_h5(registry->curve_path(run.key), file);
     registry->store_run(run);
   }
@@ -198,17 +225,18 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
   if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
   Registry registry(o.db_path);
+  note_stale_runs(registry);
   const long study_id = registry.ensure_study(kind, fs::absolute(o.out_dir).string(), command);
   std::fprintf(stderr, "demcal %s %s: %zu runs (%zu sizes x %d seeds), database %s\n", DEMCAL_VERSION, kind.c_str(),
                tasks.size(), sizes.size(), o.seeds, o.db_path.c_str());
 
-  const auto outcomes = run_replicas(tasks, o.threads, registry, study_id, DEMCAL_VERSION, study_log(o.quiet));
+  const auto outcomes = run_replicas(tasks, o.threads, registry, study_id, kPhysicsId, study_log(o.quiet));
   std::vector<StoredRun> runs;
   long cached = 0;
   for (const auto& r : outcomes) runs.push_back(r.run), cached += r.from_cache;
   std::fprintf(stderr, "%zu runs: %ld from the database, %zu simulated\n", runs.size(), cached, runs.size() - cached);
 
-  const StudyInfo info{kind, command, o.spec_path, DEMCAL_VERSION, o.db_path, o.threshold, o.quantities};
+  const StudyInfo info{kind, command, o.spec_path, kPhysicsId, o.db_path, o.threshold, o.quantities};
   write_study_file(o.out_dir, info, runs);
   const auto critical = write_study_outputs(o.out_dir, info, runs, registry);
   if (kind == "cov-study")
@@ -270,9 +298,10 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
   Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
+  note_stale_runs(registry);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
                DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
-  Objective objective(problem, registry, o.threads, DEMCAL_VERSION,
+  Objective objective(problem, registry, o.threads, kPhysicsId,
                       [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   const bool tty = isatty(fileno(stderr));
   auto progress = [&](size_t k, size_t max, const Evaluation& e, const Evaluation& best) {
@@ -294,7 +323,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   const Evaluation& best = result.evaluations[result.best];
   objective.evaluate(best.parameters);
   CalibrationReport rep;
-  rep.command = command, rep.spec_path = o.spec_path, rep.engine_version = DEMCAL_VERSION;
+  rep.command = command, rep.spec_path = o.spec_path, rep.physics_id = kPhysicsId;
   rep.db_path = registry.path(), rep.status = result.status;
   for (const Parameter& p : problem.parameters) rep.parameter_names.push_back(p.name);
   rep.best = best.parameters;
@@ -343,10 +372,11 @@ int density_command(const DensityOptions& o) {
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
   Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
+  note_stale_runs(registry);
   std::fprintf(stderr, "demcal %s calibrate-density: %ld particles, %d replicas, database %s\n", DEMCAL_VERSION,
                spec.particles, o.seeds, registry.path().c_str());
   const DensityResult r = target_density(spec, {o.void_ratio, o.relative_density}, replica_seeds(o.first_seed, o.seeds),
-                                         o.threads, 0.1, &registry, DEMCAL_VERSION);
+                                         o.threads, 0.1, &registry, kPhysicsId);
   const fs::path file = fs::path(o.out_dir) / "density.json";
   write_text_atomically(file.string(), density_json(r));
   std::fprintf(stderr, "e_min %.4f  e_max %.4f  target %.4f  phi_iso %.2f deg  e reached %.4f +- %.4f  (%d compressions, %d from the database)  %s\n",
@@ -412,6 +442,7 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
     };
   const HeapResult r = run_heap(spec, options, seed, progress);
   if (progress) std::fprintf(stderr, "\r\033[K");
+  if (r.bad_input) throw SpecError(r.status.substr(std::string("bad input: ").size()));  // nothing written
   write_heap_outputs(out_dir, r, command, plot);
   if (!r.ok()) {
     std::fprintf(stderr, "status: %s\n", r.status.c_str());
@@ -430,7 +461,7 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
 
 int main(int argc, char** argv) {
   CLI::App app{"demcal: calibration and uncertainty workbench for DEM models of railway ballast"};
-  app.set_version_flag("--version", DEMCAL_VERSION);
+  app.set_version_flag("--version", std::string(DEMCAL_VERSION) + " (" + kPhysicsId + ")");
   app.require_subcommand(1);
 
   std::string spec_path = DEMCAL_DEFAULT_SPEC;
@@ -508,6 +539,9 @@ int main(int argc, char** argv) {
   CLI::App* shape = app.add_subcommand("shape", "a clump template's volume, centroid, inertia and 2-D shape indices (JSON)");
   shape->add_option("template", shape_name, "a CSV of x_m, y_m, z_m, radius_m, or a template in experiments/shapes/")->required();
   shape->add_option("--orientations", shape_orientations, "random orientations for the 2-D indices")->capture_default_str();
+  std::string db_file;
+  CLI::App* db = app.add_subcommand("db", "what a run database holds: runs per physics id (stale ones marked), integrity check");
+  db->add_option("file", db_file, "the run database (e.g. out/demcal.sqlite)")->required();
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");
   report->add_option("dir", report_dir, "the study's output folder")->required();
@@ -523,6 +557,7 @@ int main(int argc, char** argv) {
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);
+    if (*db) return db_command(db_file);
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
     if (*shape) return shape_command(shape_name, shape_orientations);

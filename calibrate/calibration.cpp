@@ -168,9 +168,9 @@ void check_problem(const CalibrationProblem& pr) {
   }
 }
 
-Objective::Objective(CalibrationProblem problem, Registry& registry, int threads, std::string engine_version,
+Objective::Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
                      std::function<void(const std::string&)> log)
-    : problem_(std::move(problem)), registry_(registry), threads_(threads), engine_version_(std::move(engine_version)),
+    : problem_(std::move(problem)), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)),
       log_(std::move(log)) {
   // Everything that changes the sequence of evaluations names the study.
   std::string id = problem_.spec_path + "\n";
@@ -201,7 +201,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
     for (uint64_t seed : problem_.seeds) tasks.push_back({spec, seed, fmt::format("{} seed {}", t.path, seed)});
   }
   ReplicationLog quiet;  // per-run lines would drown the calibration log
-  const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, engine_version_, quiet);
+  const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, physics_id_, quiet);
   for (const auto& o : outcomes) (o.from_cache ? e.cached : e.simulated) += 1;
   simulations_run_ += e.simulated;
 

@@ -70,7 +70,7 @@ constexpr double kJacobianStep = 0.05;
 
 class Objective {
  public:
-  Objective(CalibrationProblem problem, Registry& registry, int threads, std::string engine_version,
+  Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
             std::function<void(const std::string&)> log = {});
   Evaluation evaluate(const std::vector<double>& physical);
   // Simulated q at each target's strain points for the last evaluated point, per target and
@@ -89,7 +89,7 @@ class Objective {
   CalibrationProblem problem_;
   Registry& registry_;
   int threads_;
-  std::string engine_version_;
+  std::string physics_id_;
   std::function<void(const std::string&)> log_;
   long study_id_;
   std::vector<std::vector<std::vector<double>>> last_replica_q_, last_replica_ev_;

@@ -19,17 +19,24 @@ SampleStats void_ratio_after_compression(const TriaxialSpec& base, double phi, c
   spec.compaction_friction_deg = phi;
   std::vector<double> e(seeds.size(), NAN);
   std::vector<std::string> why(seeds.size());
+  std::vector<std::exception_ptr> bad_input(seeds.size());
   std::vector<std::thread> pool = start_workers(seeds.size(), threads, [&](size_t k) {
     Model model;
     try {
       State s = prepare_sample(spec, seeds[k], model);
       why[k] = compress_isotropically(spec, model, s);
       if (why[k].empty()) e[k] = void_ratio(s);
-    } catch (const std::runtime_error& ex) {
+    } catch (const SampleError&) {
+      bad_input[k] = std::current_exception();  // the spec's fault: raised once the workers are done
+    } catch (const std::exception& ex) {
       why[k] = ex.what();
+    } catch (...) {
+      why[k] = "unknown exception";
     }
   });
   for (auto& t : pool) t.join();
+  for (const std::exception_ptr& b : bad_input)
+    if (b) std::rethrow_exception(b);
   for (size_t k = 0; k < seeds.size(); ++k)
     if (!why[k].empty() && failure && failure->empty())
       *failure = fmt::format("seed {} at phi_iso {:.3g} deg: {}", seeds[k], phi, why[k]);
@@ -89,11 +96,11 @@ double misfit(double phi, void* data) {
 }  // namespace
 
 DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& target, const std::vector<uint64_t>& seeds,
-                             int threads, double tolerance_deg, Registry* registry, const std::string& engine_version) {
+                             int threads, double tolerance_deg, Registry* registry, const std::string& physics_id) {
   DensityResult r;
   RootContext ctx{spec, seeds, threads};
   if (registry) {
-    std::string id = spec.canonical_toml + "\nengine=" + engine_version + "\nseeds=";
+    std::string id = spec.canonical_toml + "\nengine=" + physics_id + "\nseeds=";
     for (uint64_t seed : seeds) id += std::to_string(seed) + " ";
     ctx.registry = registry;
     ctx.study_id = registry->ensure_study("density", spec.source + " " + content_hash(id), "calibrate-density");

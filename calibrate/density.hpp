@@ -38,7 +38,7 @@ SampleStats void_ratio_after_compression(const TriaxialSpec& spec, double phi_is
 // version; a rerun reads the stored ones back instead of compressing again.
 DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& target, const std::vector<uint64_t>& seeds,
                              int threads, double tolerance_deg = 0.1, Registry* registry = nullptr,
-                             const std::string& engine_version = "");
+                             const std::string& physics_id = "");
 
 std::string density_json(const DensityResult& r);
 

@@ -1,6 +1,8 @@
 #include "registry.hpp"
 
 #include <sqlite3.h>
+#include <unistd.h>
+#include <xxhash.h>
 
 #include <cmath>
 #include <cstdio>
@@ -19,7 +21,7 @@ CREATE TABLE IF NOT EXISTS experiments (
   id INTEGER PRIMARY KEY, spec_hash TEXT UNIQUE NOT NULL, spec_toml TEXT NOT NULL, created_at TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS runs (
   run_key TEXT PRIMARY KEY, experiment_id INTEGER NOT NULL REFERENCES experiments(id),
-  seed INTEGER NOT NULL, particles INTEGER NOT NULL, engine_version TEXT NOT NULL, status TEXT NOT NULL,
+  seed INTEGER NOT NULL, particles INTEGER NOT NULL, physics_id TEXT NOT NULL, status TEXT NOT NULL,
   finished_at TEXT NOT NULL, wall_seconds REAL, steps INTEGER,
   e0 REAL, q_peak_pa REAL, axial_strain_at_peak REAL, phi_peak_deg REAL, E0_pa REAL, q_ult_pa REAL,
   E50_pa REAL, fit_rmse_pa REAL, fit_status TEXT, summary_json TEXT NOT NULL, curve_file TEXT NOT NULL);
@@ -43,16 +45,16 @@ std::string now_utc() {
   return buf;
 }
 
-uint64_t fnv1a(const std::string& s, uint64_t h = 0xcbf29ce484222325ULL) {
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
-
-std::string hex(uint64_t h) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+std::string hex128(XXH128_hash_t h) {
+  char buf[33];
+  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
+                static_cast<unsigned long long>(h.low64));
   return buf;
 }
+
+// The schema this build writes (PRAGMA user_version). 0: the first databases (16-digit FNV-1a keys
+// over the engine version "0.1.0"); 1: XXH3-128 keys over the physics id.
+constexpr int kSchemaVersion = 1;
 
 // A prepared statement that finalizes itself.
 struct Statement {
@@ -77,13 +79,10 @@ struct Statement {
 
 }  // namespace
 
-std::string content_hash(const std::string& text) { return hex(fnv1a(text)); }
+std::string content_hash(const std::string& text) { return hex128(XXH3_128bits(text.data(), text.size())); }
 
-std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& engine_version) {
-  uint64_t h = fnv1a(spec_toml);
-  h = fnv1a("\nseed=" + std::to_string(seed), h);
-  h = fnv1a("\nengine=" + engine_version, h);
-  return hex(h);
+std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& physics_id) {
+  return content_hash(spec_toml + "\nseed=" + std::to_string(seed) + "\nphysics=" + physics_id);
 }
 
 Registry::Registry(const std::string& path) : path_(path) {
@@ -97,11 +96,44 @@ Registry::Registry(const std::string& path) : path_(path) {
     db_ = nullptr;
     throw std::runtime_error(path + ": cannot open the run database: " + msg);
   }
-  sqlite3_busy_timeout(db_, 10000);
-  exec("PRAGMA journal_mode=WAL;");
-  exec("PRAGMA synchronous=NORMAL;");  // WAL + NORMAL survives a killed process; only power loss can drop the last commits
-  exec("PRAGMA foreign_keys=ON;");
-  exec(kSchema);
+  // Other processes may hold the write lock for a commit (several studies on one database): wait.
+  sqlite3_busy_timeout(db_, 120000);
+  try {
+    exec("PRAGMA journal_mode=WAL;");
+    exec("PRAGMA synchronous=NORMAL;");  // WAL + NORMAL survives a killed process; only power loss can drop the last commits
+    exec("PRAGMA foreign_keys=ON;");
+    exec("BEGIN IMMEDIATE;");
+    try {
+      migrate();
+      exec(kSchema);
+      exec("PRAGMA user_version = " + std::to_string(kSchemaVersion) + ";");
+    } catch (...) {
+      sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
+      throw;
+    }
+    exec("COMMIT;");
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
+}
+
+// Brings an older database to this schema inside the opening transaction, keeping every row. The
+// first databases keyed runs by FNV-1a over the engine version "0.1.0": their rows keep those keys
+// and that version as their physics id, so no build of this schema can take them for its own runs
+// (they are listed as stale; see stale_runs).
+void Registry::migrate() {
+  Statement v(db_, "PRAGMA user_version", path_);
+  sqlite3_step(v.s);
+  const int version = sqlite3_column_int(v.s, 0);
+  if (version > kSchemaVersion)
+    throw std::runtime_error(path_ + ": the run database has schema " + std::to_string(version) + ", newer than this demcal's " +
+                             std::to_string(kSchemaVersion) + "; use the demcal that made it, or another --db");
+  if (version >= 1) return;
+  Statement c(db_, "SELECT COUNT(*) FROM pragma_table_info('runs') WHERE name = 'engine_version'", path_);
+  sqlite3_step(c.s);
+  if (sqlite3_column_int(c.s, 0) == 1) exec("ALTER TABLE runs RENAME COLUMN engine_version TO physics_id;");
 }
 
 Registry::~Registry() { sqlite3_close(db_); }
@@ -120,7 +152,7 @@ std::string Registry::curve_path(const std::string& key) const { return (fs::pat
 
 std::optional<StoredRun> Registry::find_run(const std::string& key) {
   Statement q(db_,
-              "SELECT r.seed, r.particles, r.engine_version, r.status, r.wall_seconds, r.steps, r.e0, r.q_peak_pa, "
+              "SELECT r.seed, r.particles, r.physics_id, r.status, r.wall_seconds, r.steps, r.e0, r.q_peak_pa, "
               "r.axial_strain_at_peak, r.phi_peak_deg, r.E0_pa, r.q_ult_pa, r.E50_pa, r.fit_rmse_pa, r.fit_status, "
               "r.summary_json, r.curve_file, e.spec_toml FROM runs r JOIN experiments e ON e.id = r.experiment_id "
               "WHERE r.run_key = ?",
@@ -131,7 +163,7 @@ std::optional<StoredRun> Registry::find_run(const std::string& key) {
   r.key = key;
   r.seed = static_cast<uint64_t>(sqlite3_column_int64(q.s, 0));
   r.particles = sqlite3_column_int64(q.s, 1);
-  r.engine_version = q.col_text(2);
+  r.physics_id = q.col_text(2);
   r.status = q.col_text(3);
   r.wall_seconds = q.col_real(4);
   r.steps = sqlite3_column_int64(q.s, 5);
@@ -148,21 +180,21 @@ std::optional<StoredRun> Registry::find_run(const std::string& key) {
 void Registry::store_run(const StoredRun& r) {
   exec("BEGIN IMMEDIATE;");
   try {
-    const std::string spec_hash = hex(fnv1a(r.spec_toml));
+    const std::string spec_hash = content_hash(r.spec_toml);
     {
       Statement e(db_, "INSERT OR IGNORE INTO experiments (spec_hash, spec_toml, created_at) VALUES (?, ?, ?)", path_);
       e.text(1, spec_hash), e.text(2, r.spec_toml), e.text(3, now_utc());
       if (sqlite3_step(e.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
     }
     Statement q(db_,
-                "INSERT OR IGNORE INTO runs (run_key, experiment_id, seed, particles, engine_version, status, finished_at, "
+                "INSERT OR IGNORE INTO runs (run_key, experiment_id, seed, particles, physics_id, status, finished_at, "
                 "wall_seconds, steps, e0, q_peak_pa, axial_strain_at_peak, phi_peak_deg, E0_pa, q_ult_pa, E50_pa, "
                 "fit_rmse_pa, fit_status, summary_json, curve_file) VALUES (?, (SELECT id FROM experiments WHERE "
                 "spec_hash = ?), ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 path_);
     const RunScalars& s = r.scalars;
     q.text(1, r.key), q.text(2, spec_hash), q.integer(3, static_cast<long long>(r.seed)), q.integer(4, r.particles);
-    q.text(5, r.engine_version), q.text(6, r.status), q.text(7, now_utc()), q.real(8, r.wall_seconds);
+    q.text(5, r.physics_id), q.text(6, r.status), q.text(7, now_utc()), q.real(8, r.wall_seconds);
     q.integer(9, r.steps), q.real(10, s.e0), q.real(11, s.q_peak_pa), q.real(12, s.axial_strain_at_peak);
     q.real(13, s.phi_peak_deg), q.real(14, s.E0_pa), q.real(15, s.q_ult_pa), q.real(16, s.E50_pa);
     q.real(17, s.fit_rmse_pa), q.text(18, s.fit_status), q.text(19, r.summary_json), q.text(20, r.curve_file);
@@ -225,6 +257,25 @@ std::vector<EvaluationRow> Registry::evaluations(long study_id) {
     rows.push_back(e);
   }
   return rows;
+}
+
+std::vector<std::pair<std::string, long>> Registry::runs_by_physics_id() {
+  Statement q(db_, "SELECT physics_id, COUNT(*) FROM runs GROUP BY physics_id ORDER BY physics_id", path_);
+  std::vector<std::pair<std::string, long>> out;
+  while (sqlite3_step(q.s) == SQLITE_ROW) out.emplace_back(q.col_text(0), sqlite3_column_int64(q.s, 1));
+  return out;
+}
+
+long Registry::stale_runs(const std::string& physics_id) {
+  Statement q(db_, "SELECT COUNT(*) FROM runs WHERE physics_id != ?", path_);
+  q.text(1, physics_id);
+  sqlite3_step(q.s);
+  return sqlite3_column_int64(q.s, 0);
+}
+
+std::string Registry::integrity_check() {
+  Statement q(db_, "PRAGMA integrity_check", path_);
+  return sqlite3_step(q.s) == SQLITE_ROW ? q.col_text(0) : std::string("no answer");
 }
 
 long Registry::count_runs() {

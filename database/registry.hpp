@@ -1,14 +1,18 @@
 #pragma once
 // The run registry: SQLite in WAL mode. A run is keyed by a hash of (spec after overrides with
-// defaults filled in, seed, engine version); asking for a stored key returns the stored result
-// instead of simulating. Each run's curve is its own HDF5 file under <db dir>/curves/<key>.h5,
+// defaults filled in, seed, physics id: engine/physics_id.hpp); asking for a stored key returns the
+// stored result instead of simulating, so a build with other physics never sees another's runs
+// (they stay in the database, listed as stale). Each run's curve is its own HDF5 file under <db dir>/curves/<key>.h5,
 // written and renamed into place before the run's row is inserted in one transaction: a process
 // killed at any moment leaves either no row or a complete row whose curve file exists, and SQLite's
-// journal keeps the database itself intact. Only one thread may use a Registry (the writer).
+// journal keeps the database itself intact. Only one thread may use a Registry (the writer); several
+// processes may share one database file on a local disk (each write is one short transaction and
+// waits for the others' locks).
 #include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 struct sqlite3;
@@ -24,7 +28,7 @@ struct RunScalars {
 struct StoredRun {
   std::string key;
   std::string spec_toml;
-  std::string engine_version;
+  std::string physics_id;
   uint64_t seed = 0;
   long particles = 0;
   std::string status;  // "ok" or "failed: ..."
@@ -45,10 +49,10 @@ struct EvaluationRow {
   long simulated = 0, cached = 0;
 };
 
-// 64-bit FNV-1a of a text, as 16 hex digits.
+// XXH3-128 of a text, as 32 hex digits.
 std::string content_hash(const std::string& text);
-// 64-bit FNV-1a over the three parts, as 16 hex digits.
-std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& engine_version);
+// XXH3-128 over the three parts, as 32 hex digits.
+std::string run_key(const std::string& spec_toml, uint64_t seed, const std::string& physics_id);
 
 class Registry {
  public:
@@ -68,6 +72,11 @@ class Registry {
   std::vector<EvaluationRow> evaluations(long study_id);
   void clear_evaluations(long study_id);
   long count_runs();
+  // Stored runs per physics id; and how many were made by physics other than physics_id (stale:
+  // kept, never returned as cached to this build).
+  std::vector<std::pair<std::string, long>> runs_by_physics_id();
+  long stale_runs(const std::string& physics_id);
+  std::string integrity_check();  // "ok", or SQLite's first complaint
 
   const std::string& path() const { return path_; }
   std::string folder() const;                       // where the database lives
@@ -75,6 +84,7 @@ class Registry {
 
  private:
   void exec(const std::string& sql);
+  void migrate();
   std::string path_;
   ::sqlite3* db_ = nullptr;
 };

@@ -1,5 +1,7 @@
 #include "run_h5.hpp"
 
+#include "temporary_path.hpp"
+
 #include <hdf5.h>
 
 #include <cstdio>
@@ -44,17 +46,15 @@ std::string read_string_attr(hid_t loc, const char* name, const std::string& pat
 
 }  // namespace
 
-void write_run_h5(const std::string& path, const RunFile& run) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through our exceptions
-  const std::string tmp = path + ".tmp";
-  hid_t file = check_id(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), path, "creating the file");
+namespace {
+void write_run_contents(hid_t file, const RunFile& run, const std::string& path) {
   write_string_attr(file, "spec_toml", run.spec_toml, path);
   write_string_attr(file, "status", run.status, path);
   write_string_attr(file, "summary_json", run.summary_json, path);
-  write_string_attr(file, "engine_version", run.engine_version, path);
+  write_string_attr(file, "physics_id", run.physics_id, path);
   {
     hid_t space = H5Screate(H5S_SCALAR);
-    hid_t attr = H5Acreate2(file, "seed", H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t attr = check_id(H5Acreate2(file, "seed", H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT), path, "creating the seed");
     check(H5Awrite(attr, H5T_NATIVE_UINT64, &run.seed), path, "writing the seed");
     H5Aclose(attr);
     H5Sclose(space);
@@ -72,8 +72,33 @@ void write_run_h5(const std::string& path, const RunFile& run) {
   }
   H5Sclose(space);
   H5Gclose(group);
-  check(H5Fclose(file), path, "closing the file");
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename " + tmp);
+}
+}  // namespace
+
+void write_run_h5(const std::string& path, const RunFile& run) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported through our exceptions
+  const std::string tmp = unique_temporary_path(path);
+  // Closing the file closes whatever an error left open, so a failed write leaks nothing.
+  hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_fclose_degree(access, H5F_CLOSE_STRONG);
+  hid_t file = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+  H5Pclose(access);
+  check_id(file, path, "creating the file");
+  try {
+    write_run_contents(file, run, path);
+  } catch (...) {
+    H5Fclose(file);
+    std::remove(tmp.c_str());
+    throw;
+  }
+  if (H5Fclose(file) < 0) {  // the data reach the disk here: a full disk fails now
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": HDF5 error while closing the file (disk full?)");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename " + tmp);
+  }
 }
 
 RunFile read_run_h5(const std::string& path) {
@@ -83,7 +108,8 @@ RunFile read_run_h5(const std::string& path) {
   run.spec_toml = read_string_attr(file, "spec_toml", path);
   run.status = read_string_attr(file, "status", path);
   run.summary_json = read_string_attr(file, "summary_json", path);
-  run.engine_version = read_string_attr(file, "engine_version", path);
+  // Files written before physics ids carry the engine version in its place.
+  run.physics_id = read_string_attr(file, H5Aexists(file, "physics_id") > 0 ? "physics_id" : "engine_version", path);
   hid_t attr = check_id(H5Aopen(file, "seed", H5P_DEFAULT), path, "opening the seed");
   check(H5Aread(attr, H5T_NATIVE_UINT64, &run.seed), path, "reading the seed");
   H5Aclose(attr);

@@ -15,7 +15,7 @@ struct RunFile {
   uint64_t seed = 0;
   std::string status;
   std::string summary_json;
-  std::string engine_version;
+  std::string physics_id;
   std::vector<CurveRow> curve;
 };
 

@@ -251,7 +251,16 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
     c.member_start.push_back(static_cast<uint32_t>(c.member.size()));
     s.solid_volume_m3 += volume;  // the union's, by construction of the scale
   }
-  return close_in_cube(model, std::move(s), cloud.side_m);
+  State out = close_in_cube(model, std::move(s), cloud.side_m);
+  // A clump reaches beyond the cloud sphere it replaces, so spheres near a face may start outside
+  // the cube (an elongated grain's asperities by more than their diameter): the walls start far
+  // enough out to hold every sphere, and the servo closes them.
+  for (size_t i = 0; i < out.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      out.walls.position_m[2 * a] = std::min(out.walls.position_m[2 * a], out.position_m[i][a] - out.radius_m[i]);
+      out.walls.position_m[2 * a + 1] = std::max(out.walls.position_m[2 * a + 1], out.position_m[i][a] + out.radius_m[i]);
+    }
+  return out;
 }
 
 BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,

@@ -20,7 +20,7 @@ struct GoldenHash {
 inline constexpr GoldenHash kGoldenHashes[] = {
     {"sphere_triaxial", "7743bed30d06459572b56817dbeaa2a0"},
     {"binary_mixture", "131c95ff3b8aa6e7555fa9228fc5ff06"},
-    {"clump", "2e1df37423d25f70e95e388581fae776"},
+    {"clump", "562f9773cf4e655d0cf3ab1be7b5a982"},
     {"asperity_bonds", "859e7df54c89b3b570eee1dc74196224"},
     {"rolling_resistance", "188d706ae24266b272df9008f05a61b0"},
     {"heap", "1f05f1490f3d19e49adcbacdc5e6cac3"},

@@ -153,7 +153,10 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
     box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clump : nullptr,
                            clumps ? &spec.clump_properties : nullptr, cloud_rng);
   } catch (const std::runtime_error& e) {
-    return fail(std::string(e.what()) + " (lower heap.column_solid_fraction)");
+    res.status = "bad input: " + spec.source + ": cannot build the column (seed " + std::to_string(seed) + "): " + e.what() +
+                 " (lower heap.column_solid_fraction)";
+    res.bad_input = true;
+    return res;
   }
 
   const double carpet_d = opt.carpet_diameter_factor * mean_d;

@@ -38,7 +38,8 @@ struct HeapProfilePoint {
 };
 
 struct HeapResult {
-  std::string status = "ok";
+  std::string status = "ok";     // "ok", "failed: ..." or "bad input: ..." (the column cannot be built)
+  bool bad_input = false;
   double angle_deg = 0;          // of the fitted flank
   double angle_se_deg = 0;       // from the fit's slope standard error
   double cone_angle_deg = 0;     // atan(height / toe radius), a cruder second measure

@@ -86,6 +86,28 @@ State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grai
   return s;
 }
 
+namespace {
+// The time step of the grains' contacts alone, and the asperity bonds' share in the one used: bonds
+// far stiffer than the contacts make a run that cannot finish, so it is refused before it starts.
+void check_bond_time_step(const TriaxialSpec& spec, const Model& model, const State& s) {
+  if (!s.bonds.size()) return;
+  const double contact_dt = build_model(spec, s.radius_m).dt_s;
+  const double ratio = contact_dt / model.dt_s;
+  if (ratio <= kMaxBondTimeStepRatio) return;
+  const double shear_steps = -std::log(1.0 - spec.final_axial_strain) / spec.strain_rate_per_s / model.dt_s;
+  std::ostringstream m;
+  m.precision(3);
+  m << spec.source << ": the asperity bonds (bonds.normal_stiffness_pa_m = " << spec.bonds.normal_stiffness_pa_m
+    << ", bonds.shear_stiffness_pa_m = " << spec.bonds.shear_stiffness_pa_m << " Pa/m) are so much stiffer than the contacts "
+    << "(material.young_pa = " << spec.young_pa << " Pa at these grain sizes) that they cut the time step " << ratio
+    << " times, to " << model.dt_s << " s: shearing alone would take " << shear_steps << " steps. Lower the bond "
+    << "stiffnesses (by about " << ratio * ratio / (kMaxBondTimeStepRatio * kMaxBondTimeStepRatio)
+    << " times keeps the time step within " << kMaxBondTimeStepRatio << " times the contacts'), or raise "
+    << "material.young_pa, or scale the grains (sample.diameter_m) as the bonds were calibrated for";
+  throw SampleError(m.str());
+}
+}  // namespace
+
 State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   Rng size_rng(seed, RngStream::sizes);
   const std::vector<double> radii = sample_radii(spec.sizes, static_cast<size_t>(spec.particles), size_rng);
@@ -93,7 +115,19 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   std::vector<double> bounding(radii);
   for (double& r : bounding) r *= inflation;
   Rng cloud_rng(seed, RngStream::cloud);
-  return state_from_cloud(spec, radii, random_cloud(bounding, spec.initial_solid_fraction, cloud_rng), inflation, seed, model);
+  Cloud cloud;
+  try {
+    cloud = random_cloud(bounding, spec.initial_solid_fraction, cloud_rng);
+  } catch (const std::runtime_error& e) {
+    std::string why = spec.source + ": cannot build the sample (seed " + std::to_string(seed) + "): " + e.what();
+    if (inflation > 1.0)
+      why += " (with sample.clump_placement = \"insert\" each clump takes a sphere " + std::to_string(inflation) +
+             " times its equal-volume one: lower sample.initial_solid_fraction or use more sample.particles)";
+    throw SampleError(why);
+  }
+  State s = state_from_cloud(spec, radii, std::move(cloud), inflation, seed, model);
+  check_bond_time_step(spec, model, s);
+  return s;
 }
 
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {
@@ -154,8 +188,11 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   State s;
   try {
     s = prepare_sample(spec, seed, model);
-  } catch (const std::runtime_error& e) {
-    return fail(e.what());
+  } catch (const SampleError& e) {
+    res.status = std::string("bad input: ") + e.what();
+    res.bad_input = true;
+    res.wall_seconds = since(t_start);
+    return res;
   }
   res.dt_s = model.dt_s;
   double mean_d = 0;

@@ -39,8 +39,15 @@ struct Progress {
 };
 using ProgressFn = std::function<void(const Progress&)>;
 
+// A sample the spec cannot give (a cloud that cannot be placed, grains that start outside the cell,
+// bonds so stiff that the run could not finish): bad input, refused before any step, never stored.
+struct SampleError : SpecError {
+  using SpecError::SpecError;
+};
+
 struct TriaxialResult {
-  std::string status = "ok";  // "ok" or "failed: <reason>"
+  std::string status = "ok";  // "ok", "failed: <reason>" (numerical), or "bad input: <reason>" (SampleError)
+  bool bad_input = false;
   std::vector<CurveRow> curve;
   size_t particles = 0;
   double e0 = 0;               // void ratio at the end of isotropic compression
@@ -55,14 +62,20 @@ struct TriaxialResult {
   bool ok() const { return status == "ok"; }
 };
 
+// Asperity bonds may shorten the contacts' time step at most this many times (McDowell & Li's
+// calibrated bonds on their grains: 1.3); beyond it the sample is refused (SampleError).
+constexpr double kMaxBondTimeStepRatio = 10.0;
+
 // The Model a spec describes; the time step needs the sample's smallest radius.
 Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii);
 
-// Runs the whole test. Bad specs are caught by parse_spec; numerical trouble comes back as
-// status "failed: ..." with the curve cleared, never as an exception.
+// Runs the whole test. Bad specs are caught by parse_spec, samples the spec cannot give come back as
+// bad_input (status "bad input: ..."); numerical trouble comes back as status "failed: ..." with the
+// curve cleared and the phase, the likely cause and the keys that control it; never an exception.
 TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress = {});
 
-// The loose cloud and State of the test before compression (for tests and benchmarks).
+// The loose cloud and State of the test before compression (for tests and benchmarks). Throws
+// SampleError naming the keys to change when the spec cannot give a sample that runs.
 State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model_out);
 
 // Sample building, shared with other protocols. Clouds are drawn for spheres `inflation` times the

@@ -69,8 +69,8 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
   run_gnuplot(dir_s, "calibration_plots.gp");
 
   std::string md = "# demcal calibration\n\n";
-  md += fmt::format("- spec: `{}`\n- engine: demcal {}\n- database: `{}`\n- {} evaluations, {} simulations run; {}\n\n",
-                    r.spec_path, r.engine_version, r.db_path, r.objective_history.size(), r.simulations, r.status);
+  md += fmt::format("- spec: `{}`\n- physics id: {}\n- database: `{}`\n- {} evaluations, {} simulations run; {}\n\n",
+                    r.spec_path, r.physics_id, r.db_path, r.objective_history.size(), r.simulations, r.status);
   md += fmt::format("Reproduce (stored runs are reused, missing ones simulated):\n\n```sh\n{}\n```\n\n", r.command);
   md += "Redraw the plots: `gnuplot calibration_plots.gp` in this folder.\n\n## Best parameters\n\n";
   md += "| parameter | value | 95 % interval | standard error, fit | standard error, packing noise |\n|---|---|---|---|---|\n";

@@ -149,9 +149,9 @@ std::vector<std::string> write_study_report(const std::string& dir_s, const Stud
   long failed = 0;
   for (const StoredRun& r : runs) failed += r.status != "ok";
   std::string md = fmt::format("# demcal {}\n\n", info.kind);
-  md += fmt::format("- spec: `{}`\n- engine: demcal {}\n- runs: {} ({} failed; a failed run or fit is left out of the "
+  md += fmt::format("- spec: `{}`\n- physics id: {}\n- runs: {} ({} failed; a failed run or fit is left out of the "
                     "statistics, so n can be smaller than the number of seeds)\n- database: `{}`\n\n",
-                    info.spec_path, info.engine_version, runs.size(), failed, info.db_path);
+                    info.spec_path, info.physics_id, runs.size(), failed, info.db_path);
   md += fmt::format("Reproduce the study (stored runs are reused, missing ones simulated):\n\n```sh\n{}\n```\n\n", info.command);
   md += fmt::format("Rebuild this report and its plots from the database: `demcal report {}`; redraw the plots only: "
                     "`gnuplot plots.gp` in this folder.\n\n",
@@ -206,7 +206,7 @@ void write_study_file(const std::string& dir, const StudyInfo& info, const std::
   t.insert("kind", info.kind);
   t.insert("command", info.command);
   t.insert("spec", info.spec_path);
-  t.insert("engine_version", info.engine_version);
+  t.insert("physics_id", info.physics_id);
   t.insert("db", info.db_path);
   t.insert("threshold", info.threshold);
   toml::array q, keys;
@@ -231,7 +231,7 @@ StudyFile read_study_file(const std::string& dir) {
   f.info.kind = t["kind"].value_or(std::string());
   f.info.command = t["command"].value_or(std::string());
   f.info.spec_path = t["spec"].value_or(std::string());
-  f.info.engine_version = t["engine_version"].value_or(std::string());
+  f.info.physics_id = t["physics_id"].value_or(t["engine_version"].value_or(std::string()));  // older study files
   f.info.db_path = t["db"].value_or(std::string());
   f.info.threshold = t["threshold"].value_or(0.05);
   if (auto* a = t["quantities"].as_array())

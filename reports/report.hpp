@@ -15,7 +15,7 @@ struct StudyInfo {
   std::string kind;            // "replicate" or "cov-study"
   std::string command;         // the command line that reproduces the study
   std::string spec_path;
-  std::string engine_version;
+  std::string physics_id;
   std::string db_path;
   double threshold = 0.05;     // cov-study
   std::vector<std::string> quantities;  // cov-study: tracked for N_c

@@ -29,7 +29,10 @@ stored=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")
 grep -A3 '"parameters"' "$work/a/out/best.json" > "$work/pa"
 grep -A3 '"parameters"' "$work/b/out/best.json" > "$work/pb"
 cmp -s "$work/pa" "$work/pb" || fail "resumed calibration ended elsewhere: $(cat "$work/pa") vs $(cat "$work/pb")"
-cmp -s "$work/a/out/evaluations.csv" "$work/b/out/evaluations.csv" || true  # simulated/cached columns differ by design
+# Every evaluation the same, point and objective, but for the simulated/cached counts (which differ by design).
+drop_counts() { awk -F, -v OFS=, '{ $(NF-2) = ""; $(NF-1) = ""; print }' "$1"; }
+cmp -s <(drop_counts "$work/a/out/evaluations.csv") <(drop_counts "$work/b/out/evaluations.csv") \
+  || fail "resumed calibration made other evaluations: $(diff <(drop_counts "$work/a/out/evaluations.csv") <(drop_counts "$work/b/out/evaluations.csv") | head -4)"
 total=$(sqlite3 "$work/a/db.sqlite" "SELECT COUNT(*) FROM runs")
 [ "$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")" = "$total" ] || fail "resumed database holds a different set of runs"
 grep -q "$((total - stored)) simulations run" "$work/log_b2" || fail "the rerun did not reuse the $stored stored runs: $(tail -2 "$work/log_b2")"

@@ -33,4 +33,20 @@ expect_bad "heap.nothing" heap "$src/experiments/jimenez/clean_ballast.toml" --s
 expect_bad "[bonds]" run "$src/experiments/jimenez/clean_ballast.toml" --set bonds.normal_strength_pa=1e6 --out "$work/o8"
 [ -e "$work/o7" ] && fail "an output folder was created for a bad heap spec"
 [ -e "$work/o5" ] && fail "an output folder was created for a bad calibration"
+# Samples the spec cannot give are bad input too, refused before any step: nothing stored or written.
+ballast="$src/experiments/jimenez/clean_ballast.toml"
+runs() { sqlite3 "$1" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0; }
+expect_bad "bonds.normal_stiffness_pa_m" run "$ballast" --set 'sample.shape="clump"' \
+  --set 'sample.clump_template="mcdowell_tetra10_a8"' --set sample.particles=300 --db "$work/db1.sqlite" --out "$work/o9"
+[ "$(runs "$work/db1.sqlite")" = 0 ] || fail "a refused sample was stored"
+[ -n "$(ls -A "$work/curves" 2>/dev/null)" ] && fail "a refused sample left a curve file"
+[ -e "$work/o9" ] && fail "a refused sample left an output folder"
+expect_bad "sample.initial_solid_fraction" run "$src/experiments/mcdowell/scaled_ballast.toml" --set sample.particles=40 \
+  --db "$work/db1.sqlite" --out "$work/o10"
+[ "$(runs "$work/db1.sqlite")" = 0 ] || fail "an unplaceable sample was stored"
+expect_bad "sample.initial_solid_fraction" replicate "$src/experiments/mcdowell/scaled_ballast.toml" --seeds 2 \
+  --set sample.particles=40 --db "$work/db1.sqlite" --out "$work/o11"
+[ "$(runs "$work/db1.sqlite")" = 0 ] || fail "a study stored an unplaceable sample"
+expect_bad "heap.column_solid_fraction" heap "$ballast" --set sample.particles=60 --set heap.column_solid_fraction=0.5 --out "$work/o12"
+[ -n "$(ls -A "$work/o12" 2>/dev/null)" ] && fail "a refused heap wrote outputs"
 echo "cli bad input: ok"

@@ -252,3 +252,33 @@ TEST(Asperities, SpecErrorsNameTheKey) {
   const TriaxialSpec c = load_spec(kMcDowell, {{"bonds.normal_strength_pa", "2e6"}});
   EXPECT_EQ(c.bonds.normal_strength_pa, 2e6);
 }
+
+// Bonds far stiffer than the contacts would make a run that cannot finish: the shipped 8-asperity
+// template in the clean-ballast spec (0.1 m grains, E = 15 MPa, McDowell & Li's bond stiffness
+// for 13 mm grains) is refused before any step, naming the keys; McDowell & Li's own spec is not.
+TEST(Asperities, BondsTooStiffForTheContactsAreRefusedUpFront) {
+  const std::string ballast = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
+  const std::vector<Override> a8 = {{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"mcdowell_tetra10_a8\""},
+                                    {"sample.particles", "60"}};
+  Model model;
+  try {
+    prepare_sample(load_spec(ballast, a8), 1, model);
+    ADD_FAILURE() << "the stiff bonds were not refused";
+  } catch (const SampleError& e) {
+    EXPECT_NE(std::string(e.what()).find("bonds.normal_stiffness_pa_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("material.young_pa"), std::string::npos) << e.what();
+  }
+  const TriaxialResult r = run_triaxial(load_spec(ballast, a8), 1);
+  EXPECT_TRUE(r.bad_input);
+  EXPECT_EQ(r.status.rfind("bad input: ", 0), 0u) << r.status;
+  // McDowell & Li's spec passes, and so does the a8 ballast once the bonds are as soft as the message asks.
+  const TriaxialSpec mcdowell = load_spec(kMcDowell, small_mcdowell(5e7));
+  State s = prepare_sample(mcdowell, 1, model);
+  const double ratio = build_model(mcdowell, s.radius_m).dt_s / model.dt_s;
+  if (std::getenv("DEMCAL_DEBUG")) std::printf("McDowell & Li: bonds cut the time step %.2f times\n", ratio);
+  EXPECT_GT(ratio, 1.0);
+  EXPECT_LE(ratio, kMaxBondTimeStepRatio);
+  std::vector<Override> softer = a8;
+  softer.push_back({"bonds.normal_stiffness_pa_m", "4e10"});
+  EXPECT_NO_THROW(prepare_sample(load_spec(ballast, softer), 1, model));
+}

@@ -101,13 +101,10 @@ TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
   fs::remove_all(d);
 }
 
-// Disabled: it fails today, and that is the open problem of issue 4. Measured 2026-12-14: at
-// N = 200 to 5 % strain with 3 replicas (target seeds 101-103, calibration seeds 1-3, 40
-// evaluations) the best point is 34.9 deg / 13.5 MPa against the truth 25 deg / 30 MPa, and the
-// objective there (0.0024) is far below its value at the truth (0.030, replica sd 0.014): sample to
-// sample noise lets friction and stiffness trade off. At N = 500 to 10 % it finds 27.5 deg / 74 MPa
-// (objective 0.0034 against 0.0089 at the truth). Run it with --gtest_also_run_disabled_tests
-// (DEMCAL_DEBUG=1 prints every evaluation) once the objective or the replica count is improved.
+// History: the first calibration (issue 4, measured 2026-12-14) failed this recovery at N = 200 to
+// 5 % strain (34.9 deg / 13.5 MPa for the truth 25 deg / 30 MPa, the objective at the truth far
+// above its minimum): sample noise lets friction and stiffness trade off. The dense 1000-sphere
+// problem below passes; the loose-sample failure that remains is issue 11's.
 // Parameter recovery: a target made by demcal at 25 degrees and 30 MPa from six seeds, calibrated
 // with three other seeds from the box centre (27.5 degrees, 32 MPa) within the issue's cost target
 // (60 simulations, 1000 spheres). About 2.5 minutes on 2 cores.

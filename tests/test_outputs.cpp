@@ -69,7 +69,7 @@ TEST(RunFile, Hdf5RoundTrip) {
   f.seed = 1234567890123ULL;
   f.status = "ok";
   f.summary_json = "{\"a\": 1}";
-  f.engine_version = "test";
+  f.physics_id = "test";
   for (int i = 0; i < 5; ++i) {
     CurveRow r{};
     for (int c = 0; c < kCurveColumnCount; ++c) curve_value(r, c) = i * 10 + c + 0.5;

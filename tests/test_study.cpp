@@ -1,6 +1,9 @@
 // Statistics against known answers, the critical-N rule, replication (thread-count invariance,
 // cache hits) and report structure.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <cstring>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
@@ -10,6 +13,7 @@
 #include <sstream>
 
 #include "replication.hpp"
+#include "run_h5.hpp"
 #include "report.hpp"
 #include "spec.hpp"
 #include "study.hpp"
@@ -112,6 +116,15 @@ TEST(Replication, ResultsDoNotDependOnThreadCount) {
   auto b = run_replicas(tasks, 2, two, two.ensure_study("replicate", "b", "test"), "test", {});
   EXPECT_EQ(runs_csv(runs_of(a)), runs_csv(runs_of(b)));
   EXPECT_EQ(stats_csv(study_stats(runs_of(a)), false), stats_csv(study_stats(runs_of(b)), false));
+  // Bit-identical, as the README promises: every curve value byte for byte.
+  for (size_t k = 0; k < tasks.size(); ++k) {
+    ASSERT_EQ(a[k].run.key, b[k].run.key);
+    const std::vector<CurveRow> ca = read_run_h5(one.curve_path(a[k].run.key)).curve;
+    const std::vector<CurveRow> cb = read_run_h5(two.curve_path(b[k].run.key)).curve;
+    ASSERT_EQ(ca.size(), cb.size());
+    ASSERT_FALSE(ca.empty());
+    EXPECT_EQ(std::memcmp(ca.data(), cb.data(), ca.size() * sizeof(CurveRow)), 0) << tasks[k].label;
+  }
   fs::remove_all(d);
 }
 
@@ -131,10 +144,46 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   EXPECT_EQ(runs_csv(runs_of(first)), runs_csv(runs_of(second)));
   ASSERT_EQ(lines.size(), 3u);
   EXPECT_NE(lines[0].find("not simulated"), std::string::npos);
-  // Another engine version is another run.
+  // Another physics id is another run: the stored ones are stale to it, never returned.
+  EXPECT_EQ(reg.stale_runs("test"), 0);
+  EXPECT_EQ(reg.stale_runs("test-2"), 3);
   auto other = run_replicas({tasks[0]}, 1, reg, study, "test-2", {});
   EXPECT_FALSE(other[0].from_cache);
   EXPECT_EQ(reg.count_runs(), 4);
+  EXPECT_EQ(reg.stale_runs("test-2"), 3);
+  fs::remove_all(d);
+}
+
+// A database of the first schema (FNV-1a keys over the engine version "0.1.0") opens, keeps its
+// rows, and lists them as stale: no key of this build can match one of them.
+TEST(Registry, FirstSchemaDatabaseIsMigratedAndItsRunsAreStale) {
+  const fs::path d = fresh_dir("migrate");
+  const std::string path = (d / "db.sqlite").string();
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    const char* old_schema =
+        "CREATE TABLE experiments (id INTEGER PRIMARY KEY, spec_hash TEXT UNIQUE NOT NULL, spec_toml TEXT NOT NULL, created_at TEXT NOT NULL);"
+        "CREATE TABLE runs (run_key TEXT PRIMARY KEY, experiment_id INTEGER NOT NULL REFERENCES experiments(id),"
+        " seed INTEGER NOT NULL, particles INTEGER NOT NULL, engine_version TEXT NOT NULL, status TEXT NOT NULL,"
+        " finished_at TEXT NOT NULL, wall_seconds REAL, steps INTEGER, e0 REAL, q_peak_pa REAL, axial_strain_at_peak REAL,"
+        " phi_peak_deg REAL, E0_pa REAL, q_ult_pa REAL, E50_pa REAL, fit_rmse_pa REAL, fit_status TEXT,"
+        " summary_json TEXT NOT NULL, curve_file TEXT NOT NULL);"
+        "INSERT INTO experiments VALUES (1, 'a1b2c3d4e5f60718', '[sample]', '2026-01-01');"
+        "INSERT INTO runs (run_key, experiment_id, seed, particles, engine_version, status, finished_at, summary_json,"
+        " curve_file) VALUES ('0123456789abcdef', 1, 1, 100, '0.1.0', 'ok', '2026-01-01', '{}', 'curves/x.h5');";
+    ASSERT_EQ(sqlite3_exec(db, old_schema, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  Registry reg(path);
+  EXPECT_EQ(reg.count_runs(), 1);
+  EXPECT_EQ(reg.stale_runs("physics-1"), 1);
+  const auto by_id = reg.runs_by_physics_id();
+  ASSERT_EQ(by_id.size(), 1u);
+  EXPECT_EQ(by_id[0].first, "0.1.0");
+  ASSERT_TRUE(reg.find_run("0123456789abcdef"));
+  EXPECT_EQ(reg.find_run("0123456789abcdef")->physics_id, "0.1.0");
+  EXPECT_EQ(run_key("[sample]", 1, "physics-1").size(), 32u);
   fs::remove_all(d);
 }
 

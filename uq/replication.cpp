@@ -1,5 +1,6 @@
 #include "replication.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -19,12 +20,12 @@ std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas) {
   return s;
 }
 
-StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& engine_version,
+StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
                           const TriaxialResult& result, const CurveMetrics& m) {
   StoredRun r;
-  r.key = run_key(spec.canonical_toml, seed, engine_version);
+  r.key = run_key(spec.canonical_toml, seed, physics_id);
   r.spec_toml = spec.canonical_toml;
-  r.engine_version = engine_version;
+  r.physics_id = physics_id;
   r.seed = seed;
   r.particles = static_cast<long>(result.particles);
   r.status = result.status;
@@ -49,15 +50,17 @@ struct Finished {
   size_t task;
   TriaxialResult result;
   CurveMetrics metrics;
+  std::string error;  // an exception in the worker (out of memory, a bug): the run is not stored
+  bool skipped = false;  // the study was stopping when the worker reached it
 };
 }  // namespace
 
 std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, int threads, Registry& registry,
-                                         long study_id, const std::string& engine_version, const ReplicationLog& log) {
+                                         long study_id, const std::string& physics_id, const ReplicationLog& log) {
   std::vector<ReplicaOutcome> out(tasks.size());
   std::vector<size_t> todo;
   for (size_t i = 0; i < tasks.size(); ++i) {
-    const std::string key = run_key(tasks[i].spec.canonical_toml, tasks[i].seed, engine_version);
+    const std::string key = run_key(tasks[i].spec.canonical_toml, tasks[i].seed, physics_id);
     auto stored = registry.find_run(key);
     // A stored row whose curve file went missing is simulated again rather than trusted.
     if (stored && std::filesystem::exists(registry.curve_path(key))) {
@@ -73,10 +76,23 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   std::mutex mu;
   std::condition_variable cv;
   std::deque<Finished> done_queue;
+  std::atomic<bool> stopping{false};
+  // Workers never throw: whatever happens to a run comes to the writer as a Finished.
   std::vector<std::thread> pool = start_workers(todo.size(), threads, [&](size_t k) {
-    const ReplicaTask& t = tasks[todo[k]];
-    Finished f{todo[k], run_triaxial(t.spec, t.seed), {}};
-    if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+    Finished f{todo[k], {}, {}, {}, false};
+    if (stopping) {
+      f.skipped = true;
+    } else {
+      try {
+        const ReplicaTask& t = tasks[todo[k]];
+        f.result = run_triaxial(t.spec, t.seed);
+        if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+      } catch (const std::exception& e) {
+        f.error = e.what();
+      } catch (...) {
+        f.error = "unknown exception";
+      }
+    }
     {
       std::lock_guard<std::mutex> lock(mu);
       done_queue.push_back(std::move(f));
@@ -85,9 +101,12 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   });
 
   // The single writer: curve file first (atomic rename), then the row, so a kill never leaves a
-  // row without its curve.
+  // row without its curve. A run that cannot be stored stops the study cleanly: the workers finish
+  // what they hold, nothing more starts, and what was committed stays.
+  std::string bad_input, store_error, run_error;
+  long stored_now = 0, errors = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  for (size_t stored = 0; stored < todo.size(); ++stored) {
+  for (size_t received = 0; received < todo.size(); ++received) {
     Finished f;
     {
       std::unique_lock<std::mutex> lock(mu);
@@ -95,20 +114,46 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
       f = std::move(done_queue.front());
       done_queue.pop_front();
     }
+    if (f.skipped) continue;
     const ReplicaTask& t = tasks[f.task];
-    StoredRun run = make_stored_run(t.spec, t.seed, engine_version, f.result, f.metrics);
-    write_run_h5(registry.curve_path(run.key),
-                 RunFile{run.spec_toml, run.seed, run.status, run.summary_json, engine_version, f.result.curve});
-    registry.store_run(run);
-    registry.add_to_study(study_id, run.key, t.label);
-    out[f.task] = {run, false};
-    if (log.line) log.line("done: " + t.label + " " + run.status);
+    if (f.result.bad_input) {
+      if (bad_input.empty()) bad_input = t.label + ": " + f.result.status.substr(std::string("bad input: ").size());
+      stopping = true;
+      continue;
+    }
+    if (!f.error.empty()) {
+      ++errors;
+      if (run_error.empty()) run_error = t.label + ": " + f.error;
+      if (log.line) log.line("error: " + t.label + ": " + f.error + " (not stored)");
+      continue;
+    }
+    if (!store_error.empty()) continue;
+    try {
+      StoredRun run = make_stored_run(t.spec, t.seed, physics_id, f.result, f.metrics);
+      write_run_h5(registry.curve_path(run.key),
+                   RunFile{run.spec_toml, run.seed, run.status, run.summary_json, physics_id, f.result.curve});
+      registry.store_run(run);
+      registry.add_to_study(study_id, run.key, t.label);
+      out[f.task] = {run, false};
+      ++stored_now;
+      if (log.line) log.line("done: " + t.label + " " + run.status);
+    } catch (const std::exception& e) {
+      store_error = t.label + ": " + e.what();
+      stopping = true;
+      continue;
+    }
     if (log.progress) {
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      log.progress(stored + 1, todo.size(), el / (stored + 1) * (todo.size() - stored - 1));
+      log.progress(received + 1, todo.size(), el / (received + 1) * (todo.size() - received - 1));
     }
   }
   for (auto& th : pool) th.join();
+  const std::string kept = " (" + std::to_string(stored_now) + " runs stored before it are kept; rerun the same command to "
+                           "simulate only what is missing)";
+  if (!bad_input.empty()) throw SpecError(bad_input + kept);
+  if (!store_error.empty()) throw std::runtime_error("could not store run " + store_error + "; stopped" + kept);
+  if (errors)
+    throw std::runtime_error(std::to_string(errors) + " runs ended in an error and were not stored, the first " + run_error + kept);
   return out;
 }
 

@@ -36,10 +36,10 @@ std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas);
 
 // Runs every task not yet stored, stores it, adds every task to the study. threads <= 0: all cores.
 std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, int threads, Registry& registry,
-                                         long study_id, const std::string& engine_version, const ReplicationLog& log);
+                                         long study_id, const std::string& physics_id, const ReplicationLog& log);
 
 // The stored form of one finished simulation (also used by `demcal run`).
-StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& engine_version,
+StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
                           const TriaxialResult& result, const CurveMetrics& metrics);
 
 }  // namespace demcal

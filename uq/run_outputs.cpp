@@ -1,5 +1,7 @@
 #include "run_outputs.hpp"
 
+#include "temporary_path.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -23,14 +25,21 @@ std::string quoted(const std::string& s) {
 }  // namespace
 
 void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = unique_temporary_path(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write");
+    if (!out) throw std::runtime_error(path + ": cannot write " + tmp);
     out << text;
-    if (!out.flush()) throw std::runtime_error(path + ": write failed");
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed (disk full?)");
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename " + tmp);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename " + tmp);
+  }
 }
 
 void write_curve_csv(const std::string& path, const std::vector<CurveRow>& curve) {
