@@ -487,8 +487,8 @@ int main(int argc, char** argv) {
   heap->add_option("--out", heap_out, "output folder")->capture_default_str();
   heap->add_flag("--no-plot", heap_no_plot, "skip heap.svg (no gnuplot needed)");
 
-  app.add_subcommand("keys", "list every spec key with its type, default and range")->callback([] {
-    std::cout << describe_spec_keys();
+  app.add_subcommand("keys", "list every key a spec may hold, every section, with its type, default and range")->callback([] {
+    std::cout << describe_spec_keys() << describe_study_keys() << describe_heap_keys() << describe_calibration_keys();
   });
 
   StudyOptions rep, cov;

@@ -39,6 +39,8 @@ struct CalibrationTable {
   double target_replicas = 0;  // 0: not given
 };
 CalibrationTable load_calibration_table(const std::string& spec_path);
+// One line per [calibration] key, for `demcal keys`.
+std::string describe_calibration_keys();
 
 struct CalibrationProblem {
   std::string spec_path;

@@ -64,6 +64,16 @@ double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, d
 
 }  // namespace
 
+std::string describe_heap_keys() {
+  std::ostringstream out;
+  const HeapOptions defaults;
+  for (const HeapKey& k : kHeapKeys) {
+    out << "heap." << k.key << "  a number in (" << k.lo << ", " << k.hi << "]  default " << defaults.*k.field << "  "
+        << k.meaning << "\n";
+  }
+  return out.str();
+}
+
 HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides) {
   HeapOptions o;
   toml::table root;

@@ -31,6 +31,8 @@ struct HeapOptions {
 
 // Reads [heap] from the spec file, then heap.* overrides; SpecError names the file and the key.
 HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides);
+// One line per [heap] key, for `demcal keys`.
+std::string describe_heap_keys();
 
 struct HeapProfilePoint {
   double radius_m, top_m;  // ring radius about the heap's axis; highest grain top in the ring above the carpet

@@ -90,5 +90,7 @@ std::string spec_key_kind(const std::string& dotted_key);
 
 // One line per key: name, type, default or "required", range, meaning. For `demcal keys`.
 std::string describe_spec_keys();
+// The same for the optional [study] table.
+std::string describe_study_keys();
 
 }  // namespace demcal

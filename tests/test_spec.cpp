@@ -4,6 +4,14 @@
 
 #include "spec.hpp"
 
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "calibration.hpp"
+#include "heap.hpp"
+
 using namespace demcal;
 
 namespace {
@@ -128,4 +136,52 @@ TEST(Spec, MissingFile) {
 TEST(Spec, ShippedSpecsAreValid) {
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml"));
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml"));
+}
+
+// `demcal keys` lists every key of every section, and exactly the keys each section's parser
+// accepts: the parser's own list (in its unknown-key message) is compared with the listing.
+TEST(Spec, KeysListingMatchesEveryParser) {
+  std::set<std::string> listed;
+  std::istringstream lines(describe_spec_keys() + describe_study_keys() + describe_heap_keys() + describe_calibration_keys());
+  for (std::string line; std::getline(lines, line);) listed.insert(line.substr(0, line.find(' ')));
+  auto known_from = [](const std::string& message, const std::string& section) {
+    const std::string marker = "known in [" + section + "]: ";
+    const auto at = message.find(marker);
+    EXPECT_NE(at, std::string::npos) << message;
+    std::set<std::string> keys;
+    std::istringstream list(message.substr(at + marker.size(), message.find(')', at) - at - marker.size()));
+    for (std::string k; std::getline(list, k, ',');) keys.insert(section + "." + k.substr(k.find_first_not_of(' ')));
+    return keys;
+  };
+  const std::string path = (std::filesystem::temp_directory_path() / "demcal_keys_test.toml").string();
+  auto error_of = [&](const std::string& section, auto parse) {
+    std::ofstream(path) << kGood << "\n[" << section << "]\nno_such_key = 1\n";
+    try {
+      parse();
+    } catch (const SpecError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::set<std::string> parsed;
+  for (const char* section : {"sample", "material", "triaxial", "servo", "bonds", "numerics"}) {
+    if (std::string(section) == "sample" || std::string(section) == "material" || std::string(section) == "triaxial") {
+      // kGood already has these tables: add the key through --set instead.
+      try {
+        parse_spec(kGood, "<text>", {{std::string(section) + ".no_such_key", "1"}});
+        ADD_FAILURE() << section;
+      } catch (const SpecError& e) {
+        for (const std::string& k : known_from(e.what(), section)) parsed.insert(k);
+      }
+      continue;
+    }
+    for (const std::string& k : known_from(error_of(section, [&] { load_spec(path); }), section)) parsed.insert(k);
+  }
+  for (const std::string& k : known_from(error_of("study", [&] { load_study_defaults(path); }), "study")) parsed.insert(k);
+  for (const std::string& k : known_from(error_of("heap", [&] { load_heap_options(path, {}); }), "heap")) parsed.insert(k);
+  for (const std::string& k : known_from(error_of("calibration", [&] { load_calibration_table(path); }), "calibration"))
+    parsed.insert(k);
+  EXPECT_EQ(listed, parsed);
+  EXPECT_EQ(listed.size(), 55u);  // 39 keys of the triaxial spec, 4 of [study], 7 of [heap], 5 of [calibration]
+  std::filesystem::remove(path);
 }
