@@ -10,6 +10,7 @@ endif()
 
 option(DEMCAL_WERROR "Treat warnings as errors on demcal targets" OFF)
 option(DEMCAL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(DEMCAL_FUZZ "Build the libFuzzer target tests/demcal_libfuzzer (clang; scripts/fuzz.sh)" OFF)
 option(DEMCAL_NATIVE "Tune for the build machine (-march=native); off keeps binaries portable" OFF)
 
 # Every library from Debian packages; nothing vendored.
@@ -37,8 +38,12 @@ function(demcal_flags target)
   if(DEMCAL_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
+  if(DEMCAL_FUZZ)  # coverage for libFuzzer in every library it reaches
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
   if(DEMCAL_SANITIZE)
-    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()

@@ -12,3 +12,17 @@ add_test(NAME kill_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<T
 add_test(NAME cli_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 add_test(NAME concurrent_db COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/concurrent_db.sh $<TARGET_FILE:demcal>)
 add_test(NAME calibrate_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_resume.sh $<TARGET_FILE:demcal>)
+
+# Fuzzing the readers: the libFuzzer target's body, replayed with a fixed number of mutations of the
+# seed corpus by a portable driver (scripts/fuzz.sh runs clang's libFuzzer on it for longer).
+add_executable(demcal_fuzz fuzz/fuzz_parsers.cpp fuzz/fuzz_driver.cpp)
+target_link_libraries(demcal_fuzz PRIVATE demcal_calibrate demcal_experiments)
+target_compile_definitions(demcal_fuzz PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+demcal_flags(demcal_fuzz)
+add_test(NAME fuzz_readers COMMAND demcal_fuzz ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus 20000 1)
+if(DEMCAL_FUZZ)  # clang only: the real coverage-guided libFuzzer (scripts/fuzz.sh)
+  add_executable(demcal_libfuzzer fuzz/fuzz_parsers.cpp)
+  target_link_libraries(demcal_libfuzzer PRIVATE demcal_calibrate demcal_experiments)
+  target_compile_options(demcal_libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(demcal_libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()
