@@ -2,6 +2,7 @@
 // numerically (its summary.json says why), 1 anything else.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include <algorithm>
@@ -394,21 +395,29 @@ int shape_command(const std::string& name, int orientations) {
   const ClumpTemplate t = find_clump_template(name, DEMCAL_SHAPES_DIR);
   const ClumpMassProperties m = union_mass_properties(t);
   const ProjectionIndices p = projection_indices(t, orientations);
-  auto vec = [](Vec3 v) { return fmt::format("[{:.8g}, {:.8g}, {:.8g}]", v.x, v.y, v.z); };
-  std::printf(
-      "{\n  \"template\": \"%s\",\n  \"spheres\": %zu,\n  \"asperities\": %zu,\n  \"asperity_volume_m3\": %.8g,\n"
-      "  \"union_volume_m3\": %.8g,\n  \"union_volume_error_m3\": %.3g,\n"
-      "  \"sum_of_sphere_volumes_m3\": %.8g,\n  \"centroid_m\": %s,\n"
-      "  \"principal_inertia_per_density_m5\": [%.8g, %.8g, %.8g],\n  \"principal_inertia_errors_m5\": [%.3g, %.3g, %.3g],\n"
-      "  \"principal_axes\": [%s, %s, %s],\n  \"circularity\": %.4f,\n  \"circularity_sd\": %.4f,\n"
-      "  \"axis_ratio\": %.4f,\n  \"axis_ratio_sd\": %.4f,\n  \"orientations\": %d,\n"
-      "  \"method\": \"union of spheres on %d randomly shifted voxel grids of %.4g m (errors: standard errors over the shifts); "
-      "circularity 4 pi A / P^2 and axis ratio b/a of the equal-moment ellipse of the silhouette, mean and sd over random orientations\"\n}\n",
-      t.name.c_str(), t.radius_m.size(), asperity_count(t), asperity_volume_m3(t), m.volume_m3, m.volume_error_m3, m.sum_of_spheres_m3, vec(m.centroid_m).c_str(),
-      m.principal_inertia_m5[0], m.principal_inertia_m5[1], m.principal_inertia_m5[2], m.inertia_error_m5[0],
-      m.inertia_error_m5[1], m.inertia_error_m5[2], vec(m.principal_axes[0]).c_str(), vec(m.principal_axes[1]).c_str(),
-      vec(m.principal_axes[2]).c_str(), p.circularity_mean, p.circularity_sd, p.axis_ratio_mean, p.axis_ratio_sd,
-      p.orientations, m.shifts, m.cell_m);
+  auto vec = [](Vec3 v) { return nlohmann::ordered_json{v.x, v.y, v.z}; };
+  nlohmann::ordered_json j;
+  j["template"] = t.name;
+  j["spheres"] = t.radius_m.size();
+  j["asperities"] = asperity_count(t);
+  j["asperity_volume_m3"] = asperity_volume_m3(t);
+  j["union_volume_m3"] = m.volume_m3;
+  j["union_volume_error_m3"] = m.volume_error_m3;
+  j["sum_of_sphere_volumes_m3"] = m.sum_of_spheres_m3;
+  j["centroid_m"] = vec(m.centroid_m);
+  j["principal_inertia_per_density_m5"] = {m.principal_inertia_m5[0], m.principal_inertia_m5[1], m.principal_inertia_m5[2]};
+  j["principal_inertia_errors_m5"] = {m.inertia_error_m5[0], m.inertia_error_m5[1], m.inertia_error_m5[2]};
+  j["principal_axes"] = {vec(m.principal_axes[0]), vec(m.principal_axes[1]), vec(m.principal_axes[2])};
+  j["circularity"] = p.circularity_mean;
+  j["circularity_sd"] = p.circularity_sd;
+  j["axis_ratio"] = p.axis_ratio_mean;
+  j["axis_ratio_sd"] = p.axis_ratio_sd;
+  j["orientations"] = p.orientations;
+  j["method"] = fmt::format(
+      "union of spheres on {} randomly shifted voxel grids of {:.4g} m (errors: standard errors over the shifts); "
+      "circularity 4 pi A / P^2 and axis ratio b/a of the equal-moment ellipse of the silhouette, mean and sd over random orientations",
+      m.shifts, m.cell_m);
+  std::printf("%s\n", j.dump(2).c_str());
   return 0;
 }
 

@@ -1,5 +1,7 @@
 #include "calibration.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <fmt/format.h>
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
@@ -275,10 +277,9 @@ void Objective::record(const Evaluation& e) {
   EvaluationRow row;
   row.evaluation = ++recorded_;
   row.stage = stage_;
-  row.parameters_json = "{";
-  for (size_t i = 0; i < e.parameters.size(); ++i)
-    row.parameters_json += fmt::format("{}\"{}\": {:.17g}", i ? ", " : "", problem_.parameters[i].name, e.parameters[i]);
-  row.parameters_json += "}";
+  nlohmann::ordered_json parameters = nlohmann::ordered_json::object();
+  for (size_t i = 0; i < e.parameters.size(); ++i) parameters[problem_.parameters[i].name] = e.parameters[i];
+  row.parameters_json = parameters.dump();
   for (uint64_t s : problem_.seeds) row.seeds += fmt::format("{}{}", row.seeds.empty() ? "" : " ", s);
   row.objective = e.objective, row.replica_sd = e.replica_sd, row.status = e.status;
   row.simulated = e.simulated, row.cached = e.cached;
@@ -614,35 +615,39 @@ std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResul
 std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, long simulations,
                       const ParameterUncertainty& u) {
   const Evaluation& b = r.evaluations[r.best];
-  auto num = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("null"); };
   auto per_parameter = [&](const std::vector<double>& v) {
-    std::string t;
-    for (size_t i = 0; i < pr.parameters.size(); ++i)
-      t += fmt::format("{}    \"{}\": {}", i ? ",\n" : "", pr.parameters[i].name, u.ok ? num(v[i]) : "null");
+    nlohmann::ordered_json t = nlohmann::ordered_json::object();
+    for (size_t i = 0; i < pr.parameters.size(); ++i) t[pr.parameters[i].name] = u.ok ? v[i] : NAN;  // NaN: null
     return t;
   };
-  std::string params, corr;
+  nlohmann::ordered_json params = nlohmann::ordered_json::object(), corr = nlohmann::ordered_json::array();
   for (size_t i = 0; i < pr.parameters.size(); ++i) {
-    params += fmt::format("{}    \"{}\": {:.10g}", i ? ",\n" : "", pr.parameters[i].name, b.parameters[i]);
-    std::string row;
-    for (size_t j = 0; j < pr.parameters.size(); ++j) row += (j ? ", " : "") + (u.ok ? num(u.correlation[i][j]) : "null");
-    corr += fmt::format("{}    [{}]", i ? ",\n" : "", row);
+    params[pr.parameters[i].name] = b.parameters[i];
+    nlohmann::ordered_json row = nlohmann::ordered_json::array();
+    for (size_t j = 0; j < pr.parameters.size(); ++j) row.push_back(u.ok ? u.correlation[i][j] : NAN);
+    corr.push_back(row);
   }
-  return fmt::format(
-      "{{\n  \"parameters\": {{\n{}\n  }},\n  \"standard_errors\": {{\n{}\n  }},\n"
-      "  \"standard_errors_kind\": \"fit: s^2 (J^T J)^-1 at the optimum (Ceres covariance), residuals taken as independent; {}\",\n"
-      "  \"packing_standard_errors\": {{\n{}\n  }},\n"
-      "  \"packing_standard_errors_kind\": \"packing noise: the replicas' residual covariance through (J^T J)^-1 J^T, times 1/replicas + 1/target_replicas\",\n"
-      "  \"interval_95_halfwidths\": {{\n{}\n  }},\n"
-      "  \"interval_95_kind\": \"t(0.975, replicas - 1) x sqrt(fit^2 + packing^2)\",\n"
-      "  \"correlation\": [\n{}\n  ],\n"
-      "  \"objective\": {:.10g},\n  \"objective_replica_sd\": {:.6g},\n"
-      "  \"objective_replica_sd_kind\": \"spread of the single-replica objective at the optimum: the packing-to-packing noise\",\n"
-      "  \"replicas\": {},\n  \"target_replicas\": {:g},\n"
-      "  \"evaluations\": {},\n  \"simulations\": {},\n  \"best_evaluation\": {},\n  \"status\": \"{}\"\n}}\n",
-      params, per_parameter(u.standard_errors), u.ok ? "ok" : "not available: " + u.message,
-      per_parameter(u.packing_standard_errors), per_parameter(u.interval_halfwidths), corr, b.objective, b.replica_sd,
-      pr.seeds.size(), pr.target_replicas, r.evaluations.size(), simulations, r.best + 1, r.status);
+  nlohmann::ordered_json j;
+  j["parameters"] = params;
+  j["standard_errors"] = per_parameter(u.standard_errors);
+  j["standard_errors_kind"] = "fit: s^2 (J^T J)^-1 at the optimum (Ceres covariance), residuals taken as independent; " +
+                              (u.ok ? std::string("ok") : "not available: " + u.message);
+  j["packing_standard_errors"] = per_parameter(u.packing_standard_errors);
+  j["packing_standard_errors_kind"] =
+      "packing noise: the replicas' residual covariance through (J^T J)^-1 J^T, times 1/replicas + 1/target_replicas";
+  j["interval_95_halfwidths"] = per_parameter(u.interval_halfwidths);
+  j["interval_95_kind"] = "t(0.975, replicas - 1) x sqrt(fit^2 + packing^2)";
+  j["correlation"] = corr;
+  j["objective"] = b.objective;
+  j["objective_replica_sd"] = b.replica_sd;
+  j["objective_replica_sd_kind"] = "spread of the single-replica objective at the optimum: the packing-to-packing noise";
+  j["replicas"] = pr.seeds.size();
+  j["target_replicas"] = pr.target_replicas;
+  j["evaluations"] = r.evaluations.size();
+  j["simulations"] = simulations;
+  j["best_evaluation"] = r.best + 1;
+  j["status"] = r.status;
+  return j.dump(2) + "\n";
 }
 
 }  // namespace demcal

@@ -1,5 +1,7 @@
 #include "density.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <fmt/format.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
@@ -57,7 +59,7 @@ struct RootContext {
   int compressions = 0, reused = 0;
 
   static std::string parameters_json(double phi) {
-    return fmt::format("{{\"triaxial.compaction_friction_deg\": {:.17g}}}", phi);
+    return nlohmann::ordered_json{{"triaxial.compaction_friction_deg", phi}}.dump();
   }
   SampleStats at(double phi) {
     auto it = cache.find(phi);
@@ -139,15 +141,19 @@ DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& targ
 }
 
 std::string density_json(const DensityResult& r) {
-  auto num = [](double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("null"); };
-  auto stats = [&](const SampleStats& s) {
-    return fmt::format("{{\"mean\": {}, \"halfwidth95\": {}, \"n\": {}}}", num(s.mean), num(s.halfwidth95), s.n);
+  auto stats = [](const SampleStats& s) {
+    return nlohmann::ordered_json{{"mean", s.mean}, {"halfwidth95", s.halfwidth95}, {"n", s.n}};
   };
-  return fmt::format(
-      "{{\n  \"e_min\": {},\n  \"e_max\": {},\n  \"target_void_ratio\": {},\n  \"phi_iso_deg\": {},\n"
-      "  \"e_reached\": {},\n  \"compressions\": {},\n  \"compressions_from_database\": {},\n  \"status\": \"{}\"\n}}\n",
-      stats(r.e_min), stats(r.e_max), num(r.target_void_ratio), num(r.phi_iso_deg), stats(r.e_reached), r.compressions,
-      r.reused, r.status);
+  nlohmann::ordered_json j;
+  j["e_min"] = stats(r.e_min);
+  j["e_max"] = stats(r.e_max);
+  j["target_void_ratio"] = r.target_void_ratio;
+  j["phi_iso_deg"] = r.phi_iso_deg;
+  j["e_reached"] = stats(r.e_reached);
+  j["compressions"] = r.compressions;
+  j["compressions_from_database"] = r.reused;
+  j["status"] = r.status;
+  return j.dump(2) + "\n";
 }
 
 }  // namespace demcal

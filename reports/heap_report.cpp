@@ -1,5 +1,7 @@
 #include "heap_report.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -25,20 +27,25 @@ void write_heap_outputs(const std::string& dir, const HeapResult& r, const std::
     if (p.in_fit) sx += p.radius_m, sy += p.top_m, ++k;
   const double slope = -std::tan(r.angle_deg * M_PI / 180.0);
   const double x0 = k ? sx / k : 0, y0 = k ? sy / k : 0;
-  std::string escaped;
-  for (char c : command) escaped += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
-  write_text_atomically(
-      dir + "/heap.json",
-      fmt::format("{{\n  \"status\": \"{}\",\n  \"angle_of_repose_deg\": {:.4f},\n  \"angle_standard_error_deg\": {:.4f},\n"
-                  "  \"cone_angle_deg\": {:.4f},\n  \"height_m\": {:.6g},\n  \"toe_radius_m\": {:.6g},\n  \"grains\": {},\n"
-                  "  \"carpet_spheres\": {},\n  \"broken_bonds\": {},\n  \"touched_walls\": {},\n  \"settle_steps\": {},\n"
-                  "  \"release_steps\": {},\n  \"dt_s\": {:.6g},\n  \"wall_seconds\": {:.3f},\n"
-                  "  \"method\": \"flank: rings of half a mean diameter about the column's axis, highest grain top per ring, "
-                  "least-squares line (GSL) over the rings between 20 % and 80 % of the heap's height; angle = atan(-slope)\",\n"
-                  "  \"command\": \"{}\"\n}}\n",
-                  r.status, r.angle_deg, r.angle_se_deg, r.cone_angle_deg, r.height_m, r.toe_radius_m, r.grains,
-                  r.carpet_spheres, r.broken_bonds, r.touched_walls ? "true" : "false", r.settle_steps, r.release_steps,
-                  r.dt_s, r.wall_seconds, escaped));
+  nlohmann::ordered_json j;
+  j["status"] = r.status;
+  j["angle_of_repose_deg"] = r.angle_deg;
+  j["angle_standard_error_deg"] = r.angle_se_deg;
+  j["cone_angle_deg"] = r.cone_angle_deg;
+  j["height_m"] = r.height_m;
+  j["toe_radius_m"] = r.toe_radius_m;
+  j["grains"] = r.grains;
+  j["carpet_spheres"] = r.carpet_spheres;
+  j["broken_bonds"] = r.broken_bonds;
+  j["touched_walls"] = r.touched_walls;
+  j["settle_steps"] = r.settle_steps;
+  j["release_steps"] = r.release_steps;
+  j["dt_s"] = r.dt_s;
+  j["wall_seconds"] = r.wall_seconds;
+  j["method"] = "flank: rings of half a mean diameter about the column's axis, highest grain top per ring, "
+                "least-squares line (GSL) over the rings between 20 % and 80 % of the heap's height; angle = atan(-slope)";
+  j["command"] = command;
+  write_text_atomically(dir + "/heap.json", j.dump(2) + "\n");
   if (!plot || !r.ok()) return;
   write_text_atomically(
       dir + "/heap.gp",

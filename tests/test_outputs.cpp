@@ -6,6 +6,10 @@
 
 #include "curve_metrics.hpp"
 #include "run_h5.hpp"
+#include "run_outputs.hpp"
+#include "study.hpp"
+
+#include <nlohmann/json.hpp>
 
 using namespace demcal;
 
@@ -85,4 +89,27 @@ TEST(RunFile, Hdf5RoundTrip) {
   ASSERT_EQ(g.curve.size(), 5u);
   for (int c = 0; c < kCurveColumnCount; ++c) EXPECT_EQ(curve_value(g.curve[4], c), curve_value(f.curve[4], c));
   std::filesystem::remove(path);
+}
+
+// JSON goes through one library: messages with quotes, backslashes and newlines (a spec's path, a
+// TOML string in a reason) come back as written, and missing numbers are null.
+TEST(Json, SummaryKeepsAwkwardTextAndWritesMissingNumbersAsNull) {
+  TriaxialResult r;
+  r.status = "failed: use sample.clump_placement = \"insert\"\n\tin C:\\specs\\a.toml";
+  r.warnings = {"inertial number \"high\"", "second"};
+  r.particles = 10;
+  const nlohmann::json j = nlohmann::json::parse(summary_json(r, CurveMetrics{}, 7));
+  EXPECT_EQ(j["status"], r.status);
+  EXPECT_EQ(j["warnings"][0], r.warnings[0]);
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_TRUE(j["e0"].is_null());
+  EXPECT_TRUE(j["q_peak_pa"].is_null());
+  CriticalSize c;
+  c.threshold = 0.05;
+  c.quantities = {"E0_pa"};
+  c.per_quantity = {std::nullopt};
+  c.overall = 2000;
+  const nlohmann::json k = nlohmann::json::parse(critical_json(c));
+  EXPECT_TRUE(k["critical_N"]["E0_pa"].is_null());
+  EXPECT_EQ(k["overall"], 2000);
 }

@@ -3,6 +3,7 @@
 #include "temporary_path.hpp"
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -11,18 +12,6 @@
 
 namespace demcal {
 
-namespace {
-std::string number(double x) { return std::isfinite(x) ? fmt::format("{:.17g}", x) : "null"; }
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') { out += "\\n"; continue; }
-    out += c;
-  }
-  return out + "\"";
-}
-}  // namespace
 
 void write_text_atomically(const std::string& path, const std::string& text) {
   const std::string tmp = unique_temporary_path(path);
@@ -58,22 +47,31 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
   const double rate = r.wall_seconds > 0 ? static_cast<double>(r.particles) * steps / r.wall_seconds : NAN;
   const double shear_rate =
       r.shear_wall_seconds > 0 ? static_cast<double>(r.particles) * r.shear_steps / r.shear_wall_seconds : NAN;
-  std::string warnings = "[";
-  for (size_t i = 0; i < r.warnings.size(); ++i) warnings += (i ? ", " : "") + quoted(r.warnings[i]);
-  warnings += "]";
   const bool have = r.ok();
-  return fmt::format(
-      "{{\n"
-      "  \"particles\": {},\n  \"seed\": {},\n  \"e0\": {},\n  \"q_peak_pa\": {},\n"
-      "  \"axial_strain_at_peak\": {},\n  \"phi_peak_deg\": {},\n  \"E0_pa\": {},\n  \"q_ult_pa\": {},\n"
-      "  \"E50_pa\": {},\n  \"fit_rmse_pa\": {},\n  \"fit_status\": {},\n  \"steps\": {},\n"
-      "  \"compression_steps\": {},\n  \"shear_steps\": {},\n  \"shear_neighbor_builds\": {},\n  \"dt_s\": {},\n  \"wall_seconds\": {},\n"
-      "  \"particle_steps_per_s\": {},\n  \"shear_particle_steps_per_s\": {},\n  \"inertial_number\": {},\n  \"warnings\": {},\n  \"status\": {}\n}}\n",
-      r.particles, seed, have ? number(r.e0) : "null", number(m.q_peak_pa), number(m.axial_strain_at_peak),
-      number(m.phi_peak_deg), number(m.fit.E0_pa), number(m.fit.q_ult_pa), number(m.E50_pa), number(m.fit.rmse_pa),
-      quoted(!have ? "not fitted" : (m.fit.ok ? "ok" : "failed: " + m.fit.message)), steps, r.compression_steps,
-      r.shear_steps, r.shear_neighbor_builds, number(r.dt_s), number(r.wall_seconds), number(rate), number(shear_rate), number(r.inertial_number), warnings,
-      quoted(r.status));
+  nlohmann::ordered_json j;  // NaN and infinities are written as null
+  j["particles"] = r.particles;
+  j["seed"] = seed;
+  j["e0"] = have ? r.e0 : NAN;
+  j["q_peak_pa"] = m.q_peak_pa;
+  j["axial_strain_at_peak"] = m.axial_strain_at_peak;
+  j["phi_peak_deg"] = m.phi_peak_deg;
+  j["E0_pa"] = m.fit.E0_pa;
+  j["q_ult_pa"] = m.fit.q_ult_pa;
+  j["E50_pa"] = m.E50_pa;
+  j["fit_rmse_pa"] = m.fit.rmse_pa;
+  j["fit_status"] = !have ? "not fitted" : (m.fit.ok ? "ok" : "failed: " + m.fit.message);
+  j["steps"] = steps;
+  j["compression_steps"] = r.compression_steps;
+  j["shear_steps"] = r.shear_steps;
+  j["shear_neighbor_builds"] = r.shear_neighbor_builds;
+  j["dt_s"] = r.dt_s;
+  j["wall_seconds"] = r.wall_seconds;
+  j["particle_steps_per_s"] = rate;
+  j["shear_particle_steps_per_s"] = shear_rate;
+  j["inertial_number"] = r.inertial_number;
+  j["warnings"] = r.warnings;
+  j["status"] = r.status;
+  return j.dump(2) + "\n";
 }
 
 }  // namespace demcal

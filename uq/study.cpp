@@ -1,5 +1,7 @@
 #include "study.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -95,14 +97,15 @@ CriticalSize critical_cell_size(const std::vector<QuantityStats>& stats, const s
 }
 
 std::string critical_json(const CriticalSize& c) {
-  auto opt = [](const std::optional<long>& v) { return v ? std::to_string(*v) : std::string("null"); };
-  std::string per;
-  for (size_t i = 0; i < c.quantities.size(); ++i)
-    per += fmt::format("{}    \"{}\": {}", i ? ",\n" : "", c.quantities[i], opt(c.per_quantity[i]));
-  return fmt::format(
-      "{{\n  \"threshold\": {},\n  \"measure\": \"cov_ci = t_0.975 S / sqrt(n) / mean\",\n  \"critical_N\": {{\n{}\n  }},\n"
-      "  \"overall\": {}\n}}\n",
-      c.threshold, per, opt(c.overall));
+  auto opt = [](const std::optional<long>& v) { return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr); };
+  nlohmann::ordered_json per = nlohmann::ordered_json::object();
+  for (size_t i = 0; i < c.quantities.size(); ++i) per[c.quantities[i]] = opt(c.per_quantity[i]);
+  nlohmann::ordered_json j;
+  j["threshold"] = c.threshold;
+  j["measure"] = "cov_ci = t_0.975 S / sqrt(n) / mean";
+  j["critical_N"] = per;
+  j["overall"] = opt(c.overall);
+  return j.dump(2) + "\n";
 }
 
 }  // namespace demcal
