@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <exception>
+
 #include <fmt/format.h>
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
@@ -296,6 +298,9 @@ struct Driver {
   size_t max_evals;
   std::string stage;
   const std::function<void(size_t, size_t, const Evaluation&, const Evaluation&)>& progress;
+  // An exception from an evaluation (bad input found in a sample, a run that cannot be stored):
+  // the optimisers are stopped (NLopt and Ceres would swallow or mangle it) and it is rethrown.
+  std::exception_ptr error;
 
   bool budget_left(size_t evaluations = 1) const { return result.evaluations.size() + evaluations <= max_evals; }
   const Evaluation& best() const { return result.evaluations[result.best]; }
@@ -314,8 +319,13 @@ struct Driver {
 double nlopt_objective(unsigned n, const double* u, double* grad, void* data) {
   (void)grad;  // derivative-free
   Driver& d = *static_cast<Driver*>(data);
-  if (!d.budget_left()) throw nlopt::forced_stop();
-  return d.evaluate_unit(std::vector<double>(u, u + n)).objective;
+  if (!d.budget_left() || d.error) throw nlopt::forced_stop();
+  try {
+    return d.evaluate_unit(std::vector<double>(u, u + n)).objective;
+  } catch (...) {
+    d.error = std::current_exception();
+    throw nlopt::forced_stop();
+  }
 }
 
 std::string run_global(nlopt::opt& opt, std::vector<double>& u) {
@@ -377,8 +387,13 @@ class LocalResiduals : public ceres::CostFunction {
         return r.size() == static_cast<size_t>(num_residuals());
       }
     }
-    if (!d_.budget_left()) return false;
-    r = d_.evaluate_unit(u).residuals;
+    if (!d_.budget_left() || d_.error) return false;
+    try {
+      r = d_.evaluate_unit(u).residuals;
+    } catch (...) {
+      d_.error = std::current_exception();
+      return false;
+    }
     return r.size() == static_cast<size_t>(num_residuals());  // infeasible: a failed step for Ceres
   }
   Driver& d_;
@@ -393,6 +408,7 @@ class NoiseStop : public ceres::IterationCallback {
  public:
   NoiseStop(const Driver& d, std::string& why) : d_(d), why_(why) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (d_.error) return ceres::SOLVER_ABORT;
     if (s.iteration == 0) return ceres::SOLVER_CONTINUE;
     const double noise = d_.best().replica_sd / std::sqrt(static_cast<double>(d_.problem.seeds.size()));
     if (s.step_is_successful && 2 * s.cost_change < 0.1 * noise) {
@@ -422,7 +438,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   const long per_eval = static_cast<long>(pr.seeds.size() * pr.targets.size());
   CalibrationResult result;
   // The uncertainty's Jacobian (d more evaluations, often all stored already) is paid from the budget too.
-  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval - d)), "global", progress};
+  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval - d)), "global", progress, nullptr};
 
   // Global: DIRECT-L over the unit box with a quarter of the evaluations, at least its first sweep
   // (the centre and two points along each axis): deterministic, no tuning, and it samples the whole
@@ -435,6 +451,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   std::vector<double> u(d, 0.5);
   objective.set_stage("global");
   std::string status = "global: " + run_global(global, u);
+  if (drv.error) std::rethrow_exception(drv.error);
 
   // Local: Ceres trust-region Gauss-Newton (dogleg) on the residual vector from the best point, in the box.
   // It uses the residuals' structure, so a few Jacobians reach the minimum along the shallow
@@ -463,6 +480,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
     options.callbacks.push_back(&stop);
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
+    if (drv.error) std::rethrow_exception(drv.error);
     if (why == "converged") why = summary.termination_type == ceres::CONVERGENCE ? "converged" : summary.message;
     status += "; local: " + why;
     // The estimate is the local stage's final point, not the lowest objective seen: the Jacobian's

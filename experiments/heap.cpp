@@ -53,6 +53,12 @@ void set_heap_key(HeapOptions& o, const std::string& key, double value, const st
 
 using Clock = std::chrono::steady_clock;
 
+std::string fmt_number(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
 // Kinetic energy at rest: below ratio * sum over grains of m g d.
 double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, double ratio) {
   double mass = 0;
@@ -228,7 +234,10 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
         }
       if ((s.step - start) % interval != 0) continue;
       const std::string bad = check_state(s);
-      if (!bad.empty()) return bad + " during " + phase;
+      if (!bad.empty())
+        return bad + " during " + phase + ". Likely cause: a time step too long for the contacts or bonds, or walls "
+               "withdrawn too fast. Keys: numerics.timestep_factor (now " + fmt_number(spec.timestep_factor) +
+               "; try half), heap.release_speed_m_s (now " + fmt_number(opt.release_speed_m_s) + ")";
       bool walls_moving = false;
       for (int k = 0; k < 4; ++k) walls_moving = walls_moving || w.mode[k] != WallMode::fixed;
       // Rotation is left out: a grain spinning about its contact normal meets no resistance in the
@@ -243,7 +252,9 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
       if (s.step - start > max_steps) {
         std::ostringstream m;
         m << "the grains did not come to rest in " << opt.max_time_s << " s of " << phase << " (kinetic energy " << ke
-          << " J, rest below " << rest << " J)";
+          << " J, rest below " << rest << " J). Likely cause: too little simulated time, or a rest criterion below the "
+          << "grains' residual jitter. Keys: heap.max_time_s (now " << opt.max_time_s << "), heap.rest_kinetic_ratio (now "
+          << opt.rest_kinetic_ratio << "), material.damping (now " << spec.damping << ")";
         return m.str();
       }
       if (progress && (s.step - start) % (interval * 10) == 0) {

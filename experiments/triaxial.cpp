@@ -42,6 +42,31 @@ CurveRow measure_row(const State& s, double h0, double v0) {
   return r;
 }
 
+// What a numerical failure most likely means, and the keys that control it, after the failure itself.
+std::string explain_failure(const std::string& what, const TriaxialSpec& spec) {
+  std::ostringstream m;
+  m.precision(3);
+  m << what << ". ";
+  if (what.find("did not converge") != std::string::npos) {
+    m << "Likely cause: the servo walls cannot bring this sample to rest within the step budget (a loose cloud, "
+         "a tight criterion, or a servo that overshoots). Keys: triaxial.max_compression_steps (now "
+      << spec.max_compression_steps << ", 0 = automatic), triaxial.stability_criterion (now " << spec.stability_criterion
+      << "), triaxial.stress_tolerance (now " << spec.stress_tolerance << "), servo.stress_damping (now "
+      << spec.servo.stress_damping << "), servo.max_wall_speed_m_s (now " << spec.servo.max_wall_speed_m_s << ")";
+  } else if (what.find("did not reach") != std::string::npos) {
+    m << "Likely cause: the axial walls were held back (a blocked servo, or a strain rate too small for the step budget). "
+         "Keys: triaxial.strain_rate_per_s (now "
+      << spec.strain_rate_per_s << "), servo.strain_damping (now " << spec.servo.strain_damping << ")";
+  } else {
+    m << "Likely cause: the time step is too long for the stiffest contact or bond, or the walls move faster than "
+         "the grains can follow, so overlaps blow up. Keys: numerics.timestep_factor (now "
+      << spec.timestep_factor << "; try half), servo.max_wall_speed_m_s (now " << spec.servo.max_wall_speed_m_s
+      << "), triaxial.strain_rate_per_s (now " << spec.strain_rate_per_s << "), sample.initial_solid_fraction (now "
+      << spec.initial_solid_fraction << ": a denser cloud starts with larger overlaps)";
+  }
+  return m.str();
+}
+
 }  // namespace
 
 Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
@@ -178,7 +203,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   TriaxialResult res;
   res.particles = static_cast<size_t>(spec.particles);
   auto fail = [&](const std::string& why) {
-    res.status = "failed: " + why;
+    res.status = "failed: " + explain_failure(why, spec);
     res.curve.clear();
     res.wall_seconds = since(t_start);
     return res;

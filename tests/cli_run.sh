@@ -25,6 +25,7 @@ cmp -s "$work/a/curve.csv" "$work/c/curve.csv" || fail "registered run differs f
 code=$?
 [ $code -eq 3 ] || fail "a failed run exits 3, got $code"
 grep -q '"status": "failed: isotropic compression did not converge' "$work/e/summary.json" || fail "failed status in summary"
+grep -q 'Keys: triaxial.max_compression_steps (now 400' "$work/e/summary.json" || fail "the failure does not name the keys that control it"
 [ -e "$work/e/curve.csv" ] && fail "a failed run wrote a curve"
 # A study, then `demcal report` rebuilds its tables and plots from the database alone.
 "$demcal" cov-study --sizes 100,150 --seeds 2 "${small[@]:2}" --out "$work/study" > "$work/log_s" 2>&1 || fail "cov-study: $(cat "$work/log_s")"

@@ -1,6 +1,7 @@
 // Calibration: the objective's identity check, and recovery of known parameters from a target
 // that demcal made with other seeds.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -220,7 +221,9 @@ TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
     EXPECT_EQ(row.status.rfind("infeasible: failed:", 0), 0u) << row.status;
     EXPECT_EQ(row.objective, kInfeasiblePenalty);
     EXPECT_EQ(row.seeds, "1");
-    EXPECT_NE(row.parameters_json.find("\"triaxial.stability_criterion\": "), std::string::npos) << row.parameters_json;
+    const nlohmann::json parameters = nlohmann::json::parse(row.parameters_json);
+    ASSERT_TRUE(parameters.contains("triaxial.stability_criterion")) << row.parameters_json;
+    EXPECT_GT(parameters["triaxial.stability_criterion"].get<double>(), 0.0);
   }
   fs::remove_all(d);
 }

@@ -154,6 +154,29 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   fs::remove_all(d);
 }
 
+// A run that cannot be stored (here the curves folder is a file: as for a full disk, the HDF5
+// write fails) stops the study cleanly: an exception that says what was kept, no std::terminate,
+// no row without its curve, the database intact.
+TEST(Replication, AStoreThatFailsStopsTheStudyCleanly) {
+  const fs::path d = fresh_dir("store_fails");
+  Registry reg((d / "db.sqlite").string());
+  fs::remove_all(d / "curves");
+  std::ofstream(d / "curves") << "not a folder";
+  const auto tasks = small_tasks(3);
+  try {
+    run_replicas(tasks, 2, reg, reg.ensure_study("replicate", "x", "test"), "test", {});
+    ADD_FAILURE() << "the failed store was not reported";
+  } catch (const SpecError&) {
+    ADD_FAILURE() << "a storage failure is not bad input";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("could not store run"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("rerun the same command"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(reg.count_runs(), 0);
+  EXPECT_EQ(reg.integrity_check(), "ok");
+  fs::remove_all(d);
+}
+
 // A database of the first schema (FNV-1a keys over the engine version "0.1.0") opens, keeps its
 // rows, and lists them as stale: no key of this build can match one of them.
 TEST(Registry, FirstSchemaDatabaseIsMigratedAndItsRunsAreStale) {
