@@ -47,6 +47,9 @@ expect_bad "sample.initial_solid_fraction" run "$src/experiments/mcdowell/scaled
 expect_bad "sample.initial_solid_fraction" replicate "$src/experiments/mcdowell/scaled_ballast.toml" --seeds 2 \
   --set sample.particles=40 --db "$work/db1.sqlite" --out "$work/o11"
 [ "$(runs "$work/db1.sqlite")" = 0 ] || fail "a study stored an unplaceable sample"
+expect_bad "sample.initial_solid_fraction" calibrate "$src/experiments/mcdowell/bond_calibration.toml" --set sample.particles=40 \
+  --set sample.initial_solid_fraction=0.3 --seeds 2 --db "$work/db2.sqlite" --out "$work/o13"
+[ "$(runs "$work/db2.sqlite")" = 0 ] || fail "a calibration stored an unplaceable sample"
 expect_bad "heap.column_solid_fraction" heap "$ballast" --set sample.particles=60 --set heap.column_solid_fraction=0.5 --out "$work/o12"
 [ -n "$(ls -A "$work/o12" 2>/dev/null)" ] && fail "a refused heap wrote outputs"
 echo "cli bad input: ok"
