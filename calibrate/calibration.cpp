@@ -42,14 +42,8 @@ Parameter parse_parameter(const std::string& flag) {
 }
 
 namespace {
-struct TableKey {
-  const char* key;
-  const char* type;
-  const char* fallback;
-  const char* meaning;
-};
 // Every key of [calibration]: the parser below accepts these and no others.
-const TableKey kCalibrationKeys[] = {
+const TableKeyDoc kCalibrationKeys[] = {
     {"parameters", "array of tables", "none (then --param)",
      "{ name = \"section.key\", lower = L, upper = U, scale = \"linear\" or \"log\" } per tuned spec key"},
     {"targets", "array of tables", "none (then --target)", "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve"},
@@ -57,19 +51,9 @@ const TableKey kCalibrationKeys[] = {
     {"budget", "an integer >= 1", "60", "simulations at most"},
     {"target_replicas", "a number >= 1", "1", "how many specimens or runs each target is the mean of"},
 };
-std::string known_calibration_keys() {
-  std::string out;
-  for (const TableKey& k : kCalibrationKeys) out += (out.empty() ? "" : ", ") + std::string(k.key);
-  return out;
-}
 }  // namespace
 
-std::string describe_calibration_keys() {
-  std::string out;
-  for (const TableKey& k : kCalibrationKeys)
-    out += fmt::format("calibration.{}  {}  default {}  {}\n", k.key, k.type, k.fallback, k.meaning);
-  return out;
-}
+std::string describe_calibration_keys() { return describe_table_keys("calibration", kCalibrationKeys); }
 
 CalibrationTable load_calibration_table(const std::string& spec_path) {
   toml::table root;
@@ -115,7 +99,7 @@ CalibrationTable load_calibration_table(const std::string& spec_path) {
       if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());
       else c.budget = *v.value<long>();
     } else {
-      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known in [calibration]: " + known_calibration_keys() + ")");
+      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known in [calibration]: " + known_table_keys(kCalibrationKeys) + ")");
     }
   }
   return c;

@@ -74,8 +74,10 @@ std::string describe_heap_keys() {
   std::ostringstream out;
   const HeapOptions defaults;
   for (const HeapKey& k : kHeapKeys) {
-    out << "heap." << k.key << "  a number in (" << k.lo << ", " << k.hi << "]  default " << defaults.*k.field << "  "
-        << k.meaning << "\n";
+    out << "heap." << k.key << "  a number ";
+    if (std::isfinite(k.hi)) out << "in (" << k.lo << ", " << k.hi << "]";
+    else out << "> " << k.lo;
+    out << "  default " << defaults.*k.field << "  " << k.meaning << "\n";
   }
   return out.str();
 }

@@ -369,32 +369,29 @@ TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& ove
   return parse_spec(read_spec_file(path), path, overrides);
 }
 
+std::string known_table_keys(std::span<const TableKeyDoc> keys) {
+  std::string out;
+  for (const TableKeyDoc& k : keys) out += (out.empty() ? "" : ", ") + std::string(k.key);
+  return out;
+}
+
+std::string describe_table_keys(const std::string& section, std::span<const TableKeyDoc> keys) {
+  std::ostringstream s;
+  for (const TableKeyDoc& k : keys) s << section << "." << k.key << "  " << k.type << "  default " << k.fallback << "  " << k.meaning << "\n";
+  return s.str();
+}
+
 namespace {
-struct StudyKey {
-  const char* key;
-  const char* type;
-  const char* fallback;
-  const char* meaning;
-};
 // Every key of [study]: load_study_defaults accepts these and no others.
-const StudyKey kStudyKeys[] = {
+const TableKeyDoc kStudyKeys[] = {
     {"sizes", "array of integers >= 10", "none (then --sizes)", "cov-study: the particle counts"},
     {"seeds", "an integer >= 2", "none (then --seeds)", "replicas per size"},
     {"threshold", "a number in (0, 1)", "0.05", "cov-study: the cov_ci threshold for the critical N"},
     {"quantities", "array of strings", "[\"E0_pa\", \"q_ult_pa\"]", "cov-study: the quantities the critical N follows"},
 };
-std::string known_study_keys() {
-  std::string out;
-  for (const StudyKey& k : kStudyKeys) out += (out.empty() ? "" : ", ") + std::string(k.key);
-  return out;
-}
 }  // namespace
 
-std::string describe_study_keys() {
-  std::ostringstream s;
-  for (const StudyKey& k : kStudyKeys) s << "study." << k.key << "  " << k.type << "  default " << k.fallback << "  " << k.meaning << "\n";
-  return s.str();
-}
+std::string describe_study_keys() { return describe_table_keys("study", kStudyKeys); }
 
 StudyDefaults load_study_defaults(const std::string& path) {
   toml::table root = parse_toml(read_spec_file(path), path);
@@ -426,7 +423,7 @@ StudyDefaults load_study_defaults(const std::string& path) {
         d.quantities.push_back(*x.value<std::string>());
       }
     } else {
-      throw SpecError(path + ": unknown key 'study." + key + "' (known in [study]: " + known_study_keys() + ")");
+      throw SpecError(path + ": unknown key 'study." + key + "' (known in [study]: " + known_table_keys(kStudyKeys) + ")");
     }
   }
   return d;

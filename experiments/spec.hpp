@@ -4,6 +4,7 @@
 // missing keys, wrong types and out-of-range values raise SpecError naming the file, the key and
 // what was expected, before anything runs.
 #include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -84,6 +85,17 @@ struct StudyDefaults {
 };
 // Reads [study] from a spec file; SpecError names the file and key on anything unexpected.
 StudyDefaults load_study_defaults(const std::string& path);
+
+// A key of an optional table that a command reads ([study], [calibration]): one list per table
+// serves the parser's unknown-key message and `demcal keys`.
+struct TableKeyDoc {
+  const char* key;
+  const char* type;
+  const char* fallback;
+  const char* meaning;
+};
+std::string known_table_keys(std::span<const TableKeyDoc> keys);                                // "a, b, c"
+std::string describe_table_keys(const std::string& section, std::span<const TableKeyDoc> keys);  // one line per key
 
 // The kind of a spec key: "number", "integer", "string", or "" when there is no such key.
 std::string spec_key_kind(const std::string& dotted_key);
