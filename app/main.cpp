@@ -95,7 +95,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   if (!db_path.empty()) {
     registry = std::make_unique<Registry>(db_path);
     note_stale_runs(*registry);
-    if (auto stored = registry->find_run(key); stored && fs::exists(registry->curve_path(key))) {
+    if (auto stored = registry->find_run(key); stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
       const RunFile f = read_run_h5(registry->curve_path(key));
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
       fs::remove(dir / "curve.csv", ec);

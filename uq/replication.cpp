@@ -63,7 +63,9 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     const std::string key = run_key(tasks[i].spec.canonical_toml, tasks[i].seed, physics_id);
     auto stored = registry.find_run(key);
     // A stored row whose curve file went missing is simulated again rather than trusted.
-    if (stored && std::filesystem::exists(registry.curve_path(key))) {
+    // A row of other physics under this key (the key includes the physics id, so only an edited
+    // database has one) is not trusted either.
+    if (stored && stored->physics_id == physics_id && std::filesystem::exists(registry.curve_path(key))) {
       out[i] = {*stored, true};
       registry.add_to_study(study_id, key, tasks[i].label);
       if (log.line) log.line("cached: " + tasks[i].label + " (run " + key + "), not simulated");
