@@ -151,6 +151,12 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   EXPECT_FALSE(other[0].from_cache);
   EXPECT_EQ(reg.count_runs(), 4);
   EXPECT_EQ(reg.stale_runs("test-2"), 3);
+  // A row whose physics id was changed under its key (an edited database) is not trusted either.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((d / "db.sqlite").c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "UPDATE runs SET physics_id = 'edited'", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  EXPECT_FALSE(run_replicas({tasks[1]}, 1, reg, study, "test", {})[0].from_cache);
   fs::remove_all(d);
 }
 
