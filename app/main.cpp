@@ -332,6 +332,10 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   rep.standard_errors = unc.ok ? unc.standard_errors : none;
   rep.packing_standard_errors = unc.ok ? unc.packing_standard_errors : none;
   rep.interval_halfwidths = unc.ok ? unc.interval_halfwidths : none;
+  rep.identification = unc.identification;
+  for (size_t i = 0; i < unc.identification.size(); ++i)
+    if (!unc.identified(i))
+      std::fprintf(stderr, "warning: %s %s\n", problem.parameters[i].name.c_str(), unc.identification[i].c_str());
   rep.replicas = seeds, rep.target_replicas = problem.target_replicas;
   rep.correlation = unc.correlation;
   rep.uncertainty_note = unc.ok ? "available" : "not available: " + unc.message;

@@ -527,6 +527,7 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
   }
   std::vector<double> u(p);
   for (size_t i = 0; i < p; ++i) u[i] = to_unit(pr.parameters[i], best[i]);
+  std::vector<double> curve_change_rms(p, NAN);  // of the residual vector over each Jacobian step
 
   // Jacobian in the normalised space: forward differences pointing into the box, the local stage's
   // own step, so that when the optimum is the local stage's last point every run is stored already.
@@ -542,6 +543,9 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
       return out;
     }
     for (size_t i = 0; i < m; ++i) J(i, j) = (ev.residuals[i] - at_best.residuals[i]) / h;
+    double change2 = 0;
+    for (size_t i = 0; i < m; ++i) change2 += (ev.residuals[i] - at_best.residuals[i]) * (ev.residuals[i] - at_best.residuals[i]);
+    curve_change_rms[j] = std::sqrt(change2 / static_cast<double>(m));
   }
   std::vector<double> j_row_major(m * p);
   for (size_t i = 0; i < m; ++i)
@@ -581,6 +585,14 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
     const Eigen::MatrixXd A = C * J.transpose();
     packing = A * S * A.transpose() * (1.0 / static_cast<double>(reps) + 1.0 / pr.target_replicas);
   }
+  // The replicas' noise on the mean residual vector, rms over its entries (0 with one replica).
+  double noise_rms = 0;
+  for (size_t i = 0; i < m && reps >= 2; ++i) {
+    double v = 0;
+    for (size_t r = 0; r < reps; ++r) v += std::pow(at_best.replica_residuals[r][i] - at_best.residuals[i], 2);
+    noise_rms += v / static_cast<double>(reps - 1) / static_cast<double>(reps) / static_cast<double>(m);
+  }
+  noise_rms = std::sqrt(noise_rms);
   const double t = student_t_quantile(0.95, reps >= 2 ? static_cast<int>(reps - 1) : static_cast<int>(m - p));
 
   out.correlation.assign(p, std::vector<double>(p, NAN));
@@ -592,6 +604,18 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
     out.standard_errors.push_back(se_fit);
     out.packing_standard_errors.push_back(se_packing);
     out.interval_halfwidths.push_back(t * std::sqrt(se_fit * se_fit + (reps >= 2 ? se_packing * se_packing : 0.0)));
+    // Identified? In the normalised box, and against the noise of the replica-mean objective.
+    const double halfwidth_unit = out.interval_halfwidths.back() / dx_du;
+    if (2.0 * halfwidth_unit > kUnidentifiedBoxFraction)
+      out.identification.push_back(fmt::format("not identified: the 95 % interval spans {:.0f} % of the box",
+                                               std::min(999.0, 200.0 * halfwidth_unit)));
+    else if (!(curve_change_rms[i] / step_unit > noise_rms))
+      out.identification.push_back(fmt::format(
+          "not identified: across the whole box the linearised curve moves by {:.3g} (rms of the normalised "
+          "residuals), no more than the replicas' noise on the mean curve, {:.3g}",
+          curve_change_rms[i] / step_unit, noise_rms));
+    else
+      out.identification.push_back("identified");
     for (size_t j = 0; j < p; ++j) {
       const double d = std::sqrt(C(i, i) * C(j, j));
       out.correlation[i][j] = d > 0 ? C(i, j) / d : NAN;
@@ -639,6 +663,12 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
       "packing noise: the replicas' residual covariance through (J^T J)^-1 J^T, times 1/replicas + 1/target_replicas";
   j["interval_95_halfwidths"] = per_parameter(u.interval_halfwidths);
   j["interval_95_kind"] = "t(0.975, replicas - 1) x sqrt(fit^2 + packing^2)";
+  nlohmann::ordered_json identification = nlohmann::ordered_json::object();
+  for (size_t i = 0; i < pr.parameters.size(); ++i)
+    identification[pr.parameters[i].name] = i < u.identification.size() ? u.identification[i] : "not available";
+  j["identification"] = identification;
+  j["identification_kind"] = "not identified when the 95 % interval spans more than half the box, or when, linearised across "
+                             "the whole box, the fitted curve moves less than the replicas' noise on the mean curve: the interval then means nothing";
   j["correlation"] = corr;
   j["objective"] = b.objective;
   j["objective_replica_sd"] = b.replica_sd;

@@ -162,6 +162,27 @@ TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
   fs::remove_all(d);
 }
 
+// A parameter the curve cannot see is reported "not identified", never with a tight interval: the
+// rolling spring does nothing while rolling_friction is 0, so its Jacobian column is exactly zero
+// (Ceres' pseudo-inverse would give it a zero variance). Friction, which the curve does see, is.
+TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
+  const fs::path d = fresh("identification");
+  Registry reg((d / "db.sqlite").string());
+  const LabCurve target = synthetic_target(25, 30e6, {11, 12});
+  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6});  // t(0.975, 5) = 2.57: friction is pinned
+  p.parameters[1] = parse_parameter("material.rolling_stiffness:0.1:1");
+  check_problem(p);
+  Objective f(p, reg, 2, "test");
+  const ParameterUncertainty u = parameter_uncertainty(f, p, {25, 0.5});
+  ASSERT_TRUE(u.ok) << u.message;
+  ASSERT_EQ(u.identification.size(), 2u);
+  EXPECT_TRUE(u.identified(0)) << u.identification[0];
+  EXPECT_FALSE(u.identified(1));
+  EXPECT_EQ(u.identification[1].rfind("not identified: ", 0), 0u) << u.identification[1];
+  if (std::getenv("DEMCAL_DEBUG")) std::printf("%s\n%s\n", u.identification[0].c_str(), u.identification[1].c_str());
+  fs::remove_all(d);
+}
+
 TEST(Calibration, IntegerAndUnknownKeysAreNotParameters) {
   CalibrationProblem p{kSpec, kSmall, {parse_parameter("triaxial.check_interval_steps:100:300")}, {synthetic_target(30, 15e6, {})}, {1}};
   p.targets[0].q_pa.assign(p.targets[0].axial_strain.size(), 1.0);
