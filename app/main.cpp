@@ -313,7 +313,8 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   const CalibrationResult result = calibrate(objective, problem, budget, progress);
   const fs::path dir(o.out_dir);
   write_text_atomically((dir / "evaluations.csv").string(), evaluations_csv(problem, result));
-  const ParameterUncertainty unc = parameter_uncertainty(objective, problem, result.evaluations[result.best].parameters);
+  ParameterUncertainty unc = parameter_uncertainty(objective, problem, result.evaluations[result.best].parameters);
+  mark_unconverged(result, unc);
   if (!unc.ok) std::fprintf(stderr, "standard errors not available: %s\n", unc.message.c_str());
   const long simulated = objective.simulations_run();  // the optimisers' and the covariance's
   write_text_atomically((dir / "best.json").string(), best_json(problem, result, simulated, unc));

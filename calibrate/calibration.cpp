@@ -465,7 +465,10 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
     if (drv.error) std::rethrow_exception(drv.error);
+    const bool noise_stop = why != "converged" && why != "simulation budget reached";  // NoiseStop's own verdicts
     if (why == "converged") why = summary.termination_type == ceres::CONVERGENCE ? "converged" : summary.message;
+    result.converged = why == "converged" || noise_stop;
+    result.local_stop = why;
     status += "; local: " + why;
     // The estimate is the local stage's final point, not the lowest objective seen: the Jacobian's
     // probes sit a fixed step away, and one of them scoring lower is noise at the step's scale.
@@ -475,6 +478,10 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
       if (result.evaluations[k].parameters == x && result.evaluations[k].objective <= start.objective) result.best = k;
   } else if (start.status != "ok") {
     status += "; local: skipped, every point of the global stage was infeasible";
+    result.local_stop = "skipped: every point of the global stage was infeasible";
+  } else {
+    result.local_stop = "skipped: the budget left no room for it";
+    status += "; local: " + result.local_stop;
   }
   objective.set_stage("");
   result.status = status;
@@ -625,6 +632,13 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
   return out;
 }
 
+void mark_unconverged(const CalibrationResult& result, ParameterUncertainty& u) {
+  if (result.converged) return;
+  for (std::string& verdict : u.identification)
+    verdict = "not identified: the local stage did not converge (" + result.local_stop +
+              "), so the interval is not about an optimum (raise --budget)";
+}
+
 std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResult& r) {
   std::string t = "evaluation,stage";
   for (const Parameter& p : pr.parameters) t += "," + p.name;
@@ -678,6 +692,8 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
   j["evaluations"] = r.evaluations.size();
   j["simulations"] = simulations;
   j["best_evaluation"] = r.best + 1;
+  j["converged"] = r.converged;  // false: the intervals are not about an optimum (see identification)
+  j["local_stop"] = r.local_stop;
   j["status"] = r.status;
   return j.dump(2) + "\n";
 }

@@ -105,6 +105,10 @@ struct CalibrationResult {
   std::vector<std::string> stages;      // "global" (NLopt DIRECT-L) or "local" (Ceres trust-region dogleg)
   size_t best = 0;                      // the estimate: the local stage's final point, else the global stage's best
   std::string status;                   // how the optimisers stopped
+  // The local stage reached a minimum as far as the packing noise lets it see one (converged, or
+  // stopped by the noise); false when the budget or a failed evaluation stopped it, or it was skipped.
+  bool converged = false;
+  std::string local_stop;               // why the local stage stopped
 };
 
 // Global stage NLopt GN_DIRECT_L on the normalised box with a quarter of the evaluations (at least
@@ -145,6 +149,10 @@ struct ParameterUncertainty {
 constexpr double kUnidentifiedBoxFraction = 0.5;
 ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& problem,
                                            const std::vector<double>& best_physical, double step_unit = kJacobianStep);
+
+// An interval from the linearisation at a point that is not an optimum means nothing: when the local
+// stage did not converge, every parameter is marked "not identified" with the reason.
+void mark_unconverged(const CalibrationResult& result, ParameterUncertainty& uncertainty);
 
 std::string evaluations_csv(const CalibrationProblem& problem, const CalibrationResult& result);
 std::string best_json(const CalibrationProblem& problem, const CalibrationResult& result, long simulations,

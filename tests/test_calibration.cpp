@@ -128,6 +128,7 @@ TEST(Calibration, RecoversFrictionAndModulusFromAnotherSeedsTarget) {
                 u.standard_errors[0], u.standard_errors[1], u.packing_standard_errors[0], u.packing_standard_errors[1]);
   }
   EXPECT_LE(f.simulations_run(), 60);
+  EXPECT_TRUE(r.converged) << r.status;
   EXPECT_NEAR(best.parameters[0], 25.0, 2.0) << r.status;
   EXPECT_NEAR(best.parameters[1], 30e6, 0.15 * 30e6) << r.status;
   ASSERT_TRUE(u.ok) << u.message;
