@@ -611,7 +611,7 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
     out.standard_errors.push_back(se_fit);
     out.packing_standard_errors.push_back(se_packing);
     out.interval_halfwidths.push_back(t * std::sqrt(se_fit * se_fit + (reps >= 2 ? se_packing * se_packing : 0.0)));
-    // Identified? In the normalised box, and against the noise of the replica-mean objective.
+    // Identified? The interval against the normalised box, the curve's sensitivity against its noise.
     const double halfwidth_unit = out.interval_halfwidths.back() / dx_du;
     if (2.0 * halfwidth_unit > kUnidentifiedBoxFraction)
       out.identification.push_back(fmt::format("not identified: the 95 % interval spans {:.0f} % of the box",
@@ -682,7 +682,8 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
     identification[pr.parameters[i].name] = i < u.identification.size() ? u.identification[i] : "not available";
   j["identification"] = identification;
   j["identification_kind"] = "not identified when the 95 % interval spans more than half the box, or when, linearised across "
-                             "the whole box, the fitted curve moves less than the replicas' noise on the mean curve: the interval then means nothing";
+                             "the whole box, the fitted curve moves less than the replicas' noise on the mean curve, or when the local "
+                             "stage did not converge: the interval then means nothing";
   j["correlation"] = corr;
   j["objective"] = b.objective;
   j["objective_replica_sd"] = b.replica_sd;

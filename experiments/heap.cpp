@@ -53,11 +53,6 @@ void set_heap_key(HeapOptions& o, const std::string& key, double value, const st
 
 using Clock = std::chrono::steady_clock;
 
-std::string fmt_number(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
 
 // Kinetic energy at rest: below ratio * sum over grains of m g d.
 double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, double ratio) {
@@ -188,7 +183,14 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   column.side_m = width;
 
   Model model;
-  State s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr);
+  State s;
+  try {
+    s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr);
+  } catch (const SampleError& e) {
+    res.status = std::string("bad input: ") + e.what();
+    res.bad_input = true;
+    return res;
+  }
   model.gravity_m_s2 = {0, 0, -opt.gravity_m_s2};
   const size_t grain_spheres = s.size();
   res.grains = n;
@@ -236,10 +238,13 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
         }
       if ((s.step - start) % interval != 0) continue;
       const std::string bad = check_state(s);
-      if (!bad.empty())
-        return bad + " during " + phase + ". Likely cause: a time step too long for the contacts or bonds, or walls "
-               "withdrawn too fast. Keys: numerics.timestep_factor (now " + fmt_number(spec.timestep_factor) +
-               "; try half), heap.release_speed_m_s (now " + fmt_number(opt.release_speed_m_s) + ")";
+      if (!bad.empty()) {
+        std::ostringstream m;
+        m << bad << " during " << phase << ". Likely cause: a time step too long for the contacts or bonds, or walls "
+          << "withdrawn too fast. Keys: numerics.timestep_factor (now " << spec.timestep_factor
+          << "; try half), heap.release_speed_m_s (now " << opt.release_speed_m_s << ")";
+        return m.str();
+      }
       bool walls_moving = false;
       for (int k = 0; k < 4; ++k) walls_moving = walls_moving || w.mode[k] != WallMode::fixed;
       // Rotation is left out: a grain spinning about its contact normal meets no resistance in the

@@ -40,7 +40,7 @@ struct HeapProfilePoint {
 };
 
 struct HeapResult {
-  std::string status = "ok";     // "ok", "failed: ..." or "bad input: ..." (the column cannot be built)
+  std::string status = "ok";     // "ok", "failed: ..." or "bad input: ..." (the column or its grains cannot be built)
   bool bad_input = false;
   double angle_deg = 0;          // of the fitted flank
   double angle_se_deg = 0;       // from the fit's slope standard error

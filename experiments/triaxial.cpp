@@ -67,6 +67,23 @@ std::string explain_failure(const std::string& what, const TriaxialSpec& spec) {
   return m.str();
 }
 
+// Bonds far stiffer than the contacts make a run that cannot finish: refused before it starts.
+void refuse_stiff_bonds(const TriaxialSpec& spec, double contact_dt, double dt) {
+  const double ratio = contact_dt / dt;
+  if (ratio <= kMaxBondTimeStepRatio) return;
+  const double shear_steps = -std::log(1.0 - spec.final_axial_strain) / spec.strain_rate_per_s / dt;
+  std::ostringstream m;
+  m.precision(3);
+  m << spec.source << ": the asperity bonds (bonds.normal_stiffness_pa_m = " << spec.bonds.normal_stiffness_pa_m
+    << ", bonds.shear_stiffness_pa_m = " << spec.bonds.shear_stiffness_pa_m << " Pa/m) are so much stiffer than the contacts "
+    << "(material.young_pa = " << spec.young_pa << " Pa at these grain sizes) that they cut the time step " << ratio
+    << " times, to " << dt << " s: a triaxial test's shearing alone would take " << shear_steps << " steps. Lower the bond "
+    << "stiffnesses (by about " << ratio * ratio / (kMaxBondTimeStepRatio * kMaxBondTimeStepRatio)
+    << " times keeps the time step within " << kMaxBondTimeStepRatio << " times the contacts'), or raise "
+    << "material.young_pa, or scale the grains (sample.diameter_m) as the bonds were calibrated for";
+  throw SampleError(m.str());
+}
+
 }  // namespace
 
 Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
@@ -106,32 +123,14 @@ State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grai
   State s = make_clump_state(model, cloud, spec.clump, spec.clump_properties, orientation_rng, orientations);
   model = build_model(spec, s.radius_m);
   // Asperities are held by their bonds as well as their contacts: a stiffer, lighter oscillator.
-  if (s.bonds.size()) model.dt_s = std::min(model.dt_s, spec.timestep_factor * bond_time_step(model, s));
+  if (s.bonds.size()) {
+    const double contact_dt = model.dt_s;
+    model.dt_s = std::min(contact_dt, spec.timestep_factor * bond_time_step(model, s));
+    refuse_stiff_bonds(spec, contact_dt, model.dt_s);
+  }
   build_neighbors(model, s);
   return s;
 }
-
-namespace {
-// The time step of the grains' contacts alone, and the asperity bonds' share in the one used: bonds
-// far stiffer than the contacts make a run that cannot finish, so it is refused before it starts.
-void check_bond_time_step(const TriaxialSpec& spec, const Model& model, const State& s) {
-  if (!s.bonds.size()) return;
-  const double contact_dt = build_model(spec, s.radius_m).dt_s;
-  const double ratio = contact_dt / model.dt_s;
-  if (ratio <= kMaxBondTimeStepRatio) return;
-  const double shear_steps = -std::log(1.0 - spec.final_axial_strain) / spec.strain_rate_per_s / model.dt_s;
-  std::ostringstream m;
-  m.precision(3);
-  m << spec.source << ": the asperity bonds (bonds.normal_stiffness_pa_m = " << spec.bonds.normal_stiffness_pa_m
-    << ", bonds.shear_stiffness_pa_m = " << spec.bonds.shear_stiffness_pa_m << " Pa/m) are so much stiffer than the contacts "
-    << "(material.young_pa = " << spec.young_pa << " Pa at these grain sizes) that they cut the time step " << ratio
-    << " times, to " << model.dt_s << " s: shearing alone would take " << shear_steps << " steps. Lower the bond "
-    << "stiffnesses (by about " << ratio * ratio / (kMaxBondTimeStepRatio * kMaxBondTimeStepRatio)
-    << " times keeps the time step within " << kMaxBondTimeStepRatio << " times the contacts'), or raise "
-    << "material.young_pa, or scale the grains (sample.diameter_m) as the bonds were calibrated for";
-  throw SampleError(m.str());
-}
-}  // namespace
 
 State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   Rng size_rng(seed, RngStream::sizes);
@@ -150,9 +149,7 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
              " times its equal-volume one: lower sample.initial_solid_fraction or use more sample.particles)";
     throw SampleError(why);
   }
-  State s = state_from_cloud(spec, radii, std::move(cloud), inflation, seed, model);
-  check_bond_time_step(spec, model, s);
-  return s;
+  return state_from_cloud(spec, radii, std::move(cloud), inflation, seed, model);
 }
 
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {

@@ -84,7 +84,8 @@ double cloud_inflation(const TriaxialSpec& spec);
 // Spheres, or clumps (with their asperities and bonds) of the cloud spheres' volumes after
 // deflation; sets the Model (time step from the smallest sphere and the bonds). grain_radii: the
 // grains' equal-volume radii in the order they were drawn (the sphere Model is built from them).
-// orientations: the clumps', or null to draw them at random.
+// orientations: the clumps', or null to draw them at random. Throws SampleError when asperity bonds
+// would cut the contacts' time step more than kMaxBondTimeStepRatio times (every protocol).
 State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grain_radii, Cloud cloud, double inflation,
                        uint64_t seed, Model& model_out, const std::vector<Quaternion>* orientations = nullptr);
 

@@ -4,6 +4,8 @@
 // triaxial test weak bonds break and strong ones do not.
 #include <gtest/gtest.h>
 
+#include "heap.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -271,6 +273,9 @@ TEST(Asperities, BondsTooStiffForTheContactsAreRefusedUpFront) {
   const TriaxialResult r = run_triaxial(load_spec(ballast, a8), 1);
   EXPECT_TRUE(r.bad_input);
   EXPECT_EQ(r.status.rfind("bad input: ", 0), 0u) << r.status;
+  const HeapResult h = run_heap(load_spec(ballast, a8), HeapOptions{}, 1);  // every protocol builds through the check
+  EXPECT_TRUE(h.bad_input);
+  EXPECT_NE(h.status.find("bonds.normal_stiffness_pa_m"), std::string::npos) << h.status;
   // McDowell & Li's spec passes, and so does the a8 ballast once the bonds are as soft as the message asks.
   const TriaxialSpec mcdowell = load_spec(kMcDowell, small_mcdowell(5e7));
   State s = prepare_sample(mcdowell, 1, model);

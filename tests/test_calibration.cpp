@@ -184,6 +184,23 @@ TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
   fs::remove_all(d);
 }
 
+// An interval linearised where the local stage stopped short of an optimum is not reported as one.
+TEST(Calibration, AnUnconvergedLocalStageLeavesNothingIdentified) {
+  ParameterUncertainty u;
+  u.identification = {"identified", "identified"};
+  CalibrationResult r;
+  r.converged = true;
+  mark_unconverged(r, u);
+  EXPECT_TRUE(u.identified(0) && u.identified(1));
+  r.converged = false;
+  r.local_stop = "simulation budget reached";
+  mark_unconverged(r, u);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_FALSE(u.identified(i));
+    EXPECT_NE(u.identification[i].find("simulation budget reached"), std::string::npos) << u.identification[i];
+  }
+}
+
 TEST(Calibration, IntegerAndUnknownKeysAreNotParameters) {
   CalibrationProblem p{kSpec, kSmall, {parse_parameter("triaxial.check_interval_steps:100:300")}, {synthetic_target(30, 15e6, {})}, {1}};
   p.targets[0].q_pa.assign(p.targets[0].axial_strain.size(), 1.0);
