@@ -10,7 +10,9 @@
 // refactor keeps the database's runs.
 namespace demcal {
 
-inline constexpr const char* kPhysicsId = "physics-1";
+// History: physics-1, the first pinned hashes (commit 7d66f3b); physics-2, replace-placed clumps
+// start inside walls that hold every sphere (only the clump golden run moved).
+inline constexpr const char* kPhysicsId = "physics-2";
 
 struct GoldenHash {
   const char* run;

@@ -12,6 +12,7 @@
 #include <regex>
 #include <sstream>
 
+#include "physics_id.hpp"
 #include "replication.hpp"
 #include "run_h5.hpp"
 #include "report.hpp"
@@ -206,13 +207,13 @@ TEST(Registry, FirstSchemaDatabaseIsMigratedAndItsRunsAreStale) {
   }
   Registry reg(path);
   EXPECT_EQ(reg.count_runs(), 1);
-  EXPECT_EQ(reg.stale_runs("physics-1"), 1);
+  EXPECT_EQ(reg.stale_runs(kPhysicsId), 1);
   const auto by_id = reg.runs_by_physics_id();
   ASSERT_EQ(by_id.size(), 1u);
   EXPECT_EQ(by_id[0].first, "0.1.0");
   ASSERT_TRUE(reg.find_run("0123456789abcdef"));
   EXPECT_EQ(reg.find_run("0123456789abcdef")->physics_id, "0.1.0");
-  EXPECT_EQ(run_key("[sample]", 1, "physics-1").size(), 32u);
+  EXPECT_EQ(run_key("[sample]", 1, kPhysicsId).size(), 32u);
   fs::remove_all(d);
 }
 
