@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp)
-target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports demcal_calibrate GSL::gsl PkgConfig::XXHASH SQLite::SQLite3 GTest::gtest_main)
+add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp)
+target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports demcal_calibrate OT GSL::gsl PkgConfig::XXHASH SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(demcal_tests PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_tests)
 gtest_discover_tests(demcal_tests DISCOVERY_TIMEOUT 60)
@@ -26,3 +26,11 @@ if(DEMCAL_FUZZ)  # clang only: the real coverage-guided libFuzzer (scripts/fuzz.
   target_compile_options(demcal_libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(demcal_libfuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
+
+# Simulation-based calibration of `demcal calibrate --method bayes` on an analytic stand-in
+# (BAYES.md 3): coverage within the binomial band over 200 truths, and a negative control that must fail.
+add_executable(demcal_sbc sbc_standin.cpp)
+target_link_libraries(demcal_sbc PRIVATE demcal_calibrate OT GSL::gsl)
+demcal_flags(demcal_sbc)
+add_test(NAME sbc_coverage COMMAND demcal_sbc --truths 200)
+add_test(NAME sbc_negative_control COMMAND demcal_sbc --truths 200 --negative-control)

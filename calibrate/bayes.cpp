@@ -1,0 +1,466 @@
+#include "bayes.hpp"
+
+#include <openturns/OT.hxx>
+#include <gsl/gsl_cdf.h>
+#include <nlopt.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+namespace demcal {
+
+bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (replicates < static_cast<int>(per_block) + 3)
+    return fail(fmt::format("replicates: {} runs cannot estimate the noise covariance of {} summaries per target (need at least {})",
+                            replicates, per_block, per_block + 3));
+  if (initial_runs != 0 && initial_runs < static_cast<int>(d) + 2)
+    return fail(fmt::format("initial design: {} runs cannot fit a trend in {} parameters (need at least {})", initial_runs, d, d + 2));
+  if (batch_runs < 1 || max_rounds < 0) return fail("batch runs must be at least 1 and rounds at least 0");
+  if (!(target_replicas >= 1)) return fail("target replicas: expected a number >= 1");
+  if (chains.chains < 2 || chains.pilot < 10 || chains.draws < 10)
+    return fail("chains: at least 2 chains, with 10 or more pilot steps and draws");
+  const long first = replicates + (initial_runs ? initial_runs : 10 * static_cast<long>(d));
+  if (max_runs != 0 && max_runs < first)
+    return fail(fmt::format("runs: a budget of {} runs does not pay for the {} replicates and initial design", max_runs, first));
+  return true;
+}
+
+std::vector<std::vector<double>> maximin_lhs(size_t n, size_t d, uint64_t seed) {
+  OT::RandomGenerator::SetSeed(seed);
+  const OT::ComposedDistribution box(OT::Collection<OT::Distribution>(d, OT::Uniform(0.0, 1.0)));
+  OT::LHSExperiment lhs(box, n);
+  lhs.setAlwaysShuffle(true);
+  OT::MonteCarloLHS search(lhs, 1000, OT::SpaceFillingMinDist());
+  const OT::Sample s = search.generate();
+  std::vector<std::vector<double>> out(n, std::vector<double>(d));
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < d; ++j) out[i][j] = s(i, j);
+  return out;
+}
+
+EmulatedLikelihood::EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise,
+                                       std::vector<double> nugget, std::vector<double> observed)
+    : emulators_(std::move(emulators)), noise_(std::move(noise)), nugget_(std::move(nugget)), observed_(std::move(observed)) {}
+
+EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) const {
+  const size_t p = emulators_.size();
+  Terms t;
+  t.mean.resize(p), t.variance.resize(p);
+  Eigen::MatrixXd c = noise_;
+  Eigen::VectorXd r(p);
+  for (size_t j = 0; j < p; ++j) {
+    emulators_[j].predict(u.data(), t.mean[j], t.variance[j]);
+    c(j, j) += t.variance[j];
+    r(j) = observed_[j] - t.mean[j];
+    t.variance_ratio += t.variance[j] / nugget_[j];
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success) {
+    t.log_likelihood = -INFINITY;
+    return t;
+  }
+  t.chi2 = r.dot(llt.solve(r));
+  double log_det = 0;
+  for (size_t j = 0; j < p; ++j) log_det += 2 * std::log(llt.matrixL()(j, j));
+  t.log_likelihood = -0.5 * (t.chi2 + log_det + p * std::log(2 * M_PI));
+  return t;
+}
+
+double EmulatedLikelihood::log_density(const std::vector<double>& u) const {
+  for (double x : u)
+    if (!(x >= 0 && x <= 1)) return -INFINITY;
+  return at(u).log_likelihood;
+}
+
+namespace {
+bool usable(const RunResult& r) {
+  if (!r.ok) return false;
+  for (double v : r.summaries)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+struct Noise {
+  Eigen::MatrixXd sample;    // S, block-diagonal
+  Eigen::MatrixXd inflated;  // S x (R - 1) / (R - p_b - 2)
+  std::vector<double> inflation;
+  std::vector<double> replicate_mean;
+  int count = 0;
+};
+
+Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& replicates) {
+  const size_t p = pr.observed.size();
+  std::vector<const RunResult*> ok;
+  for (const DesignPoint& d : replicates)
+    if (usable(d.result)) ok.push_back(&d.result);
+  std::map<int, int> block_size;
+  for (int b : pr.summary_block) block_size[b] += 1;
+  int largest = 0;
+  for (auto& [b, n] : block_size) largest = std::max(largest, n);
+  const int r = static_cast<int>(ok.size());
+  if (r < largest + 3)
+    throw std::runtime_error(fmt::format("the packing noise cannot be measured: {} of {} replicate runs succeeded, {} are needed",
+                                         r, replicates.size(), largest + 3));
+  Noise n;
+  n.count = r;
+  n.replicate_mean.assign(p, 0.0);
+  for (const RunResult* x : ok)
+    for (size_t j = 0; j < p; ++j) n.replicate_mean[j] += x->summaries[j] / r;
+  n.sample = Eigen::MatrixXd::Zero(p, p);
+  for (size_t i = 0; i < p; ++i)
+    for (size_t j = 0; j < p; ++j) {
+      if (pr.summary_block[i] != pr.summary_block[j]) continue;
+      double s = 0;
+      for (const RunResult* x : ok) s += (x->summaries[i] - n.replicate_mean[i]) * (x->summaries[j] - n.replicate_mean[j]);
+      n.sample(i, j) = s / (r - 1);
+    }
+  for (size_t j = 0; j < p; ++j)
+    if (!(n.sample(j, j) > 0))
+      throw std::runtime_error("the packing noise of " + pr.summary_names[j] +
+                               " measured zero over the replicates: are the replicate seeds all the same?");
+  n.inflation.resize(p);
+  n.inflated = n.sample;
+  for (size_t i = 0; i < p; ++i) {
+    const int pb = block_size[pr.summary_block[i]];
+    n.inflation[i] = (r - 1.0) / (r - pb - 2.0);
+  }
+  for (size_t i = 0; i < p; ++i)
+    for (size_t j = 0; j < p; ++j) n.inflated(i, j) *= n.inflation[i];  // equal within a block
+  return n;
+}
+
+std::vector<GaussianProcess> fit_emulators(const BayesProblem& pr, const std::vector<DesignPoint>& design, const Noise& noise) {
+  const size_t p = pr.observed.size();
+  std::vector<std::vector<double>> x;
+  std::vector<std::vector<double>> y(p);
+  std::vector<std::vector<double>> nugget(p);
+  for (const DesignPoint& d : design)
+    if (d.request.round != "replicate" && usable(d.result)) {
+      x.push_back(d.request.unit);
+      for (size_t j = 0; j < p; ++j) y[j].push_back(d.result.summaries[j]), nugget[j].push_back(noise.sample(j, j));
+    }
+  // The replicates enter as their mean, with the noise of a mean.
+  x.push_back(std::vector<double>(pr.dimension, 0.5));
+  for (size_t j = 0; j < p; ++j) y[j].push_back(noise.replicate_mean[j]), nugget[j].push_back(noise.sample(j, j) / noise.count);
+  std::vector<GaussianProcess> gps;
+  for (size_t j = 0; j < p; ++j) gps.push_back(GaussianProcess::fit(x, y[j], nugget[j]));
+  return gps;
+}
+
+std::vector<double> find_map(const EmulatedLikelihood& like, const std::vector<DesignPoint>& design, size_t d) {
+  struct Data {
+    const EmulatedLikelihood* like;
+  } data{&like};
+  auto f = [](unsigned n, const double* u, double*, void* v) {
+    const double ll = static_cast<Data*>(v)->like->log_density(std::vector<double>(u, u + n));
+    return std::isfinite(ll) ? -ll : 1e300;
+  };
+  // Global over the box (the emulator is cheap), then a local polish from the better of that and the
+  // best design point.
+  nlopt::opt global(nlopt::GN_DIRECT_L, static_cast<unsigned>(d));
+  global.set_lower_bounds(std::vector<double>(d, 0.0));
+  global.set_upper_bounds(std::vector<double>(d, 1.0));
+  global.set_min_objective(f, &data);
+  global.set_maxeval(static_cast<int>(300 * d));
+  std::vector<double> u(d, 0.5);
+  double fu = 0;
+  try {
+    global.optimize(u, fu);
+  } catch (const std::exception&) {
+  }
+  fu = f(static_cast<unsigned>(d), u.data(), nullptr, &data);
+  for (const DesignPoint& p : design) {
+    const double fp = f(static_cast<unsigned>(d), p.request.unit.data(), nullptr, &data);
+    if (fp < fu) fu = fp, u = p.request.unit;
+  }
+  nlopt::opt local(nlopt::LN_BOBYQA, static_cast<unsigned>(d));
+  local.set_lower_bounds(std::vector<double>(d, 0.0));
+  local.set_upper_bounds(std::vector<double>(d, 1.0));
+  local.set_min_objective(f, &data);
+  local.set_xtol_abs(1e-6);
+  local.set_maxeval(static_cast<int>(200 * d));
+  try {
+    local.optimize(u, fu);
+  } catch (const std::exception&) {
+  }
+  return u;
+}
+
+// Covariance of the Laplace approximation at u (central differences of the log density, inside the
+// box); empty when the Hessian is not negative definite there (a MAP on a face, a flat direction).
+Eigen::MatrixXd laplace_covariance(const EmulatedLikelihood& like, const std::vector<double>& u) {
+  const size_t d = u.size();
+  const double h = 1e-3;
+  std::vector<double> c = u;
+  for (double& x : c) x = std::clamp(x, 2 * h, 1 - 2 * h);
+  auto f = [&](const std::vector<double>& v) { return like.log_density(v); };
+  Eigen::MatrixXd hess(d, d);
+  for (size_t i = 0; i < d; ++i)
+    for (size_t j = i; j < d; ++j) {
+      std::vector<double> pp = c, pm = c, mp = c, mm = c;
+      pp[i] += h, pp[j] += h, pm[i] += h, pm[j] -= h, mp[i] -= h, mp[j] += h, mm[i] -= h, mm[j] -= h;
+      hess(i, j) = hess(j, i) = (f(pp) - f(pm) - f(mp) + f(mm)) / (4 * h * h);
+    }
+  const Eigen::MatrixXd neg = -hess;
+  const Eigen::LLT<Eigen::MatrixXd> llt(neg);
+  if (llt.info() != Eigen::Success) return {};
+  return llt.solve(Eigen::MatrixXd::Identity(d, d));
+}
+
+struct Posterior {
+  ChainResult chains;
+  std::vector<double> map;
+  Eigen::MatrixXd laplace;
+};
+
+Posterior sample_posterior(const EmulatedLikelihood& like, const std::vector<DesignPoint>& design, size_t d,
+                           const ChainOptions& chain_options, uint64_t seed) {
+  Posterior post;
+  post.map = find_map(like, design, d);
+  post.laplace = laplace_covariance(like, post.map);
+  Eigen::MatrixXd proposal = Eigen::MatrixXd::Identity(d, d) * 0.05 * 0.05;
+  bool laplace_usable = post.laplace.size() > 0;
+  for (size_t j = 0; laplace_usable && j < d; ++j) laplace_usable = post.laplace(j, j) < 0.25;
+  if (laplace_usable) proposal = post.laplace * (2.38 * 2.38 / d);
+  // Chains start at the MAP, each moved by a Laplace standard deviation (at most 0.05 of the box)
+  // in a random direction, so that R-hat compares chains that did not start at one point.
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<std::vector<double>> starts;
+  for (int c = 0; c < chain_options.chains; ++c) {
+    std::vector<double> s = post.map;
+    for (size_t j = 0; j < d; ++j) {
+      const double sd = laplace_usable ? std::min(0.05, std::sqrt(post.laplace(j, j))) : 0.05;
+      s[j] = std::clamp(s[j] + sd * gauss(rng), 1e-3, 1 - 1e-3);
+    }
+    if (!std::isfinite(like.log_density(s))) s = post.map;
+    starts.push_back(s);
+  }
+  const LogDensity ld = [&like](const std::vector<double>& u) { return like.log_density(u); };
+  ChainOptions o = chain_options;
+  o.seed = seed;
+  post.chains = sample_chains(ld, starts, proposal, std::vector<double>(d, 0.0), std::vector<double>(d, 1.0), o);
+  return post;
+}
+
+std::vector<double> pooled(const ChainResult& c, size_t j) {
+  std::vector<double> v;
+  for (const auto& chain : c.chains)
+    for (const auto& p : chain) v.push_back(p[j]);
+  return v;
+}
+
+std::vector<double> quantiles_of(const ChainResult& c, size_t d) {
+  std::vector<double> q;
+  for (size_t j = 0; j < d; ++j) {
+    const std::vector<double> v = pooled(c, j);
+    q.push_back(quantile(v, 0.05)), q.push_back(quantile(v, 0.5)), q.push_back(quantile(v, 0.95));
+  }
+  return q;
+}
+
+// The draws of the 90 % highest posterior density (by their log density).
+std::vector<std::vector<double>> hpd_draws(const ChainResult& c, double mass) {
+  std::vector<double> all;
+  for (const auto& l : c.log_density) all.insert(all.end(), l.begin(), l.end());
+  const double cut = quantile(all, 1 - mass);
+  std::vector<std::vector<double>> out;
+  for (size_t k = 0; k < c.chains.size(); ++k)
+    for (size_t i = 0; i < c.chains[k].size(); ++i)
+      if (c.log_density[k][i] >= cut) out.push_back(c.chains[k][i]);
+  return out;
+}
+
+double distance(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (size_t j = 0; j < a.size(); ++j) s += (a[j] - b[j]) * (a[j] - b[j]);
+  return std::sqrt(s);
+}
+
+constexpr double kExclusionRadius = 0.08;
+
+std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, const ChainResult& c,
+                                            const std::vector<DesignPoint>& design, int batch) {
+  // Candidates: the draws, thinned to about a thousand.
+  size_t total = 0;
+  for (const auto& chain : c.chains) total += chain.size();
+  const size_t stride = std::max<size_t>(1, total / 1000);
+  std::vector<std::pair<double, std::vector<double>>> scored;
+  double top = -INFINITY;
+  for (const auto& l : c.log_density)
+    for (double v : l) top = std::max(top, v);
+  size_t k = 0;
+  for (size_t ch = 0; ch < c.chains.size(); ++ch)
+    for (size_t i = 0; i < c.chains[ch].size(); ++i, ++k)
+      if (k % stride == 0) {
+        const auto t = like.at(c.chains[ch][i]);
+        scored.push_back({std::exp(c.log_density[ch][i] - top) * t.variance_ratio, c.chains[ch][i]});
+      }
+  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::vector<double>> chosen;
+  for (const auto& [score, u] : scored) {
+    if (static_cast<int>(chosen.size()) == batch) break;
+    bool far = true;
+    for (const auto& x : chosen) far = far && distance(x, u) >= kExclusionRadius;
+    for (const DesignPoint& d : design) far = far && distance(d.request.unit, u) >= kExclusionRadius;
+    if (far) chosen.push_back(u);
+  }
+  return chosen;
+}
+
+std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
+  std::vector<ParameterPosterior> out;
+  for (size_t j = 0; j < d; ++j) {
+    const std::vector<double> v = pooled(post.chains, j);
+    ParameterPosterior p;
+    double m = 0, s = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) s += (x - m) * (x - m) / (v.size() - 1);
+    p.mean = m, p.sd = std::sqrt(s);
+    p.q05 = quantile(v, 0.05), p.q50 = quantile(v, 0.5), p.q95 = quantile(v, 0.95);
+    p.rhat = post.chains.rhat[j], p.ess = post.chains.ess[j];
+    p.map = post.map[j];
+    p.laplace_sd = post.laplace.size() ? std::sqrt(post.laplace(j, j)) : NAN;
+    std::vector<std::string> notes;
+    const double width = p.q95 - p.q05;
+    if (width > 0.75)
+      notes.push_back(fmt::format("not identified: the 90 % interval spans {:.0f} % of the box (the prior's spans 90 %)", 100 * width));
+    if (p.q05 < 0.01) notes.push_back("against the box's lower bound");
+    if (p.q95 > 0.99) notes.push_back("against the box's upper bound");
+    if (!(p.rhat < 1.01)) notes.push_back(fmt::format("chains not converged (R-hat {:.3f})", p.rhat));
+    if (p.ess < 400) notes.push_back(fmt::format("few effective draws (ESS {:.0f})", p.ess));
+    if (std::abs(p.mean - p.map) > 0.5 * p.sd) notes.push_back("non-Gaussian posterior (mean and MAP differ by more than half a sd)");
+    p.identification = width > 0.75 ? "" : "identified";
+    for (const std::string& n : notes) p.identification += (p.identification.empty() ? "" : "; ") + n;
+    out.push_back(p);
+  }
+  return out;
+}
+}  // namespace
+
+BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simulate, const BayesOptions& o,
+                            const std::function<void(const std::string&)>& log) {
+  const size_t d = pr.dimension, p = pr.observed.size();
+  if (d == 0 || p == 0 || pr.summary_names.size() != p || pr.summary_block.size() != p)
+    throw std::invalid_argument("bayes_calibrate: a problem needs parameters and one name and block per summary");
+  std::map<int, size_t> blocks;
+  for (int b : pr.summary_block) blocks[b] += 1;
+  size_t per_block = 0;
+  for (auto& [b, n] : blocks) per_block = std::max(per_block, n);
+  std::string error;
+  if (!o.IsValid(d, per_block, &error)) throw std::invalid_argument(error);
+  for (double v : pr.observed)
+    if (!std::isfinite(v)) throw std::invalid_argument("bayes_calibrate: an observed summary is not finite");
+  auto say = [&](const std::string& m) {
+    if (log) log(m);
+  };
+
+  BayesResult res;
+  long next_seed = 0;
+  auto run = [&](const std::vector<std::vector<double>>& points, const std::string& round) {
+    std::vector<RunRequest> req;
+    for (const auto& u : points) req.push_back({u, next_seed++, round});
+    const std::vector<RunResult> out = simulate(req);
+    if (out.size() != req.size()) throw std::runtime_error("simulator returned the wrong number of results");
+    size_t failed = 0;
+    for (size_t i = 0; i < req.size(); ++i) {
+      res.design.push_back({req[i], out[i]});
+      failed += !usable(out[i]);
+    }
+    res.runs += static_cast<long>(req.size());
+    say(fmt::format("{}: {} runs{}", round, req.size(), failed ? fmt::format(", {} failed (kept in design.csv, left out of the fit)", failed) : ""));
+  };
+
+  run(std::vector<std::vector<double>>(o.replicates, std::vector<double>(d, 0.5)), "replicate");
+  const Noise noise = measure_noise(pr, res.design);
+  res.replicates_ok = noise.count;
+  res.inflation = noise.inflation;
+  const int n0 = o.initial_runs ? o.initial_runs : static_cast<int>(10 * d);
+  run(maximin_lhs(n0, d, o.seed), "initial");
+
+  Eigen::MatrixXd like_noise = noise.inflated / o.target_replicas;
+  if (o.ignore_noise) like_noise = Eigen::MatrixXd::Identity(p, p) * 1e-12;
+  std::vector<double> nugget(p);
+  for (size_t j = 0; j < p; ++j) nugget[j] = noise.sample(j, j);
+
+  Posterior post;
+  for (int round = 0;; ++round) {
+    res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, nugget, pr.observed);
+    post = sample_posterior(res.likelihood, res.design, d, o.chains, o.seed * 7919 + round);
+    res.quantile_history.push_back(quantiles_of(post.chains, d));
+    double max_ratio = 0;
+    for (const auto& u : hpd_draws(post.chains, 0.9)) {
+      const auto t = res.likelihood.at(u);
+      for (size_t j = 0; j < p; ++j) max_ratio = std::max(max_ratio, t.variance[j] / nugget[j]);
+    }
+    res.max_variance_ratio_hpd = max_ratio;
+    std::string q;
+    for (size_t j = 0; j < d; ++j)
+      q += fmt::format(" u{}: {:.3f} [{:.3f}, {:.3f}]", j, res.quantile_history.back()[3 * j + 1], res.quantile_history.back()[3 * j],
+                       res.quantile_history.back()[3 * j + 2]);
+    say(fmt::format("fit {} ({} runs): posterior median [90 %]{}; emulator variance / noise over the 90 % HPD at most {:.2f}", round,
+                    res.runs, q, max_ratio));
+    if (round >= 1) {
+      const auto& now = res.quantile_history.back();
+      const auto& before = res.quantile_history[res.quantile_history.size() - 2];
+      double shift = 0;
+      for (size_t j = 0; j < d; ++j) {
+        const double width = std::max(1e-9, before[3 * j + 2] - before[3 * j]);
+        for (int k = 0; k < 3; ++k) shift = std::max(shift, std::abs(now[3 * j + k] - before[3 * j + k]) / width);
+      }
+      if (shift < 0.1 && max_ratio < 0.1) {
+        res.stop_reason = fmt::format("converged: the quantiles moved at most {:.2f} of their 90 % width and the emulator variance is below a tenth of the noise", shift);
+        break;
+      }
+    }
+    if (round >= o.max_rounds) {
+      res.stop_reason = fmt::format("round limit: {} adaptive rounds", o.max_rounds);
+      break;
+    }
+    if (o.max_runs != 0 && res.runs + o.batch_runs > o.max_runs) {
+      res.stop_reason = fmt::format("run budget: {} runs made, a batch of {} would pass {}", res.runs, o.batch_runs, o.max_runs);
+      break;
+    }
+    const auto batch = next_batch(res.likelihood, post.chains, res.design, o.batch_runs);
+    if (batch.empty()) {
+      res.stop_reason = "no candidate left outside the exclusion radius of earlier runs";
+      break;
+    }
+    res.adaptive_rounds = round + 1;
+    run(batch, fmt::format("adaptive {}", round + 1));
+  }
+
+  res.chains = post.chains;
+  res.map = post.map;
+  res.posterior = summarise(post, d);
+  res.noise_covariance.assign(p, std::vector<double>(p));
+  for (size_t i = 0; i < p; ++i)
+    for (size_t j = 0; j < p; ++j) res.noise_covariance[i][j] = noise.inflated(i, j);
+  size_t within = 0, count = 0;
+  for (const GaussianProcess& gp : res.likelihood.emulators())
+    for (double z : gp.leave_one_out_z()) within += std::abs(z) <= 3, ++count;
+  res.loo_fraction_within_3 = count ? static_cast<double>(within) / count : 0;
+  const auto at_map = res.likelihood.at(res.map);
+  res.map_chi2 = at_map.chi2;
+  res.map_chi2_p = gsl_cdf_chisq_Q(at_map.chi2, static_cast<double>(p));
+  res.model_error = res.map_chi2_p < kModelErrorP;
+  return res;
+}
+
+}  // namespace demcal

@@ -1,0 +1,35 @@
+#include "summaries.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace demcal {
+
+std::vector<std::string> curve_summary_names(bool with_volumetric_strain) {
+  std::vector<std::string> n = {"log_q_peak", "log_E50"};
+  if (with_volumetric_strain) n.push_back("ev_end");
+  return n;
+}
+
+std::vector<double> curve_summaries(const std::vector<double>& eps, const std::vector<double>& q,
+                                    const std::vector<double>& ev) {
+  std::vector<double> s(ev.empty() ? 2 : 3, NAN);
+  if (!ev.empty()) s[2] = ev.back();
+  if (q.empty() || q.size() != eps.size()) return s;
+  const double peak = *std::max_element(q.begin(), q.end());
+  if (!(peak > 0)) return s;
+  s[0] = std::log(peak);
+  double e0 = 0, q0 = 0;  // the test starts at the origin
+  for (size_t i = 0; i < q.size(); ++i) {
+    if (q[i] >= 0.5 * peak) {
+      const double t = q[i] > q0 ? (0.5 * peak - q0) / (q[i] - q0) : 1.0;
+      const double eps50 = e0 + t * (eps[i] - e0);
+      if (eps50 > 0) s[1] = std::log(0.5 * peak / eps50);
+      break;
+    }
+    e0 = eps[i], q0 = q[i];
+  }
+  return s;
+}
+
+}  // namespace demcal

@@ -1,0 +1,146 @@
+// Simulation-based calibration of the Bayesian calibration (BAYES.md 3) on an analytic stand-in for
+// the DEM: a drained triaxial curve q = eps / (1/E + eps/q_f), q_f = 2 sigma3 sin(phi) / (1 - sin(phi)),
+// sigma3 = 100 kPa, at 16 strains to 8 %; each "run" draws packing noise, a fully correlated 4 %
+// shift of the curve and 1 % independent noise per point. Truths (phi, E) are drawn from the prior
+// (phi in [20, 40] degrees, E in [10, 40] MPa); the "lab" curve is one realisation at the truth; the
+// whole production calibration (bayes_calibrate: replicates, maximin design, emulators, MCMC,
+// sequential design) runs on the summaries of curve_summaries. Coverage of the nominal 90 %
+// intervals must fall in the exact binomial 95 % band for the number of truths, and so must the
+// 50 % intervals' coverage, and the ranks of the truths among the draws must be uniform (chi-square
+// on 10 bins, p > 0.01).
+//   demcal_sbc [--truths K] [--negative-control]
+// The negative control leaves the packing noise out of the likelihood; it must fail the same gate
+// (exit 0 when it does), which shows the gate can fail.
+#include <gsl/gsl_cdf.h>
+#include <openturns/OT.hxx>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bayes.hpp"
+#include "summaries.hpp"
+
+using namespace demcal;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream) {
+  const double phi = (20 + 20 * u[0]) * kPi / 180, young = 10e6 + 30e6 * u[1], s3 = 100e3;
+  const double qf = 2 * s3 * std::sin(phi) / (1 - std::sin(phi));
+  std::mt19937_64 rng(stream);
+  std::normal_distribution<double> g(0, 1);
+  const double shift = std::exp(0.04 * g(rng));
+  std::vector<double> eps, q;
+  for (int i = 1; i <= 16; ++i) {
+    eps.push_back(0.005 * i);
+    q.push_back(shift * std::exp(0.01 * g(rng)) * eps.back() / (1 / young + eps.back() / qf));
+  }
+  return curve_summaries(eps, q, {});
+}
+
+uint64_t stream_of(int truth, long seed_index) {  // splitmix64 of (truth, run)
+  uint64_t z = static_cast<uint64_t>(truth) * 0x100000000ULL + static_cast<uint64_t>(seed_index + 7) + 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+struct Band {
+  double low, high;
+};
+// Exact two-sided 95 % binomial acceptance band for a coverage p over k trials.
+Band binomial_band(double p, int k) {
+  int lo = 0, hi = k;
+  while (lo < k && gsl_cdf_binomial_P(lo, p, k) < 0.025) ++lo;
+  while (hi > 0 && gsl_cdf_binomial_Q(hi - 1, p, k) < 0.025) --hi;  // P(X >= hi) >= 0.025
+  return {static_cast<double>(lo) / k, static_cast<double>(hi) / k};
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  int truths = 200;
+  bool negative = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
+    else {
+      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control]\n");
+      return 2;
+    }
+  }
+  OT::Log::Show(OT::Log::NONE);
+  const auto start = std::chrono::steady_clock::now();
+  std::mt19937_64 prior(2024);
+  std::uniform_real_distribution<double> u01(0, 1);
+  int cover90[2] = {0, 0}, cover50[2] = {0, 0}, joint90 = 0;
+  std::vector<int> ranks[2];
+  double width[2] = {0, 0};
+  long runs = 0;
+  for (int t = 0; t < truths; ++t) {
+    const std::vector<double> truth = {u01(prior), u01(prior)};
+    BayesProblem pr;
+    pr.dimension = 2;
+    pr.summary_names = curve_summary_names(false);
+    pr.summary_block = {0, 0};
+    pr.observed = noisy_summaries(truth, stream_of(t, -1000));
+    const BatchSimulator sim = [t](const std::vector<RunRequest>& req) {
+      std::vector<RunResult> out;
+      for (const RunRequest& r : req) out.push_back({true, "ok", noisy_summaries(r.unit, stream_of(t, r.seed_index))});
+      return out;
+    };
+    BayesOptions o;
+    o.seed = 100 + t;
+    o.ignore_noise = negative;
+    const BayesResult res = bayes_calibrate(pr, sim, o);
+    runs += res.runs;
+    bool all = true;
+    for (int j = 0; j < 2; ++j) {
+      std::vector<double> v;
+      for (const auto& c : res.chains.chains)
+        for (size_t i = 0; i < c.size(); i += 8) v.push_back(c[i][j]);  // thinned: ranks of nearly independent draws
+      std::sort(v.begin(), v.end());
+      auto q = [&](double p) { return v[static_cast<size_t>(p * (v.size() - 1))]; };
+      const bool in90 = res.posterior[j].q05 <= truth[j] && truth[j] <= res.posterior[j].q95;
+      cover90[j] += in90, all = all && in90;
+      cover50[j] += q(0.25) <= truth[j] && truth[j] <= q(0.75);
+      width[j] += (res.posterior[j].q95 - res.posterior[j].q05) / truths;
+      ranks[j].push_back(static_cast<int>(std::lower_bound(v.begin(), v.end(), truth[j]) - v.begin()) * 10 / static_cast<int>(v.size() + 1));
+    }
+    joint90 += all;
+  }
+  const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
+  bool pass = true;
+  const char* names[2] = {"friction", "modulus"};
+  std::printf("%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+              truths, static_cast<double>(runs) / truths,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  for (int j = 0; j < 2; ++j) {
+    const double c90 = static_cast<double>(cover90[j]) / truths, c50 = static_cast<double>(cover50[j]) / truths;
+    std::vector<int> bins(10, 0);
+    for (int r : ranks[j]) bins[std::min(r, 9)] += 1;
+    double chi2 = 0;
+    for (int n : bins) chi2 += (n - truths / 10.0) * (n - truths / 10.0) / (truths / 10.0);
+    const double p_uniform = gsl_cdf_chisq_Q(chi2, 9);
+    const bool ok = c90 >= b90.low && c90 <= b90.high && c50 >= b50.low && c50 <= b50.high && p_uniform > 0.01;
+    pass = pass && ok;
+    std::printf("  %-8s 90 %% coverage %.3f (band [%.3f, %.3f]), 50 %% coverage %.3f (band [%.3f, %.3f]), rank chi2 p %.3g, "
+                "mean 90 %% width %.3f of the box: %s\n",
+                names[j], c90, b90.low, b90.high, c50, b50.low, b50.high, p_uniform, width[j], ok ? "pass" : "FAIL");
+    std::printf("  %-8s rank histogram:", names[j]);
+    for (int n : bins) std::printf(" %d", n);
+    std::printf("\n");
+  }
+  std::printf("  joint 90 %% coverage (both at once) %.3f\n", static_cast<double>(joint90) / truths);
+  if (negative) {
+    std::printf("%s\n", pass ? "negative control PASSED the gate: the test has no power" : "negative control fails the gate, as it must");
+    return pass ? 1 : 0;
+  }
+  std::printf("%s\n", pass ? "gate passed" : "gate FAILED");
+  return pass ? 0 : 1;
+}

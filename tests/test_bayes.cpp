@@ -1,0 +1,204 @@
+// The Bayesian path's parts against known answers (BAYES.md 4.9): the noisy emulator against a
+// hand-computed 1-D posterior and against OpenTURNS' own kriging prediction, MCMC against an
+// analytic Gaussian posterior, R-hat against chains that disagree, Sobol indices on the Ishigami
+// function, the maximin design's strata, the curve summaries.
+#include <gtest/gtest.h>
+
+#include <openturns/OT.hxx>
+
+#include <cmath>
+#include <random>
+
+#include "bayes.hpp"
+#include "emulator.hpp"
+#include "mcmc.hpp"
+#include "sobol.hpp"
+#include "summaries.hpp"
+
+using namespace demcal;
+
+TEST(Emulator, NoisyPosteriorMatchesTheHandComputedOne) {
+  // Three points, zero trend, fixed Matérn 5/2 hyperparameters: mean = k^T (K + N)^-1 y and
+  // var = k(x, x) - k^T (K + N)^-1 k, computed here with an explicit 3 x 3 inverse.
+  const std::vector<std::vector<double>> x = {{0.1}, {0.5}, {0.8}};
+  const std::vector<double> y = {1.0, 2.0, 0.5}, noise = {0.04, 0.01, 0.09};
+  GaussianProcessFit hp;
+  hp.scales = {0.3};
+  hp.amplitude = 1.5;
+  hp.output_mean = 0, hp.output_sd = 1;
+  const GaussianProcess gp = GaussianProcess::with_hyperparameters(x, y, noise, hp, false);
+  auto k = [&](double a, double b) {
+    const double r = std::abs(a - b) / 0.3;
+    return 2.25 * (1 + std::sqrt(5.0) * r + 5 * r * r / 3) * std::exp(-std::sqrt(5.0) * r);
+  };
+  Eigen::Matrix3d c;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) c(i, j) = k(x[i][0], x[j][0]) + (i == j ? noise[i] : 0);
+  const Eigen::Matrix3d ci = c.inverse();
+  for (double t : {0.0, 0.3, 0.5, 0.65, 1.0}) {
+    Eigen::Vector3d ks(k(t, 0.1), k(t, 0.5), k(t, 0.8));
+    const double mean = ks.dot(ci * Eigen::Vector3d(1.0, 2.0, 0.5)), var = k(t, t) - ks.dot(ci * ks);
+    double m = 0, v = 0;
+    gp.predict(&t, m, v);
+    EXPECT_NEAR(m, mean, 1e-12 * std::max(1.0, std::abs(mean))) << t;
+    EXPECT_NEAR(v, var, 1e-12 * std::max(1.0, var)) << t;
+  }
+}
+
+TEST(Emulator, FittedPredictionsAgreeWithOpenTurnsKriging) {
+  // The emulator fits with OpenTURNS and predicts with its own formulas: on the same
+  // hyperparameters (linear trend, noise) both must give the same mean and variance.
+  OT::Log::Show(OT::Log::NONE);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u01(0, 1);
+  std::normal_distribution<double> noise(0, 0.05);
+  std::vector<std::vector<double>> x;
+  std::vector<double> y, nv;
+  for (int i = 0; i < 25; ++i) {
+    const double a = u01(rng), b = u01(rng);
+    x.push_back({a, b});
+    y.push_back(std::log(1 + 3 * a) + 0.4 * b * b + noise(rng));
+    nv.push_back(0.0025 * (1 + a));
+  }
+  const GaussianProcess gp = GaussianProcess::fit(x, y, nv);
+  const GaussianProcessFit& hp = gp.hyperparameters();
+  OT::Sample in(25, 2), out(25, 1);
+  OT::Point n(25);
+  for (int i = 0; i < 25; ++i)
+    in(i, 0) = x[i][0], in(i, 1) = x[i][1], out(i, 0) = (y[i] - hp.output_mean) / hp.output_sd,
+              n[i] = nv[i] / (hp.output_sd * hp.output_sd);
+  OT::MaternModel kernel(OT::Point({hp.scales[0], hp.scales[1]}), OT::Point(1, hp.amplitude), 2.5);
+  OT::KrigingAlgorithm algo(in, out, kernel, OT::LinearBasisFactory(2).build());
+  algo.setNoise(n);
+  algo.setOptimizeParameters(false);
+  algo.run();
+  const OT::KrigingResult r = algo.getResult();
+  for (double a : {0.05, 0.4, 0.9})
+    for (double b : {0.1, 0.7}) {
+      const double pt[2] = {a, b};
+      double m = 0, v = 0;
+      gp.predict(pt, m, v);
+      const double ot_m = hp.output_mean + hp.output_sd * r.getConditionalMean(OT::Point({a, b}))[0];
+      const double ot_v = hp.output_sd * hp.output_sd * r.getConditionalMarginalVariance(OT::Point({a, b}));
+      EXPECT_NEAR(m, ot_m, 1e-8 * std::max(1.0, std::abs(ot_m)));
+      EXPECT_NEAR(v, ot_v, 1e-6 * ot_v + 1e-12);
+    }
+  // Leave-one-out residuals of a well-specified fit are mostly within 3.
+  int outside = 0;
+  for (double z : gp.leave_one_out_z()) outside += std::abs(z) > 3;
+  EXPECT_LE(outside, 1);
+}
+
+TEST(Emulator, BadDataIsRefused) {
+  EXPECT_THROW(GaussianProcess::fit({{0.1}, {0.2}}, {1, 2}, {0.1, 0.1}), std::invalid_argument);  // too few
+  EXPECT_THROW(GaussianProcess::fit({{0.1}, {0.2}, {0.3}}, {1, 2, 3}, {0.1, 0.0, 0.1}), std::invalid_argument);
+  EXPECT_THROW(GaussianProcess::fit({{0.1}, {0.2}, {0.3}}, {1, NAN, 3}, {0.1, 0.1, 0.1}), std::invalid_argument);
+}
+
+TEST(Mcmc, GaussianLinearModelMatchesTheAnalyticPosterior) {
+  // y_i = a + b t_i + e_i, e ~ N(0, 0.1^2), flat prior on a box far wider than the posterior:
+  // the posterior is N(mu, (X^T X / s^2)^-1).
+  const int n = 10;
+  const double s = 0.1, e[n] = {0.05, -0.12, 0.08, 0.01, -0.03, 0.11, -0.07, 0.02, -0.09, 0.04};
+  Eigen::MatrixXd X(n, 2);
+  Eigen::VectorXd y(n);
+  for (int i = 0; i < n; ++i) X(i, 0) = 1, X(i, 1) = i / 9.0, y(i) = 1 + 2 * (i / 9.0) + e[i];
+  const Eigen::Matrix2d cov = (X.transpose() * X / (s * s)).inverse();
+  const Eigen::Vector2d mu = cov * X.transpose() * y / (s * s);
+  const LogDensity ld = [&](const std::vector<double>& p) {
+    const Eigen::VectorXd r = y - X * Eigen::Vector2d(p[0], p[1]);
+    return -0.5 * r.squaredNorm() / (s * s);
+  };
+  ChainOptions o;
+  o.seed = 11;
+  const ChainResult r = sample_chains(ld, {{1, 2}, {0.9, 2.1}, {1.1, 1.9}, {1, 2.2}}, Eigen::Matrix2d::Identity() * 0.01,
+                                      {-10, -10}, {10, 10}, o);
+  for (int j = 0; j < 2; ++j) {
+    std::vector<double> v;
+    for (const auto& c : r.chains)
+      for (const auto& p : c) v.push_back(p[j]);
+    double m = 0, var = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) var += (x - m) * (x - m) / (v.size() - 1);
+    const double sd = std::sqrt(cov(j, j)), mcse = sd / std::sqrt(r.ess[j]);
+    EXPECT_NEAR(m, mu(j), 3 * mcse) << "parameter " << j;
+    // The sd's Monte Carlo error is about sd / sqrt(2 ESS).
+    EXPECT_NEAR(std::sqrt(var), sd, 3 * sd / std::sqrt(2 * r.ess[j])) << "parameter " << j;
+    EXPECT_LT(r.rhat[j], 1.01);
+    EXPECT_GT(r.ess[j], 400);
+  }
+  for (double a : r.acceptance) EXPECT_GT(a, 0.15);
+}
+
+TEST(Mcmc, RhatSeesChainsThatDisagreeAndEssSeesCorrelation) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<std::vector<double>> same(4), apart(4), sticky(4);
+  for (int c = 0; c < 4; ++c) {
+    double ar = 0;
+    for (int i = 0; i < 1000; ++i) {
+      same[c].push_back(g(rng));
+      apart[c].push_back(g(rng) + (c == 3 ? 1.0 : 0.0));
+      ar = 0.95 * ar + std::sqrt(1 - 0.95 * 0.95) * g(rng);
+      sticky[c].push_back(ar);
+    }
+  }
+  EXPECT_LT(rank_normalised_rhat(same), 1.01);
+  EXPECT_GT(rank_normalised_rhat(apart), 1.05);
+  EXPECT_GT(bulk_ess(same), 3000);  // independent draws: about 4000
+  // AR(1) with rho 0.95: ESS about N (1 - rho) / (1 + rho) = 4000 / 39.
+  EXPECT_GT(bulk_ess(sticky), 50);
+  EXPECT_LT(bulk_ess(sticky), 200);
+}
+
+TEST(Sobol, IshigamiIndicesCoverTheAnalyticValues) {
+  // Ishigami (a = 7, b = 0.1) on [-pi, pi]^3: S1 = (0.3139, 0.4424, 0), ST = (0.5576, 0.4424, 0.2437).
+  OT::Log::Show(OT::Log::NONE);
+  const double pi = M_PI;
+  const VectorFunction f = [pi](const std::vector<double>& u) {
+    const double x1 = -pi + 2 * pi * u[0], x2 = -pi + 2 * pi * u[1], x3 = -pi + 2 * pi * u[2];
+    return std::vector<double>{std::sin(x1) + 7 * std::sin(x2) * std::sin(x2) + 0.1 * std::pow(x3, 4) * std::sin(x1)};
+  };
+  const auto s = sobol_indices(f, 3, 1, {}, 20000, 42);
+  const double s1[3] = {0.3139, 0.4424, 0.0}, st[3] = {0.5576, 0.4424, 0.2437};
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LE(s[0].first_low[j], s1[j]) << j;
+    EXPECT_GE(s[0].first_high[j], s1[j]) << j;
+    EXPECT_LE(s[0].total_low[j], st[j]) << j;
+    EXPECT_GE(s[0].total_high[j], st[j]) << j;
+    EXPECT_LT(s[0].first_high[j] - s[0].first_low[j], 0.1) << j;  // intervals that say something
+  }
+}
+
+TEST(Bayes, MaximinDesignIsALatinHypercube) {
+  OT::Log::Show(OT::Log::NONE);
+  const auto x = maximin_lhs(20, 3, 9);
+  ASSERT_EQ(x.size(), 20u);
+  for (int j = 0; j < 3; ++j) {
+    std::vector<int> hits(20, 0);
+    for (const auto& p : x) hits[static_cast<int>(p[j] * 20)] += 1;
+    for (int h : hits) EXPECT_EQ(h, 1);
+  }
+  EXPECT_EQ(maximin_lhs(20, 3, 9), x);  // deterministic in its seed
+}
+
+TEST(Bayes, CurveSummaries) {
+  // q = 2 MPa eps / (1 + 20 eps) to 10 %: peak 66.7 kPa at the end, half of it where
+  // 2e6 eps / (1 + 20 eps) = 33.3e3 (eps 0.025 exactly on a point).
+  std::vector<double> eps, q, ev;
+  for (int i = 1; i <= 40; ++i) eps.push_back(0.0025 * i), q.push_back(2e6 * eps.back() / (1 + 20 * eps.back())), ev.push_back(-0.001 * i);
+  const auto s = curve_summaries(eps, q, ev);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_NEAR(s[0], std::log(2e6 * 0.1 / 3), 1e-12);
+  const double half = 0.5 * 2e6 * 0.1 / 3;
+  double eps50 = 0;
+  for (size_t i = 1; i < eps.size(); ++i)
+    if (q[i] >= half) {
+      eps50 = eps[i - 1] + (half - q[i - 1]) / (q[i] - q[i - 1]) * (eps[i] - eps[i - 1]);
+      break;
+    }
+  EXPECT_NEAR(s[1], std::log(half / eps50), 1e-12);
+  EXPECT_DOUBLE_EQ(s[2], -0.04);
+  EXPECT_EQ(curve_summaries(eps, std::vector<double>(40, -1.0), {}).size(), 2u);
+  EXPECT_TRUE(std::isnan(curve_summaries(eps, std::vector<double>(40, -1.0), {})[0]));
+}
