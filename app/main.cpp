@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "calibration.hpp"
+#include "calibrate_bayes.hpp"
 #include "calibration_report.hpp"
 #include "clump_template.hpp"
 #include "density.hpp"
@@ -269,6 +270,8 @@ struct CalibrateOptions {
   double target_replicas = 0;   // 0: [calibration] target_replicas, else 1
   int threads = 0;
   std::string db_path, out_dir = "out/calibrate";
+  std::string method = "least-squares";
+  BayesCommandOptions bayes;  // --method bayes only
 };
 
 int calibrate_command(const CalibrateOptions& o, const std::string& command) {
@@ -276,6 +279,10 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   problem.spec_path = o.spec_path;
   for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
   if (o.seeds < 0 || o.budget < 0) throw SpecError("--seeds and --budget: expected positive integers");
+  if (o.method != "least-squares" && o.method != "bayes")
+    throw SpecError("--method " + o.method + ": expected least-squares or bayes");
+  const bool bayes = o.method == "bayes";
+  if (bayes && o.seeds > 0) throw SpecError("--seeds: for --method least-squares; the Bayesian method measures the noise with --replicates");
   // Flags win over the spec's [calibration] table, item by item.
   const CalibrationTable table = load_calibration_table(o.spec_path);
   for (const std::string& p : o.params) problem.parameters.push_back(parse_parameter(p));
@@ -291,15 +298,24 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   check_problem(problem);  // everything is validated before the first simulation
   const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
   const long min_evals = 2 + static_cast<long>(problem.parameters.size());  // two, and the uncertainty's Jacobian
-  if (budget < min_evals * per_eval)
+  if (!bayes && budget < min_evals * per_eval)
     throw SpecError("--budget: " + std::to_string(budget) + " simulations do not buy " + std::to_string(min_evals) +
                     " evaluations (two, and one per parameter for the uncertainty) of " + std::to_string(per_eval) +
                     " simulations each");
+  BayesCommandOptions b = o.bayes;
+  if (bayes) {
+    b.first_seed = o.first_seed, b.threads = o.threads, b.out_dir = o.out_dir, b.command = command;
+    // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
+    const long given = o.budget > 0 ? o.budget : table.budget;
+    b.max_runs = given > 0 ? given / static_cast<long>(problem.targets.size()) : 0;
+    bayes_options(problem, b);  // bad options are bad input, found before anything is created
+  }
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
   Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
   note_stale_runs(registry);
+  if (bayes) return calibrate_bayes(problem, registry, b);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
                DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
   Objective objective(problem, registry, o.threads, kPhysicsId,
@@ -537,6 +553,12 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
   calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
+  calibrate_cmd->add_option("--method", cal.method, "least-squares (NLopt + Ceres, linearised intervals) or bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv)")->capture_default_str();
+  calibrate_cmd->add_option("--replicates", cal.bayes.replicates, "bayes: runs at the box centre that measure the packing noise")->capture_default_str();
+  calibrate_cmd->add_option("--initial-runs", cal.bayes.initial_runs, "bayes: maximin design size (default 10 per parameter)");
+  calibrate_cmd->add_option("--rounds", cal.bayes.rounds, "bayes: adaptive rounds at most")->capture_default_str();
+  calibrate_cmd->add_option("--batch", cal.bayes.batch_runs, "bayes: runs per adaptive round")->capture_default_str();
+  calibrate_cmd->add_option("--predictive-runs", cal.bayes.predictive_runs, "bayes: DEM runs at posterior draws for the predictive band")->capture_default_str();
   DensityOptions dens;
   CLI::App* density_cmd = app.add_subcommand("calibrate-density", "find the compaction friction that gives a void ratio: density.json");
   density_cmd->add_option("spec", dens.spec_path, "spec file (TOML)")->capture_default_str();

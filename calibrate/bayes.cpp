@@ -47,8 +47,10 @@ std::vector<std::vector<double>> maximin_lhs(size_t n, size_t d, uint64_t seed) 
 }
 
 EmulatedLikelihood::EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise,
+                                       std::vector<std::vector<size_t>> blocks, std::vector<double> dof,
                                        std::vector<double> nugget, std::vector<double> observed)
-    : emulators_(std::move(emulators)), noise_(std::move(noise)), nugget_(std::move(nugget)), observed_(std::move(observed)) {}
+    : emulators_(std::move(emulators)), noise_(std::move(noise)), blocks_(std::move(blocks)), dof_(std::move(dof)),
+      nugget_(std::move(nugget)), observed_(std::move(observed)) {}
 
 EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) const {
   const size_t p = emulators_.size();
@@ -62,15 +64,36 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
     r(j) = observed_[j] - t.mean[j];
     t.variance_ratio += t.variance[j] / nugget_[j];
   }
-  const Eigen::LLT<Eigen::MatrixXd> llt(c);
-  if (llt.info() != Eigen::Success) {
-    t.log_likelihood = -INFINITY;
-    return t;
+  double min_p = 1;
+  for (size_t b = 0; b < blocks_.size(); ++b) {
+    const std::vector<size_t>& idx = blocks_[b];
+    const size_t k = idx.size();
+    Eigen::MatrixXd cb(k, k);
+    Eigen::VectorXd rb(k);
+    for (size_t i = 0; i < k; ++i) {
+      rb(i) = r(idx[i]);
+      for (size_t j = 0; j < k; ++j) cb(i, j) = c(idx[i], idx[j]);
+    }
+    const Eigen::LLT<Eigen::MatrixXd> llt(cb);
+    if (llt.info() != Eigen::Success) {
+      t.log_likelihood = -INFINITY;
+      return t;
+    }
+    const double q = rb.dot(llt.solve(rb));
+    double log_det = 0;
+    for (size_t i = 0; i < k; ++i) log_det += 2 * std::log(llt.matrixL()(i, i));
+    const double nu = dof_[b];
+    if (nu > 0) {  // multivariate Student t; q / k ~ F(k, nu)
+      t.log_likelihood += std::lgamma(0.5 * (nu + k)) - std::lgamma(0.5 * nu) - 0.5 * k * std::log(nu * M_PI) - 0.5 * log_det -
+                          0.5 * (nu + k) * std::log1p(q / nu);
+      min_p = std::min(min_p, gsl_cdf_fdist_Q(q / k, static_cast<double>(k), nu));
+    } else {
+      t.log_likelihood += -0.5 * (q + log_det + k * std::log(2 * M_PI));
+      min_p = std::min(min_p, gsl_cdf_chisq_Q(q, static_cast<double>(k)));
+    }
+    t.chi2 += q;
   }
-  t.chi2 = r.dot(llt.solve(r));
-  double log_det = 0;
-  for (size_t j = 0; j < p; ++j) log_det += 2 * std::log(llt.matrixL()(j, j));
-  t.log_likelihood = -0.5 * (t.chi2 + log_det + p * std::log(2 * M_PI));
+  t.fit_p = std::min(1.0, min_p * blocks_.size());
   return t;
 }
 
@@ -98,13 +121,15 @@ double quantile(std::vector<double> v, double q) {
 
 struct Noise {
   Eigen::MatrixXd sample;    // S, block-diagonal
-  Eigen::MatrixXd inflated;  // S x (R - 1) / (R - p_b - 2)
-  std::vector<double> inflation;
+  Eigen::MatrixXd scale;     // the likelihood's: S x inflation
+  std::vector<double> inflation, dof;  // per summary
+  std::vector<std::vector<size_t>> blocks;
+  std::vector<double> block_dof;
   std::vector<double> replicate_mean;
   int count = 0;
 };
 
-Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& replicates) {
+Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& replicates, BayesOptions::NoiseModel model) {
   const size_t p = pr.observed.size();
   std::vector<const RunResult*> ok;
   for (const DesignPoint& d : replicates)
@@ -134,14 +159,23 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
     if (!(n.sample(j, j) > 0))
       throw std::runtime_error("the packing noise of " + pr.summary_names[j] +
                                " measured zero over the replicates: are the replicate seeds all the same?");
-  n.inflation.resize(p);
-  n.inflated = n.sample;
+  const bool student = model == BayesOptions::NoiseModel::student_t;
+  n.inflation.resize(p), n.dof.resize(p);
+  n.scale = n.sample;
   for (size_t i = 0; i < p; ++i) {
     const int pb = block_size[pr.summary_block[i]];
-    n.inflation[i] = (r - 1.0) / (r - pb - 2.0);
+    n.inflation[i] = student ? (r - 1.0) / (r - pb) : (r - 1.0) / (r - pb - 2.0);
+    n.dof[i] = student ? r - pb : 0.0;
   }
   for (size_t i = 0; i < p; ++i)
-    for (size_t j = 0; j < p; ++j) n.inflated(i, j) *= n.inflation[i];  // equal within a block
+    for (size_t j = 0; j < p; ++j) n.scale(i, j) *= n.inflation[i];  // equal within a block
+  for (auto& [b, count] : block_size) {
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < p; ++i)
+      if (pr.summary_block[i] == b) idx.push_back(i);
+    n.block_dof.push_back(n.dof[idx.front()]);
+    n.blocks.push_back(std::move(idx));
+  }
   return n;
 }
 
@@ -287,16 +321,21 @@ std::vector<std::vector<double>> hpd_draws(const ChainResult& c, double mass) {
   return out;
 }
 
-double distance(const std::vector<double>& a, const std::vector<double>& b) {
+// Distance in units of the posterior's 90 % width per parameter (at least 0.02 of the box), so that
+// a batch spreads over the posterior however narrow it is.
+double distance(const std::vector<double>& a, const std::vector<double>& b, const std::vector<double>& width) {
   double s = 0;
-  for (size_t j = 0; j < a.size(); ++j) s += (a[j] - b[j]) * (a[j] - b[j]);
+  for (size_t j = 0; j < a.size(); ++j) s += (a[j] - b[j]) * (a[j] - b[j]) / (width[j] * width[j]);
   return std::sqrt(s);
 }
 
-constexpr double kExclusionRadius = 0.08;
+constexpr double kExclusionRadius = 0.25;  // of the posterior's 90 % widths
 
 std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, const ChainResult& c,
                                             const std::vector<DesignPoint>& design, int batch) {
+  std::vector<double> width;
+  const std::vector<double> q = quantiles_of(c, c.chains[0][0].size());
+  for (size_t j = 0; j < q.size() / 3; ++j) width.push_back(std::max(0.02, q[3 * j + 2] - q[3 * j]));
   // Candidates: the draws, thinned to about a thousand.
   size_t total = 0;
   for (const auto& chain : c.chains) total += chain.size();
@@ -317,8 +356,8 @@ std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, cons
   for (const auto& [score, u] : scored) {
     if (static_cast<int>(chosen.size()) == batch) break;
     bool far = true;
-    for (const auto& x : chosen) far = far && distance(x, u) >= kExclusionRadius;
-    for (const DesignPoint& d : design) far = far && distance(d.request.unit, u) >= kExclusionRadius;
+    for (const auto& x : chosen) far = far && distance(x, u, width) >= kExclusionRadius;
+    for (const DesignPoint& d : design) far = far && distance(d.request.unit, u, width) >= kExclusionRadius;
     if (far) chosen.push_back(u);
   }
   return chosen;
@@ -388,20 +427,22 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   };
 
   run(std::vector<std::vector<double>>(o.replicates, std::vector<double>(d, 0.5)), "replicate");
-  const Noise noise = measure_noise(pr, res.design);
+  const Noise noise = measure_noise(pr, res.design, o.noise_model);
   res.replicates_ok = noise.count;
   res.inflation = noise.inflation;
+  res.dof = noise.dof;
   const int n0 = o.initial_runs ? o.initial_runs : static_cast<int>(10 * d);
   run(maximin_lhs(n0, d, o.seed), "initial");
 
-  Eigen::MatrixXd like_noise = noise.inflated / o.target_replicas;
-  if (o.ignore_noise) like_noise = Eigen::MatrixXd::Identity(p, p) * 1e-12;
+  Eigen::MatrixXd like_noise = noise.scale / o.target_replicas;
+  std::vector<double> block_dof = noise.block_dof;
+  if (o.ignore_noise) like_noise = Eigen::MatrixXd::Identity(p, p) * 1e-12, block_dof.assign(block_dof.size(), 0.0);
   std::vector<double> nugget(p);
   for (size_t j = 0; j < p; ++j) nugget[j] = noise.sample(j, j);
 
   Posterior post;
   for (int round = 0;; ++round) {
-    res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, nugget, pr.observed);
+    res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, pr.observed);
     post = sample_posterior(res.likelihood, res.design, d, o.chains, o.seed * 7919 + round);
     res.quantile_history.push_back(quantiles_of(post.chains, d));
     double max_ratio = 0;
@@ -451,14 +492,14 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   res.posterior = summarise(post, d);
   res.noise_covariance.assign(p, std::vector<double>(p));
   for (size_t i = 0; i < p; ++i)
-    for (size_t j = 0; j < p; ++j) res.noise_covariance[i][j] = noise.inflated(i, j);
+    for (size_t j = 0; j < p; ++j) res.noise_covariance[i][j] = noise.sample(i, j);
   size_t within = 0, count = 0;
   for (const GaussianProcess& gp : res.likelihood.emulators())
     for (double z : gp.leave_one_out_z()) within += std::abs(z) <= 3, ++count;
   res.loo_fraction_within_3 = count ? static_cast<double>(within) / count : 0;
   const auto at_map = res.likelihood.at(res.map);
   res.map_chi2 = at_map.chi2;
-  res.map_chi2_p = gsl_cdf_chisq_Q(at_map.chi2, static_cast<double>(p));
+  res.map_chi2_p = at_map.fit_p;
   res.model_error = res.map_chi2_p < kModelErrorP;
   return res;
 }

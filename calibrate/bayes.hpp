@@ -2,17 +2,25 @@
 // Bayesian calibration of an expensive, noisy simulator: calibrate-emulate-sample (BAYES.md 4).
 //  1. Replicates: R runs at the centre of the normalised box, one seed each, measure the packing
 //     noise: the sample covariance S of the summaries within each block (one block per target; runs
-//     of different targets are independent), inflated by (R - 1) / (R - p_b - 2) so that its inverse
-//     is unbiased (the inverse-Wishart mean; BAYES.md 1.6 measured the need).
+//     of different targets are independent). S is itself uncertain (BAYES.md 1.6 measured the
+//     undercoverage of plugging it in): integrated out under a Jeffreys prior, the lab's summaries of
+//     a block of p_b follow a multivariate Student t with R - p_b degrees of freedom and scale
+//     S (R - 1) / (R - p_b); or, as BAYES.md's stand-in did and the default here, a normal with S
+//     inflated by (R - 1) / (R - p_b - 2) (the inverse-Wishart mean). The Student t, with the
+//     emulator variance on top, over-covers the stand-in (90 % intervals cover 0.965 and 0.945 of
+//     200 truths, outside the binomial band); the inflated normal covers 0.930 and 0.935, inside it
+//     (bench/RESULTS.md).
 //  2. Design: a maximin Latin hypercube of about 10 runs per parameter, a fresh seed each.
 //  3. Emulators: one Gaussian process per summary (emulator.hpp) with the noise S_jj as each
 //     single-seed run's nugget (S_jj / R for the replicates' mean).
-//  4. Likelihood: s_obs ~ N(m(u), S / target_replicas + diag v(u)), m and v the emulators' mean and
-//     variance; prior uniform on the box (log-uniform for log-scale parameters).
+//  4. Likelihood: per block, s_obs ~ N(m(u), S' / target_replicas + diag v(u)) (or the Student t
+//     of that scale), m and v the emulators' mean and variance, S' the inflated S; prior uniform on
+//     the box (log-uniform for log-scale parameters).
 //  5. Posterior: MAP by NLopt on the emulated posterior, a Laplace covariance there, then MCMC
 //     (mcmc.hpp) from the MAP.
 //  6. Sequential design: batches of runs at the posterior draws with the most
-//     posterior density x sum_j v_j / S_jj, at least 0.08 apart and from earlier runs, until the
+//     posterior density x sum_j v_j / S_jj, at least a quarter of the posterior's 90 % width apart
+//     and from earlier runs (BAYES.md's fixed 0.08 of the box stalls on a narrow posterior), until the
 //     5/50/95 % quantiles move less than a tenth of the 90 % width and the emulator variance over the
 //     90 % highest-density draws is below a tenth of the noise, or the rounds or runs run out.
 // The simulator is a callback, so the DEM (bayes_dem.hpp) and analytic stand-ins (the coverage tests)
@@ -34,6 +42,9 @@ struct BayesOptions {
   int max_rounds = 3;          // adaptive rounds at most
   long max_runs = 0;           // simulator runs at most, replicates included (0: only the rounds limit)
   double target_replicas = 1;  // the observed summaries are the mean of this many specimens
+  // How the noise covariance's own uncertainty enters the likelihood (step 1 above).
+  enum class NoiseModel { student_t, inflated_normal };
+  NoiseModel noise_model = NoiseModel::inflated_normal;
   ChainOptions chains;
   uint64_t seed = 1;           // design and chains
   // Negative control for the coverage tests only: the packing noise is left out of the likelihood
@@ -76,12 +87,16 @@ struct ParameterPosterior {  // in the normalised space
 class EmulatedLikelihood {
  public:
   EmulatedLikelihood() = default;
-  EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise_covariance,
+  // noise_scale: the likelihood's covariance (normal) or scale matrix (Student t), block-diagonal;
+  // blocks[b]: the summaries of block b, dof[b] its degrees of freedom (0: normal).
+  EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise_scale,
+                     std::vector<std::vector<size_t>> blocks, std::vector<double> dof,
                      std::vector<double> nugget_variance, std::vector<double> observed);
   struct Terms {
     double log_likelihood = 0;
     double variance_ratio = 0;  // sum_j v_j(u) / S_jj: how much the emulator is unsure here
-    double chi2 = 0;            // the Mahalanobis distance of observed from the emulated mean
+    double chi2 = 0;            // squared Mahalanobis distance of observed from the emulated mean
+    double fit_p = 1;           // the chance of a distance at least this large (Bonferroni over blocks)
     std::vector<double> mean, variance;
   };
   Terms at(const std::vector<double>& u) const;
@@ -91,13 +106,16 @@ class EmulatedLikelihood {
  private:
   std::vector<GaussianProcess> emulators_;
   Eigen::MatrixXd noise_;
+  std::vector<std::vector<size_t>> blocks_;
+  std::vector<double> dof_;
   std::vector<double> nugget_, observed_;
 };
 
 struct BayesResult {
   std::vector<DesignPoint> design;              // every run, in order, failed ones too
-  std::vector<std::vector<double>> noise_covariance;  // p x p, inflated, block-diagonal
-  std::vector<double> inflation;                 // per summary (its block's factor)
+  std::vector<std::vector<double>> noise_covariance;  // p x p: S, the replicates' sample covariance, block-diagonal
+  std::vector<double> inflation;                 // per summary: likelihood scale over the sample covariance S
+  std::vector<double> dof;                       // per summary: its block's Student-t degrees of freedom (0: normal)
   int replicates_ok = 0;
   EmulatedLikelihood likelihood;
   ChainResult chains;                            // normalised space
@@ -109,7 +127,7 @@ struct BayesResult {
   long runs = 0;                                 // simulator runs made (failed ones included)
   double loo_fraction_within_3 = 0;              // of standardised leave-one-out residuals, all emulators
   double max_variance_ratio_hpd = 0;             // over the 90 % highest-density draws
-  double map_chi2 = 0, map_chi2_p = 1;           // at the MAP, on p degrees of freedom
+  double map_chi2 = 0, map_chi2_p = 1;           // at the MAP: distance and its p-value (Terms::fit_p)
   bool model_error = false;                      // map_chi2_p < kModelErrorP
 };
 constexpr double kModelErrorP = 1e-3;

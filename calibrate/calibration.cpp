@@ -116,7 +116,9 @@ double from_unit(const Parameter& p, double u) {
 namespace {
 std::string value_text(double x) { return fmt::format("{:.17g}", x); }
 
-std::vector<Override> overrides_at(const CalibrationProblem& pr, const std::vector<double>& x, const LabCurve& target) {
+}  // namespace
+
+std::vector<Override> target_overrides(const CalibrationProblem& pr, const std::vector<double>& x, const LabCurve& target) {
   std::vector<Override> o = pr.overrides;
   for (size_t i = 0; i < pr.parameters.size(); ++i) o.push_back({pr.parameters[i].name, value_text(x[i])});
   o.push_back({"triaxial.confining_pa", value_text(target.confining_pa)});
@@ -125,7 +127,6 @@ std::vector<Override> overrides_at(const CalibrationProblem& pr, const std::vect
   return o;
 }
 
-// Linear interpolation of a curve column at a strain; the last value beyond the curve's end.
 double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
   if (c.empty()) return NAN;
   if (eps <= c.front().axial_strain) return curve_value(c.front(), column);
@@ -137,6 +138,13 @@ double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
   return curve_value(c.back(), column);
 }
 
+std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains) {
+  std::vector<double> v;
+  for (double eps : strains) v.push_back(at_strain(curve, column, eps));
+  return v;
+}
+
+namespace {
 // Mean squared normalised residual of one target against simulated q (and eps_v, and broken-bond
 // fraction) values; each quantity is scaled by its largest target value (the broken fraction by at
 // least 0.05, so that a target with almost nothing broken does not magnify noise). The
@@ -182,7 +190,7 @@ void check_problem(const CalibrationProblem& pr) {
   for (double corner : {0.0, 1.0}) {
     std::vector<double> x;
     for (const Parameter& p : pr.parameters) x.push_back(from_unit(p, corner));
-    for (const LabCurve& t : pr.targets) load_spec(pr.spec_path, overrides_at(pr, x, t));
+    for (const LabCurve& t : pr.targets) load_spec(pr.spec_path, target_overrides(pr, x, t));
   }
 }
 
@@ -215,7 +223,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
   e.parameters = x;
   std::vector<ReplicaTask> tasks;
   for (const LabCurve& t : problem_.targets) {
-    const TriaxialSpec spec = load_spec(problem_.spec_path, overrides_at(problem_, x, t));
+    const TriaxialSpec spec = load_spec(problem_.spec_path, target_overrides(problem_, x, t));
     for (uint64_t seed : problem_.seeds) tasks.push_back({spec, seed, fmt::format("{} seed {}", t.path, seed)});
   }
   ReplicationLog quiet;  // per-run lines would drown the calibration log

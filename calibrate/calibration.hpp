@@ -52,6 +52,13 @@ struct CalibrationProblem {
   // noise is the replicas' spread / sqrt(target_replicas). 1 for a single lab test.
   double target_replicas = 1;
 };
+// The overrides that make one target's spec at physical parameter values x: --set values, the
+// parameters, the target's confining stress, and shearing a little past its last strain.
+std::vector<Override> target_overrides(const CalibrationProblem& problem, const std::vector<double>& x, const LabCurve& target);
+// Linear interpolation of a curve column (kCurveColumns) at each strain; the last value past the end.
+double at_strain(const std::vector<CurveRow>& curve, int column, double eps);
+std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains);
+
 // Checks names (numeric spec keys) and bounds by building the spec at both corners. SpecError on failure.
 void check_problem(const CalibrationProblem& problem);
 

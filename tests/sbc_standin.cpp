@@ -8,7 +8,8 @@
 // intervals must fall in the exact binomial 95 % band for the number of truths, and so must the
 // 50 % intervals' coverage, and the ranks of the truths among the draws must be uniform (chi-square
 // on 10 bins, p > 0.01).
-//   demcal_sbc [--truths K] [--negative-control]
+//   demcal_sbc [--truths K] [--negative-control] [--student-t]
+// (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.)
 // The negative control leaves the packing noise out of the likelihood; it must fail the same gate
 // (exit 0 when it does), which shows the gate can fail.
 #include <gsl/gsl_cdf.h>
@@ -65,12 +66,13 @@ Band binomial_band(double p, int k) {
 
 int main(int argc, char** argv) {
   int truths = 200;
-  bool negative = false;
+  bool negative = false, student = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
+    else if (!std::strcmp(argv[i], "--student-t")) student = true;
     else {
-      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control]\n");
+      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t]\n");
       return 2;
     }
   }
@@ -97,6 +99,7 @@ int main(int argc, char** argv) {
     BayesOptions o;
     o.seed = 100 + t;
     o.ignore_noise = negative;
+    if (student) o.noise_model = BayesOptions::NoiseModel::student_t;
     const BayesResult res = bayes_calibrate(pr, sim, o);
     runs += res.runs;
     bool all = true;
@@ -117,7 +120,8 @@ int main(int argc, char** argv) {
   const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
-  std::printf("%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+  std::printf("%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+              student ? " (Student-t noise model)" : "",
               truths, static_cast<double>(runs) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   for (int j = 0; j < 2; ++j) {

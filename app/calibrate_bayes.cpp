@@ -1,0 +1,149 @@
+#include "calibrate_bayes.hpp"
+
+#include <fmt/format.h>
+#include <openturns/OT.hxx>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "bayes.hpp"
+#include "bayes_dem.hpp"
+#include "bayes_outputs.hpp"
+#include "bayes_report.hpp"
+#include "physics_id.hpp"
+#include "run_outputs.hpp"
+#include "summaries.hpp"
+
+namespace fs = std::filesystem;
+
+namespace demcal {
+
+namespace {
+constexpr long kPredictiveSeedIndex = 1000000;  // predictive runs' seeds, far from the design's
+constexpr size_t kSobolBaseSize = 4000;
+}  // namespace
+
+BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommandOptions& c) {
+  BayesOptions o;
+  o.replicates = c.replicates;
+  o.initial_runs = c.initial_runs;
+  o.max_rounds = c.rounds;
+  o.batch_runs = c.batch_runs;
+  o.max_runs = c.max_runs;
+  o.target_replicas = problem.target_replicas;
+  o.seed = c.first_seed;
+  if (c.predictive_runs < 0) throw SpecError("--predictive-runs: expected 0 or more");
+  size_t per_block = 0;
+  for (const LabCurve& t : problem.targets) {
+    per_block = std::max(per_block, curve_summary_names(!t.volumetric_strain.empty()).size());
+    for (double v : curve_summaries(t.axial_strain, t.q_pa, t.volumetric_strain))
+      if (!std::isfinite(v)) throw SpecError(t.path + ": the lab curve has no positive peak deviator stress to summarise");
+  }
+  std::string error;
+  if (!o.IsValid(problem.parameters.size(), per_block, &error)) throw SpecError("calibrate --method bayes: " + error);
+  return o;
+}
+
+int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
+  OT::Log::Show(OT::Log::NONE);  // OpenTURNS' warnings (scale bounds) are not the user's business
+  const BayesOptions o = bayes_options(problem, c);
+  DemSimulator sim(problem, c.first_seed, registry, c.threads, kPhysicsId);
+  const BayesProblem bp = sim.bayes_problem();
+
+  const bool tty = isatty(fileno(stderr));
+  const auto start = std::chrono::steady_clock::now();
+  auto log = [&](const std::string& m) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "[%5.0f s] %s\n", s, m.c_str());
+  };
+  std::fprintf(stderr, "demcal bayes: %zu parameters, %zu targets (%zu summaries), %d replicates, %d initial runs, up to %d rounds of %d\n",
+               problem.parameters.size(), problem.targets.size(), bp.observed.size(), o.replicates,
+               o.initial_runs ? o.initial_runs : static_cast<int>(10 * problem.parameters.size()), o.max_rounds, o.batch_runs);
+  if (tty)
+    sim.set_progress([&](size_t done, size_t total, double eta) {
+      std::fprintf(stderr, "\r\033[K  runs %zu of %zu, %.0f s left", done, total, eta);
+      if (done == total) std::fprintf(stderr, "\r\033[K");
+      std::fflush(stderr);
+    });
+  const BatchSimulator simulate = [&sim](const std::vector<RunRequest>& r) { return sim(r); };
+  const BayesResult res = bayes_calibrate(bp, simulate, o, log);
+  const long design_simulations = sim.simulations_run() + sim.simulations_cached();
+
+  // Posterior predictive: DEM runs at thinned posterior draws, fresh seeds.
+  std::vector<DemSimulator::RunCurves> predictive;
+  if (c.predictive_runs > 0) {
+    std::vector<RunRequest> req;
+    const auto draws = predictive_draws(res, c.predictive_runs);
+    for (size_t k = 0; k < draws.size(); ++k) req.push_back({draws[k], kPredictiveSeedIndex + static_cast<long>(k), "predictive"});
+    const auto out = sim(req);
+    for (size_t k = 0; k < req.size(); ++k)
+      if (out[k].ok) predictive.push_back(sim.curves().at(req[k].seed_index));
+    log(fmt::format("predictive: {} runs at posterior draws, {} usable", req.size(), predictive.size()));
+  }
+  const std::vector<PredictiveBand> bands = predictive_bands(problem, predictive);
+  const SobolTable sobol = emulator_sobol(res, kSobolBaseSize, c.first_seed, bp.summary_names);
+
+  const fs::path dir(c.out_dir);
+  write_text_atomically((dir / "design.csv").string(), design_csv(problem, bp, res, sim));
+  write_text_atomically((dir / "posterior_samples.csv").string(), posterior_samples_csv(problem, res));
+  write_text_atomically((dir / "posterior_summary.csv").string(), posterior_summary_csv(problem, res, res.runs));
+  write_text_atomically((dir / "sobol.csv").string(), sobol_csv(problem, sobol));
+  write_text_atomically((dir / "predictive.csv").string(), predictive_csv(problem, bands));
+  write_text_atomically((dir / "posterior.json").string(),
+                        posterior_json(problem, bp, o, res, design_simulations, res.runs, bands));
+
+  BayesReport rep;
+  rep.command = c.command, rep.spec_path = problem.spec_path, rep.physics_id = kPhysicsId, rep.db_path = registry.path();
+  rep.stop_reason = res.stop_reason;
+  const auto pp = physical_posterior(problem, res);
+  for (size_t j = 0; j < pp.size(); ++j) {
+    const Parameter& p = problem.parameters[j];
+    rep.parameters.push_back({p.name, p.lower, p.upper, p.log_scale, pp[j].mean, pp[j].sd, pp[j].q05, pp[j].q50, pp[j].q95,
+                              pp[j].map, res.posterior[j].rhat, res.posterior[j].ess, res.posterior[j].identification});
+    if (res.posterior[j].identification != "identified")
+      std::fprintf(stderr, "note: %s %s\n", p.name.c_str(), res.posterior[j].identification.c_str());
+  }
+  const auto at_map = res.likelihood.at(res.map);
+  for (size_t k = 0; k < bp.observed.size(); ++k)
+    rep.summaries.push_back({bp.summary_names[k], bp.observed[k], at_map.mean[k], std::sqrt(at_map.variance[k]),
+                             std::sqrt(res.noise_covariance[k][k])});
+  rep.dem_runs = res.runs, rep.simulations = design_simulations;
+  rep.predictive_simulations = sim.simulations_run() + sim.simulations_cached() - design_simulations;
+  for (const DesignPoint& d : res.design) rep.failed_runs += !d.result.ok;
+  rep.replicates = o.replicates, rep.replicates_ok = res.replicates_ok;
+  rep.initial_runs = o.initial_runs ? o.initial_runs : static_cast<int>(10 * problem.parameters.size());
+  rep.adaptive_rounds = res.adaptive_rounds;
+  rep.chains = static_cast<int>(res.chains.chains.size());
+  rep.draws_per_chain = res.chains.chains.empty() ? 0 : static_cast<int>(res.chains.chains[0].size());
+  rep.loo_fraction_within_3 = res.loo_fraction_within_3, rep.max_variance_ratio_hpd = res.max_variance_ratio_hpd;
+  rep.fit_p = res.map_chi2_p, rep.model_error = res.model_error;
+  for (int dom = 0; dom < 2; ++dom)
+    for (size_t k = 0; k < sobol.outputs.size(); ++k)
+      for (size_t j = 0; j < problem.parameters.size(); ++j) {
+        const SobolIndices& x = (dom == 0 ? sobol.prior : sobol.posterior)[k];
+        rep.sobol.push_back({sobol.outputs[k], problem.parameters[j].name, dom == 0 ? "prior" : "posterior", x.first[j],
+                             x.first_low[j], x.first_high[j], x.total[j], x.total_low[j], x.total_high[j]});
+      }
+  for (size_t t = 0; t < problem.targets.size(); ++t) {
+    const LabCurve& lab = problem.targets[t];
+    rep.bands.push_back({lab.path, lab.confining_pa, lab.axial_strain, lab.q_pa, bands[t].q05, bands[t].q50, bands[t].q95,
+                         lab.volumetric_strain, bands[t].ev05, bands[t].ev50, bands[t].ev95, bands[t].q_coverage,
+                         bands[t].ev_coverage, bands[t].runs});
+  }
+  write_bayes_report(c.out_dir, rep);
+  if (res.model_error)
+    std::fprintf(stderr, "warning: model error: at the MAP the lab summaries lie outside what the emulated model gives "
+                         "within the packing noise (p = %.2g); the posterior describes the nearest fit, not a good one\n",
+                 res.map_chi2_p);
+  std::fprintf(stderr, "%ld DEM runs (%ld simulations, %ld simulated now, the rest from the database); %s\n", res.runs,
+               design_simulations, sim.simulations_run(), res.stop_reason.c_str());
+  for (const PredictiveBand& b : bands)
+    if (b.runs > 0) std::fprintf(stderr, "predictive band (90 %%) covers %.0f %% of the lab q points\n", 100 * b.q_coverage);
+  std::printf("posterior: %s\ndesign: %s\nreport: %s\n", (dir / "posterior_summary.csv").c_str(), (dir / "design.csv").c_str(),
+              (dir / "report.md").c_str());
+  return 0;
+}
+
+}  // namespace demcal

@@ -1,0 +1,26 @@
+#pragma once
+// `demcal calibrate --method bayes`: the Bayesian calibration of a problem already checked, its
+// outputs and report (calibrate/bayes.hpp has the method).
+#include <cstdint>
+#include <string>
+
+#include "bayes.hpp"
+#include "calibration.hpp"
+#include "registry.hpp"
+
+namespace demcal {
+
+struct BayesCommandOptions {
+  int replicates = 20, initial_runs = 0, rounds = 3, batch_runs = 5, predictive_runs = 10;
+  long max_runs = 0;  // requests (each runs every target); 0: the rounds limit only
+  uint64_t first_seed = 1001;
+  int threads = 0;
+  std::string out_dir, command;
+};
+
+// The method's options from the command's, checked against the problem (SpecError naming the flag).
+BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommandOptions& options);
+// Returns the exit status; SpecError for options that cannot work.
+int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& options);
+
+}  // namespace demcal

@@ -1,0 +1,97 @@
+#include "bayes_dem.hpp"
+
+#include <fmt/format.h>
+
+#include "run_h5.hpp"
+#include "summaries.hpp"
+
+namespace demcal {
+
+DemSimulator::DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, int threads, std::string physics_id)
+    : problem_(std::move(problem)), first_seed_(first_seed), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)) {
+  // The study holds every run of this problem's Bayesian calibration (named by the whole problem).
+  std::string id = problem_.spec_path + "\nbayes\n" + std::to_string(first_seed_) + "\n";
+  for (const Override& o : problem_.overrides) id += o.key + "=" + o.value + "\n";
+  for (const Parameter& p : problem_.parameters)
+    id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
+  for (const LabCurve& t : problem_.targets) {
+    id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
+    for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
+    for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
+    id += "\n";
+  }
+  study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " bayes " + content_hash(id), "calibrate --method bayes");
+}
+
+std::vector<double> DemSimulator::physical(const std::vector<double>& u) const {
+  std::vector<double> x(u.size());
+  for (size_t i = 0; i < u.size(); ++i) x[i] = from_unit(problem_.parameters[i], u[i]);
+  return x;
+}
+
+BayesProblem DemSimulator::bayes_problem() const {
+  BayesProblem b;
+  b.dimension = problem_.parameters.size();
+  for (size_t t = 0; t < problem_.targets.size(); ++t) {
+    const LabCurve& lab = problem_.targets[t];
+    const bool with_ev = !lab.volumetric_strain.empty();
+    const std::vector<std::string> names = curve_summary_names(with_ev);
+    const std::vector<double> s = curve_summaries(lab.axial_strain, lab.q_pa, lab.volumetric_strain);
+    for (size_t j = 0; j < names.size(); ++j) {
+      b.summary_names.push_back(problem_.targets.size() > 1 ? fmt::format("{}@{:g}kPa", names[j], lab.confining_pa / 1e3) : names[j]);
+      b.summary_block.push_back(static_cast<int>(t));
+      b.observed.push_back(s[j]);
+      if (!std::isfinite(s[j]))
+        throw SpecError(lab.path + ": the lab curve has no positive peak deviator stress to summarise");
+    }
+  }
+  return b;
+}
+
+std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& requests) {
+  const size_t nt = problem_.targets.size();
+  std::vector<ReplicaTask> tasks;
+  for (const RunRequest& r : requests) {
+    const std::vector<double> x = physical(r.unit);
+    for (size_t t = 0; t < nt; ++t) {
+      const uint64_t seed = first_seed_ + static_cast<uint64_t>(r.seed_index) * nt + t;
+      tasks.push_back({load_spec(problem_.spec_path, target_overrides(problem_, x, problem_.targets[t])), seed,
+                       fmt::format("{} {} seed {}", r.round, problem_.targets[t].path, seed)});
+    }
+  }
+  ReplicationLog log;  // no per-run lines: they would drown the calibration's
+  log.progress = progress_;
+  const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, physics_id_, log);
+  std::vector<RunResult> results;
+  for (size_t k = 0; k < requests.size(); ++k) {
+    RunResult res;
+    res.ok = true;
+    res.status = "ok";
+    RunCurves rc;
+    for (size_t t = 0; t < nt; ++t) {
+      const ReplicaOutcome& o = outcomes[k * nt + t];
+      (o.from_cache ? cached_ : simulated_) += 1;
+      rc.keys.push_back(o.run.key);
+      rc.seeds.push_back(tasks[k * nt + t].seed);
+      const LabCurve& lab = problem_.targets[t];
+      if (o.run.status != "ok") {
+        res.ok = false;
+        res.status = fmt::format("target {}: {}", lab.path, o.run.status);
+        rc.q_pa.push_back({}), rc.ev.push_back({});
+        for (size_t j = 0; j < curve_summary_names(!lab.volumetric_strain.empty()).size(); ++j) res.summaries.push_back(NAN);
+        continue;
+      }
+      const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(o.run.key)).curve;
+      const std::vector<double> q = curve_at_strains(curve, 4, lab.axial_strain);
+      const std::vector<double> ev = curve_at_strains(curve, 1, lab.axial_strain);
+      const std::vector<double> s = curve_summaries(lab.axial_strain, q, lab.volumetric_strain.empty() ? std::vector<double>{} : ev);
+      res.summaries.insert(res.summaries.end(), s.begin(), s.end());
+      rc.q_pa.push_back(q), rc.ev.push_back(ev);
+    }
+    curves_[requests[k].seed_index] = rc;
+    results.push_back(std::move(res));
+  }
+  return results;
+}
+
+}  // namespace demcal

@@ -1,0 +1,50 @@
+#pragma once
+// The DEM as the simulator of a Bayesian calibration: each request runs every target's spec at the
+// request's parameters with its own seed (first_seed + index x targets + target: different targets
+// are different specimens), through run_replicas, so that every run is a registry row and a rerun
+// simulates only what is missing. Summaries (summaries.hpp) of each target's curve read at the lab's
+// strain points; the lab's own summaries are the observations.
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bayes.hpp"
+#include "calibration.hpp"
+
+namespace demcal {
+
+class DemSimulator {
+ public:
+  DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, int threads, std::string physics_id);
+  BayesProblem bayes_problem() const;
+  std::vector<RunResult> operator()(const std::vector<RunRequest>& requests);
+
+  struct RunCurves {                            // per target, at the lab strains
+    std::vector<std::vector<double>> q_pa, ev;
+    std::vector<std::string> keys;              // registry keys
+    std::vector<uint64_t> seeds;
+  };
+  // Every request's curves, by seed index (the design, and predictive runs).
+  const std::map<long, RunCurves>& curves() const { return curves_; }
+  long study_id() const { return study_id_; }
+  long simulations_run() const { return simulated_; }
+  long simulations_cached() const { return cached_; }
+  const CalibrationProblem& problem() const { return problem_; }
+  std::vector<double> physical(const std::vector<double>& unit) const;
+  // Progress of each batch (runs done, of, seconds left); empty: none.
+  void set_progress(std::function<void(size_t, size_t, double)> progress) { progress_ = std::move(progress); }
+
+ private:
+  CalibrationProblem problem_;
+  uint64_t first_seed_;
+  Registry& registry_;
+  int threads_;
+  std::string physics_id_;
+  long study_id_ = 0;
+  std::map<long, RunCurves> curves_;
+  long simulated_ = 0, cached_ = 0;
+  std::function<void(size_t, size_t, double)> progress_;
+};
+
+}  // namespace demcal
