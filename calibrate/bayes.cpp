@@ -289,7 +289,15 @@ Posterior sample_posterior(const EmulatedLikelihood& like, const std::vector<Des
   const LogDensity ld = [&like](const std::vector<double>& u) { return like.log_density(u); };
   ChainOptions o = chain_options;
   o.seed = seed;
-  post.chains = sample_chains(ld, starts, proposal, std::vector<double>(d, 0.0), std::vector<double>(d, 1.0), o);
+  // Chains that have not mixed (R-hat of 1.01 or more, fewer than 400 effective draws) run again,
+  // twice as long, up to twice: the emulator is cheap, and a wide or curved posterior needs it.
+  for (int attempt = 0;; ++attempt) {
+    post.chains = sample_chains(ld, starts, proposal, std::vector<double>(d, 0.0), std::vector<double>(d, 1.0), o);
+    bool mixed = true;
+    for (size_t j = 0; j < d; ++j) mixed = mixed && post.chains.rhat[j] < 1.01 && post.chains.ess[j] >= 400;
+    if (mixed || attempt == 2) break;
+    o.draws *= 2, o.pilot *= 2;
+  }
   return post;
 }
 
@@ -321,8 +329,9 @@ std::vector<std::vector<double>> hpd_draws(const ChainResult& c, double mass) {
   return out;
 }
 
-// Distance in units of the posterior's 90 % width per parameter (at least 0.02 of the box), so that
-// a batch spreads over the posterior however narrow it is.
+// Distance in units of the posterior's 90 % width per parameter (at least 0.02 and at most 0.2 of
+// the box), so that a batch spreads over the posterior however narrow it is, and a wide posterior
+// still finds room between the initial design's points.
 double distance(const std::vector<double>& a, const std::vector<double>& b, const std::vector<double>& width) {
   double s = 0;
   for (size_t j = 0; j < a.size(); ++j) s += (a[j] - b[j]) * (a[j] - b[j]) / (width[j] * width[j]);
@@ -335,7 +344,7 @@ std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, cons
                                             const std::vector<DesignPoint>& design, int batch) {
   std::vector<double> width;
   const std::vector<double> q = quantiles_of(c, c.chains[0][0].size());
-  for (size_t j = 0; j < q.size() / 3; ++j) width.push_back(std::max(0.02, q[3 * j + 2] - q[3 * j]));
+  for (size_t j = 0; j < q.size() / 3; ++j) width.push_back(std::clamp(q[3 * j + 2] - q[3 * j], 0.02, 0.2));
   // Candidates: the draws, thinned to about a thousand.
   size_t total = 0;
   for (const auto& chain : c.chains) total += chain.size();
@@ -378,14 +387,14 @@ std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
     p.laplace_sd = post.laplace.size() ? std::sqrt(post.laplace(j, j)) : NAN;
     std::vector<std::string> notes;
     const double width = p.q95 - p.q05;
-    if (width > 0.75)
+    if (width > kUnidentifiedWidth)
       notes.push_back(fmt::format("not identified: the 90 % interval spans {:.0f} % of the box (the prior's spans 90 %)", 100 * width));
     if (p.q05 < 0.01) notes.push_back("against the box's lower bound");
     if (p.q95 > 0.99) notes.push_back("against the box's upper bound");
     if (!(p.rhat < 1.01)) notes.push_back(fmt::format("chains not converged (R-hat {:.3f})", p.rhat));
     if (p.ess < 400) notes.push_back(fmt::format("few effective draws (ESS {:.0f})", p.ess));
     if (std::abs(p.mean - p.map) > 0.5 * p.sd) notes.push_back("non-Gaussian posterior (mean and MAP differ by more than half a sd)");
-    p.identification = width > 0.75 ? "" : "identified";
+    p.identification = width > kUnidentifiedWidth ? "" : "identified";
     for (const std::string& n : notes) p.identification += (p.identification.empty() ? "" : "; ") + n;
     out.push_back(p);
   }

@@ -20,7 +20,8 @@
 //     (mcmc.hpp) from the MAP.
 //  6. Sequential design: batches of runs at the posterior draws with the most
 //     posterior density x sum_j v_j / S_jj, at least a quarter of the posterior's 90 % width apart
-//     and from earlier runs (BAYES.md's fixed 0.08 of the box stalls on a narrow posterior), until the
+//     and from earlier runs (at most 0.05 of the box: BAYES.md's fixed 0.08 stalls on a narrow
+//     posterior, and a wide one finds no room between the design's points), until the
 //     5/50/95 % quantiles move less than a tenth of the 90 % width and the emulator variance over the
 //     90 % highest-density draws is below a tenth of the noise, or the rounds or runs run out.
 // The simulator is a callback, so the DEM (bayes_dem.hpp) and analytic stand-ins (the coverage tests)
@@ -131,6 +132,9 @@ struct BayesResult {
   bool model_error = false;                      // map_chi2_p < kModelErrorP
 };
 constexpr double kModelErrorP = 1e-3;
+// A parameter whose 90 % posterior interval spans more than half its box (in the normalised space)
+// is reported "not identified", as the least-squares path does with its 95 % interval.
+constexpr double kUnidentifiedWidth = 0.5;
 
 BayesResult bayes_calibrate(const BayesProblem& problem, const BatchSimulator& simulate, const BayesOptions& options,
                             const std::function<void(const std::string&)>& log = {});

@@ -25,6 +25,18 @@ expect_bad "lab.csv:3" calibrate --param material.friction_deg:15:40 --target "$
 expect_bad "missing_lab.csv" calibrate --param material.friction_deg:15:40 --target "$work/missing_lab.csv@50e3" --out "$work/o5"
 printf 'axial_strain,q_pa\n0,0\n0.01,1000\n' > "$work/good_lab.csv"
 expect_bad "material.frction_deg" calibrate --param material.frction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o5"
+# The Bayesian method's options: checked before any folder, database or run.
+expect_bad "--method" calibrate --method magic --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
+expect_bad "replicates" calibrate --method bayes --replicates 3 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
+expect_bad "--replicates" calibrate --method bayes --seeds 3 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
+expect_bad "initial design" calibrate --method bayes --initial-runs 2 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
+expect_bad "budget of" calibrate --method bayes --budget 10 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
+printf 'axial_strain,q_pa
+0.01,-5
+0.02,-3
+' > "$work/neg_lab.csv"
+expect_bad "neg_lab.csv: the lab curve has no positive peak" calibrate --method bayes --param material.friction_deg:15:40 --target "$work/neg_lab.csv@50e3" --out "$work/o6"
+[ -e "$work/o6" ] && fail "an output folder was created for bad Bayesian options"
 expect_bad "shipped: " shape no_such_shape
 printf "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,0.01\n" > "$work/bad_shape.csv"
 expect_bad "bad_shape.csv:3" shape "$work/bad_shape.csv"

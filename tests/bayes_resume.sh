@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# `demcal calibrate --method bayes` end to end on a small problem: it writes every output, a run
+# killed with SIGKILL and rerun gives the same design and posterior as one never interrupted, and the
+# rerun simulates only what the killed one had not stored (every run is a registry row and the method
+# is deterministic in its seeds).
+set -u
+demcal="$1"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
+
+"$demcal" run "${small[@]}" --set triaxial.final_axial_strain=0.03 --set material.friction_deg=26 --seed 77 --out "$work/t" >/dev/null 2>&1 || fail "target run"
+awk -F, 'NR == 1 { print "axial_strain,q_pa"; next } NR > 2 { print $1 "," $5 }' "$work/t/curve.csv" > "$work/lab.csv"
+spec="$(cd "$(dirname "$0")/.." && pwd)/experiments/jimenez/clean_ballast.toml"
+args=(calibrate "$spec" --method bayes --param material.friction_deg:15:40 --target "$work/lab.csv@50e3" --replicates 6
+      --initial-runs 5 --rounds 1 --batch 2 --predictive-runs 2 --threads 2 "${small[@]}")
+
+"$demcal" "${args[@]}" --db "$work/a/db.sqlite" --out "$work/a/out" > "$work/log_a" 2>&1 || fail "uninterrupted: $(tail -3 "$work/log_a")"
+for f in report.md design.csv posterior_samples.csv posterior_summary.csv posterior.json sobol.csv predictive.csv corner.svg sobol.svg predictive_1_q.svg; do
+  [ -s "$work/a/out/$f" ] || fail "missing $f"
+done
+runs=$(( $(wc -l < "$work/a/out/design.csv") - 1 ))
+[ "$runs" -ge 11 ] && [ "$runs" -le 13 ] || fail "design.csv has $runs runs, expected 6 replicates + 5 initial + at most 2 adaptive"
+grep -q '^material.friction_deg,' "$work/a/out/posterior_summary.csv" || fail "posterior_summary.csv has no friction row"
+python3 - "$work/a/out/posterior_summary.csv" <<'PY' || fail "posterior summary out of order"
+import csv, sys
+r = next(csv.DictReader(open(sys.argv[1])))
+q05, q50, q95 = float(r['q05']), float(r['q50']), float(r['q95'])
+assert 15 <= q05 <= q50 <= q95 <= 40, (q05, q50, q95)
+assert float(r['rhat']) > 0.99 and float(r['ess']) > 0, r
+PY
+
+"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do
+  n=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 5 ] && break; sleep 0.05
+done
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+stored=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")
+[ "$(sqlite3 "$work/b/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after kill"
+[ -e "$work/b/out/posterior_summary.csv" ] && fail "the killed calibration had already finished; nothing was tested"
+"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b2" 2>&1 || fail "resumed: $(tail -3 "$work/log_b2")"
+for f in design.csv posterior_summary.csv posterior_samples.csv; do
+  cmp -s "$work/a/out/$f" "$work/b/out/$f" || fail "resumed calibration differs in $f: $(diff "$work/a/out/$f" "$work/b/out/$f" | head -4)"
+done
+total=$(sqlite3 "$work/a/db.sqlite" "SELECT COUNT(*) FROM runs")
+[ "$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")" = "$total" ] || fail "resumed database holds a different set of runs"
+grep -q "$((total - stored)) simulated now" "$work/log_b2" || fail "the rerun did not reuse the $stored stored runs: $(tail -3 "$work/log_b2")"
+echo "bayes resume: ok ($stored of $total runs stored before the kill)"
