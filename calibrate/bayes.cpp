@@ -60,7 +60,7 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
   Eigen::VectorXd r(p);
   for (size_t j = 0; j < p; ++j) {
     emulators_[j].predict(u.data(), t.mean[j], t.variance[j]);
-    c(j, j) += t.variance[j];
+    if (emulator_variance_) c(j, j) += t.variance[j];
     r(j) = observed_[j] - t.mean[j];
     t.variance_ratio += t.variance[j] / nugget_[j];
   }
@@ -452,6 +452,7 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   Posterior post;
   for (int round = 0;; ++round) {
     res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, pr.observed);
+    res.likelihood.set_emulator_variance(o.emulator_variance_in_likelihood);
     post = sample_posterior(res.likelihood, res.design, d, o.chains, o.seed * 7919 + round);
     res.quantile_history.push_back(quantiles_of(post.chains, d));
     double max_ratio = 0;

@@ -46,6 +46,9 @@ struct BayesOptions {
   // How the noise covariance's own uncertainty enters the likelihood (step 1 above).
   enum class NoiseModel { student_t, inflated_normal };
   NoiseModel noise_model = NoiseModel::inflated_normal;
+  // The emulator's variance widens the likelihood (the conservative choice, BAYES.md 4.4); off, it
+  // only places the sequential runs (as approxposterior does). For the coverage study.
+  bool emulator_variance_in_likelihood = true;
   ChainOptions chains;
   uint64_t seed = 1;           // design and chains
   // Negative control for the coverage tests only: the packing noise is left out of the likelihood
@@ -103,8 +106,10 @@ class EmulatedLikelihood {
   Terms at(const std::vector<double>& u) const;
   double log_density(const std::vector<double>& u) const;  // log likelihood inside the box, -inf outside
   const std::vector<GaussianProcess>& emulators() const { return emulators_; }
+  void set_emulator_variance(bool on) { emulator_variance_ = on; }
 
  private:
+  bool emulator_variance_ = true;
   std::vector<GaussianProcess> emulators_;
   Eigen::MatrixXd noise_;
   std::vector<std::vector<size_t>> blocks_;

@@ -7,7 +7,6 @@
 #include <fmt/format.h>
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
-#include <nlopt.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +14,7 @@
 #include <filesystem>
 #include <toml++/toml.h>
 
+#include "bayes.hpp"  // maximin_lhs
 #include "run_h5.hpp"
 #include "statistics.hpp"
 
@@ -296,7 +296,11 @@ struct Driver {
 
   bool budget_left(size_t evaluations = 1) const { return result.evaluations.size() + evaluations <= max_evals; }
   const Evaluation& best() const { return result.evaluations[result.best]; }
+  // The normalised point of each evaluation: a point is found again by it exactly (the physical
+  // values do not round-trip through to_unit bit for bit, and a changed last bit is another run).
+  std::vector<std::vector<double>> units;
   const Evaluation& evaluate_unit(const std::vector<double>& u) {
+    units.push_back(u);
     std::vector<double> x(u.size());
     for (size_t i = 0; i < u.size(); ++i) x[i] = from_unit(problem.parameters[i], u[i]);
     result.evaluations.push_back(objective.evaluate(x));
@@ -307,34 +311,6 @@ struct Driver {
     return e;
   }
 };
-
-double nlopt_objective(unsigned n, const double* u, double* grad, void* data) {
-  (void)grad;  // derivative-free
-  Driver& d = *static_cast<Driver*>(data);
-  if (!d.budget_left() || d.error) throw nlopt::forced_stop();
-  try {
-    return d.evaluate_unit(std::vector<double>(u, u + n)).objective;
-  } catch (...) {
-    d.error = std::current_exception();
-    throw nlopt::forced_stop();
-  }
-}
-
-std::string run_global(nlopt::opt& opt, std::vector<double>& u) {
-  double f = 0;
-  try {
-    const nlopt::result r = opt.optimize(u, f);
-    switch (r) {
-      case nlopt::MAXEVAL_REACHED: return "its share of the budget used";
-      case nlopt::XTOL_REACHED: return "parameters converged";
-      default: return "stopped (nlopt code " + std::to_string(static_cast<int>(r)) + ")";
-    }
-  } catch (const nlopt::forced_stop&) {
-    return "simulation budget reached";
-  } catch (const nlopt::roundoff_limited&) {
-    return "stopped by round-off";
-  }
-}
 
 // The residual vector for Ceres, in the normalised space, with a forward-difference Jacobian of a
 // fixed step pointing into the box (DEM curves are rough at small steps: a step much smaller than
@@ -371,14 +347,11 @@ class LocalResiduals : public ceres::CostFunction {
  private:
   bool at(const std::vector<double>& u, std::vector<double>& r) const {
     // A point already evaluated costs nothing (its runs are stored): reuse it without spending budget.
-    for (const Evaluation& e : d_.result.evaluations) {
-      bool same = true;
-      for (size_t i = 0; i < u.size(); ++i) same = same && e.parameters[i] == from_unit(d_.problem.parameters[i], u[i]);
-      if (same) {
-        r = e.residuals;
+    for (size_t k = 0; k < d_.units.size(); ++k)
+      if (d_.units[k] == u) {
+        r = d_.result.evaluations[k].residuals;
         return r.size() == static_cast<size_t>(num_residuals());
       }
-    }
     if (!d_.budget_left() || d_.error) return false;
     try {
       r = d_.evaluate_unit(u).residuals;
@@ -430,27 +403,32 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   const long per_eval = static_cast<long>(pr.seeds.size() * pr.targets.size());
   CalibrationResult result;
   // The uncertainty's Jacobian (d more evaluations, often all stored already) is paid from the budget too.
-  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval - d)), "global", progress, nullptr};
+  Driver drv{objective, pr, result, static_cast<size_t>(std::max<long>(2, budget / per_eval - d)), "global", progress, nullptr, {}};
 
-  // Global: DIRECT-L over the unit box with a quarter of the evaluations, at least its first sweep
-  // (the centre and two points along each axis): deterministic, no tuning, and it samples the whole
-  // box before it refines. The local stage gets the rest: it gains far more per evaluation.
-  nlopt::opt global(nlopt::GN_DIRECT_L, d);
-  global.set_lower_bounds(std::vector<double>(d, 0.0));
-  global.set_upper_bounds(std::vector<double>(d, 1.0));
-  global.set_min_objective(nlopt_objective, &drv);
-  global.set_maxeval(static_cast<int>(std::min(drv.max_evals, std::max<size_t>(2 * d + 1, drv.max_evals / 4))));
-  std::vector<double> u(d, 0.5);
+  // Global: a maximin Latin hypercube over the unit box with a quarter of the evaluations (at least
+  // 2d + 1): it samples the whole box, every parameter at as many levels as points. (DIRECT-L spent
+  // this share on its first sweep, the centre and two points per axis: a cross that, on a noisy
+  // objective, said little about the corners; issue 11.) The local stage gets the rest.
+  const size_t n_global = std::min(drv.max_evals, std::max<size_t>(2 * d + 1, drv.max_evals / 4));
   objective.set_stage("global");
-  std::string status = "global: " + run_global(global, u);
+  std::vector<double> u(d, 0.5);
+  for (const std::vector<double>& point : maximin_lhs(n_global, d, 1)) {
+    try {
+      drv.evaluate_unit(point);
+    } catch (...) {
+      drv.error = std::current_exception();
+      break;
+    }
+  }
   if (drv.error) std::rethrow_exception(drv.error);
+  std::string status = fmt::format("global: maximin design of {} points", n_global);
 
   // Local: Ceres trust-region Gauss-Newton (dogleg) on the residual vector from the best point, in the box.
   // It uses the residuals' structure, so a few Jacobians reach the minimum along the shallow
   // directions (friction) that a derivative-free local search crawls along.
   const Evaluation start = drv.best();  // a copy: the evaluation list grows below
   if (drv.budget_left(1 + d) && start.status == "ok") {
-    for (unsigned i = 0; i < d; ++i) u[i] = to_unit(pr.parameters[i], start.parameters[i]);
+    u = drv.units[result.best];
     drv.stage = "local";
     objective.set_stage("local");
     std::string why = "converged";

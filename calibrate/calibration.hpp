@@ -109,7 +109,7 @@ class Objective {
 
 struct CalibrationResult {
   std::vector<Evaluation> evaluations;  // in order, with stage names below
-  std::vector<std::string> stages;      // "global" (NLopt DIRECT-L) or "local" (Ceres trust-region dogleg)
+  std::vector<std::string> stages;      // "global" (maximin design) or "local" (Ceres trust-region dogleg)
   size_t best = 0;                      // the estimate: the local stage's final point, else the global stage's best
   std::string status;                   // how the optimisers stopped
   // The local stage reached a minimum as far as the packing noise lets it see one (converged, or
@@ -118,8 +118,8 @@ struct CalibrationResult {
   std::string local_stop;               // why the local stage stopped
 };
 
-// Global stage NLopt GN_DIRECT_L on the normalised box with a quarter of the evaluations (at least
-// 2d + 1), then Ceres trust-region Gauss-Newton (Powell's dogleg, radius 0.2 of the box at first) on
+// Global stage: a maximin Latin hypercube of the normalised box with a quarter of the evaluations
+// (at least 2d + 1), then Ceres trust-region Gauss-Newton (Powell's dogleg, radius 0.2 of the box at first) on
 // the residual vector from the best point, clamped to the box, forward differences of kJacobianStep,
 // stopping when an iteration gains less than a tenth of the objective's replica noise.
 // budget counts simulations, including the d evaluations parameter_uncertainty needs afterwards:

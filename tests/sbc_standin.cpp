@@ -8,7 +8,7 @@
 // intervals must fall in the exact binomial 95 % band for the number of truths, and so must the
 // 50 % intervals' coverage, and the ranks of the truths among the draws must be uniform (chi-square
 // on 10 bins, p > 0.01).
-//   demcal_sbc [--truths K] [--negative-control] [--student-t]
+//   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance]
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.)
 // The negative control leaves the packing noise out of the likelihood; it must fail the same gate
 // (exit 0 when it does), which shows the gate can fail.
@@ -66,13 +66,14 @@ Band binomial_band(double p, int k) {
 
 int main(int argc, char** argv) {
   int truths = 200;
-  bool negative = false, student = false;
+  bool negative = false, student = false, plain = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
     else if (!std::strcmp(argv[i], "--student-t")) student = true;
+    else if (!std::strcmp(argv[i], "--no-emulator-variance")) plain = true;
     else {
-      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t]\n");
+      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance]\n");
       return 2;
     }
   }
@@ -100,6 +101,7 @@ int main(int argc, char** argv) {
     o.seed = 100 + t;
     o.ignore_noise = negative;
     if (student) o.noise_model = BayesOptions::NoiseModel::student_t;
+    o.emulator_variance_in_likelihood = !plain;
     const BayesResult res = bayes_calibrate(pr, sim, o);
     runs += res.runs;
     bool all = true;
@@ -121,7 +123,7 @@ int main(int argc, char** argv) {
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
   std::printf("%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
-              student ? " (Student-t noise model)" : "",
+              student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
               truths, static_cast<double>(runs) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   for (int j = 0; j < 2; ++j) {

@@ -14,7 +14,7 @@ a third calibrated parameter, in [0, 1.5].
 Usage (from the repository root, after building):
   /usr/bin/python3 bench/toyoura/fit.py [--out bench/out/toyoura] [--seeds 2] [--budget 120]
                                         [--lab ../shared/reference/lab_toyoura] [--threads 2]
-                                        [--rolling-stiffness 0.5]
+                                        [--rolling-stiffness 0.5 [--rolling-max 1.5]] [--method bayes]
 """
 import argparse, json, math, os, subprocess, sys, time
 
@@ -53,6 +53,9 @@ def main():
     ap.add_argument('--threads', type=int, default=2)
     ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'))
     ap.add_argument('--rolling-stiffness', type=float, default=0.0)
+    ap.add_argument('--method', default='least-squares', choices=['least-squares', 'bayes'],
+                    help='bayes: the posterior and its predictive check per confining stress (posterior.json)')
+    ap.add_argument('--rolling-max', type=float, default=1.5, help='upper bound of the rolling limit')
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     targets, labs = [], {}
@@ -68,11 +71,12 @@ def main():
         targets += ['--target', f'{csv}@{sigma3:g}']
     cmd = [a.demcal, 'calibrate', os.path.join(ROOT, 'experiments', 'toyoura', 'dense_sand.toml'),
            '--param', 'material.friction_deg:10:60', '--param', 'material.young_pa:1e8:1e10:log', *targets,
-           '--seeds', str(a.seeds), '--budget', str(a.budget), '--threads', str(a.threads),
+           *(['--seeds', str(a.seeds), '--budget', str(a.budget)] if a.method == 'least-squares' else ['--method', 'bayes']),
+           '--threads', str(a.threads),
            '--db', os.path.join(a.out, 'demcal.sqlite'), '--out', os.path.join(a.out, 'calibration')]
     fixed = []
     if a.rolling_stiffness > 0:
-        cmd += ['--param', 'material.rolling_friction:0:1.5']
+        cmd += ['--param', f'material.rolling_friction:0:{a.rolling_max:g}']
         fixed = [f'material.rolling_stiffness={a.rolling_stiffness!r}', 'triaxial.compaction_rolling_friction=0']
         for s in fixed:
             cmd += ['--set', s]
@@ -80,6 +84,17 @@ def main():
     t0 = time.time()
     subprocess.run(cmd, check=True)
     wall = time.time() - t0
+    if a.method == 'bayes':
+        with open(os.path.join(a.out, 'calibration', 'posterior.json')) as f:
+            post = json.load(f)
+        print(f'\n{post["dem_runs"]} DEM runs ({post["simulations"]} simulations), {wall:.0f} s wall; stop: {post["stop"]}')
+        for k, v in post['parameters'].items():
+            print(f'{k}: median {v["q50"]:.5g}, 90 % [{v["q05"]:.5g}, {v["q95"]:.5g}], R-hat {v["rhat"]:.3f}, ESS {v["ess"]:.0f}: {v["identification"]}')
+        print(f'model check: p = {post["model_check"]["p_value"]:.3g} (model error: {post["model_check"]["model_error"]})')
+        for t in post['predictive']:
+            print(f'predictive 90 % band: {t["q_coverage_90"] * 100:.0f} % of q points, '
+                  f'{(t["ev_coverage_90"] or 0) * 100:.0f} % of eps_v points of {os.path.basename(t["target"])}')
+        return
     with open(os.path.join(a.out, 'calibration', 'best.json')) as f:
         best = json.load(f)
     print(f'\n{best["simulations"]} simulations, {best["evaluations"]} evaluations, {wall:.0f} s wall')
