@@ -37,8 +37,8 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   if (c.predictive_runs < 0) throw SpecError("--predictive-runs: expected 0 or more");
   size_t per_block = 0;
   for (const LabCurve& t : problem.targets) {
-    per_block = std::max(per_block, curve_summary_names(!t.volumetric_strain.empty()).size());
-    for (double v : curve_summaries(t.axial_strain, t.q_pa, t.volumetric_strain))
+    per_block = std::max(per_block, curve_summary_names(!t.volumetric_strain.empty(), !t.broken_bond_fraction.empty()).size());
+    for (double v : curve_summaries(t.axial_strain, t.q_pa, t.volumetric_strain, t.broken_bond_fraction))
       if (!std::isfinite(v)) throw SpecError(t.path + ": the lab curve has no positive peak deviator stress to summarise");
   }
   std::string error;

@@ -270,7 +270,8 @@ struct CalibrateOptions {
   double target_replicas = 0;   // 0: [calibration] target_replicas, else 1
   int threads = 0;
   std::string db_path, out_dir = "out/calibrate";
-  std::string method = "least-squares";
+  std::string method;         // empty: [calibration] method, else bayes
+  int replicates = 0;         // bayes; 0: [calibration] replicates, else 20
   BayesCommandOptions bayes;  // --method bayes only
 };
 
@@ -279,12 +280,15 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   problem.spec_path = o.spec_path;
   for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
   if (o.seeds < 0 || o.budget < 0) throw SpecError("--seeds and --budget: expected positive integers");
-  if (o.method != "least-squares" && o.method != "bayes")
+  if (!o.method.empty() && o.method != "least-squares" && o.method != "bayes")
     throw SpecError("--method " + o.method + ": expected least-squares or bayes");
-  const bool bayes = o.method == "bayes";
-  if (bayes && o.seeds > 0) throw SpecError("--seeds: for --method least-squares; the Bayesian method measures the noise with --replicates");
   // Flags win over the spec's [calibration] table, item by item.
   const CalibrationTable table = load_calibration_table(o.spec_path);
+  const std::string method = !o.method.empty() ? o.method : (!table.method.empty() ? table.method : "bayes");
+  const bool bayes = method == "bayes";
+  if (bayes && o.seeds > 0) throw SpecError("--seeds: for --method least-squares; the Bayesian method measures the noise with --replicates");
+  if (!bayes && o.replicates > 0) throw SpecError("--replicates: for --method bayes; least squares uses --seeds");
+  if (o.replicates < 0) throw SpecError("--replicates: expected a positive integer");
   for (const std::string& p : o.params) problem.parameters.push_back(parse_parameter(p));
   if (o.params.empty()) problem.parameters = table.parameters;
   for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
@@ -305,6 +309,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   BayesCommandOptions b = o.bayes;
   if (bayes) {
     b.first_seed = o.first_seed, b.threads = o.threads, b.out_dir = o.out_dir, b.command = command;
+    b.replicates = o.replicates > 0 ? o.replicates : (table.replicates > 0 ? table.replicates : 20);
     // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
     const long given = o.budget > 0 ? o.budget : table.budget;
     b.max_runs = given > 0 ? given / static_cast<long>(problem.targets.size()) : 0;
@@ -553,8 +558,8 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
   calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
-  calibrate_cmd->add_option("--method", cal.method, "least-squares (NLopt + Ceres, linearised intervals) or bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv)")->capture_default_str();
-  calibrate_cmd->add_option("--replicates", cal.bayes.replicates, "bayes: runs at the box centre that measure the packing noise")->capture_default_str();
+  calibrate_cmd->add_option("--method", cal.method, "bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv, report.md) or least-squares (maximin design + Ceres, linearised intervals: best.json, evaluations.csv); default: [calibration] method, else bayes");
+  calibrate_cmd->add_option("--replicates", cal.replicates, "bayes: runs at the box centre that measure the packing noise (default: [calibration] replicates, else 20)");
   calibrate_cmd->add_option("--initial-runs", cal.bayes.initial_runs, "bayes: maximin design size (default 10 per parameter)");
   calibrate_cmd->add_option("--rounds", cal.bayes.rounds, "bayes: adaptive rounds at most")->capture_default_str();
   calibrate_cmd->add_option("--batch", cal.bayes.batch_runs, "bayes: runs per adaptive round")->capture_default_str();

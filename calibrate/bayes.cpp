@@ -156,6 +156,8 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
       n.sample(i, j) = s / (r - 1);
     }
   for (size_t j = 0; j < p; ++j)
+    if (j < pr.noise_floor_variance.size() && n.sample(j, j) < pr.noise_floor_variance[j]) n.sample(j, j) = pr.noise_floor_variance[j];
+  for (size_t j = 0; j < p; ++j)
     if (!(n.sample(j, j) > 0))
       throw std::runtime_error("the packing noise of " + pr.summary_names[j] +
                                " measured zero over the replicates: are the replicate seeds all the same?");

@@ -62,6 +62,9 @@ struct BayesProblem {
   std::vector<std::string> summary_names;  // p
   std::vector<int> summary_block;          // p: the block (target) of each summary
   std::vector<double> observed;            // p
+  // Per summary (or empty): the smallest noise variance to use, for a summary that can come out the
+  // same in every replicate (a broken-bond fraction of zero); 0: a zero variance is an error.
+  std::vector<double> noise_floor_variance;
 };
 
 struct RunRequest {

@@ -10,16 +10,7 @@ namespace demcal {
 DemSimulator::DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, int threads, std::string physics_id)
     : problem_(std::move(problem)), first_seed_(first_seed), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)) {
   // The study holds every run of this problem's Bayesian calibration (named by the whole problem).
-  std::string id = problem_.spec_path + "\nbayes\n" + std::to_string(first_seed_) + "\n";
-  for (const Override& o : problem_.overrides) id += o.key + "=" + o.value + "\n";
-  for (const Parameter& p : problem_.parameters)
-    id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
-  for (const LabCurve& t : problem_.targets) {
-    id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
-    for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
-    for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
-    id += "\n";
-  }
+  const std::string id = problem_identity(problem_) + "bayes, first seed " + std::to_string(first_seed_) + "\n";
   study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " bayes " + content_hash(id), "calibrate --method bayes");
 }
 
@@ -34,13 +25,14 @@ BayesProblem DemSimulator::bayes_problem() const {
   b.dimension = problem_.parameters.size();
   for (size_t t = 0; t < problem_.targets.size(); ++t) {
     const LabCurve& lab = problem_.targets[t];
-    const bool with_ev = !lab.volumetric_strain.empty();
-    const std::vector<std::string> names = curve_summary_names(with_ev);
-    const std::vector<double> s = curve_summaries(lab.axial_strain, lab.q_pa, lab.volumetric_strain);
+    const std::vector<std::string> names = curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty());
+    const std::vector<double> s = curve_summaries(lab.axial_strain, lab.q_pa, lab.volumetric_strain, lab.broken_bond_fraction);
     for (size_t j = 0; j < names.size(); ++j) {
       b.summary_names.push_back(problem_.targets.size() > 1 ? fmt::format("{}@{:g}kPa", names[j], lab.confining_pa / 1e3) : names[j]);
       b.summary_block.push_back(static_cast<int>(t));
       b.observed.push_back(s[j]);
+      // A broken fraction can be the same (zero) in every replicate: its noise is at least 1 % of the bonds.
+      b.noise_floor_variance.push_back(names[j] == "broken_end" ? 1e-4 : 0.0);
       if (!std::isfinite(s[j]))
         throw SpecError(lab.path + ": the lab curve has no positive peak deviator stress to summarise");
     }
@@ -78,13 +70,15 @@ std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& r
         res.ok = false;
         res.status = fmt::format("target {}: {}", lab.path, o.run.status);
         rc.q_pa.push_back({}), rc.ev.push_back({});
-        for (size_t j = 0; j < curve_summary_names(!lab.volumetric_strain.empty()).size(); ++j) res.summaries.push_back(NAN);
+        const size_t count = curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty()).size();
+        res.summaries.insert(res.summaries.end(), count, NAN);
         continue;
       }
       const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(o.run.key)).curve;
       const std::vector<double> q = curve_at_strains(curve, 4, lab.axial_strain);
       const std::vector<double> ev = curve_at_strains(curve, 1, lab.axial_strain);
-      const std::vector<double> s = curve_summaries(lab.axial_strain, q, lab.volumetric_strain.empty() ? std::vector<double>{} : ev);
+      const std::vector<double> bb = lab.broken_bond_fraction.empty() ? std::vector<double>{} : curve_at_strains(curve, 10, lab.axial_strain);
+      const std::vector<double> s = curve_summaries(lab.axial_strain, q, lab.volumetric_strain.empty() ? std::vector<double>{} : ev, bb);
       res.summaries.insert(res.summaries.end(), s.begin(), s.end());
       rc.q_pa.push_back(q), rc.ev.push_back(ev);
     }

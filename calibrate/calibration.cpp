@@ -47,8 +47,10 @@ const TableKeyDoc kCalibrationKeys[] = {
     {"parameters", "array of tables", "none (then --param)",
      "{ name = \"section.key\", lower = L, upper = U, scale = \"linear\" or \"log\" } per tuned spec key"},
     {"targets", "array of tables", "none (then --target)", "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve"},
-    {"seeds", "an integer >= 1", "3", "replicas per evaluation (the same seeds every time)"},
-    {"budget", "an integer >= 1", "60", "simulations at most"},
+    {"method", "\"bayes\" or \"least-squares\"", "\"bayes\"", "how to calibrate (--method wins)"},
+    {"seeds", "an integer >= 1", "3", "least squares: replicas per evaluation (the same seeds every time)"},
+    {"replicates", "an integer >= 1", "20", "bayes: runs at the box centre that measure the packing noise"},
+    {"budget", "an integer >= 1", "60 (least squares), none (bayes)", "simulations at most"},
     {"target_replicas", "a number >= 1", "1", "how many specimens or runs each target is the mean of"},
 };
 }  // namespace
@@ -94,9 +96,14 @@ CalibrationTable load_calibration_table(const std::string& spec_path) {
     } else if (key == "target_replicas") {
       if (!v.is_number() || !(*v.value<double>() >= 1)) throw SpecError(where + ": expected a number >= 1");
       c.target_replicas = *v.value<double>();
-    } else if (key == "seeds" || key == "budget") {
+    } else if (key == "method") {
+      const auto m = v.value<std::string>();
+      if (!m || (*m != "bayes" && *m != "least-squares")) throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
+      c.method = *m;
+    } else if (key == "seeds" || key == "budget" || key == "replicates") {
       if (!v.is_integer() || *v.value<long>() < 1) throw SpecError(where + ": expected a positive integer");
       if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());
+      else if (key == "replicates") c.replicates = static_cast<int>(*v.value<long>());
       else c.budget = *v.value<long>();
     } else {
       throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known in [calibration]: " + known_table_keys(kCalibrationKeys) + ")");
@@ -194,16 +201,12 @@ void check_problem(const CalibrationProblem& pr) {
   }
 }
 
-Objective::Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
-                     std::function<void(const std::string&)> log)
-    : problem_(std::move(problem)), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)),
-      log_(std::move(log)) {
-  // Everything that changes the sequence of evaluations names the study.
-  std::string id = problem_.spec_path + "\n";
-  for (const Override& o : problem_.overrides) id += o.key + "=" + o.value + "\n";
-  for (const Parameter& p : problem_.parameters)
+std::string problem_identity(const CalibrationProblem& pr) {
+  std::string id = pr.spec_path + "\n";
+  for (const Override& o : pr.overrides) id += o.key + "=" + o.value + "\n";
+  for (const Parameter& p : pr.parameters)
     id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
-  for (const LabCurve& t : problem_.targets) {
+  for (const LabCurve& t : pr.targets) {
     id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
     for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
     for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
@@ -211,6 +214,15 @@ Objective::Objective(CalibrationProblem problem, Registry& registry, int threads
     for (double v : t.broken_bond_fraction) id += fmt::format(" {:.17g}", v);
     id += "\n";
   }
+  return id;
+}
+
+Objective::Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
+                     std::function<void(const std::string&)> log)
+    : problem_(std::move(problem)), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)),
+      log_(std::move(log)) {
+  // Everything that changes the sequence of evaluations names the study.
+  std::string id = problem_identity(problem_);
   for (uint64_t s : problem_.seeds) id += std::to_string(s) + " ";
   study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " " + content_hash(id), "calibrate");
   // The table holds the latest calibration of this problem: a rerun (after a kill, or with another

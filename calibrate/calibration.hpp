@@ -29,7 +29,8 @@ double to_unit(const Parameter& p, double x);
 double from_unit(const Parameter& p, double u);
 
 // The spec's optional [calibration] table (DESIGN.md): parameters = [{name, lower, upper, scale}],
-// targets = [{file, confining_pa}] (file relative to the spec's folder), seeds, budget. Zero or empty
+// targets = [{file, confining_pa}] (file relative to the spec's folder), method, seeds (least
+// squares), replicates (bayes), budget. Zero or empty
 // where not given. SpecError names the file and key on anything unexpected.
 struct CalibrationTable {
   std::vector<Parameter> parameters;
@@ -37,6 +38,8 @@ struct CalibrationTable {
   int seeds = 0;
   long budget = 0;
   double target_replicas = 0;  // 0: not given
+  std::string method;          // "bayes", "least-squares", or empty: not given
+  int replicates = 0;
 };
 CalibrationTable load_calibration_table(const std::string& spec_path);
 // One line per [calibration] key, for `demcal keys`.
@@ -58,6 +61,10 @@ std::vector<Override> target_overrides(const CalibrationProblem& problem, const 
 // Linear interpolation of a curve column (kCurveColumns) at each strain; the last value past the end.
 double at_strain(const std::vector<CurveRow>& curve, int column, double eps);
 std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains);
+
+// The text that names a problem's study (spec, overrides, parameters, every target point); each
+// method adds what else changes its runs (seeds).
+std::string problem_identity(const CalibrationProblem& problem);
 
 // Checks names (numeric spec keys) and bounds by building the spec at both corners. SpecError on failure.
 void check_problem(const CalibrationProblem& problem);

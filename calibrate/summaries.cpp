@@ -5,16 +5,18 @@
 
 namespace demcal {
 
-std::vector<std::string> curve_summary_names(bool with_volumetric_strain) {
+std::vector<std::string> curve_summary_names(bool with_volumetric_strain, bool with_broken_bonds) {
   std::vector<std::string> n = {"log_q_peak", "log_E50"};
   if (with_volumetric_strain) n.push_back("ev_end");
+  if (with_broken_bonds) n.push_back("broken_end");
   return n;
 }
 
 std::vector<double> curve_summaries(const std::vector<double>& eps, const std::vector<double>& q,
-                                    const std::vector<double>& ev) {
-  std::vector<double> s(ev.empty() ? 2 : 3, NAN);
-  if (!ev.empty()) s[2] = ev.back();
+                                    const std::vector<double>& ev, const std::vector<double>& broken) {
+  std::vector<double> s(2, NAN);
+  if (!ev.empty()) s.push_back(ev.back());
+  if (!broken.empty()) s.push_back(broken.back());
   if (q.empty() || q.size() != eps.size()) return s;
   const double peak = *std::max_element(q.begin(), q.end());
   if (!(peak > 0)) return s;

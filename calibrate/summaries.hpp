@@ -2,16 +2,18 @@
 // The summary quantities a Bayesian calibration matches (BAYES.md 4.1), computed the same way from
 // a lab curve and from a simulated curve read at the lab's strain points: log q_peak, log E50 (the
 // secant modulus q_peak/2 over the axial strain where q first reaches it, along straight lines from
-// the origin through the points) and, when the curve has volumetric strain, eps_v at the last point.
+// the origin through the points) and, when the curve has them, eps_v and the broken-bond fraction at
+// the last point (what identifies a bond strength).
 // Logs, so that a packing's relative scatter is one noise level over the whole box.
 #include <string>
 #include <vector>
 
 namespace demcal {
 
-std::vector<std::string> curve_summary_names(bool with_volumetric_strain);
-// NaN entries when the curve has no positive peak.
+std::vector<std::string> curve_summary_names(bool with_volumetric_strain, bool with_broken_bonds = false);
+// NaN entries when the curve has no positive peak. Empty optional columns are left out.
 std::vector<double> curve_summaries(const std::vector<double>& axial_strain, const std::vector<double>& q_pa,
-                                    const std::vector<double>& volumetric_strain);
+                                    const std::vector<double>& volumetric_strain,
+                                    const std::vector<double>& broken_bond_fraction = {});
 
 }  // namespace demcal

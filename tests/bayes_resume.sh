@@ -2,7 +2,7 @@
 # `demcal calibrate --method bayes` end to end on a small problem: it writes every output, a run
 # killed with SIGKILL and rerun gives the same design and posterior as one never interrupted, and the
 # rerun simulates only what the killed one had not stored (every run is a registry row and the method
-# is deterministic in its seeds).
+# is deterministic in its seeds), and one worker thread gives the same files as two.
 set -u
 demcal="$1"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -13,9 +13,9 @@ small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
 awk -F, 'NR == 1 { print "axial_strain,q_pa"; next } NR > 2 { print $1 "," $5 }' "$work/t/curve.csv" > "$work/lab.csv"
 spec="$(cd "$(dirname "$0")/.." && pwd)/experiments/jimenez/clean_ballast.toml"
 args=(calibrate "$spec" --method bayes --param material.friction_deg:15:40 --target "$work/lab.csv@50e3" --replicates 6
-      --initial-runs 5 --rounds 1 --batch 2 --predictive-runs 2 --threads 2 "${small[@]}")
+      --initial-runs 5 --rounds 1 --batch 2 --predictive-runs 2 "${small[@]}")
 
-"$demcal" "${args[@]}" --db "$work/a/db.sqlite" --out "$work/a/out" > "$work/log_a" 2>&1 || fail "uninterrupted: $(tail -3 "$work/log_a")"
+"$demcal" "${args[@]}" --threads 2 --db "$work/a/db.sqlite" --out "$work/a/out" > "$work/log_a" 2>&1 || fail "uninterrupted: $(tail -3 "$work/log_a")"
 for f in report.md design.csv posterior_samples.csv posterior_summary.csv posterior.json sobol.csv predictive.csv corner.svg sobol.svg predictive_1_q.svg; do
   [ -s "$work/a/out/$f" ] || fail "missing $f"
 done
@@ -30,7 +30,7 @@ assert 15 <= q05 <= q50 <= q95 <= 40, (q05, q50, q95)
 assert float(r['rhat']) > 0.99 and float(r['ess']) > 0, r
 PY
 
-"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1 &
+"$demcal" "${args[@]}" --threads 2 --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1 &
 pid=$!
 for _ in $(seq 1 600); do
   n=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 5 ] && break; sleep 0.05
@@ -39,11 +39,16 @@ kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 stored=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")
 [ "$(sqlite3 "$work/b/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after kill"
 [ -e "$work/b/out/posterior_summary.csv" ] && fail "the killed calibration had already finished; nothing was tested"
-"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b2" 2>&1 || fail "resumed: $(tail -3 "$work/log_b2")"
+"$demcal" "${args[@]}" --threads 2 --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b2" 2>&1 || fail "resumed: $(tail -3 "$work/log_b2")"
 for f in design.csv posterior_summary.csv posterior_samples.csv; do
   cmp -s "$work/a/out/$f" "$work/b/out/$f" || fail "resumed calibration differs in $f: $(diff "$work/a/out/$f" "$work/b/out/$f" | head -4)"
 done
 total=$(sqlite3 "$work/a/db.sqlite" "SELECT COUNT(*) FROM runs")
 [ "$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")" = "$total" ] || fail "resumed database holds a different set of runs"
 grep -q "$((total - stored)) simulated now" "$work/log_b2" || fail "the rerun did not reuse the $stored stored runs: $(tail -3 "$work/log_b2")"
+# Whatever the thread count: one worker thread, a database of its own, the same files bit for bit.
+"$demcal" "${args[@]}" --threads 1 --db "$work/c/db.sqlite" --out "$work/c/out" > "$work/log_c" 2>&1 || fail "one thread: $(tail -3 "$work/log_c")"
+for f in design.csv posterior_summary.csv posterior_samples.csv sobol.csv predictive.csv; do
+  cmp -s "$work/a/out/$f" "$work/c/out/$f" || fail "one thread gives another $f: $(diff "$work/a/out/$f" "$work/c/out/$f" | head -4)"
+done
 echo "bayes resume: ok ($stored of $total runs stored before the kill)"

@@ -11,7 +11,7 @@ small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
 "$demcal" run "${small[@]}" --set triaxial.final_axial_strain=0.03 --set material.friction_deg=26 --seed 77 --out "$work/t" >/dev/null 2>&1 || fail "target run"
 awk -F, 'NR == 1 { print "axial_strain,q_pa"; next } NR > 2 { print $1 "," $5 }' "$work/t/curve.csv" > "$work/lab.csv"
 spec="$(cd "$(dirname "$0")/.." && pwd)/experiments/jimenez/clean_ballast.toml"
-args=(calibrate "$spec" --param material.friction_deg:15:40 --target "$work/lab.csv@50e3" --seeds 2 --budget 30 --threads 2 "${small[@]}")
+args=(calibrate "$spec" --method least-squares --param material.friction_deg:15:40 --target "$work/lab.csv@50e3" --seeds 2 --budget 30 --threads 2 "${small[@]}")
 
 "$demcal" "${args[@]}" --db "$work/a/db.sqlite" --out "$work/a/out" > "$work/log_a" 2>&1 || fail "uninterrupted: $(tail -3 "$work/log_a")"
 

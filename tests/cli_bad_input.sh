@@ -36,6 +36,10 @@ printf 'axial_strain,q_pa
 0.02,-3
 ' > "$work/neg_lab.csv"
 expect_bad "neg_lab.csv: the lab curve has no positive peak" calibrate --method bayes --param material.friction_deg:15:40 --target "$work/neg_lab.csv@50e3" --out "$work/o6"
+sed 's/^seeds = 3/method = "magic"/' "$src/experiments/jimenez/dense_calibration.toml" > "$work/magic.toml"
+cp -r "$src/experiments/jimenez/reference" "$work/reference"
+expect_bad "calibration.method" calibrate "$work/magic.toml" --out "$work/o6"
+expect_bad "--replicates: for --method bayes" calibrate --method least-squares --replicates 5 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
 [ -e "$work/o6" ] && fail "an output folder was created for bad Bayesian options"
 expect_bad "shipped: " shape no_such_shape
 printf "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,0.01\n" > "$work/bad_shape.csv"
@@ -60,8 +64,11 @@ expect_bad "sample.initial_solid_fraction" replicate "$src/experiments/mcdowell/
   --set sample.particles=40 --db "$work/db1.sqlite" --out "$work/o11"
 [ "$(runs "$work/db1.sqlite")" = 0 ] || fail "a study stored an unplaceable sample"
 expect_bad "sample.initial_solid_fraction" calibrate "$src/experiments/mcdowell/bond_calibration.toml" --set sample.particles=40 \
-  --set sample.initial_solid_fraction=0.3 --seeds 2 --db "$work/db2.sqlite" --out "$work/o13"
+  --set sample.initial_solid_fraction=0.3 --method least-squares --seeds 2 --db "$work/db2.sqlite" --out "$work/o13"
 [ "$(runs "$work/db2.sqlite")" = 0 ] || fail "a calibration stored an unplaceable sample"
+expect_bad "sample.initial_solid_fraction" calibrate "$src/experiments/mcdowell/bond_calibration.toml" --set sample.particles=40 \
+  --set sample.initial_solid_fraction=0.3 --replicates 8 --db "$work/db3.sqlite" --out "$work/o14"
+[ "$(runs "$work/db3.sqlite")" = 0 ] || fail "a Bayesian calibration stored an unplaceable sample"
 expect_bad "heap.column_solid_fraction" heap "$ballast" --set sample.particles=60 --set heap.column_solid_fraction=0.5 --out "$work/o12"
 [ -n "$(ls -A "$work/o12" 2>/dev/null)" ] && fail "a refused heap wrote outputs"
 echo "cli bad input: ok"

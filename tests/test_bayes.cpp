@@ -199,6 +199,12 @@ TEST(Bayes, CurveSummaries) {
     }
   EXPECT_NEAR(s[1], std::log(half / eps50), 1e-12);
   EXPECT_DOUBLE_EQ(s[2], -0.04);
+  const std::vector<double> broken(40, 0.25);
+  const auto with_bonds = curve_summaries(eps, q, ev, broken);
+  ASSERT_EQ(with_bonds.size(), 4u);
+  EXPECT_DOUBLE_EQ(with_bonds[3], 0.25);
+  EXPECT_EQ(curve_summary_names(true, true).back(), "broken_end");
+  EXPECT_EQ(curve_summaries(eps, q, {}, broken).size(), 3u);  // no eps_v column: q, E50, broken
   EXPECT_EQ(curve_summaries(eps, std::vector<double>(40, -1.0), {}).size(), 2u);
   EXPECT_TRUE(std::isnan(curve_summaries(eps, std::vector<double>(40, -1.0), {})[0]));
 }

@@ -30,7 +30,7 @@ with open(f"{out}/target.csv", "w") as f:
         ev = sum(float(r[i]["volumetric_strain"]) for r in rows) / 3
         f.write(f"{eps:.6g},{q:.6g},{ev:.6g}\n")
 PY
-./build/demcal calibrate "$spec" "${loose[@]}" --param material.friction_deg:10:40 --param material.young_pa:5e6:2e8:log \
+./build/demcal calibrate "$spec" "${loose[@]}" --method least-squares --param material.friction_deg:10:40 --param material.young_pa:5e6:2e8:log \
   --target "$out/target.csv@50e3" --seeds 3 --target-replicas 3 --budget "${BUDGET:-30}" --db "$out/demcal.sqlite" --out "$out/calibrate" 2>&1 | tail -4
 python3 -c "
 import json; b = json.load(open('$out/calibrate/best.json'))

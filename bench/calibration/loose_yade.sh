@@ -13,7 +13,7 @@ spec=experiments/jimenez/dense_calibration.toml
 common=(--set triaxial.compaction_friction_deg=20 --param material.friction_deg:10:40 --param material.young_pa:5e6:2e8:log
         --target experiments/jimenez/reference/yade_loose_50kpa.csv@50e3 --target-replicas 6 --db "$out/demcal.sqlite")
 ./build/demcal calibrate "$spec" "${common[@]}" --method bayes --out "$out/bayes" 2>&1 | tail -6
-./build/demcal calibrate "$spec" "${common[@]}" --seeds 3 --budget 60 --out "$out/least_squares" 2>&1 | tail -3
+./build/demcal calibrate "$spec" "${common[@]}" --method least-squares --seeds 3 --budget 60 --out "$out/least_squares" 2>&1 | tail -3
 echo "truth: friction 30, E 60e6"
 cat "$out/bayes/posterior_summary.csv"
 python3 -c "

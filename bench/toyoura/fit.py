@@ -53,7 +53,7 @@ def main():
     ap.add_argument('--threads', type=int, default=2)
     ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'))
     ap.add_argument('--rolling-stiffness', type=float, default=0.0)
-    ap.add_argument('--method', default='least-squares', choices=['least-squares', 'bayes'],
+    ap.add_argument('--method', default='least-squares', choices=['least-squares', 'bayes'],  # passed on explicitly
                     help='bayes: the posterior and its predictive check per confining stress (posterior.json)')
     ap.add_argument('--rolling-max', type=float, default=1.5, help='upper bound of the rolling limit')
     a = ap.parse_args()
@@ -71,7 +71,7 @@ def main():
         targets += ['--target', f'{csv}@{sigma3:g}']
     cmd = [a.demcal, 'calibrate', os.path.join(ROOT, 'experiments', 'toyoura', 'dense_sand.toml'),
            '--param', 'material.friction_deg:10:60', '--param', 'material.young_pa:1e8:1e10:log', *targets,
-           *(['--seeds', str(a.seeds), '--budget', str(a.budget)] if a.method == 'least-squares' else ['--method', 'bayes']),
+           '--method', a.method, *(['--seeds', str(a.seeds), '--budget', str(a.budget)] if a.method == 'least-squares' else []),
            '--threads', str(a.threads),
            '--db', os.path.join(a.out, 'demcal.sqlite'), '--out', os.path.join(a.out, 'calibration')]
     fixed = []
