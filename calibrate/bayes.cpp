@@ -404,6 +404,25 @@ std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
 }
 }  // namespace
 
+void mark_unsettled(BayesResult& res) {
+  res.converged = res.stop_reason.rfind("converged", 0) == 0;
+  // A posterior that still moved a lot in its last round, or rests where the emulator is much less
+  // sure than the noise, is not an answer yet: nothing is reported identified (as least squares
+  // does when its local stage did not converge).
+  const bool unsettled = res.last_shift > kUnsettledShift || res.max_variance_ratio_hpd > kUnsettledVariance;
+  if (!res.converged && unsettled) {
+    const std::string why = fmt::format(
+        "not converged: in the last round the quantiles moved {:.1f} of their 90 % width and the emulator variance over the 90 % HPD "
+        "reached {:.1f} of the noise ({}); more rounds or runs are needed",
+        res.last_shift, res.max_variance_ratio_hpd, res.stop_reason);
+    for (ParameterPosterior& pp : res.posterior) {
+      const size_t at = pp.identification.find("identified");
+      if (pp.identification.rfind("identified", 0) == 0) pp.identification = why + pp.identification.substr(at + 10);
+      else pp.identification = why + "; " + pp.identification;
+    }
+  }
+}
+
 BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simulate, const BayesOptions& o,
                             const std::function<void(const std::string&)>& log) {
   const size_t d = pr.dimension, p = pr.observed.size();
@@ -477,6 +496,7 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
         const double width = std::max(1e-9, before[3 * j + 2] - before[3 * j]);
         for (int k = 0; k < 3; ++k) shift = std::max(shift, std::abs(now[3 * j + k] - before[3 * j + k]) / width);
       }
+      res.last_shift = shift;
       if (shift < 0.1 && max_ratio < 0.1) {
         res.stop_reason = fmt::format("converged: the quantiles moved at most {:.2f} of their 90 % width and the emulator variance is below a tenth of the noise", shift);
         break;
@@ -502,6 +522,7 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   res.chains = post.chains;
   res.map = post.map;
   res.posterior = summarise(post, d);
+  mark_unsettled(res);
   res.noise_covariance.assign(p, std::vector<double>(p));
   for (size_t i = 0; i < p; ++i)
     for (size_t j = 0; j < p; ++j) res.noise_covariance[i][j] = noise.sample(i, j);

@@ -133,6 +133,8 @@ struct BayesResult {
   std::vector<std::vector<double>> quantile_history;  // per fit: q05, q50, q95 of each parameter
   int adaptive_rounds = 0;
   std::string stop_reason;
+  bool converged = false;                        // stopped by the convergence rule (step 6)
+  double last_shift = 0;                         // largest quantile move in the last round, in 90 % widths
   long runs = 0;                                 // simulator runs made (failed ones included)
   double loo_fraction_within_3 = 0;              // of standardised leave-one-out residuals, all emulators
   double max_variance_ratio_hpd = 0;             // over the 90 % highest-density draws
@@ -140,12 +142,21 @@ struct BayesResult {
   bool model_error = false;                      // map_chi2_p < kModelErrorP
 };
 constexpr double kModelErrorP = 1e-3;
+// Past these (last round's quantile move in 90 % widths; emulator variance over the noise in the
+// 90 % HPD), a calibration stopped by its round or run limit reports every parameter "not converged".
+constexpr double kUnsettledShift = 0.5;
+constexpr double kUnsettledVariance = 1.0;
 // A parameter whose 90 % posterior interval spans more than half its box (in the normalised space)
 // is reported "not identified", as the least-squares path does with its 95 % interval.
 constexpr double kUnidentifiedWidth = 0.5;
 
 BayesResult bayes_calibrate(const BayesProblem& problem, const BatchSimulator& simulate, const BayesOptions& options,
                             const std::function<void(const std::string&)>& log = {});
+
+// Sets converged from the stop reason and, when a round or run limit stopped a posterior that was
+// still moving or resting where the emulator is unsure (kUnsettledShift, kUnsettledVariance), marks
+// every parameter "not converged: ..." in place of "identified".
+void mark_unsettled(BayesResult& result);
 
 // Maximin Latin hypercube of n points in [0, 1]^d (OpenTURNS MonteCarloLHS, best minimum distance of 1000).
 std::vector<std::vector<double>> maximin_lhs(size_t n, size_t d, uint64_t seed);

@@ -200,6 +200,8 @@ std::string posterior_json(const CalibrationProblem& pr, const BayesProblem& bp,
   j["replicates_ok"] = r.replicates_ok;
   j["adaptive_rounds"] = r.adaptive_rounds;
   j["stop"] = r.stop_reason;
+  j["converged"] = r.converged;
+  j["last_round_quantile_shift"] = r.last_shift;
   const auto at_map = r.likelihood.at(r.map);
   json summaries = json::array();
   for (size_t k = 0; k < bp.summary_names.size(); ++k)

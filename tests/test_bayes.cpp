@@ -182,6 +182,32 @@ TEST(Bayes, MaximinDesignIsALatinHypercube) {
   EXPECT_EQ(maximin_lhs(20, 3, 9), x);  // deterministic in its seed
 }
 
+TEST(Bayes, APosteriorStillMovingAtTheRoundLimitIsNotConverged) {
+  BayesResult r;
+  r.posterior.resize(2);
+  r.posterior[0].identification = "identified";
+  r.posterior[1].identification = "not identified: the 90 % interval spans 80 % of the box";
+  r.stop_reason = "round limit: 3 adaptive rounds";
+  r.last_shift = 0.05, r.max_variance_ratio_hpd = 0.08;  // settled: the verdicts stand
+  BayesResult settled = r;
+  mark_unsettled(settled);
+  EXPECT_FALSE(settled.converged);
+  EXPECT_EQ(settled.posterior[0].identification, "identified");
+  r.max_variance_ratio_hpd = 37;  // the emulator is far less sure than the noise where the posterior sits
+  mark_unsettled(r);
+  EXPECT_EQ(r.posterior[0].identification.rfind("not converged: ", 0), 0u) << r.posterior[0].identification;
+  EXPECT_EQ(r.posterior[1].identification.rfind("not converged: ", 0), 0u);
+  EXPECT_NE(r.posterior[1].identification.find("not identified"), std::string::npos);
+  BayesResult done;
+  done.posterior.resize(1);
+  done.posterior[0].identification = "identified";
+  done.stop_reason = "converged: the quantiles moved at most 0.05 of their 90 % width";
+  done.max_variance_ratio_hpd = 37;  // the convergence rule itself stopped it: nothing to mark
+  mark_unsettled(done);
+  EXPECT_TRUE(done.converged);
+  EXPECT_EQ(done.posterior[0].identification, "identified");
+}
+
 TEST(Bayes, CurveSummaries) {
   // q = 2 MPa eps / (1 + 20 eps) to 10 %: peak 66.7 kPa at the end, half of it where
   // 2e6 eps / (1 + 20 eps) = 33.3e3 (eps 0.025 exactly on a point).
