@@ -1,6 +1,8 @@
 #include "bayes.hpp"
 
 #include <openturns/OT.hxx>
+
+#include "openturns_setup.hpp"
 #include <gsl/gsl_cdf.h>
 #include <nlopt.hpp>
 #include <fmt/format.h>
@@ -34,6 +36,7 @@ bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error) const
 }
 
 std::vector<std::vector<double>> maximin_lhs(size_t n, size_t d, uint64_t seed) {
+  use_openturns_deterministically();
   OT::RandomGenerator::SetSeed(seed);
   const OT::ComposedDistribution box(OT::Collection<OT::Distribution>(d, OT::Uniform(0.0, 1.0)));
   OT::LHSExperiment lhs(box, n);
@@ -434,6 +437,7 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   for (auto& [b, n] : blocks) per_block = std::max(per_block, n);
   std::string error;
   if (!o.IsValid(d, per_block, &error)) throw std::invalid_argument(error);
+  use_openturns_deterministically();
   for (double v : pr.observed)
     if (!std::isfinite(v)) throw std::invalid_argument("bayes_calibrate: an observed summary is not finite");
   auto say = [&](const std::string& m) {

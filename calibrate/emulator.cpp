@@ -2,6 +2,8 @@
 
 #include <openturns/OT.hxx>
 
+#include "openturns_setup.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -34,6 +36,7 @@ void check_sizes(const std::vector<std::vector<double>>& x, const std::vector<do
 
 GaussianProcess GaussianProcess::fit(const std::vector<std::vector<double>>& x, const std::vector<double>& y,
                                      const std::vector<double>& noise_variance) {
+  use_openturns_deterministically();
   check_sizes(x, y, noise_variance);
   const size_t n = x.size(), d = x.front().size();
   GaussianProcessFit hp;

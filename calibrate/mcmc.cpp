@@ -1,6 +1,8 @@
 #include "mcmc.hpp"
 
 #include <openturns/OT.hxx>
+
+#include "openturns_setup.hpp"
 #include <gsl/gsl_cdf.h>
 
 #include <algorithm>
@@ -156,6 +158,7 @@ double bulk_ess(const std::vector<std::vector<double>>& draws) {
 ChainResult sample_chains(const LogDensity& log_density, const std::vector<std::vector<double>>& starts,
                           const Eigen::MatrixXd& proposal_covariance, const std::vector<double>& lower,
                           const std::vector<double>& upper, const ChainOptions& o) {
+  use_openturns_deterministically();
   const size_t d = lower.size();
   if (starts.size() != static_cast<size_t>(o.chains) || o.chains < 2 || o.pilot < 10 || o.draws < 10)
     throw std::invalid_argument("sample_chains: need at least 2 chains, one start each, pilot and draws of 10 or more");

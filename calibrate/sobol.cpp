@@ -2,6 +2,8 @@
 
 #include <openturns/OT.hxx>
 
+#include "openturns_setup.hpp"
+
 #include <stdexcept>
 
 namespace demcal {
@@ -10,6 +12,7 @@ std::vector<SobolIndices> sobol_indices(const VectorFunction& f, size_t d, size_
                                         const std::vector<std::vector<double>>& marginals, size_t base_size,
                                         uint64_t seed, size_t bootstrap) {
   if (!marginals.empty() && marginals.size() != d) throw std::invalid_argument("sobol_indices: one marginal sample per input");
+  use_openturns_deterministically();
   OT::RandomGenerator::SetSeed(seed);
   OT::Collection<OT::Distribution> inputs;
   for (size_t j = 0; j < d; ++j) {
