@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The sanitizer job of CI: the whole ctest suite (unit tests and the CLI scripts) built with
 # AddressSanitizer and UndefinedBehaviorSanitizer in build-asan/. Any report fails the job. The two
-# 200-truth coverage tests (sbc_*) are statistics, not memory: here they run on 20 truths each.
+# 200-truth coverage tests (sbc_*) are statistics, not memory: here they run the same code on 20
+# truths each and only report (20 truths are too few for the gate; a sanitizer report still fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
@@ -9,5 +10,5 @@ export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 cmake -S . -B build-asan -DDEMCAL_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
 cmake --build build-asan -j2
 ctest --test-dir build-asan --output-on-failure -j2 -E '^sbc_'
-build-asan/tests/demcal_sbc --truths 20
-build-asan/tests/demcal_sbc --truths 20 --negative-control
+build-asan/tests/demcal_sbc --truths 20 --report-only
+build-asan/tests/demcal_sbc --truths 20 --negative-control --report-only

@@ -9,7 +9,9 @@
 // 50 % intervals' coverage, and the ranks of the truths among the draws must be uniform (chi-square
 // on 10 bins, p > 0.01).
 //   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance]
-// (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.)
+// (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
+// --report-only: print the coverage and exit 0 whatever it is, for the sanitizer job, where a few
+// truths exercise the code and are too few for the gate.)
 // The negative control leaves the packing noise out of the likelihood; it must fail the same gate
 // (exit 0 when it does), which shows the gate can fail.
 #include <gsl/gsl_cdf.h>
@@ -66,16 +68,21 @@ Band binomial_band(double p, int k) {
 
 int main(int argc, char** argv) {
   int truths = 200;
-  bool negative = false, student = false, plain = false;
+  bool negative = false, student = false, plain = false, report_only = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
     else if (!std::strcmp(argv[i], "--student-t")) student = true;
     else if (!std::strcmp(argv[i], "--no-emulator-variance")) plain = true;
+    else if (!std::strcmp(argv[i], "--report-only")) report_only = true;
     else {
-      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance]\n");
+      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only]\n");
       return 2;
     }
+  }
+  if (truths < 1) {
+    std::fprintf(stderr, "demcal_sbc: --truths must be at least 1\n");
+    return 2;
   }
   OT::Log::Show(OT::Log::NONE);
   const auto start = std::chrono::steady_clock::now();
@@ -143,6 +150,10 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   std::printf("  joint 90 %% coverage (both at once) %.3f\n", static_cast<double>(joint90) / truths);
+  if (report_only) {
+    std::printf("report only: %s\n", pass ? "the gate would pass" : "the gate would fail");
+    return 0;
+  }
   if (negative) {
     std::printf("%s\n", pass ? "negative control PASSED the gate: the test has no power" : "negative control fails the gate, as it must");
     return pass ? 1 : 0;
