@@ -1,9 +1,9 @@
 #include "calibrate_bayes.hpp"
 
 #include <fmt/format.h>
-#include <openturns/OT.hxx>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -14,7 +14,6 @@
 #include "bayes_report.hpp"
 #include "physics_id.hpp"
 #include "run_outputs.hpp"
-#include "summaries.hpp"
 
 namespace fs = std::filesystem;
 
@@ -35,22 +34,19 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   o.target_replicas = problem.target_replicas;
   o.seed = c.first_seed;
   if (c.predictive_runs < 0) throw SpecError("--predictive-runs: expected 0 or more");
+  const BayesProblem bp = bayes_problem(problem);  // checks the lab curves
   size_t per_block = 0;
-  for (const LabCurve& t : problem.targets) {
-    per_block = std::max(per_block, curve_summary_names(!t.volumetric_strain.empty(), !t.broken_bond_fraction.empty()).size());
-    for (double v : curve_summaries(t.axial_strain, t.q_pa, t.volumetric_strain, t.broken_bond_fraction))
-      if (!std::isfinite(v)) throw SpecError(t.path + ": the lab curve has no positive peak deviator stress to summarise");
-  }
+  for (int b : bp.summary_block)
+    per_block = std::max<size_t>(per_block, std::count(bp.summary_block.begin(), bp.summary_block.end(), b));
   std::string error;
   if (!o.IsValid(problem.parameters.size(), per_block, &error)) throw SpecError("calibrate --method bayes: " + error);
   return o;
 }
 
 int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
-  OT::Log::Show(OT::Log::NONE);  // OpenTURNS' warnings (scale bounds) are not the user's business
   const BayesOptions o = bayes_options(problem, c);
   DemSimulator sim(problem, c.first_seed, registry, c.threads, kPhysicsId);
-  const BayesProblem bp = sim.bayes_problem();
+  const BayesProblem bp = bayes_problem(problem);
 
   const bool tty = isatty(fileno(stderr));
   const auto start = std::chrono::steady_clock::now();

@@ -114,13 +114,18 @@ bool usable(const RunResult& r) {
   return true;
 }
 
-double quantile(std::vector<double> v, double q) {
+}  // namespace
+
+double sample_quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
   const double pos = q * (v.size() - 1);
   const size_t lo = static_cast<size_t>(std::floor(pos));
   const size_t hi = std::min(lo + 1, v.size() - 1);
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
+
+namespace {
 
 struct Noise {
   Eigen::MatrixXd sample;    // S, block-diagonal
@@ -317,7 +322,7 @@ std::vector<double> quantiles_of(const ChainResult& c, size_t d) {
   std::vector<double> q;
   for (size_t j = 0; j < d; ++j) {
     const std::vector<double> v = pooled(c, j);
-    q.push_back(quantile(v, 0.05)), q.push_back(quantile(v, 0.5)), q.push_back(quantile(v, 0.95));
+    q.push_back(sample_quantile(v, 0.05)), q.push_back(sample_quantile(v, 0.5)), q.push_back(sample_quantile(v, 0.95));
   }
   return q;
 }
@@ -326,7 +331,7 @@ std::vector<double> quantiles_of(const ChainResult& c, size_t d) {
 std::vector<std::vector<double>> hpd_draws(const ChainResult& c, double mass) {
   std::vector<double> all;
   for (const auto& l : c.log_density) all.insert(all.end(), l.begin(), l.end());
-  const double cut = quantile(all, 1 - mass);
+  const double cut = sample_quantile(all, 1 - mass);
   std::vector<std::vector<double>> out;
   for (size_t k = 0; k < c.chains.size(); ++k)
     for (size_t i = 0; i < c.chains[k].size(); ++i)
@@ -386,7 +391,7 @@ std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
     for (double x : v) m += x / v.size();
     for (double x : v) s += (x - m) * (x - m) / (v.size() - 1);
     p.mean = m, p.sd = std::sqrt(s);
-    p.q05 = quantile(v, 0.05), p.q50 = quantile(v, 0.5), p.q95 = quantile(v, 0.95);
+    p.q05 = sample_quantile(v, 0.05), p.q50 = sample_quantile(v, 0.5), p.q95 = sample_quantile(v, 0.95);
     p.rhat = post.chains.rhat[j], p.ess = post.chains.ess[j];
     p.map = post.map[j];
     p.laplace_sd = post.laplace.size() ? std::sqrt(post.laplace(j, j)) : NAN;

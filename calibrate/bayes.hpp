@@ -158,6 +158,9 @@ BayesResult bayes_calibrate(const BayesProblem& problem, const BatchSimulator& s
 // every parameter "not converged: ..." in place of "identified".
 void mark_unsettled(BayesResult& result);
 
+// The q-quantile of a sample by linear interpolation between order statistics; NaN when empty.
+double sample_quantile(std::vector<double> values, double q);
+
 // Maximin Latin hypercube of n points in [0, 1]^d (OpenTURNS MonteCarloLHS, best minimum distance of 1000).
 std::vector<std::vector<double>> maximin_lhs(size_t n, size_t d, uint64_t seed);
 

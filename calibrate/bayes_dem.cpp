@@ -20,15 +20,15 @@ std::vector<double> DemSimulator::physical(const std::vector<double>& u) const {
   return x;
 }
 
-BayesProblem DemSimulator::bayes_problem() const {
+BayesProblem bayes_problem(const CalibrationProblem& problem) {
   BayesProblem b;
-  b.dimension = problem_.parameters.size();
-  for (size_t t = 0; t < problem_.targets.size(); ++t) {
-    const LabCurve& lab = problem_.targets[t];
+  b.dimension = problem.parameters.size();
+  for (size_t t = 0; t < problem.targets.size(); ++t) {
+    const LabCurve& lab = problem.targets[t];
     const std::vector<std::string> names = curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty());
     const std::vector<double> s = curve_summaries(lab.axial_strain, lab.q_pa, lab.volumetric_strain, lab.broken_bond_fraction);
     for (size_t j = 0; j < names.size(); ++j) {
-      b.summary_names.push_back(problem_.targets.size() > 1 ? fmt::format("{}@{:g}kPa", names[j], lab.confining_pa / 1e3) : names[j]);
+      b.summary_names.push_back(problem.targets.size() > 1 ? fmt::format("{}@{:g}kPa", names[j], lab.confining_pa / 1e3) : names[j]);
       b.summary_block.push_back(static_cast<int>(t));
       b.observed.push_back(s[j]);
       // A broken fraction can be the same (zero) in every replicate: its noise is at least 1 % of the bonds.

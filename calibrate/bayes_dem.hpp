@@ -14,10 +14,13 @@
 
 namespace demcal {
 
+// The summaries of every target (names, blocks, the lab's own values as the observations); SpecError
+// naming the file when a lab curve has no positive peak to summarise.
+BayesProblem bayes_problem(const CalibrationProblem& problem);
+
 class DemSimulator {
  public:
   DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, int threads, std::string physics_id);
-  BayesProblem bayes_problem() const;
   std::vector<RunResult> operator()(const std::vector<RunRequest>& requests);
 
   struct RunCurves {                            // per target, at the lab strains

@@ -9,13 +9,6 @@
 namespace demcal {
 
 namespace {
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
 std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : "nan"; }
 std::string csv_text(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -36,7 +29,7 @@ std::vector<PhysicalPosterior> physical_posterior(const CalibrationProblem& pr, 
     for (double x : v) pp.mean += x / v.size();
     for (double x : v) pp.sd += (x - pp.mean) * (x - pp.mean) / (v.size() - 1);
     pp.sd = std::sqrt(pp.sd);
-    pp.q05 = quantile(v, 0.05), pp.q50 = quantile(v, 0.5), pp.q95 = quantile(v, 0.95);
+    pp.q05 = sample_quantile(v, 0.05), pp.q50 = sample_quantile(v, 0.5), pp.q95 = sample_quantile(v, 0.95);
     pp.map = from_unit(pr.parameters[j], r.map[j]);
     out.push_back(pp);
   }
@@ -83,8 +76,8 @@ std::vector<PredictiveBand> predictive_bands(const CalibrationProblem& pr, const
       for (const auto& rc : runs)
         if (t < rc.q_pa.size() && !rc.q_pa[t].empty()) q.push_back(rc.q_pa[t][i]), ev.push_back(rc.ev[t][i]);
       b.runs = static_cast<int>(q.size());
-      b.q05.push_back(quantile(q, 0.05)), b.q50.push_back(quantile(q, 0.5)), b.q95.push_back(quantile(q, 0.95));
-      b.ev05.push_back(quantile(ev, 0.05)), b.ev50.push_back(quantile(ev, 0.5)), b.ev95.push_back(quantile(ev, 0.95));
+      b.q05.push_back(sample_quantile(q, 0.05)), b.q50.push_back(sample_quantile(q, 0.5)), b.q95.push_back(sample_quantile(q, 0.95));
+      b.ev05.push_back(sample_quantile(ev, 0.05)), b.ev50.push_back(sample_quantile(ev, 0.5)), b.ev95.push_back(sample_quantile(ev, 0.95));
       inside_q += lab.q_pa[i] >= b.q05.back() && lab.q_pa[i] <= b.q95.back();
       if (!lab.volumetric_strain.empty())
         inside_ev += lab.volumetric_strain[i] >= b.ev05.back() && lab.volumetric_strain[i] <= b.ev95.back();
