@@ -3,6 +3,7 @@
 // integrator like any member force; the asperity is a free sphere.
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "contact_bond.hpp"
 #include "engine.hpp"
@@ -46,6 +47,9 @@ void add_bond_forces(const Model& model, State& s) {
 // where that is the stiffer mode (bending kn I and twisting ks J against 2/5 m r^2: a factor
 // Rb^2 / (0.8 r^2) over the translational one).
 double bond_time_step(const Model& model, const State& s) {
+  // Bonds are offered with the linear law only (ContactLawInfo::asperity_bonds); the spec refuses others.
+  if (s.bonds.size() && model.law.kind != ContactLawKind::linear)
+    throw std::logic_error("asperity bonds need the linear contact law");
   double dt = INFINITY;
   const BondLaw& law = model.bond;
   for (size_t k = 0; k < s.bonds.size(); ++k) {

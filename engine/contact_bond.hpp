@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "contact_linear.hpp"
+#include "model.hpp"
 #include "state.hpp"
 #include "vec3.hpp"
 

@@ -12,13 +12,13 @@
 
 namespace demcal {
 
-inline double pair_rolling_stiffness(const LinearLaw& law, double ri, double rj) {
+inline double pair_rolling_stiffness(const ContactLaw& law, double ri, double rj) {
   return law.rolling_stiffness * law.stiffness_ratio * pair_normal_stiffness(law, ri, rj) * ri * rj;
 }
 
 // Updates the pair's rolling moment (on i) in place. n is the unit normal from i to j, fn >= 0
 // the normal force, eta the rolling limit in use (the protocol switches it like friction).
-inline void update_rolling_moment(const LinearLaw& law, double eta, double dt, double ri, double rj, Vec3 n,
+inline void update_rolling_moment(const ContactLaw& law, double eta, double dt, double ri, double rj, Vec3 n,
                                   double fn, Vec3 wi, Vec3 wj, Vec3& moment) {
   rotate_shear_to_plane(moment, n, wi, wj, dt);  // kept on the contact plane as the shear spring is
   const Vec3 wrel = wi - wj;

@@ -63,12 +63,15 @@ BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const Cl
 
 // YADE's PWaveTimeStep: min over particles of R sqrt(rho / E).
 double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa);
+// The law's critical time-step estimate (ContactLawInfo) for the smallest of the radii.
+double critical_time_step(const ContactLaw& law, const std::vector<double>& radii, double density_kg_m3);
 // The same for the bonded asperities of a State, with the bond's stiffness added to the contact's
 // (bonds.cpp); infinity without bonds.
 double bond_time_step(const Model& model, const State& state);
 
 // ---- one time step (step.cpp) ----
-// Stages: neighbour update (when stale), forces, wall control, integration, wall motion.
+// Stages: neighbour update (when stale), forces (contacts of the Model's law, then bonds), wall
+// control, integration, wall motion.
 // with_stats fills State::stats (contact counts and mean force) for measurements.
 void step(const Model& model, State& state, bool with_stats);
 

@@ -1,15 +1,46 @@
-// Force stage: particle-particle contacts over the Verlet list, then particle-wall contacts.
+// Force stage: particle-particle contacts over the Verlet list, then particle-wall contacts, in one
+// pass per particle (measured faster than two sweeps, commit 8d24125). The loop is written once and
+// instantiated per contact law (contact_law.hpp); the switch at the bottom is the only place that
+// names the laws.
 #include <cmath>
 
+#include "contact_hertz_mindlin.hpp"
 #include "contact_linear.hpp"
 #include "contact_rolling.hpp"
 #include "engine.hpp"
 
 namespace demcal {
 
-void compute_forces(const Model& model, State& s, bool with_stats) {
+namespace {
+
+// Walls: frictionless planes, normal force only, from the law's wall function. Done while particle
+// i is in registers. Sums each wall's force and tangent stiffness (for the servo).
+template <class Law>
+void wall_contacts(const Law& law, double ri, Vec3 pi, const double* wall_lo, const double* wall_hi, Vec3& fi,
+                   double* wall_force, double* wall_k, double& sum_contact_force, long& contacts_pw, bool with_stats) {
+  for (int a = 0; a < 3; ++a) {
+    const double gap_lo = pi[a] - wall_lo[a];
+    const double gap_hi = wall_hi[a] - pi[a];
+    if (gap_lo < ri) {
+      const WallContact c = law.wall(ri, ri - gap_lo);
+      fi[a] += c.force_n;
+      wall_force[2 * a] += c.force_n;
+      wall_k[2 * a] += c.stiffness_n_m;
+      if (with_stats) sum_contact_force += c.force_n, ++contacts_pw;
+    }
+    if (gap_hi < ri) {
+      const WallContact c = law.wall(ri, ri - gap_hi);
+      fi[a] -= c.force_n;
+      wall_force[2 * a + 1] += c.force_n;
+      wall_k[2 * a + 1] += c.stiffness_n_m;
+      if (with_stats) sum_contact_force += c.force_n, ++contacts_pw;
+    }
+  }
+}
+
+template <class Law>
+void contact_pass(const Law& law, const Model& model, State& s, bool with_stats) {
   const size_t n = s.size();
-  const LinearLaw& law = model.law;
   const double dt = model.dt_s;
   const double tan_phi = s.friction_tan;
   Vec3* force = s.force_n.data();
@@ -21,17 +52,14 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
   const uint32_t* start = s.neighbors.row_start.data();
   const uint32_t* partner = s.neighbors.partner.data();
   Vec3* shear = s.neighbors.shear_force_n.data();
-  // Rolling resistance is on when the list carries its history (build_neighbors allocates it for
-  // a law with rolling stiffness); without it this loop is the plain linear law, bit for bit.
-  Vec3* rolling = s.neighbors.rolling_moment_nm.empty() ? nullptr : s.neighbors.rolling_moment_nm.data();
+  // build_neighbors carries a rolling moment per pair when the law has rolling stiffness.
+  Vec3* rolling = model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr;
   const double eta = s.rolling_friction;
 
   for (size_t i = 0; i < n; ++i) force[i] = Vec3{}, torque[i] = Vec3{};
   double sum_contact_force = 0;
   long contacts_pp = 0, contacts_pw = 0;
 
-  // Walls: frictionless planes, normal force only, kn = E R. Done in the same pass as the pairs,
-  // while particle i is in registers, rather than in a second sweep over all particles.
   Walls& w = s.walls;
   double wall_force[6] = {0, 0, 0, 0, 0, 0}, wall_k[6] = {0, 0, 0, 0, 0, 0};
   double wall_lo[3], wall_hi[3];
@@ -54,13 +82,13 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
         continue;
       }
       const double dist = std::sqrt(dist2);
-      const PairResult c = linear_pair_force(law, tan_phi, dt, ri, rad[j], d, dist, vi, vel[j], wi, ang[j], shear[k]);
+      const PairResult c = law.pair(tan_phi, dt, ri, rad[j], d, dist, vi, vel[j], wi, ang[j], shear[k]);
       fi += c.force_on_i;
       ti += c.torque_i;
       force[j] -= c.force_on_i;
       torque[j] += c.torque_j;
       if (rolling) {
-        update_rolling_moment(law, eta, dt, ri, rad[j], (1.0 / dist) * d, c.normal_force_n, wi, ang[j], rolling[k]);
+        update_rolling_moment(model.law, eta, dt, ri, rad[j], (1.0 / dist) * d, c.normal_force_n, wi, ang[j], rolling[k]);
         ti += rolling[k];
         torque[j] -= rolling[k];
       }
@@ -70,38 +98,32 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
       }
     }
     // Spheres marked wall-free (a heap's floor carpet, which reaches beyond the side walls) meet none.
-    const bool meets_walls = s.wall_free.empty() || !s.wall_free[i];
-    for (int a = 0; a < 3 && meets_walls; ++a) {
-      const double gap_lo = pi[a] - wall_lo[a];
-      const double gap_hi = wall_hi[a] - pi[a];
-      if (gap_lo < ri) {
-        const double k = wall_normal_stiffness(law, ri);
-        const double f = k * (ri - gap_lo);
-        fi[a] += f;
-        wall_force[2 * a] += f;
-        wall_k[2 * a] += k;
-        if (with_stats) sum_contact_force += f, ++contacts_pw;
-      }
-      if (gap_hi < ri) {
-        const double k = wall_normal_stiffness(law, ri);
-        const double f = k * (ri - gap_hi);
-        fi[a] -= f;
-        wall_force[2 * a + 1] += f;
-        wall_k[2 * a + 1] += k;
-        if (with_stats) sum_contact_force += f, ++contacts_pw;
-      }
-    }
+    if (s.wall_free.empty() || !s.wall_free[i])
+      wall_contacts(law, ri, pi, wall_lo, wall_hi, fi, wall_force, wall_k, sum_contact_force, contacts_pw, with_stats);
     force[i] += fi;
     torque[i] += ti;
   }
 
-  if (s.bonds.size()) add_bond_forces(model, s);
   for (int k = 0; k < 6; ++k) w.force_n[k] = wall_force[k], w.contact_stiffness[k] = wall_k[k];
   if (with_stats) {
     s.stats.sum_contact_force_n = sum_contact_force;
     s.stats.contacts_pp = contacts_pp;
     s.stats.contacts_pw = contacts_pw;
   }
+}
+
+}  // namespace
+
+void compute_forces(const Model& model, State& s, bool with_stats) {
+  switch (model.law.kind) {
+    case ContactLawKind::linear:
+      contact_pass(LinearContact(model.law), model, s, with_stats);
+      break;
+    case ContactLawKind::hertz_mindlin:
+      contact_pass(HertzMindlinContact(model.law), model, s, with_stats);
+      break;
+  }
+  if (s.bonds.size()) add_bond_forces(model, s);
 }
 
 }  // namespace demcal

@@ -4,19 +4,10 @@
 // (particles, walls, contacts) lives in State.
 #include <string>
 
+#include "contact_law.hpp"
 #include "vec3.hpp"
 
 namespace demcal {
-
-// Linear spring + Coulomb friction with YADE FrictPhys conventions:
-// kn = 2 E R1 R2 / (R1 + R2) between spheres, kn = E R against a wall, ks = stiffness_ratio * kn.
-struct LinearLaw {
-  double young_pa = 15e6;
-  double stiffness_ratio = 0.25;  // ks/kn, YADE's FrictMat "poisson"
-  // Rolling resistance between particles (contact_rolling.hpp): kr = rolling_stiffness * ks * R1 R2.
-  // Its plastic limit (rolling_friction) lives in State, since the protocol switches it like friction.
-  double rolling_stiffness = 0;
-};
 
 // Defaults are those of YADE's TriaxialStressController, so the same spec gives YADE's sample.
 struct ServoOptions {
@@ -36,11 +27,11 @@ struct BondLaw {
 };
 
 struct Model {
-  LinearLaw law;
+  ContactLaw law;               // which law and its parameters (contact_law.hpp)
   BondLaw bond;                  // used only by a State that has bonds
   double density_kg_m3 = 2600;
   double damping = 0.2;          // Cundall non-viscous damping coefficient
-  double dt_s = 0;               // time step, from timestep_factor * PWaveTimeStep
+  double dt_s = 0;               // time step: timestep_factor * the law's critical estimate
   double skin_m = 0;             // Verlet skin; list rebuilt when a particle moved more than skin/2
   Vec3 gravity_m_s2;             // zero for the triaxial test; for settling and heaps
   ServoOptions servo;

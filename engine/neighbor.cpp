@@ -58,7 +58,7 @@ void build_neighbors(const Model& model, State& s) {
   std::vector<uint32_t> new_start(n + 1, 0);
   std::vector<uint32_t> new_partner;
   std::vector<Vec3> new_shear, new_rolling;
-  const bool with_rolling = model.law.rolling_stiffness > 0;
+  const bool with_rolling = model.law.rolling();
   const bool clumped = !s.clump_of.empty();
   new_partner.reserve(nl.partner.size() + n);
   new_shear.reserve(nl.partner.size() + n);

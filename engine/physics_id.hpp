@@ -11,7 +11,8 @@
 namespace demcal {
 
 // History: physics-1, the first pinned hashes (commit 7d66f3b); physics-2, replace-placed clumps
-// start inside walls that hold every sphere (only the clump golden run moved).
+// start inside walls that hold every sphere (only the clump golden run moved). The contact-law
+// registry kept every hash; the hertz_mindlin run was added with the law (no stored run changed).
 inline constexpr const char* kPhysicsId = "physics-2";
 
 struct GoldenHash {
@@ -26,6 +27,7 @@ inline constexpr GoldenHash kGoldenHashes[] = {
     {"asperity_bonds", "859e7df54c89b3b570eee1dc74196224"},
     {"rolling_resistance", "188d706ae24266b272df9008f05a61b0"},
     {"heap", "1f05f1490f3d19e49adcbacdc5e6cac3"},
+    {"hertz_mindlin", "c04234718f4a8938e96e1ae8b51633fc"},
 };
 
 }  // namespace demcal

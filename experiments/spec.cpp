@@ -41,9 +41,10 @@ const KeyRule kRules[] = {
     {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m"},
     {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)"},
     {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, true, "mass fraction of the fine grains (0 = one fraction)"},
-    {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\""},
-    {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "contact modulus E: kn = 2 E R1 R2/(R1+R2), Pa"},
-    {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "ks/kn"},
+    {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\" or \"hertz_mindlin\" (`demcal keys` lists each law)"},
+    {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "Young's modulus E: linear kn = 2 E R1 R2/(R1+R2); hertz_mindlin E* = E/(2(1-nu^2)), Pa"},
+    {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "linear law: ks/kn"},
+    {"material", "poisson_ratio", Kind::number, "0.25", 0, 0.5, false, true, "hertz_mindlin law: Poisson's ratio nu of grains and walls"},
     {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees"},
     {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient"},
     {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance"},
@@ -67,7 +68,7 @@ const KeyRule kRules[] = {
     {"bonds", "normal_strength_pa", Kind::number, "5e7", 0, inf, true, false, "asperity parallel bond: tensile strength on the rim, Pa"},
     {"bonds", "shear_strength_pa", Kind::number, "=bonds.normal_strength_pa", 0, inf, true, false, "asperity parallel bond: shear strength on the rim, Pa"},
     {"bonds", "radius_factor", Kind::number, "1.0", 0, 1, true, false, "asperity parallel bond radius = factor * min(R1, R2)"},
-    {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * PWaveTimeStep"},
+    {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * the law's critical estimate (linear: PWaveTimeStep; hertz_mindlin: Rayleigh time step)"},
     {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter"},
 };
 
@@ -231,6 +232,26 @@ std::string text(const toml::table& root, const char* section, const char* key) 
   return *root[section][key].value<std::string>();
 }
 
+// material.law names a row of the contact-law registry; keys another law reads are refused when
+// set and kept out of the canonical text, so that linear specs keep their run keys.
+void check_contact_law(TriaxialSpec& s, const std::string& source, bool stiffness_ratio_given, bool poisson_ratio_given,
+                       toml::table& root) {
+  const ContactLawInfo* law = find_contact_law(s.law);
+  if (!law)
+    throw SpecError(source + ": key 'material.law': expected one of " + contact_law_names() + ", got \"" + s.law + "\"");
+  s.contact_law = law->kind;
+  toml::table& material = *root["material"].as_table();
+  const bool linear = law->kind == ContactLawKind::linear;
+  const char* unused = linear ? "poisson_ratio" : "stiffness_ratio";
+  if (linear ? poisson_ratio_given : stiffness_ratio_given)
+    throw SpecError(source + ": key 'material." + unused + "': set, but material.law = \"" + s.law + "\" does not read it (it reads " +
+                    law->keys + ")");
+  material.erase(unused);
+  if (!law->rolling_resistance && (s.rolling_stiffness > 0 || s.rolling_friction > 0 || s.compaction_rolling_friction > 0))
+    throw SpecError(source + ": keys 'material.rolling_*': rolling resistance is not offered with material.law = \"" + s.law +
+                    "\" (only with \"linear\"); set rolling_stiffness and rolling_friction to 0");
+}
+
 }  // namespace
 
 Override parse_override(const std::string& s) {
@@ -245,6 +266,8 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   for (const Override& o : overrides) apply_override(root, o, source);
   const bool bonds_given = root.contains("bonds");
   const bool placement_given = root["sample"]["clump_placement"].node() != nullptr;
+  const bool stiffness_ratio_given = root["material"]["stiffness_ratio"].node() != nullptr;
+  const bool poisson_ratio_given = root["material"]["poisson_ratio"].node() != nullptr;
   validate(root, source);
 
   TriaxialSpec s;
@@ -261,6 +284,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   s.law = text(root, "material", "law");
   s.young_pa = num(root, "material", "young_pa");
   s.stiffness_ratio = num(root, "material", "stiffness_ratio");
+  s.poisson_ratio = num(root, "material", "poisson_ratio");
   s.friction_deg = num(root, "material", "friction_deg");
   s.damping = num(root, "material", "damping");
   s.rolling_stiffness = num(root, "material", "rolling_stiffness");
@@ -315,8 +339,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     }
     s.clump_properties = union_mass_properties(s.clump);
   }
-  if (s.law != "linear")
-    throw SpecError(source + ": key 'material.law': expected \"linear\", got \"" + s.law + "\"");
+  check_contact_law(s, source, stiffness_ratio_given, poisson_ratio_given, root);
   if (s.sizes.fine_mass_fraction > 0) {
     if (!(s.sizes.fine_diameter_m > 0))
       throw SpecError(source + ": key 'sample.fine_diameter_m': expected a diameter > 0 when sample.fine_mass_fraction > 0");
@@ -326,6 +349,10 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     if (nf == 0 || nf >= static_cast<size_t>(s.particles))
       throw SpecError(source + ": key 'sample.particles': too few grains to hold both fractions at this mass fraction");
   }
+
+  if (asperity_count(s.clump) > 0 && s.shape == "clump" && !contact_law_info(s.contact_law).asperity_bonds)
+    throw SpecError(source + ": key 'material.law': \"" + s.law + "\" does not carry asperity bonds (the clump template has " +
+                    "an asperity column); use law = \"linear\" or a template without asperities");
 
   // [bonds] belongs to grains with asperities: elsewhere it is an error to set, and its defaults stay
   // out of the canonical text so that specs without asperities keep their run keys.

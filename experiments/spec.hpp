@@ -34,9 +34,11 @@ struct TriaxialSpec {
   double initial_solid_fraction = 0.3;
 
   // [material]
-  std::string law = "linear";
+  std::string law = "linear";        // a name of the contact-law registry (contact_law.hpp)
+  ContactLawKind contact_law = ContactLawKind::linear;
   double young_pa = 0;
-  double stiffness_ratio = 0.25;
+  double stiffness_ratio = 0.25;     // linear law
+  double poisson_ratio = 0.25;       // hertz_mindlin law
   double friction_deg = 0;
   double damping = 0.2;
   double rolling_stiffness = 0;       // kr = value * ks * R1 R2

@@ -88,14 +88,16 @@ void refuse_stiff_bonds(const TriaxialSpec& spec, double contact_dt, double dt) 
 
 Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
   Model m;
+  m.law.kind = spec.contact_law;
   m.law.young_pa = spec.young_pa;
   m.law.stiffness_ratio = spec.stiffness_ratio;
+  m.law.poisson_ratio = spec.poisson_ratio;
   m.law.rolling_stiffness = spec.rolling_friction > 0 || spec.compaction_rolling_friction > 0 ? spec.rolling_stiffness : 0.0;
   m.density_kg_m3 = spec.density_kg_m3;
   m.damping = spec.damping;
   m.servo = spec.servo;
   m.bond = spec.bonds;
-  m.dt_s = spec.timestep_factor * pwave_time_step(radii, spec.density_kg_m3, spec.young_pa);
+  m.dt_s = spec.timestep_factor * critical_time_step(m.law, radii, spec.density_kg_m3);
   double mean_d = 0;
   for (double r : radii) mean_d += 2.0 * r;
   mean_d /= static_cast<double>(radii.size());

@@ -22,6 +22,7 @@ namespace {
 const std::string kBallast = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
 const std::string kMixture = DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml";
 const std::string kMcDowell = DEMCAL_SOURCE_DIR "/experiments/mcdowell/scaled_ballast.toml";
+const std::string kHertz = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast_hertz.toml";
 
 // XXH3-128 over the bytes of plain values, in the order they are added.
 class StateHash {
@@ -113,6 +114,7 @@ std::map<std::string, std::string> golden_runs() {
       kBallast, {{"sample.particles", "80"}, {"material.rolling_stiffness", "0.5"}, {"material.rolling_friction", "0.3"}},
       400, 6);
   h["heap"] = heap_hash();
+  h["hertz_mindlin"] = compression_hash(kHertz, {{"sample.particles", "80"}}, 400, 7);
   return h;
 }
 

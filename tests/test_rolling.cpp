@@ -10,8 +10,8 @@ using namespace demcal;
 using namespace demcal::testing;
 
 namespace {
-LinearLaw rolling_law() {
-  LinearLaw law;
+ContactLaw rolling_law() {
+  ContactLaw law;
   law.young_pa = 1e7;
   law.stiffness_ratio = 0.25;
   law.rolling_stiffness = 0.5;
@@ -22,7 +22,7 @@ LinearLaw rolling_law() {
 // kr = alpha ks R1 R2 = 0.5 * (0.25 * 2 E R1 R2 / (R1 + R2)) * R1 R2 = 156.25 N m/rad for E = 1e7 Pa,
 // R = 0.05 m; below the limit the moment is -kr times the relative bending rotation.
 TEST(Rolling, ElasticMomentIsStiffnessTimesRelativeRotation) {
-  const LinearLaw law = rolling_law();
+  const ContactLaw law = rolling_law();
   EXPECT_NEAR(pair_rolling_stiffness(law, 0.05, 0.05), 156.25, 1e-9);
   Vec3 m{};
   const double dt = 1e-5;
@@ -35,7 +35,7 @@ TEST(Rolling, ElasticMomentIsStiffnessTimesRelativeRotation) {
 
 // Past the limit the moment stays at eta Fn min(R1, R2), opposing the relative rotation.
 TEST(Rolling, MomentIsCappedAtEtaTimesNormalForceTimesRadius) {
-  const LinearLaw law = rolling_law();
+  const ContactLaw law = rolling_law();
   Vec3 m{};
   const Vec3 wi{0, 3, 4};
   for (int k = 0; k < 20000; ++k) update_rolling_moment(law, 0.4, 1e-5, 0.05, 0.08, {1, 0, 0}, 100.0, wi, {}, m);
@@ -47,7 +47,7 @@ TEST(Rolling, MomentIsCappedAtEtaTimesNormalForceTimesRadius) {
 }
 
 TEST(Rolling, TwistingAboutTheNormalIsFree) {
-  const LinearLaw law = rolling_law();
+  const ContactLaw law = rolling_law();
   Vec3 m{};
   for (int k = 0; k < 1000; ++k) update_rolling_moment(law, 0.4, 1e-5, 0.05, 0.05, {1, 0, 0}, 100.0, {7, 0, 0}, {-2, 0, 0}, m);
   EXPECT_EQ(norm(m), 0.0);

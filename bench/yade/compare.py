@@ -63,6 +63,7 @@ def main():
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--out', default='bench/out/compare')
     ap.add_argument('--set', action='append', default=[])
+    ap.add_argument('--no-run', action='store_true', help='only compare the runs already in --out')
     ap.add_argument('--reference', default=os.path.join(ROOT, '..', 'shared', 'reference', 'yade_jimenez_base'))
     a = ap.parse_args()
     demcal = os.path.join(ROOT, 'build', 'demcal')
@@ -76,9 +77,10 @@ def main():
         jobs.append((os.path.join(y_out, 'log.txt'),
                      ['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'bench', 'yade', 'triaxial.py'), a.spec, str(s), y_out] + a.set))
     t0 = time.time()
-    with cf.ThreadPoolExecutor(a.jobs) as pool:
-        list(pool.map(lambda j: run(j[1], j[0]), jobs))
-    print(f'# {len(jobs)} runs in {time.time() - t0:.0f} s ({a.jobs} at a time)\n')
+    if not a.no_run:
+        with cf.ThreadPoolExecutor(a.jobs) as pool:
+            list(pool.map(lambda j: run(j[1], j[0]), jobs))
+        print(f'# {len(jobs)} runs in {time.time() - t0:.0f} s ({a.jobs} at a time)\n')
 
     sources = {'demcal': sorted(glob.glob(os.path.join(a.out, 'demcal', 'seed*', 'curve.csv'))),
                'YADE (this run)': sorted(glob.glob(os.path.join(a.out, 'yade', 'seed*', 'curve.csv')))}
@@ -99,6 +101,33 @@ def main():
             cells.append(fmt.format(m * scale, h * scale))
         p = stats.ttest_ind([r[key] for r in table['demcal']], [r[key] for r in table['YADE (this run)']], equal_var=False).pvalue
         print(f'| {label} | ' + ' | '.join(cells) + f' | {p:.2f} |')
+
+    # Mean curves on one strain grid: the largest gap of mean q as a share of the mean peak, and of
+    # mean volumetric strain in absolute terms, over the strain both engines reached.
+    def curves(paths):
+        out = []
+        for p in paths:
+            with open(p) as f:
+                rows = list(csv.DictReader(f))
+            out.append({k: np.array([float(r[k]) for r in rows]) for k in ('axial_strain', 'q_pa', 'volumetric_strain')})
+        return out
+    cd, cy = curves(sources['demcal']), curves(sources['YADE (this run)'])
+    top = min(min(c['axial_strain'][-1] for c in cd), min(c['axial_strain'][-1] for c in cy))
+    grid = np.linspace(0.005, top, 200)
+    on_grid = lambda cs, k: np.array([np.interp(grid, c['axial_strain'], c[k]) for c in cs])
+    def gap(k):
+        d, y = on_grid(cd, k), on_grid(cy, k)
+        diff = d.mean(axis=0) - y.mean(axis=0)
+        se2d, se2y = d.var(axis=0, ddof=1) / len(d), y.var(axis=0, ddof=1) / len(y)
+        dof = (se2d + se2y) ** 2 / (se2d ** 2 / (len(d) - 1) + se2y ** 2 / (len(y) - 1))  # Welch
+        band = stats.t.ppf(0.975, dof) * np.sqrt(se2d + se2y)
+        return diff, band, 0.5 * (d.mean(axis=0).max() + y.mean(axis=0).max())
+    dq, bq, peak = gap('q_pa')
+    dv, bv, _ = gap('volumetric_strain')
+    print(f'\nmean curves, axial strain 0.005-{top:.3f} (200 points): |q_demcal - q_YADE| at most '
+          f'{100 * np.abs(dq).max() / peak:.1f} % of the peak, on average {100 * np.abs(dq).mean() / peak:.1f} %; '
+          f'inside the 95 % band of the difference at {100 * np.mean(np.abs(dq) <= bq):.0f} % of points; '
+          f'|eps_v gap| at most {np.abs(dv).max():.4f}, inside its band at {100 * np.mean(np.abs(dv) <= bv):.0f} % of points')
 
     def rate(pattern, key):
         vals = []

@@ -1,6 +1,7 @@
 # The demcal triaxial test in YADE, read from the same demcal spec file, so that both engines run
 # the same test: loose makeCloud at the spec's solid fraction, six zero-thickness aabbWalls,
-# FrictMat / FrictPhys / CundallStrack, NewtonIntegrator damping, dt = factor x PWaveTimeStep,
+# FrictMat / FrictPhys / CundallStrack (or MindlinPhys / Mindlin for material.law = "hertz_mindlin"),
+# NewtonIntegrator damping, dt = factor x PWaveTimeStep (x RayleighWaveTimeStep for Hertz-Mindlin),
 # TriaxialStressController (the spec's servo values, YADE's defaults otherwise), isotropic
 # compression until every wall is within tolerance of sigma3 and unbalancedForce() is below the
 # criterion (checked every check_interval_steps), then friction switched and the axial walls
@@ -52,7 +53,12 @@ if shape == 'clump':
         row = dict(zip(header, (float(c) for c in l.split(','))))
         clump_rows.append(((row['x_m'], row['y_m'], row['z_m']), row['radius_m']))
 young = float(get('material', 'young_pa'))
-ratio = float(get('material', 'stiffness_ratio', 0.25))
+law = get('material', 'law', 'linear')
+if law not in ('linear', 'hertz_mindlin'):
+    raise SystemExit(f'{spec_path}: material.law {law!r}: this script knows linear and hertz_mindlin')
+mindlin = law == 'hertz_mindlin'
+# FrictMat's "poisson" is ks/kn for the linear law and Poisson's ratio for MindlinPhys.
+ratio = float(get('material', 'poisson_ratio', 0.25)) if mindlin else float(get('material', 'stiffness_ratio', 0.25))
 phi_shr = float(get('material', 'friction_deg'))
 damping = float(get('material', 'damping', 0.2))
 alpha_roll = float(get('material', 'rolling_stiffness', 0.0))
@@ -65,6 +71,8 @@ eta_iso = float(get('triaxial', 'compaction_rolling_friction', eta_roll))
 # demcal's contact_rolling.hpp; alphaKtw = 0: no twisting spring (YADE's default is 2, unbounded).
 # Walls stay FrictMat: no moment against them, as in demcal.
 rolling = alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0)
+if rolling and mindlin:
+    raise SystemExit(f'{spec_path}: rolling resistance with hertz_mindlin is refused by demcal too')
 rate = float(get('triaxial', 'strain_rate_per_s'))
 final_strain = float(get('triaxial', 'final_axial_strain'))
 criterion = float(get('triaxial', 'stability_criterion', 0.001))
@@ -111,6 +119,10 @@ triax = TriaxialStressController(
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
+    # Hertz-Mindlin: MindlinPhys without viscous damping or adhesion, demcal's contact_hertz_mindlin.hpp.
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
+                    [Ip2_FrictMat_FrictMat_MindlinPhys()],
+                    [Law2_ScGeom_MindlinPhys_Mindlin()]) if mindlin else
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom6D(), Ig2_Box_Sphere_ScGeom6D()] if rolling else
                     [Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
                     [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()] if rolling else
@@ -120,7 +132,9 @@ O.engines = [
     triax,
     NewtonIntegrator(damping=damping),
 ]
-O.dt = dt_factor * utils.PWaveTimeStep()
+# demcal's timestep_factor multiplies the law's estimate: PWaveTimeStep, or for Hertz-Mindlin the
+# Rayleigh time step (YADE's RayleighWaveTimeStep: pi R sqrt(rho/G) / (0.1631 nu + 0.8766)).
+O.dt = dt_factor * (utils.RayleighWaveTimeStep() if mindlin else utils.PWaveTimeStep())
 triax.goal1 = triax.goal2 = triax.goal3 = -sigma3
 
 # Wall ids from aabbWalls: x-, x+, y-, y+, z-, z+ (TSC's defaults: left 0, right 1, bottom 2, top 3,

@@ -1,0 +1,55 @@
+// The table of contact laws: adding a law is its header and one row here (contact_law.hpp).
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "contact_law.hpp"
+
+namespace demcal {
+
+double pwave_time_step_s(double radius_m, double density_kg_m3, double young_pa) {
+  return radius_m * std::sqrt(density_kg_m3 / young_pa);
+}
+
+double rayleigh_time_step_s(double radius_m, double density_kg_m3, double young_pa, double poisson_ratio) {
+  const double shear_modulus_pa = young_pa / (2.0 * (1.0 + poisson_ratio));
+  return std::numbers::pi * radius_m * std::sqrt(density_kg_m3 / shear_modulus_pa) / (0.1631 * poisson_ratio + 0.8766);
+}
+
+namespace {
+double linear_time_step(const ContactLaw& law, double r, double rho) { return pwave_time_step_s(r, rho, law.young_pa); }
+double hertz_mindlin_time_step(const ContactLaw& law, double r, double rho) {
+  return rayleigh_time_step_s(r, rho, law.young_pa, law.poisson_ratio);
+}
+
+const ContactLawInfo kContactLaws[] = {
+    {ContactLawKind::linear, "linear", "young_pa, stiffness_ratio",
+     "linear spring, Coulomb friction: kn = 2 E R1 R2/(R1+R2), ks = stiffness_ratio kn (YADE FrictPhys + CundallStrack)",
+     true, true, "PWaveTimeStep R sqrt(rho/E)", linear_time_step},
+    {ContactLawKind::hertz_mindlin, "hertz_mindlin", "young_pa, poisson_ratio",
+     "Hertz normal force (4/3) E* sqrt(R*) d^1.5, no-slip Mindlin ks = 8 G* sqrt(R* d), Coulomb cap (YADE MindlinPhys + Mindlin)",
+     false, false, "Rayleigh time step pi R sqrt(rho/G)/(0.1631 nu + 0.8766)", hertz_mindlin_time_step},
+};
+}  // namespace
+
+std::span<const ContactLawInfo> contact_laws() { return kContactLaws; }
+
+const ContactLawInfo& contact_law_info(ContactLawKind kind) {
+  for (const ContactLawInfo& l : kContactLaws)
+    if (l.kind == kind) return l;
+  throw std::logic_error("contact law missing from kContactLaws");
+}
+
+const ContactLawInfo* find_contact_law(std::string_view name) {
+  for (const ContactLawInfo& l : kContactLaws)
+    if (name == l.name) return &l;
+  return nullptr;
+}
+
+std::string contact_law_names() {
+  std::string out;
+  for (const ContactLawInfo& l : kContactLaws) out += (out.empty() ? "\"" : ", \"") + std::string(l.name) + "\"";
+  return out;
+}
+
+}  // namespace demcal
