@@ -97,7 +97,8 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
     registry = std::make_unique<Registry>(db_path);
     note_stale_runs(*registry);
     if (auto stored = registry->find_run(key); stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
-      const RunFile f = read_run_h5(registry->curve_path(key));
+      RunFile f = read_run_h5(registry->curve_path(key));
+      f.scalars = stored->scalars;  // curve files of older builds carry no /scalars
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
       fs::remove(dir / "curve.csv", ec);
       if (stored->status == "ok") write_curve_csv((dir / "curve.csv").string(), f.curve);
@@ -122,7 +123,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   const std::string summary = summary_json(result, metrics, seed);
   fs::remove(dir / "curve.csv", ec);  // a failed rerun must not leave an older run's curve behind
   if (result.ok()) write_curve_csv((dir / "curve.csv").string(), result.curve);
-  RunFile file{spec.canonical_toml, seed, result.status, summary, kPhysicsId, result.curve};
+  RunFile file{spec.canonical_toml, seed, result.status, summary, kPhysicsId, result.curve, run_scalars(result, metrics)};
   write_run_h5((dir / "run.h5").string(), file);
   write_text_atomically((dir / "summary.json").string(), summary);
   if (registry) {
@@ -210,7 +211,7 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
     if (o.quantities.empty()) o.quantities = {"E0_pa", "q_ult_pa"};
     for (const auto& q : o.quantities)
       if (std::find(kStudyQuantities.begin(), kStudyQuantities.end(), q) == kStudyQuantities.end())
-        throw SpecError("--quantities: unknown quantity '" + q + "' (expected e0, q_peak_pa, phi_peak_deg, E0_pa, q_ult_pa, E50_pa)");
+        throw SpecError("--quantities: unknown quantity '" + q + "' (expected one of " + study_quantity_names() + ")");
   }
   // Every task's spec is validated before anything runs.
   std::vector<ReplicaTask> tasks;
@@ -523,7 +524,11 @@ int main(int argc, char** argv) {
   heap->add_flag("--no-plot", heap_no_plot, "skip heap.svg (no gnuplot needed)");
 
   app.add_subcommand("keys", "list every key a spec may hold, every section, with its type, default and range")->callback([] {
-    std::cout << describe_spec_keys() << describe_study_keys() << describe_heap_keys() << describe_calibration_keys();
+    std::cout << describe_spec_keys() << describe_study_keys() << describe_heap_keys() << describe_calibration_keys()
+              << "# contact laws\n" << describe_contact_laws();
+  });
+  app.add_subcommand("fields", "list the run scalars and curve columns every run reports, with units and meanings")->callback([] {
+    std::cout << describe_run_outputs();
   });
 
   StudyOptions rep, cov;

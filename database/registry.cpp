@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <iterator>
 #include <stdexcept>
 
 namespace fs = std::filesystem;
@@ -23,8 +24,7 @@ CREATE TABLE IF NOT EXISTS runs (
   run_key TEXT PRIMARY KEY, experiment_id INTEGER NOT NULL REFERENCES experiments(id),
   seed INTEGER NOT NULL, particles INTEGER NOT NULL, physics_id TEXT NOT NULL, status TEXT NOT NULL,
   finished_at TEXT NOT NULL, wall_seconds REAL, steps INTEGER,
-  e0 REAL, q_peak_pa REAL, axial_strain_at_peak REAL, phi_peak_deg REAL, E0_pa REAL, q_ult_pa REAL,
-  E50_pa REAL, fit_rmse_pa REAL, fit_status TEXT, summary_json TEXT NOT NULL, curve_file TEXT NOT NULL);
+  @SCALARS@ fit_status TEXT, summary_json TEXT NOT NULL, curve_file TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS studies (
   id INTEGER PRIMARY KEY, kind TEXT NOT NULL, name TEXT NOT NULL, command TEXT NOT NULL, created_at TEXT NOT NULL,
   UNIQUE (kind, name));
@@ -37,6 +37,21 @@ CREATE TABLE IF NOT EXISTS evaluations (
   simulated INTEGER NOT NULL, cached INTEGER NOT NULL, recorded_at TEXT NOT NULL,
   PRIMARY KEY (study_id, evaluation));
 )";
+
+// "e0 REAL, q_peak_pa REAL, ..." for the schema, or "e0, q_peak_pa, ..." (prefixed) for a statement.
+std::string scalar_columns(const char* prefix, const char* suffix) {
+  std::string out;
+  for (const RunScalarField& f : kRunScalarFields) out += std::string(prefix) + f.name + suffix + ", ";
+  return out;
+}
+
+std::string schema_sql() {
+  std::string s = kSchema;
+  s.replace(s.find("@SCALARS@"), 9, scalar_columns("", " REAL"));
+  return s;
+}
+
+constexpr int kScalarCount = static_cast<int>(std::size(kRunScalarFields));
 
 std::string now_utc() {
   std::time_t t = std::time(nullptr);
@@ -105,7 +120,8 @@ Registry::Registry(const std::string& path) : path_(path) {
     exec("BEGIN IMMEDIATE;");
     try {
       migrate();
-      exec(kSchema);
+      exec(schema_sql());
+      add_missing_scalar_columns();
       exec("PRAGMA user_version = " + std::to_string(kSchemaVersion) + ";");
     } catch (...) {
       sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
@@ -136,6 +152,16 @@ void Registry::migrate() {
   if (sqlite3_column_int(c.s, 0) == 1) exec("ALTER TABLE runs RENAME COLUMN engine_version TO physics_id;");
 }
 
+// A database made before a run scalar was added to the list gains its column (NULL for old runs).
+void Registry::add_missing_scalar_columns() {
+  for (const RunScalarField& f : kRunScalarFields) {
+    Statement c(db_, "SELECT COUNT(*) FROM pragma_table_info('runs') WHERE name = ?", path_);
+    c.text(1, f.name);
+    sqlite3_step(c.s);
+    if (sqlite3_column_int(c.s, 0) == 0) exec(std::string("ALTER TABLE runs ADD COLUMN ") + f.name + " REAL;");
+  }
+}
+
 Registry::~Registry() { sqlite3_close(db_); }
 
 void Registry::exec(const std::string& sql) {
@@ -151,12 +177,11 @@ std::string Registry::folder() const { return fs::absolute(path_).parent_path().
 std::string Registry::curve_path(const std::string& key) const { return (fs::path(folder()) / "curves" / (key + ".h5")).string(); }
 
 std::optional<StoredRun> Registry::find_run(const std::string& key) {
-  Statement q(db_,
-              "SELECT r.seed, r.particles, r.physics_id, r.status, r.wall_seconds, r.steps, r.e0, r.q_peak_pa, "
-              "r.axial_strain_at_peak, r.phi_peak_deg, r.E0_pa, r.q_ult_pa, r.E50_pa, r.fit_rmse_pa, r.fit_status, "
-              "r.summary_json, r.curve_file, e.spec_toml FROM runs r JOIN experiments e ON e.id = r.experiment_id "
-              "WHERE r.run_key = ?",
-              path_);
+  const std::string sql = "SELECT r.seed, r.particles, r.physics_id, r.status, r.wall_seconds, r.steps, " +
+                          scalar_columns("r.", "") +
+                          "r.fit_status, r.summary_json, r.curve_file, e.spec_toml FROM runs r JOIN experiments e ON "
+                          "e.id = r.experiment_id WHERE r.run_key = ?";
+  Statement q(db_, sql.c_str(), path_);
   q.text(1, key);
   if (sqlite3_step(q.s) != SQLITE_ROW) return std::nullopt;
   StoredRun r;
@@ -167,13 +192,12 @@ std::optional<StoredRun> Registry::find_run(const std::string& key) {
   r.status = q.col_text(3);
   r.wall_seconds = q.col_real(4);
   r.steps = sqlite3_column_int64(q.s, 5);
-  RunScalars& s = r.scalars;
-  s.e0 = q.col_real(6), s.q_peak_pa = q.col_real(7), s.axial_strain_at_peak = q.col_real(8);
-  s.phi_peak_deg = q.col_real(9), s.E0_pa = q.col_real(10), s.q_ult_pa = q.col_real(11), s.E50_pa = q.col_real(12);
-  s.fit_rmse_pa = q.col_real(13), s.fit_status = q.col_text(14);
-  r.summary_json = q.col_text(15);
-  r.curve_file = q.col_text(16);
-  r.spec_toml = q.col_text(17);
+  int c = 6;
+  for (const RunScalarField& f : kRunScalarFields) r.scalars.*f.member = q.col_real(c++);
+  r.scalars.fit_status = q.col_text(c++);
+  r.summary_json = q.col_text(c++);
+  r.curve_file = q.col_text(c++);
+  r.spec_toml = q.col_text(c++);
   return r;
 }
 
@@ -186,18 +210,19 @@ void Registry::store_run(const StoredRun& r) {
       e.text(1, spec_hash), e.text(2, r.spec_toml), e.text(3, now_utc());
       if (sqlite3_step(e.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
     }
-    Statement q(db_,
-                "INSERT OR IGNORE INTO runs (run_key, experiment_id, seed, particles, physics_id, status, finished_at, "
-                "wall_seconds, steps, e0, q_peak_pa, axial_strain_at_peak, phi_peak_deg, E0_pa, q_ult_pa, E50_pa, "
-                "fit_rmse_pa, fit_status, summary_json, curve_file) VALUES (?, (SELECT id FROM experiments WHERE "
-                "spec_hash = ?), ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                path_);
-    const RunScalars& s = r.scalars;
+    std::string placeholders;
+    for (int k = 0; k < kScalarCount; ++k) placeholders += "?, ";
+    const std::string sql = "INSERT OR IGNORE INTO runs (run_key, experiment_id, seed, particles, physics_id, status, "
+                            "finished_at, wall_seconds, steps, " + scalar_columns("", "") +
+                            "fit_status, summary_json, curve_file) VALUES (?, (SELECT id FROM experiments WHERE "
+                            "spec_hash = ?), ?, ?, ?, ?, ?, ?, ?, " + placeholders + "?, ?, ?)";
+    Statement q(db_, sql.c_str(), path_);
     q.text(1, r.key), q.text(2, spec_hash), q.integer(3, static_cast<long long>(r.seed)), q.integer(4, r.particles);
     q.text(5, r.physics_id), q.text(6, r.status), q.text(7, now_utc()), q.real(8, r.wall_seconds);
-    q.integer(9, r.steps), q.real(10, s.e0), q.real(11, s.q_peak_pa), q.real(12, s.axial_strain_at_peak);
-    q.real(13, s.phi_peak_deg), q.real(14, s.E0_pa), q.real(15, s.q_ult_pa), q.real(16, s.E50_pa);
-    q.real(17, s.fit_rmse_pa), q.text(18, s.fit_status), q.text(19, r.summary_json), q.text(20, r.curve_file);
+    q.integer(9, r.steps);
+    int c = 10;
+    for (const RunScalarField& f : kRunScalarFields) q.real(c++, r.scalars.*f.member);
+    q.text(c++, r.scalars.fit_status), q.text(c++, r.summary_json), q.text(c++, r.curve_file);
     if (sqlite3_step(q.s) != SQLITE_DONE) throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
   } catch (...) {
     sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);

@@ -15,15 +15,12 @@
 #include <utility>
 #include <vector>
 
+#include "run_scalars.hpp"
+
 struct sqlite3;
 
 namespace demcal {
 
-struct RunScalars {
-  double e0 = NAN, q_peak_pa = NAN, axial_strain_at_peak = NAN, phi_peak_deg = NAN, E0_pa = NAN, q_ult_pa = NAN,
-         E50_pa = NAN, fit_rmse_pa = NAN;
-  std::string fit_status;
-};
 
 struct StoredRun {
   std::string key;
@@ -85,6 +82,7 @@ class Registry {
  private:
   void exec(const std::string& sql);
   void migrate();
+  void add_missing_scalar_columns();
   std::string path_;
   ::sqlite3* db_ = nullptr;
 };

@@ -47,6 +47,35 @@ std::string read_string_attr(hid_t loc, const char* name, const std::string& pat
 }  // namespace
 
 namespace {
+void write_scalars(hid_t file, const RunScalars& scalars, const std::string& path) {
+  hid_t group = check_id(H5Gcreate2(file, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path, "creating /scalars");
+  hid_t space = H5Screate(H5S_SCALAR);
+  for (const RunScalarField& f : kRunScalarFields) {
+    hid_t attr = check_id(H5Acreate2(group, f.name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), path, "creating a scalar");
+    check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &(scalars.*f.member)), path, "writing a scalar");
+    H5Aclose(attr);
+  }
+  H5Sclose(space);
+  write_string_attr(group, "fit_status", scalars.fit_status, path);
+  H5Gclose(group);
+}
+
+// Files written before /scalars existed read back as NaN.
+RunScalars read_scalars(hid_t file, const std::string& path) {
+  RunScalars s;
+  if (H5Lexists(file, "scalars", H5P_DEFAULT) <= 0) return s;
+  hid_t group = check_id(H5Gopen2(file, "scalars", H5P_DEFAULT), path, "opening /scalars");
+  for (const RunScalarField& f : kRunScalarFields) {
+    if (H5Aexists(group, f.name) <= 0) continue;
+    hid_t attr = check_id(H5Aopen(group, f.name, H5P_DEFAULT), path, "opening a scalar");
+    check(H5Aread(attr, H5T_NATIVE_DOUBLE, &(s.*f.member)), path, "reading a scalar");
+    H5Aclose(attr);
+  }
+  s.fit_status = read_string_attr(group, "fit_status", path);
+  H5Gclose(group);
+  return s;
+}
+
 void write_run_contents(hid_t file, const RunFile& run, const std::string& path) {
   write_string_attr(file, "spec_toml", run.spec_toml, path);
   write_string_attr(file, "status", run.status, path);
@@ -72,6 +101,7 @@ void write_run_contents(hid_t file, const RunFile& run, const std::string& path)
   }
   H5Sclose(space);
   H5Gclose(group);
+  write_scalars(file, run.scalars, path);
 }
 }  // namespace
 
@@ -129,6 +159,7 @@ RunFile read_run_h5(const std::string& path) {
     H5Dclose(ds);
   }
   H5Gclose(group);
+  run.scalars = read_scalars(file, path);
   H5Fclose(file);
   return run;
 }

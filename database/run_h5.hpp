@@ -1,11 +1,13 @@
 #pragma once
-// run.h5 of one run: the curve (one dataset per column under /curve), the spec text after
-// overrides, the seed, the status, the summary JSON and the engine version as attributes of /.
+// run.h5 of one run: the curve (one dataset per column under /curve), the run scalars (one
+// attribute each of /scalars), the spec text after overrides, the seed, the status, the summary
+// JSON and the physics id as attributes of /.
 // Plain columns rather than a compound type so that h5py, h5dump and pandas read them directly.
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "run_scalars.hpp"
 #include "triaxial.hpp"
 
 namespace demcal {
@@ -17,6 +19,7 @@ struct RunFile {
   std::string summary_json;
   std::string physics_id;
   std::vector<CurveRow> curve;
+  RunScalars scalars;  // under /scalars, one attribute per run scalar (run_scalars.hpp); NaN when absent
 };
 
 // Writes path.tmp then renames it over path; throws std::runtime_error naming the file.

@@ -464,6 +464,15 @@ std::string spec_key_kind(const std::string& dotted) {
   return r->kind == Kind::number ? "number" : r->kind == Kind::integer ? "integer" : "string";
 }
 
+std::string describe_contact_laws() {
+  std::ostringstream s;
+  for (const ContactLawInfo& l : contact_laws())
+    s << "material.law = \"" << l.name << "\"  reads " << l.keys << "; dt = numerics.timestep_factor x " << l.time_step_name
+      << (l.rolling_resistance ? "" : "; no rolling resistance") << (l.asperity_bonds ? "" : "; no asperity bonds") << "  "
+      << l.summary << "\n";
+  return s.str();
+}
+
 std::string describe_spec_keys() {
   std::ostringstream s;
   for (const KeyRule& r : kRules)

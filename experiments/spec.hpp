@@ -104,6 +104,8 @@ std::string spec_key_kind(const std::string& dotted_key);
 
 // One line per key: name, type, default or "required", range, meaning. For `demcal keys`.
 std::string describe_spec_keys();
+// One line per contact law of the registry (contact_law.hpp): what it reads, its time step.
+std::string describe_contact_laws();
 // The same for the optional [study] table.
 std::string describe_study_keys();
 

@@ -23,10 +23,16 @@ struct CurveRow {
 constexpr int kCurveColumnCount = 11;
 // Column names of curve.csv, in the order of CurveRow.
 extern const char* const kCurveColumns[kCurveColumnCount];
-static_assert(sizeof(CurveRow) == kCurveColumnCount * sizeof(double), "CurveRow is read as consecutive doubles");
+// The member of each column, in the same order (a member-pointer table, not pointer arithmetic
+// over the struct, which would be undefined behaviour).
+inline constexpr double CurveRow::*kCurveMembers[kCurveColumnCount] = {
+    &CurveRow::axial_strain, &CurveRow::volumetric_strain, &CurveRow::sigma1_pa,   &CurveRow::sigma3_pa,
+    &CurveRow::q_pa,         &CurveRow::p_pa,              &CurveRow::phi_mob_deg, &CurveRow::void_ratio,
+    &CurveRow::coordination, &CurveRow::unbalanced_ratio,  &CurveRow::broken_bond_fraction};
+static_assert(sizeof(CurveRow) == kCurveColumnCount * sizeof(double), "every CurveRow member is a column");
 // Column c of a row, in the order of kCurveColumns.
-inline double curve_value(const CurveRow& r, int c) { return (&r.axial_strain)[c]; }
-inline double& curve_value(CurveRow& r, int c) { return (&r.axial_strain)[c]; }
+inline double curve_value(const CurveRow& r, int c) { return r.*kCurveMembers[c]; }
+inline double& curve_value(CurveRow& r, int c) { return r.*kCurveMembers[c]; }
 
 struct Progress {
   const char* phase;      // "compression" or "shearing"

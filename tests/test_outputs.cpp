@@ -9,6 +9,7 @@
 #include "run_outputs.hpp"
 #include "study.hpp"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 using namespace demcal;
@@ -112,4 +113,57 @@ TEST(Json, SummaryKeepsAwkwardTextAndWritesMissingNumbersAsNull) {
   const nlohmann::json k = nlohmann::json::parse(critical_json(c));
   EXPECT_TRUE(k["critical_N"]["E0_pa"].is_null());
   EXPECT_EQ(k["overall"], 2000);
+}
+
+// The run-scalar list (run_scalars.hpp) drives every writer and reader: each listed field appears,
+// in list order, in summary.json, runs.csv, run.h5's /scalars and the registry's runs table, and
+// each comes back with its own value. A writer that names fields by hand fails here when a row is
+// added to the list.
+namespace {
+RunScalars distinct_scalars() {
+  RunScalars s;
+  double v = 1.25;
+  for (const RunScalarField& f : kRunScalarFields) s.*f.member = (v *= 1.5);
+  s.fit_status = "failed: \"odd\", text";
+  return s;
+}
+}  // namespace
+
+TEST(RunScalarList, DrivesSummaryJsonAndRunsCsv) {
+  TriaxialResult r;
+  r.particles = 10, r.e0 = 0.7;
+  CurveMetrics m;
+  m.q_peak_pa = 5e4, m.axial_strain_at_peak = 0.05, m.phi_peak_deg = 30, m.E50_pa = 1e6;
+  m.fit.ok = true, m.fit.E0_pa = 2e6, m.fit.q_ult_pa = 6e4, m.fit.rmse_pa = 100;
+  const RunScalars s = run_scalars(r, m);
+  const nlohmann::json j = nlohmann::json::parse(summary_json(r, m, 3));
+  for (const RunScalarField& f : kRunScalarFields) {
+    ASSERT_TRUE(j.contains(f.name)) << f.name;
+    EXPECT_EQ(j[f.name].get<double>(), s.*f.member) << f.name;
+    EXPECT_TRUE(std::isfinite(s.*f.member)) << f.name << " is computed by run_scalars()";
+  }
+  EXPECT_EQ(j["fit_status"], "ok");
+
+  StoredRun run;
+  run.key = "k", run.status = "ok", run.scalars = distinct_scalars();
+  const std::string csv = runs_csv({run});
+  const std::string header = csv.substr(0, csv.find('\n'));
+  std::string expected = "N,seed,run_key,status,";
+  for (const RunScalarField& f : kRunScalarFields) expected += std::string(f.name) + ",";
+  EXPECT_EQ(header, expected + "fit_status");
+  std::string row = csv.substr(csv.find('\n') + 1);
+  for (const RunScalarField& f : kRunScalarFields) EXPECT_NE(row.find(fmt::format("{:.10g}", run.scalars.*f.member)), std::string::npos) << f.name;
+  // Every study quantity is a listed scalar marked study.
+  for (const std::string& q : kStudyQuantities) EXPECT_TRUE(find_run_scalar(q) && find_run_scalar(q)->study) << q;
+}
+
+TEST(RunScalarList, DrivesRunH5) {
+  const std::string path = (std::filesystem::temp_directory_path() / "demcal_scalars_test.h5").string();
+  RunFile f;
+  f.spec_toml = "x", f.status = "ok", f.scalars = distinct_scalars();
+  write_run_h5(path, f);
+  const RunFile g = read_run_h5(path);
+  for (const RunScalarField& field : kRunScalarFields) EXPECT_EQ(g.scalars.*field.member, f.scalars.*field.member) << field.name;
+  EXPECT_EQ(g.scalars.fit_status, f.scalars.fit_status);
+  std::filesystem::remove(path);
 }

@@ -8,6 +8,7 @@
 #include <gsl/gsl_rng.h>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -253,5 +254,61 @@ TEST(Report, EveryPlotTheMarkdownNamesExists) {
       EXPECT_NE(s.find("How many particles"), std::string::npos);
     }
   }
+  fs::remove_all(d);
+}
+
+// The runs table is generated from the run-scalar list (run_scalars.hpp): one REAL column per
+// scalar, each stored and found with its own value; a database that lacks a listed column (made
+// before the scalar was added) gains it on opening and keeps its rows.
+TEST(RunScalarList, DrivesTheRegistrySchema) {
+  const fs::path d = fresh_dir("scalar_schema");
+  const std::string path = (d / "db.sqlite").string();
+  auto columns = [&] {
+    sqlite3* db = nullptr;
+    sqlite3_open(path.c_str(), &db);
+    sqlite3_stmt* q = nullptr;
+    sqlite3_prepare_v2(db, "SELECT name, type FROM pragma_table_info('runs')", -1, &q, nullptr);
+    std::map<std::string, std::string> out;
+    while (sqlite3_step(q) == SQLITE_ROW)
+      out[reinterpret_cast<const char*>(sqlite3_column_text(q, 0))] = reinterpret_cast<const char*>(sqlite3_column_text(q, 1));
+    sqlite3_finalize(q);
+    sqlite3_close(db);
+    return out;
+  };
+  StoredRun run;
+  run.key = "k1", run.spec_toml = "[sample]", run.physics_id = kPhysicsId, run.status = "ok", run.curve_file = "curves/k1.h5";
+  double v = 0.5;
+  for (const RunScalarField& f : kRunScalarFields) run.scalars.*f.member = (v *= 3.0);
+  run.scalars.fit_status = "ok";
+  {
+    Registry reg(path);
+    reg.store_run(run);
+  }
+  const auto cols = columns();
+  for (const RunScalarField& f : kRunScalarFields) EXPECT_EQ(cols.count(f.name) ? cols.at(f.name) : "", "REAL") << f.name;
+  {
+    Registry reg(path);
+    const auto back = reg.find_run("k1");
+    ASSERT_TRUE(back);
+    for (const RunScalarField& f : kRunScalarFields) EXPECT_EQ(back->scalars.*f.member, run.scalars.*f.member) << f.name;
+  }
+  // An older database without the last listed column.
+  const std::string last = std::end(kRunScalarFields)[-1].name;
+  {
+    sqlite3* db = nullptr;
+    sqlite3_open(path.c_str(), &db);
+    ASSERT_EQ(sqlite3_exec(db, ("ALTER TABLE runs DROP COLUMN " + last).c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  EXPECT_EQ(columns().count(last), 0u);
+  {
+    Registry reg(path);
+    EXPECT_EQ(reg.count_runs(), 1);
+    const auto back = reg.find_run("k1");
+    ASSERT_TRUE(back);
+    EXPECT_TRUE(std::isnan(back->scalars.*std::end(kRunScalarFields)[-1].member));
+    EXPECT_EQ(back->scalars.e0, run.scalars.e0);
+  }
+  EXPECT_EQ(columns().count(last), 1u);
   fs::remove_all(d);
 }

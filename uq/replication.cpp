@@ -31,15 +31,7 @@ StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::st
   r.status = result.status;
   r.steps = result.compression_steps + result.shear_steps;
   r.wall_seconds = result.wall_seconds;
-  if (result.ok()) {
-    RunScalars& s = r.scalars;
-    s.e0 = result.e0, s.q_peak_pa = m.q_peak_pa, s.axial_strain_at_peak = m.axial_strain_at_peak;
-    s.phi_peak_deg = m.phi_peak_deg, s.E50_pa = m.E50_pa;
-    s.E0_pa = m.fit.E0_pa, s.q_ult_pa = m.fit.q_ult_pa, s.fit_rmse_pa = m.fit.rmse_pa;
-    s.fit_status = m.fit.ok ? "ok" : "failed: " + m.fit.message;
-  } else {
-    r.scalars.fit_status = "not fitted";
-  }
+  r.scalars = run_scalars(result, m);
   r.summary_json = summary_json(result, m, seed);
   r.curve_file = "curves/" + r.key + ".h5";
   return r;
@@ -133,7 +125,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     try {
       StoredRun run = make_stored_run(t.spec, t.seed, physics_id, f.result, f.metrics);
       write_run_h5(registry.curve_path(run.key),
-                   RunFile{run.spec_toml, run.seed, run.status, run.summary_json, physics_id, f.result.curve});
+                   RunFile{run.spec_toml, run.seed, run.status, run.summary_json, physics_id, f.result.curve, run.scalars});
       registry.store_run(run);
       registry.add_to_study(study_id, run.key, t.label);
       out[f.task] = {run, false};

@@ -42,24 +42,30 @@ void write_curve_csv(const std::string& path, const std::vector<CurveRow>& curve
   write_text_atomically(path, text);
 }
 
+RunScalars run_scalars(const TriaxialResult& result, const CurveMetrics& m) {
+  RunScalars s;
+  if (!result.ok()) {
+    s.fit_status = "not fitted";
+    return s;
+  }
+  s.e0 = result.e0, s.q_peak_pa = m.q_peak_pa, s.axial_strain_at_peak = m.axial_strain_at_peak;
+  s.phi_peak_deg = m.phi_peak_deg, s.E50_pa = m.E50_pa;
+  s.E0_pa = m.fit.E0_pa, s.q_ult_pa = m.fit.q_ult_pa, s.fit_rmse_pa = m.fit.rmse_pa;
+  s.fit_status = m.fit.ok ? "ok" : "failed: " + m.fit.message;
+  return s;
+}
+
 std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_t seed) {
   const long steps = r.compression_steps + r.shear_steps;
   const double rate = r.wall_seconds > 0 ? static_cast<double>(r.particles) * steps / r.wall_seconds : NAN;
   const double shear_rate =
       r.shear_wall_seconds > 0 ? static_cast<double>(r.particles) * r.shear_steps / r.shear_wall_seconds : NAN;
-  const bool have = r.ok();
+  const RunScalars scalars = run_scalars(r, m);
   nlohmann::ordered_json j;  // NaN and infinities are written as null
   j["particles"] = r.particles;
   j["seed"] = seed;
-  j["e0"] = have ? r.e0 : NAN;
-  j["q_peak_pa"] = m.q_peak_pa;
-  j["axial_strain_at_peak"] = m.axial_strain_at_peak;
-  j["phi_peak_deg"] = m.phi_peak_deg;
-  j["E0_pa"] = m.fit.E0_pa;
-  j["q_ult_pa"] = m.fit.q_ult_pa;
-  j["E50_pa"] = m.E50_pa;
-  j["fit_rmse_pa"] = m.fit.rmse_pa;
-  j["fit_status"] = !have ? "not fitted" : (m.fit.ok ? "ok" : "failed: " + m.fit.message);
+  for (const RunScalarField& f : kRunScalarFields) j[f.name] = scalars.*f.member;
+  j["fit_status"] = scalars.fit_status;
   j["steps"] = steps;
   j["compression_steps"] = r.compression_steps;
   j["shear_steps"] = r.shear_steps;
@@ -72,6 +78,15 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
   j["warnings"] = r.warnings;
   j["status"] = r.status;
   return j.dump(2) + "\n";
+}
+
+std::string describe_run_outputs() {
+  std::string s = "# run scalars: summary.json, runs.csv, run.h5 /scalars, the runs table (study: summarised by replicate, cov-study)\n";
+  for (const RunScalarField& f : kRunScalarFields)
+    s += fmt::format("{}  {}  {}{}\n", f.name, f.unit, f.study ? "study  " : "", f.meaning);
+  s += "fit_status  text  \"ok\", \"failed: <reason>\" or \"not fitted\"\n# curve columns: curve.csv, run.h5 /curve\n";
+  for (const char* c : kCurveColumns) s += std::string(c) + "\n";
+  return s;
 }
 
 }  // namespace demcal

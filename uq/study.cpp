@@ -11,16 +11,27 @@
 
 namespace demcal {
 
-const std::vector<std::string> kStudyQuantities = {"e0", "q_peak_pa", "phi_peak_deg", "E0_pa", "q_ult_pa", "E50_pa"};
+namespace {
+std::vector<std::string> study_quantities() {
+  std::vector<std::string> out;
+  for (const RunScalarField& f : kRunScalarFields)
+    if (f.study) out.push_back(f.name);
+  return out;
+}
+}  // namespace
+
+const std::vector<std::string> kStudyQuantities = study_quantities();
+
+std::string study_quantity_names() {
+  std::string out;
+  for (const std::string& q : kStudyQuantities) out += (out.empty() ? "" : ", ") + q;
+  return out;
+}
 
 double scalar_value(const RunScalars& s, const std::string& q) {
-  if (q == "e0") return s.e0;
-  if (q == "q_peak_pa") return s.q_peak_pa;
-  if (q == "phi_peak_deg") return s.phi_peak_deg;
-  if (q == "E0_pa") return s.E0_pa;
-  if (q == "q_ult_pa") return s.q_ult_pa;
-  if (q == "E50_pa") return s.E50_pa;
-  throw std::invalid_argument("unknown quantity '" + q + "' (expected one of e0, q_peak_pa, phi_peak_deg, E0_pa, q_ult_pa, E50_pa)");
+  const RunScalarField* f = find_run_scalar(q);
+  if (!f || !f->study) throw std::invalid_argument("unknown quantity '" + q + "' (expected one of " + study_quantity_names() + ")");
+  return s.*f->member;
 }
 
 std::vector<QuantityStats> study_stats(const std::vector<StoredRun>& runs) {
@@ -47,12 +58,13 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 std::string runs_csv(const std::vector<StoredRun>& runs) {
-  std::string t = "N,seed,run_key,status,e0,q_peak_pa,axial_strain_at_peak,phi_peak_deg,E0_pa,q_ult_pa,E50_pa,fit_rmse_pa,fit_status\n";
+  std::string t = "N,seed,run_key,status,";
+  for (const RunScalarField& f : kRunScalarFields) t += std::string(f.name) + ",";
+  t += "fit_status\n";
   for (const StoredRun& r : runs) {
-    const RunScalars& s = r.scalars;
-    t += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.particles, r.seed, r.key, csv_field(r.status),
-                     num(s.e0), num(s.q_peak_pa), num(s.axial_strain_at_peak), num(s.phi_peak_deg), num(s.E0_pa),
-                     num(s.q_ult_pa), num(s.E50_pa), num(s.fit_rmse_pa), csv_field(s.fit_status));
+    t += fmt::format("{},{},{},{},", r.particles, r.seed, r.key, csv_field(r.status));
+    for (const RunScalarField& f : kRunScalarFields) t += num(r.scalars.*f.member) + ",";
+    t += csv_field(r.scalars.fit_status) + "\n";
   }
   return t;
 }

@@ -11,7 +11,9 @@
 namespace demcal {
 
 // The scalar results every study tracks, by their summary.json / runs.csv names.
-extern const std::vector<std::string> kStudyQuantities;  // e0, q_peak_pa, phi_peak_deg, E0_pa, q_ult_pa, E50_pa
+// The run scalars marked study in run_scalars.hpp: e0, q_peak_pa, phi_peak_deg, E0_pa, q_ult_pa, E50_pa.
+extern const std::vector<std::string> kStudyQuantities;
+std::string study_quantity_names();  // "e0, q_peak_pa, ..."
 // Throws std::invalid_argument for a name outside kStudyQuantities.
 double scalar_value(const RunScalars& s, const std::string& quantity);
 
