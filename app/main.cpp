@@ -101,21 +101,21 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
       f.scalars = stored->scalars;  // curve files of older builds carry no /scalars
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
       fs::remove(dir / "curve.csv", ec);
-      if (stored->status == "ok") write_curve_csv((dir / "curve.csv").string(), f.curve);
+      if (stored->outcome.ok()) write_curve_csv((dir / "curve.csv").string(), f.curve);
       write_run_h5((dir / "run.h5").string(), f);
       write_text_atomically((dir / "summary.json").string(), stored->summary_json);
-      std::fprintf(stderr, "status: %s\n", stored->status.c_str());
+      std::fprintf(stderr, "status: %s\n", stored->outcome.text().c_str());
       std::printf("curve: %s\nsummary: %s\nrun: %s\n", (dir / "curve.csv").c_str(), (dir / "summary.json").c_str(),
                   (dir / "run.h5").c_str());
-      return stored->status == "ok" ? 0 : kExitRunFailed;
+      return stored->outcome.ok() ? 0 : kExitRunFailed;
     }
   }
   ProgressFn progress = terminal_progress();
   TriaxialResult result = run_triaxial(spec, seed, progress);
   if (progress) std::fprintf(stderr, "\r\033[K");
-  if (result.bad_input) {  // nothing written, and no empty folder left behind
+  if (result.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind
     if (!out_existed) fs::remove(out_dir, ec);
-    throw SpecError(result.status.substr(std::string("bad input: ").size()));
+    throw SpecError(result.outcome.reason);
   }
   for (const std::string& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
 
@@ -123,7 +123,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   const std::string summary = summary_json(result, metrics, seed);
   fs::remove(dir / "curve.csv", ec);  // a failed rerun must not leave an older run's curve behind
   if (result.ok()) write_curve_csv((dir / "curve.csv").string(), result.curve);
-  RunFile file{spec.canonical_toml, seed, result.status, summary, kPhysicsId, result.curve, run_scalars(result, metrics)};
+  RunFile file{spec.canonical_toml, seed, result.outcome, summary, kPhysicsId, result.curve, run_scalars(result, metrics)};
   write_run_h5((dir / "run.h5").string(), file);
   write_text_atomically((dir / "summary.json").string(), summary);
   if (registry) {
@@ -133,7 +133,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   }
 
   if (!result.ok()) {
-    std::fprintf(stderr, "status: %s\nsummary: %s\n", result.status.c_str(), (dir / "summary.json").c_str());
+    std::fprintf(stderr, "status: %s\nsummary: %s\n", result.outcome.text().c_str(), (dir / "summary.json").c_str());
     return kExitRunFailed;
   }
   std::fprintf(stderr, "e0 %.4f  q_peak %.1f Pa at eps_a %.4f  phi_peak %.2f deg  E0 %.4g Pa  q_ult %.4g Pa  E50 %.4g Pa\n",
@@ -365,7 +365,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   rep.objective = best.objective, rep.objective_replica_sd = best.replica_sd, rep.simulations = simulated;
   for (const Evaluation& e : result.evaluations) rep.objective_history.push_back(e.objective);
   rep.stages = result.stages;
-  if (best.status == "ok")
+  if (best.feasible)
     for (size_t t = 0; t < problem.targets.size(); ++t)
       rep.targets.push_back({problem.targets[t].path, problem.targets[t].confining_pa, problem.targets[t].axial_strain,
                              problem.targets[t].q_pa, objective.last_replica_q()[t], problem.targets[t].volumetric_strain,
@@ -409,9 +409,9 @@ int density_command(const DensityOptions& o) {
   write_text_atomically(file.string(), density_json(r));
   std::fprintf(stderr, "e_min %.4f  e_max %.4f  target %.4f  phi_iso %.2f deg  e reached %.4f +- %.4f  (%d compressions, %d from the database)  %s\n",
                r.e_min.mean, r.e_max.mean, r.target_void_ratio, r.phi_iso_deg, r.e_reached.mean, r.e_reached.halfwidth95,
-               r.compressions, r.reused, r.status.c_str());
+               r.compressions, r.reused, r.outcome.text().c_str());
   std::printf("density: %s\n", file.c_str());
-  return r.status == "ok" ? 0 : kExitRunFailed;
+  return r.outcome.ok() ? 0 : kExitRunFailed;
 }
 
 // demcal shape: a clump template's union mass properties and 2-D shape indices as JSON on stdout.
@@ -478,10 +478,10 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
     };
   const HeapResult r = run_heap(spec, options, seed, progress);
   if (progress) std::fprintf(stderr, "\r\033[K");
-  if (r.bad_input) throw SpecError(r.status.substr(std::string("bad input: ").size()));  // nothing written
+  if (r.outcome.status == RunStatus::bad_input) throw SpecError(r.outcome.reason);  // nothing written
   write_heap_outputs(out_dir, r, command, plot);
   if (!r.ok()) {
-    std::fprintf(stderr, "status: %s\n", r.status.c_str());
+    std::fprintf(stderr, "status: %s\n", r.outcome.text().c_str());
     return kExitRunFailed;
   }
   std::fprintf(stderr, "angle of repose %.2f +- %.2f deg (cone %.2f deg), height %.4g m, toe radius %.4g m%s\n"

@@ -66,9 +66,9 @@ std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& r
       rc.keys.push_back(o.run.key);
       rc.seeds.push_back(tasks[k * nt + t].seed);
       const LabCurve& lab = problem_.targets[t];
-      if (o.run.status != "ok") {
+      if (!o.run.outcome.ok()) {
         res.ok = false;
-        res.status = fmt::format("target {}: {}", lab.path, o.run.status);
+        res.status = fmt::format("target {}: {}", lab.path, o.run.outcome.text());
         rc.q_pa.push_back({}), rc.ev.push_back({});
         const size_t count = curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty()).size();
         res.summaries.insert(res.summaries.end(), count, NAN);

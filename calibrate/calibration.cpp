@@ -254,11 +254,12 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
         bb_mean(lab.axial_strain.size(), 0.0);
     for (size_t r = 0; r < reps; ++r) {
       const StoredRun& run = outcomes[t * reps + r].run;
-      if (run.status != "ok") {
-        e.status = "infeasible: " + run.status;
+      if (!run.outcome.ok()) {
+        e.feasible = false;
+        e.infeasible_reason = run.outcome.text();
         e.objective = kInfeasiblePenalty;
         e.replica_residuals.clear();
-        if (log_) log_("infeasible point (penalty " + value_text(kInfeasiblePenalty) + "): " + run.status);
+        if (log_) log_("infeasible point (penalty " + value_text(kInfeasiblePenalty) + "): " + run.outcome.text());
         record(e);
         return e;
       }
@@ -287,7 +288,7 @@ void Objective::record(const Evaluation& e) {
   for (size_t i = 0; i < e.parameters.size(); ++i) parameters[problem_.parameters[i].name] = e.parameters[i];
   row.parameters_json = parameters.dump();
   for (uint64_t s : problem_.seeds) row.seeds += fmt::format("{}{}", row.seeds.empty() ? "" : " ", s);
-  row.objective = e.objective, row.replica_sd = e.replica_sd, row.status = e.status;
+  row.objective = e.objective, row.replica_sd = e.replica_sd, row.status = e.status_text();
   row.simulated = e.simulated, row.cached = e.cached;
   registry_.store_evaluation(study_id_, row);
 }
@@ -439,7 +440,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   // It uses the residuals' structure, so a few Jacobians reach the minimum along the shallow
   // directions (friction) that a derivative-free local search crawls along.
   const Evaluation start = drv.best();  // a copy: the evaluation list grows below
-  if (drv.budget_left(1 + d) && start.status == "ok") {
+  if (drv.budget_left(1 + d) && start.feasible) {
     u = drv.units[result.best];
     drv.stage = "local";
     objective.set_stage("local");
@@ -474,7 +475,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
     for (unsigned i = 0; i < d; ++i) x[i] = from_unit(pr.parameters[i], std::clamp(u[i], 0.0, 1.0));
     for (size_t k = 0; k < result.evaluations.size(); ++k)
       if (result.evaluations[k].parameters == x && result.evaluations[k].objective <= start.objective) result.best = k;
-  } else if (start.status != "ok") {
+  } else if (!start.feasible) {
     status += "; local: skipped, every point of the global stage was infeasible";
     result.local_stop = "skipped: every point of the global stage was infeasible";
   } else {
@@ -645,7 +646,7 @@ std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResul
     const Evaluation& e = r.evaluations[k];
     t += fmt::format("{},{}", k + 1, r.stages[k]);
     for (double x : e.parameters) t += fmt::format(",{:.10g}", x);
-    t += fmt::format(",{:.10g},{:.6g},{},{},\"{}\"\n", e.objective, e.replica_sd, e.simulated, e.cached, e.status);
+    t += fmt::format(",{:.10g},{:.6g},{},{},\"{}\"\n", e.objective, e.replica_sd, e.simulated, e.cached, e.status_text());
   }
   return t;
 }

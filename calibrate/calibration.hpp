@@ -73,7 +73,9 @@ struct Evaluation {
   std::vector<double> parameters;    // physical values
   double objective = 0;
   double replica_sd = 0;             // spread of the single-replica objectives: the noise of this value
-  std::string status = "ok";         // or "infeasible: <reason>" (then objective is the penalty)
+  bool feasible = true;              // false: a run failed; the objective is then the penalty
+  std::string infeasible_reason;     // the failed run's outcome text
+  std::string status_text() const { return feasible ? "ok" : "infeasible: " + infeasible_reason; }  // as stored
   long simulated = 0, cached = 0;
   std::vector<double> residuals;     // normalised, weighted so that their squares sum to the objective (empty if infeasible)
   std::vector<std::vector<double>> replica_residuals;  // the same, of each replica's own curve

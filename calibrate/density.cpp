@@ -66,7 +66,7 @@ struct RootContext {
     if (it != cache.end()) return it->second;
     const std::string params = parameters_json(phi);
     for (const EvaluationRow& row : stored)
-      if (row.parameters_json == params && row.status == "ok") {
+      if (row.parameters_json == params && Outcome::parse(row.status).ok()) {
         reused += static_cast<int>(seeds.size());
         return cache[phi] = stats_from_moments(static_cast<int>(seeds.size()), row.objective, row.replica_sd);
       }
@@ -81,7 +81,7 @@ struct RootContext {
       row.parameters_json = params;
       for (uint64_t seed : seeds) row.seeds += fmt::format("{}{}", row.seeds.empty() ? "" : " ", seed);
       row.objective = s.mean, row.replica_sd = s.sd;
-      row.status = why.empty() ? "ok" : "failed: " + why;
+      row.status = (why.empty() ? Outcome{} : Outcome::failed(why)).text();
       row.simulated = static_cast<long>(seeds.size());
       registry->store_evaluation(study_id, row);
       stored.push_back(row);
@@ -110,19 +110,19 @@ DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& targ
   }
   r.e_min = ctx.at(0.0);
   r.e_max = ctx.at(90.0);
-  auto finish = [&](const std::string& status) {
-    r.status = status;
+  auto finish = [&](Outcome outcome) {
+    r.outcome = std::move(outcome);
     r.compressions = ctx.compressions;
     r.reused = ctx.reused;
     return r;
   };
-  if (!ctx.failure.empty()) return finish("failed: " + ctx.failure);
+  if (!ctx.failure.empty()) return finish(Outcome::failed(ctx.failure));
   r.target_void_ratio = target.void_ratio >= 0 ? target.void_ratio
                                                : r.e_max.mean - target.relative_density * (r.e_max.mean - r.e_min.mean);
   ctx.target = r.target_void_ratio;
   if (!(r.target_void_ratio >= r.e_min.mean && r.target_void_ratio <= r.e_max.mean))
-    return finish(fmt::format("failed: target void ratio {:.4f} is outside [e_min {:.4f}, e_max {:.4f}] of this sample",
-                              r.target_void_ratio, r.e_min.mean, r.e_max.mean));
+    return finish(Outcome::failed(fmt::format("target void ratio {:.4f} is outside [e_min {:.4f}, e_max {:.4f}] of this sample",
+                                              r.target_void_ratio, r.e_min.mean, r.e_max.mean)));
 
   gsl_set_error_handler_off();
   gsl_function f{&misfit, &ctx};
@@ -135,9 +135,9 @@ DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& targ
   }
   r.phi_iso_deg = gsl_root_fsolver_root(solver);
   gsl_root_fsolver_free(solver);
-  if (!ctx.failure.empty()) return finish("failed: " + ctx.failure);
+  if (!ctx.failure.empty()) return finish(Outcome::failed(ctx.failure));
   r.e_reached = ctx.at(r.phi_iso_deg);
-  return finish(status == GSL_SUCCESS ? "ok" : "failed: the root solver did not converge in 40 iterations");
+  return finish(status == GSL_SUCCESS ? Outcome{} : Outcome::failed("the root solver did not converge in 40 iterations"));
 }
 
 std::string density_json(const DensityResult& r) {
@@ -152,7 +152,7 @@ std::string density_json(const DensityResult& r) {
   j["e_reached"] = stats(r.e_reached);
   j["compressions"] = r.compressions;
   j["compressions_from_database"] = r.reused;
-  j["status"] = r.status;
+  j["status"] = r.outcome.text();
   return j.dump(2) + "\n";
 }
 

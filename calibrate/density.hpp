@@ -25,7 +25,7 @@ struct DensityResult {
   SampleStats e_reached;         // at phi_iso_deg, over the same replicas
   int compressions = 0;          // isotropic compressions run
   int reused = 0;                // void ratios read back from the database instead
-  std::string status = "ok";     // or "failed: ..."
+  Outcome outcome;
 };
 
 // Mean void ratio after isotropic compression at compaction friction phi over the seeds (threads

@@ -189,7 +189,7 @@ std::optional<StoredRun> Registry::find_run(const std::string& key) {
   r.seed = static_cast<uint64_t>(sqlite3_column_int64(q.s, 0));
   r.particles = sqlite3_column_int64(q.s, 1);
   r.physics_id = q.col_text(2);
-  r.status = q.col_text(3);
+  r.outcome = Outcome::parse(q.col_text(3));
   r.wall_seconds = q.col_real(4);
   r.steps = sqlite3_column_int64(q.s, 5);
   int c = 6;
@@ -218,7 +218,7 @@ void Registry::store_run(const StoredRun& r) {
                             "spec_hash = ?), ?, ?, ?, ?, ?, ?, ?, " + placeholders + "?, ?, ?)";
     Statement q(db_, sql.c_str(), path_);
     q.text(1, r.key), q.text(2, spec_hash), q.integer(3, static_cast<long long>(r.seed)), q.integer(4, r.particles);
-    q.text(5, r.physics_id), q.text(6, r.status), q.text(7, now_utc()), q.real(8, r.wall_seconds);
+    q.text(5, r.physics_id), q.text(6, r.outcome.text()), q.text(7, now_utc()), q.real(8, r.wall_seconds);
     q.integer(9, r.steps);
     int c = 10;
     for (const RunScalarField& f : kRunScalarFields) q.real(c++, r.scalars.*f.member);

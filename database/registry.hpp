@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "run_scalars.hpp"
+#include "run_status.hpp"
 
 struct sqlite3;
 
@@ -28,7 +29,7 @@ struct StoredRun {
   std::string physics_id;
   uint64_t seed = 0;
   long particles = 0;
-  std::string status;  // "ok" or "failed: ..."
+  Outcome outcome;  // stored as its text
   long steps = 0;
   double wall_seconds = 0;
   RunScalars scalars;

@@ -78,7 +78,7 @@ RunScalars read_scalars(hid_t file, const std::string& path) {
 
 void write_run_contents(hid_t file, const RunFile& run, const std::string& path) {
   write_string_attr(file, "spec_toml", run.spec_toml, path);
-  write_string_attr(file, "status", run.status, path);
+  write_string_attr(file, "status", run.outcome.text(), path);
   write_string_attr(file, "summary_json", run.summary_json, path);
   write_string_attr(file, "physics_id", run.physics_id, path);
   {
@@ -136,7 +136,7 @@ RunFile read_run_h5(const std::string& path) {
   hid_t file = check_id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), path, "opening the file");
   RunFile run;
   run.spec_toml = read_string_attr(file, "spec_toml", path);
-  run.status = read_string_attr(file, "status", path);
+  run.outcome = Outcome::parse(read_string_attr(file, "status", path));
   run.summary_json = read_string_attr(file, "summary_json", path);
   // Files written before physics ids carry the engine version in its place.
   run.physics_id = read_string_attr(file, H5Aexists(file, "physics_id") > 0 ? "physics_id" : "engine_version", path);

@@ -15,7 +15,7 @@ namespace demcal {
 struct RunFile {
   std::string spec_toml;
   uint64_t seed = 0;
-  std::string status;
+  Outcome outcome;  // attribute "status", as its text
   std::string summary_json;
   std::string physics_id;
   std::vector<CurveRow> curve;

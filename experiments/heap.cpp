@@ -129,7 +129,7 @@ void measure_heap(const std::vector<Vec3>& pos, const std::vector<double>& rad, 
     if (flank) x.push_back((static_cast<double>(k) + 0.5) * ring_m), y.push_back(top[k]);
   }
   if (x.size() < 3) {
-    r.status = "failed: the heap has no flank to fit (fewer than 3 rings between 20 % and 80 % of its height)";
+    r.outcome = Outcome::failed("the heap has no flank to fit (fewer than 3 rings between 20 % and 80 % of its height)");
     return;
   }
   double c0, c1, cov00, cov01, cov11, sumsq;
@@ -144,7 +144,7 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   const auto t_start = Clock::now();
   HeapResult res;
   auto fail = [&](const std::string& why) {
-    res.status = "failed: " + why;
+    res.outcome = Outcome::failed(why);
     res.wall_seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
     return res;
   };
@@ -166,9 +166,8 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
     box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clump : nullptr,
                            clumps ? &spec.clump_properties : nullptr, cloud_rng);
   } catch (const std::runtime_error& e) {
-    res.status = "bad input: " + spec.source + ": cannot build the column (seed " + std::to_string(seed) + "): " + e.what() +
-                 " (lower heap.column_solid_fraction)";
-    res.bad_input = true;
+    res.outcome = Outcome::bad_input(spec.source + ": cannot build the column (seed " + std::to_string(seed) + "): " + e.what() +
+                                     " (lower heap.column_solid_fraction)");
     return res;
   }
 
@@ -187,8 +186,7 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   try {
     s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr);
   } catch (const SampleError& e) {
-    res.status = std::string("bad input: ") + e.what();
-    res.bad_input = true;
+    res.outcome = Outcome::bad_input(e.what());
     return res;
   }
   model.gravity_m_s2 = {0, 0, -opt.gravity_m_s2};

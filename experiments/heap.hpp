@@ -40,8 +40,7 @@ struct HeapProfilePoint {
 };
 
 struct HeapResult {
-  std::string status = "ok";     // "ok", "failed: ..." or "bad input: ..." (the column or its grains cannot be built)
-  bool bad_input = false;
+  Outcome outcome;               // ok, failed, or bad_input (the column or its grains cannot be built)
   double angle_deg = 0;          // of the fitted flank
   double angle_se_deg = 0;       // from the fit's slope standard error
   double cone_angle_deg = 0;     // atan(height / toe radius), a cruder second measure
@@ -56,7 +55,7 @@ struct HeapResult {
   double axis_x_m = 0, axis_y_m = 0, floor_m = 0;  // the heap's axis and the carpet's top
   std::vector<Vec3> sphere_position_m;  // every grain sphere at the end (for plots)
   std::vector<double> sphere_radius_m;
-  bool ok() const { return status == "ok"; }
+  bool ok() const { return outcome.ok(); }
 };
 
 HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& options, uint64_t seed, const ProgressFn& progress = {});

@@ -202,7 +202,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   TriaxialResult res;
   res.particles = static_cast<size_t>(spec.particles);
   auto fail = [&](const std::string& why) {
-    res.status = "failed: " + explain_failure(why, spec);
+    res.outcome = Outcome::failed(explain_failure(why, spec));
     res.curve.clear();
     res.wall_seconds = since(t_start);
     return res;
@@ -213,8 +213,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   try {
     s = prepare_sample(spec, seed, model);
   } catch (const SampleError& e) {
-    res.status = std::string("bad input: ") + e.what();
-    res.bad_input = true;
+    res.outcome = Outcome::bad_input(e.what());
     res.wall_seconds = since(t_start);
     return res;
   }

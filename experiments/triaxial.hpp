@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine.hpp"
+#include "run_status.hpp"
 #include "spec.hpp"
 
 namespace demcal {
@@ -52,8 +53,7 @@ struct SampleError : SpecError {
 };
 
 struct TriaxialResult {
-  std::string status = "ok";  // "ok", "failed: <reason>" (numerical), or "bad input: <reason>" (SampleError)
-  bool bad_input = false;
+  Outcome outcome;  // ok, failed (numerical), or bad_input (SampleError)
   std::vector<CurveRow> curve;
   size_t particles = 0;
   double e0 = 0;               // void ratio at the end of isotropic compression
@@ -65,7 +65,7 @@ struct TriaxialResult {
   double shear_wall_seconds = 0;
   double inertial_number = 0;  // strain_rate * d_mean * sqrt(rho / sigma3)
   std::vector<std::string> warnings;
-  bool ok() const { return status == "ok"; }
+  bool ok() const { return outcome.ok(); }
 };
 
 // Asperity bonds may shorten the contacts' time step at most this many times (McDowell & Li's

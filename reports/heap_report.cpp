@@ -28,7 +28,7 @@ void write_heap_outputs(const std::string& dir, const HeapResult& r, const std::
   const double slope = -std::tan(r.angle_deg * M_PI / 180.0);
   const double x0 = k ? sx / k : 0, y0 = k ? sy / k : 0;
   nlohmann::ordered_json j;
-  j["status"] = r.status;
+  j["status"] = r.outcome.text();
   j["angle_of_repose_deg"] = r.angle_deg;
   j["angle_standard_error_deg"] = r.angle_se_deg;
   j["cone_angle_deg"] = r.cone_angle_deg;

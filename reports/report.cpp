@@ -46,7 +46,7 @@ std::vector<std::string> replicate_plots(const fs::path& dir, const std::vector<
   std::vector<std::vector<CurveRow>> all;
   double end = INFINITY;
   for (const StoredRun& r : runs) {
-    if (r.status != "ok") continue;
+    if (!r.outcome.ok()) continue;
     RunFile f = read_run_h5(reg.curve_path(r.key));
     curves += fmt::format("# seed {}\n", r.seed);
     for (const CurveRow& row : f.curve)
@@ -147,7 +147,7 @@ std::vector<std::string> write_study_report(const std::string& dir_s, const Stud
   if (!plots.empty()) run_gnuplot(dir.string(), "plots.gp");
 
   long failed = 0;
-  for (const StoredRun& r : runs) failed += r.status != "ok";
+  for (const StoredRun& r : runs) failed += !r.outcome.ok();
   std::string md = fmt::format("# demcal {}\n\n", info.kind);
   md += fmt::format("- spec: `{}`\n- physics id: {}\n- runs: {} ({} failed; a failed run or fit is left out of the "
                     "statistics, so n can be smaller than the number of seeds)\n- database: `{}`\n\n",

@@ -217,8 +217,8 @@ std::vector<Override> small_mcdowell(double strength_pa) {
 TEST(Asperities, WeakBondsBreakInATriaxialTestStrongOnesDoNot) {
   const TriaxialResult weak = run_triaxial(load_spec(kMcDowell, small_mcdowell(1e7)), 2);
   const TriaxialResult strong = run_triaxial(load_spec(kMcDowell, small_mcdowell(5e9)), 2);
-  ASSERT_TRUE(weak.ok()) << weak.status;
-  ASSERT_TRUE(strong.ok()) << strong.status;
+  ASSERT_TRUE(weak.ok()) << weak.outcome.text();
+  ASSERT_TRUE(strong.ok()) << strong.outcome.text();
   if (std::getenv("DEMCAL_DEBUG"))
     std::printf("broken: weak %.3f -> %.3f, strong %.3f\n", weak.curve.front().broken_bond_fraction,
                 weak.curve.back().broken_bond_fraction, strong.curve.back().broken_bond_fraction);
@@ -271,11 +271,10 @@ TEST(Asperities, BondsTooStiffForTheContactsAreRefusedUpFront) {
     EXPECT_NE(std::string(e.what()).find("material.young_pa"), std::string::npos) << e.what();
   }
   const TriaxialResult r = run_triaxial(load_spec(ballast, a8), 1);
-  EXPECT_TRUE(r.bad_input);
-  EXPECT_EQ(r.status.rfind("bad input: ", 0), 0u) << r.status;
+  EXPECT_EQ(r.outcome.status, RunStatus::bad_input) << r.outcome.text();
   const HeapResult h = run_heap(load_spec(ballast, a8), HeapOptions{}, 1);  // every protocol builds through the check
-  EXPECT_TRUE(h.bad_input);
-  EXPECT_NE(h.status.find("bonds.normal_stiffness_pa_m"), std::string::npos) << h.status;
+  EXPECT_EQ(h.outcome.status, RunStatus::bad_input);
+  EXPECT_NE(h.outcome.reason.find("bonds.normal_stiffness_pa_m"), std::string::npos) << h.outcome.text();
   // McDowell & Li's spec passes, and so does the a8 ballast once the bonds are as soft as the message asks.
   const TriaxialSpec mcdowell = load_spec(kMcDowell, small_mcdowell(5e7));
   State s = prepare_sample(mcdowell, 1, model);

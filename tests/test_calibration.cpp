@@ -38,7 +38,7 @@ LabCurve synthetic_target(double friction, double young, std::vector<uint64_t> s
   if (with_volumetric) lab.volumetric_strain.assign(lab.axial_strain.size(), 0.0);
   for (uint64_t seed : seeds) {
     TriaxialResult r = run_triaxial(spec, seed);
-    EXPECT_TRUE(r.ok()) << r.status;
+    EXPECT_TRUE(r.ok()) << r.outcome.text();
     for (size_t i = 0; i < lab.axial_strain.size(); ++i) {
       // Rows are at (just past) multiples of 0.25 %: take the first row at or past each point.
       for (const CurveRow& row : r.curve)
@@ -95,7 +95,7 @@ TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
   CalibrationProblem p = friction_and_modulus(target, {11, 12});
   Objective f(p, reg, 2, "test");
   Evaluation at_truth = f.evaluate({25, 30e6});
-  EXPECT_EQ(at_truth.status, "ok");
+  EXPECT_TRUE(at_truth.feasible) << at_truth.status_text();
   EXPECT_LT(at_truth.objective, 1e-6);  // rows sit within 0.01 % strain of the points
   Evaluation off = f.evaluate({35, 30e6});
   EXPECT_GT(off.objective, 100 * at_truth.objective + 1e-3);
@@ -244,7 +244,8 @@ TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
   check_problem(p);
   Objective f(p, reg, 2, "test");
   const Evaluation e = f.evaluate({3e-9});
-  EXPECT_EQ(e.status.rfind("infeasible: failed: isotropic compression did not converge", 0), 0u) << e.status;
+  EXPECT_FALSE(e.feasible);
+  EXPECT_EQ(e.status_text().rfind("infeasible: failed: isotropic compression did not converge", 0), 0u) << e.status_text();
   EXPECT_EQ(e.objective, kInfeasiblePenalty);
   // 5 simulations: 4 evaluations, one kept for the uncertainty; the global stage spends its first
   // sweep (the centre and two points), and with no feasible point the local stage has nowhere to start.

@@ -115,8 +115,8 @@ std::vector<Override> dense_small(const std::string& shape) {
 TEST(Clumps, ClumpSampleIsStrongerThanSpheres) {
   const TriaxialResult spheres = run_triaxial(load_spec(kSpecPath, dense_small("\"sphere\"")), 5);
   const TriaxialResult clumps = run_triaxial(load_spec(kSpecPath, dense_small("\"clump\"")), 5);
-  ASSERT_TRUE(spheres.ok()) << spheres.status;
-  ASSERT_TRUE(clumps.ok()) << clumps.status;
+  ASSERT_TRUE(spheres.ok()) << spheres.outcome.text();
+  ASSERT_TRUE(clumps.ok()) << clumps.outcome.text();
   double ps = 0, pc = 0;
   for (const CurveRow& r : spheres.curve) ps = std::max(ps, r.phi_mob_deg);
   for (const CurveRow& r : clumps.curve) pc = std::max(pc, r.phi_mob_deg);

@@ -20,7 +20,7 @@ TEST(Density, FindsTheCompactionFrictionOfAHalfDenseSample) {
   DensityTarget t;
   t.relative_density = 0.5;
   const DensityResult r = target_density(small(), t, {1, 2}, 2);
-  ASSERT_EQ(r.status, "ok");
+  ASSERT_TRUE(r.outcome.ok()) << r.outcome.text();
   EXPECT_LT(r.e_min.mean + 0.02, r.e_max.mean);  // friction during compaction loosens the packing
   EXPECT_NEAR(r.target_void_ratio, 0.5 * (r.e_min.mean + r.e_max.mean), 1e-12);
   EXPECT_GT(r.phi_iso_deg, 0.0);
@@ -35,7 +35,8 @@ TEST(Density, TargetOutsideTheRangeFails) {
   DensityTarget t;
   t.void_ratio = 5.0;
   const DensityResult r = target_density(small(), t, {1, 2}, 2);
-  EXPECT_EQ(r.status.rfind("failed: target void ratio", 0), 0u) << r.status;
+  EXPECT_EQ(r.outcome.status, RunStatus::failed);
+  EXPECT_EQ(r.outcome.reason.rfind("target void ratio", 0), 0u) << r.outcome.text();
 }
 
 TEST(Density, SameSeedsSameVoidRatioWhateverTheThreads) {
@@ -56,7 +57,7 @@ TEST(Density, EvaluationsAreDatabaseRowsAndARerunReusesThem) {
   DensityTarget t;
   t.relative_density = 0.5;
   const DensityResult a = target_density(small(), t, {1, 2}, 2, 0.1, &reg, "test");
-  ASSERT_EQ(a.status, "ok");
+  ASSERT_TRUE(a.outcome.ok()) << a.outcome.text();
   EXPECT_EQ(a.reused, 0);
   const DensityResult b = target_density(small(), t, {1, 2}, 2, 0.1, &reg, "test");
   EXPECT_EQ(b.compressions, 0);

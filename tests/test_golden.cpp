@@ -87,9 +87,9 @@ std::string triaxial_hash() {
   const TriaxialSpec spec = load_spec(kBallast, {{"sample.particles", "100"}, {"triaxial.final_axial_strain", "0.01"},
                                                  {"triaxial.strain_rate_per_s", "0.05"}});
   const TriaxialResult r = run_triaxial(spec, 1);
-  EXPECT_TRUE(r.ok() && r.shear_steps > 0) << r.status;  // the golden run covers both phases
+  EXPECT_TRUE(r.ok() && r.shear_steps > 0) << r.outcome.text();  // the golden run covers both phases
   StateHash h;
-  h.add(r.status), h.add(r.e0), h.add(r.compression_steps), h.add(r.shear_steps), h.add(r.dt_s), h.add(r.curve);
+  h.add(r.outcome.text()), h.add(r.e0), h.add(r.compression_steps), h.add(r.shear_steps), h.add(r.dt_s), h.add(r.curve);
   return h.hex();
 }
 
@@ -97,9 +97,9 @@ std::string heap_hash() {
   HeapOptions o;
   o.release_speed_m_s = 0.5;
   const HeapResult r = run_heap(load_spec(kBallast, {{"sample.particles", "60"}}), o, 2);
-  EXPECT_TRUE(r.ok() && r.release_steps > 0) << r.status;
+  EXPECT_TRUE(r.ok() && r.release_steps > 0) << r.outcome.text();
   StateHash h;
-  h.add(r.status), h.add(r.settle_steps), h.add(r.release_steps), h.add(r.sphere_position_m), h.add(r.angle_deg);
+  h.add(r.outcome.text()), h.add(r.settle_steps), h.add(r.release_steps), h.add(r.sphere_position_m), h.add(r.angle_deg);
   return h.hex();
 }
 

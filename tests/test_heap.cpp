@@ -33,7 +33,7 @@ TEST(Heap, FlankFitRecoversAConesAngle) {
   }
   HeapResult h;
   measure_heap(pos, rad, 2, 3, floor, 0.05, h);
-  ASSERT_TRUE(h.ok()) << h.status;
+  ASSERT_TRUE(h.ok()) << h.outcome.text();
   EXPECT_NEAR(h.angle_deg, 30.0, 1.0);
   EXPECT_LT(h.angle_se_deg, 1.0);
   EXPECT_NEAR(h.height_m, height, 0.05 * height);
@@ -47,7 +47,8 @@ TEST(Heap, FlatLayerHasNoFlank) {
   HeapResult h;
   measure_heap(pos, rad, 0, 0, 0, 0.02, h);
   EXPECT_FALSE(h.ok());
-  EXPECT_NE(h.status.find("no flank"), std::string::npos);
+  EXPECT_EQ(h.outcome.status, RunStatus::failed);
+  EXPECT_NE(h.outcome.reason.find("no flank"), std::string::npos);
 }
 
 // 500 spheres (the Jimenez ballast, E = 15 MPa) released from a column onto the carpet come to
@@ -62,7 +63,7 @@ TEST(Heap, SphereHeapComesToRestAndSteepensWithFrictionAndRollingResistance) {
   double angle[2];
   for (int k = 0; k < 2; ++k) {
     const HeapResult h = run_heap(load_spec(kSpheres, cases[k]), o, 3);
-    ASSERT_TRUE(h.ok()) << h.status;
+    ASSERT_TRUE(h.ok()) << h.outcome.text();
     EXPECT_EQ(h.grains, 500u);
     EXPECT_EQ(h.sphere_position_m.size(), 500u);
     for (const Vec3& p : h.sphere_position_m) EXPECT_GT(p.z, h.floor_m);  // none sank through the carpet

@@ -169,7 +169,7 @@ TEST(HertzMindlin, TriaxialTestRunsOnTheServo) {
   const double rmin = *std::min_element(s.radius_m.begin(), s.radius_m.end());
   EXPECT_DOUBLE_EQ(model.dt_s, 0.3 * rayleigh_time_step_s(rmin, 2600, 1e9, 0.25));
   const TriaxialResult r = run_triaxial(spec, 3);
-  ASSERT_TRUE(r.ok()) << r.status;
+  ASSERT_TRUE(r.ok()) << r.outcome.text();
   EXPECT_GT(r.e0, 0.5);
   EXPECT_LT(r.e0, 1.0);
   // At the start of shearing every lateral wall holds sigma3 within the compression tolerance.

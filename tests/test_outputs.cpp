@@ -72,7 +72,7 @@ TEST(RunFile, Hdf5RoundTrip) {
   RunFile f;
   f.spec_toml = "[sample]\nparticles = 10\n";
   f.seed = 1234567890123ULL;
-  f.status = "ok";
+  f.outcome = {};
   f.summary_json = "{\"a\": 1}";
   f.physics_id = "test";
   for (int i = 0; i < 5; ++i) {
@@ -85,7 +85,7 @@ TEST(RunFile, Hdf5RoundTrip) {
   RunFile g = read_run_h5(path);
   EXPECT_EQ(g.spec_toml, f.spec_toml);
   EXPECT_EQ(g.seed, f.seed);
-  EXPECT_EQ(g.status, f.status);
+  EXPECT_EQ(g.outcome, f.outcome);
   EXPECT_EQ(g.summary_json, f.summary_json);
   ASSERT_EQ(g.curve.size(), 5u);
   for (int c = 0; c < kCurveColumnCount; ++c) EXPECT_EQ(curve_value(g.curve[4], c), curve_value(f.curve[4], c));
@@ -96,11 +96,12 @@ TEST(RunFile, Hdf5RoundTrip) {
 // TOML string in a reason) come back as written, and missing numbers are null.
 TEST(Json, SummaryKeepsAwkwardTextAndWritesMissingNumbersAsNull) {
   TriaxialResult r;
-  r.status = "failed: use sample.clump_placement = \"insert\"\n\tin C:\\specs\\a.toml";
+  r.outcome = Outcome::failed("use sample.clump_placement = \"insert\"\n\tin C:\\specs\\a.toml");
   r.warnings = {"inertial number \"high\"", "second"};
   r.particles = 10;
   const nlohmann::json j = nlohmann::json::parse(summary_json(r, CurveMetrics{}, 7));
-  EXPECT_EQ(j["status"], r.status);
+  EXPECT_EQ(j["status"], r.outcome.text());
+  EXPECT_EQ(Outcome::parse(j["status"].get<std::string>()), r.outcome);
   EXPECT_EQ(j["warnings"][0], r.warnings[0]);
   EXPECT_EQ(j["seed"], 7);
   EXPECT_TRUE(j["e0"].is_null());
@@ -145,7 +146,7 @@ TEST(RunScalarList, DrivesSummaryJsonAndRunsCsv) {
   EXPECT_EQ(j["fit_status"], "ok");
 
   StoredRun run;
-  run.key = "k", run.status = "ok", run.scalars = distinct_scalars();
+  run.key = "k", run.scalars = distinct_scalars();
   const std::string csv = runs_csv({run});
   const std::string header = csv.substr(0, csv.find('\n'));
   std::string expected = "N,seed,run_key,status,";
@@ -160,10 +161,22 @@ TEST(RunScalarList, DrivesSummaryJsonAndRunsCsv) {
 TEST(RunScalarList, DrivesRunH5) {
   const std::string path = (std::filesystem::temp_directory_path() / "demcal_scalars_test.h5").string();
   RunFile f;
-  f.spec_toml = "x", f.status = "ok", f.scalars = distinct_scalars();
+  f.spec_toml = "x", f.scalars = distinct_scalars();
   write_run_h5(path, f);
   const RunFile g = read_run_h5(path);
   for (const RunScalarField& field : kRunScalarFields) EXPECT_EQ(g.scalars.*field.member, f.scalars.*field.member) << field.name;
   EXPECT_EQ(g.scalars.fit_status, f.scalars.fit_status);
   std::filesystem::remove(path);
+}
+
+// Statuses are an enum with a reason; their stored text reads back to the same outcome.
+TEST(Outcome, TextRoundTripsThroughParse) {
+  for (const Outcome& o : {Outcome{}, Outcome::failed("isotropic compression did not converge: ok?"),
+                           Outcome::bad_input("spec.toml: key 'x': failed: nested")}) {
+    EXPECT_EQ(Outcome::parse(o.text()), o) << o.text();
+  }
+  EXPECT_EQ(Outcome::failed("x").text(), "failed: x");
+  EXPECT_EQ(Outcome::bad_input("y").text(), "bad input: y");
+  // Text no writer of this build makes is kept whole, as a failure.
+  EXPECT_EQ(Outcome::parse("crashed"), Outcome::failed("crashed"));
 }

@@ -38,7 +38,7 @@ TEST(Protocol, IsotropicCompressionReachesConfiningOnAllWalls) {
 TEST(Protocol, ShortTriaxialGivesSensiblePeak) {
   TriaxialSpec spec = small_spec(400, 0.08);
   TriaxialResult r = run_triaxial(spec, 5);
-  ASSERT_TRUE(r.ok()) << r.status;
+  ASSERT_TRUE(r.ok()) << r.outcome.text();
   CurveMetrics m = curve_metrics(r.curve);
   EXPECT_GT(m.q_peak_pa, 0.0);
   // Spheres with 30 degree contact friction: a macroscopic peak angle well above zero and
@@ -67,7 +67,7 @@ TEST(Protocol, BlowUpIsReportedAsFailed) {
   spec.timestep_factor = 20.0;  // beyond the schema's range on purpose: only a test can ask this
   TriaxialResult r = run_triaxial(spec, 1);
   EXPECT_FALSE(r.ok());
-  EXPECT_EQ(r.status.rfind("failed: ", 0), 0u) << r.status;
+  EXPECT_EQ(r.outcome.status, RunStatus::failed) << r.outcome.text();
   EXPECT_TRUE(r.curve.empty());
 }
 
@@ -75,7 +75,7 @@ TEST(Protocol, CompressionThatCannotConvergeFails) {
   TriaxialSpec spec = small_spec(200, 0.02, {{"triaxial.max_compression_steps", "400"}});
   TriaxialResult r = run_triaxial(spec, 1);
   EXPECT_FALSE(r.ok());
-  EXPECT_NE(r.status.find("did not converge"), std::string::npos) << r.status;
+  EXPECT_NE(r.outcome.reason.find("did not converge"), std::string::npos) << r.outcome.text();
 }
 
 TEST(Protocol, BinaryMixtureHoldsTheMassFraction) {

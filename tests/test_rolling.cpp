@@ -98,8 +98,8 @@ TEST(Rolling, RaisesThePeakFrictionAngleOfASample) {
   rolling.push_back({"material.rolling_friction", "0.3"});
   const TriaxialResult a = run_triaxial(load_spec(spec_path, plain), 5);
   const TriaxialResult b = run_triaxial(load_spec(spec_path, rolling), 5);
-  ASSERT_TRUE(a.ok()) << a.status;
-  ASSERT_TRUE(b.ok()) << b.status;
+  ASSERT_TRUE(a.ok()) << a.outcome.text();
+  ASSERT_TRUE(b.ok()) << b.outcome.text();
   EXPECT_EQ(a.curve.front().void_ratio, b.curve.front().void_ratio);  // one packing
   double pa = 0, pb = 0;
   for (const CurveRow& row : a.curve) pa = std::max(pa, row.phi_mob_deg);

@@ -276,7 +276,7 @@ TEST(RunScalarList, DrivesTheRegistrySchema) {
     return out;
   };
   StoredRun run;
-  run.key = "k1", run.spec_toml = "[sample]", run.physics_id = kPhysicsId, run.status = "ok", run.curve_file = "curves/k1.h5";
+  run.key = "k1", run.spec_toml = "[sample]", run.physics_id = kPhysicsId, run.curve_file = "curves/k1.h5";
   double v = 0.5;
   for (const RunScalarField& f : kRunScalarFields) run.scalars.*f.member = (v *= 3.0);
   run.scalars.fit_status = "ok";

@@ -28,7 +28,7 @@ StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::st
   r.physics_id = physics_id;
   r.seed = seed;
   r.particles = static_cast<long>(result.particles);
-  r.status = result.status;
+  r.outcome = result.outcome;
   r.steps = result.compression_steps + result.shear_steps;
   r.wall_seconds = result.wall_seconds;
   r.scalars = run_scalars(result, m);
@@ -110,8 +110,8 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     }
     if (f.skipped) continue;
     const ReplicaTask& t = tasks[f.task];
-    if (f.result.bad_input) {
-      if (bad_input.empty()) bad_input = t.label + ": " + f.result.status.substr(std::string("bad input: ").size());
+    if (f.result.outcome.status == RunStatus::bad_input) {
+      if (bad_input.empty()) bad_input = t.label + ": " + f.result.outcome.reason;
       stopping = true;
       continue;
     }
@@ -125,12 +125,12 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     try {
       StoredRun run = make_stored_run(t.spec, t.seed, physics_id, f.result, f.metrics);
       write_run_h5(registry.curve_path(run.key),
-                   RunFile{run.spec_toml, run.seed, run.status, run.summary_json, physics_id, f.result.curve, run.scalars});
+                   RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, f.result.curve, run.scalars});
       registry.store_run(run);
       registry.add_to_study(study_id, run.key, t.label);
       out[f.task] = {run, false};
       ++stored_now;
-      if (log.line) log.line("done: " + t.label + " " + run.status);
+      if (log.line) log.line("done: " + t.label + " " + run.outcome.text());
     } catch (const std::exception& e) {
       store_error = t.label + ": " + e.what();
       stopping = true;

@@ -76,7 +76,7 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
   j["shear_particle_steps_per_s"] = shear_rate;
   j["inertial_number"] = r.inertial_number;
   j["warnings"] = r.warnings;
-  j["status"] = r.status;
+  j["status"] = r.outcome.text();
   return j.dump(2) + "\n";
 }
 

@@ -41,7 +41,7 @@ std::vector<QuantityStats> study_stats(const std::vector<StoredRun>& runs) {
   for (const auto& [n, group] : by_n)
     for (const std::string& q : kStudyQuantities) {
       std::vector<double> v;
-      for (const StoredRun* r : group) v.push_back(r->status == "ok" ? scalar_value(r->scalars, q) : NAN);
+      for (const StoredRun* r : group) v.push_back(r->outcome.ok() ? scalar_value(r->scalars, q) : NAN);
       out.push_back({n, q, sample_stats(v)});
     }
   return out;
@@ -62,7 +62,7 @@ std::string runs_csv(const std::vector<StoredRun>& runs) {
   for (const RunScalarField& f : kRunScalarFields) t += std::string(f.name) + ",";
   t += "fit_status\n";
   for (const StoredRun& r : runs) {
-    t += fmt::format("{},{},{},{},", r.particles, r.seed, r.key, csv_field(r.status));
+    t += fmt::format("{},{},{},{},", r.particles, r.seed, r.key, csv_field(r.outcome.text()));
     for (const RunScalarField& f : kRunScalarFields) t += num(r.scalars.*f.member) + ",";
     t += csv_field(r.scalars.fit_status) + "\n";
   }
