@@ -136,11 +136,6 @@ namespace {
 // Motion arrays at rest, six fixed walls on the cube's faces, and the first neighbour list: the
 // common end of every sample builder.
 State close_in_cube(const Model& model, State s, double side_m) {
-  const size_t n = s.size();
-  s.velocity_m_s.assign(n, Vec3{});
-  s.angular_velocity.assign(n, Vec3{});
-  s.force_n.assign(n, Vec3{});
-  s.torque_nm.assign(n, Vec3{});
   for (int w = 0; w < 6; ++w) {
     s.walls.position_m[w] = (w % 2 == 0) ? 0.0 : side_m;
     s.walls.mode[w] = WallMode::fixed;
@@ -168,20 +163,12 @@ State make_state(const Model& model, const Cloud& cloud) {
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
 
   State s;
-  s.radius_m.resize(n);
-  s.inv_mass.resize(n);
-  s.inv_inertia.resize(n);
-  s.position_m.resize(n);
   for (size_t k = 0; k < n; ++k) {
     const size_t i = order[k];
     const double r = cloud.radius_m[i];
-    const double volume = 4.0 / 3.0 * kPi * r * r * r;
-    const double mass = model.density_kg_m3 * volume;
-    s.radius_m[k] = r;
-    s.inv_mass[k] = 1.0 / mass;
-    s.inv_inertia[k] = 1.0 / (0.4 * mass * r * r);
-    s.position_m[k] = cloud.centre_m[i];
-    s.solid_volume_m3 += volume;
+    const SphereMass m = sphere_mass(r, model.density_kg_m3);
+    s.add_sphere(r, m.inv_mass, m.inv_inertia, cloud.centre_m[i]);
+    s.solid_volume_m3 += m.volume_m3;
   }
   return close_in_cube(model, std::move(s), cloud.side_m);
 }
@@ -230,19 +217,15 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
     for (size_t m = 0; m < per; ++m) {
       const double rm = scale * shape.radius_m[m];
       const Vec3 body = scale * offset[m];
-      const double vm = 4.0 / 3.0 * kPi * rm * rm * rm, mm = model.density_kg_m3 * vm;
-      index_of[m] = static_cast<uint32_t>(s.radius_m.size());
-      if (is_asperity(shape, m)) {
-        s.clump_of.push_back(-1);
-      } else {
+      const SphereMass sm = sphere_mass(rm, model.density_kg_m3);
+      index_of[m] = static_cast<uint32_t>(s.add_sphere(rm, sm.inv_mass, sm.inv_inertia,
+                                                       cloud.centre_m[k] + to_world(rot.orientation, body)));
+      s.clump_of.resize(s.size(), -1);  // asperities are free spheres
+      if (!is_asperity(shape, m)) s.clump_of[index_of[m]] = static_cast<int32_t>(k);
+      if (!is_asperity(shape, m)) {
         c.member.push_back(index_of[m]);
         c.member_offset_body.push_back(body);
-        s.clump_of.push_back(static_cast<int32_t>(k));
       }
-      s.radius_m.push_back(rm);
-      s.inv_mass.push_back(1.0 / mm);  // a member's is unused: its clump carries the mass
-      s.inv_inertia.push_back(1.0 / (0.4 * mm * rm * rm));
-      s.position_m.push_back(cloud.centre_m[k] + to_world(rot.orientation, body));
     }
     for (size_t m = 0; m < per; ++m)
       if (is_asperity(shape, m)) {

@@ -93,16 +93,39 @@ struct Bonds {
   double broken_fraction() const { return host.empty() ? 0.0 : static_cast<double>(broken) / static_cast<double>(host.size()); }
 };
 
+// Every per-sphere array of State, declared once (MuJoCo's mjxmacro.h is the model): X(type, name)
+// with the unit in the name. The list declares the members and drives add_sphere and
+// resize_particles, so a new per-sphere field is one line here. Order is memory order of nothing:
+// each is its own array (structure of arrays).
+//   radius_m; inv_mass 1/kg (0 for a fixed sphere: no motion, no gravity, no energy);
+//   inv_inertia 1/(kg m^2) (spheres: I = 2/5 m r^2); position_m; velocity_m_s; angular_velocity rad/s;
+//   force_n, torque_nm: the totals of the last force stage (before damping).
+#define DEMCAL_PARTICLE_FIELDS(X) \
+  X(double, radius_m)             \
+  X(double, inv_mass)             \
+  X(double, inv_inertia)          \
+  X(Vec3, position_m)             \
+  X(Vec3, velocity_m_s)           \
+  X(Vec3, angular_velocity)       \
+  X(Vec3, force_n)                \
+  X(Vec3, torque_nm)
+
+// A sphere's mass properties from its radius and density (a clump member's are unused: its clump
+// carries the mass).
+struct SphereMass {
+  double volume_m3, inv_mass, inv_inertia;
+};
+inline SphereMass sphere_mass(double radius_m, double density_kg_m3) {
+  const double volume = 4.0 / 3.0 * 3.14159265358979323846 * radius_m * radius_m * radius_m;
+  const double mass = density_kg_m3 * volume;
+  return {volume, 1.0 / mass, 1.0 / (0.4 * mass * radius_m * radius_m)};
+}
+
 struct State {
-  // Particle arrays, all of length n.
-  std::vector<double> radius_m;
-  std::vector<double> inv_mass;     // 1/kg; 0 for a fixed sphere (no motion, no gravity, no energy)
-  std::vector<double> inv_inertia;  // 1/(kg m^2), spheres: I = 2/5 m r^2
-  std::vector<Vec3> position_m;
-  std::vector<Vec3> velocity_m_s;
-  std::vector<Vec3> angular_velocity;  // rad/s
-  std::vector<Vec3> force_n;           // total force of the last force stage (before damping)
-  std::vector<Vec3> torque_nm;
+#define DEMCAL_DECLARE_PARTICLE_FIELD(type, name) std::vector<type> name;
+  DEMCAL_PARTICLE_FIELDS(DEMCAL_DECLARE_PARTICLE_FIELD)
+#undef DEMCAL_DECLARE_PARTICLE_FIELD
+  // Optional per-sphere arrays: empty when unused, else of length n.
   std::vector<int32_t> clump_of;       // per sphere: its clump, or -1; empty when there are no clumps
   std::vector<char> wall_free;         // per sphere: 1 = meets no wall (a heap's carpet); empty: all meet walls
   Clumps clumps;
@@ -119,6 +142,27 @@ struct State {
   double solid_volume_m3 = 0;
 
   size_t size() const { return radius_m.size(); }
+
+  // Appends a sphere at rest (zero velocity, force and torque; -1 / 0 in the optional arrays that
+  // are in use) and returns its index.
+  size_t add_sphere(double radius, double inverse_mass, double inverse_inertia, Vec3 position) {
+    const size_t i = size();
+#define DEMCAL_GROW_PARTICLE_FIELD(type, name) name.emplace_back();
+    DEMCAL_PARTICLE_FIELDS(DEMCAL_GROW_PARTICLE_FIELD)
+#undef DEMCAL_GROW_PARTICLE_FIELD
+    radius_m[i] = radius, inv_mass[i] = inverse_mass, inv_inertia[i] = inverse_inertia, position_m[i] = position;
+    if (!clump_of.empty()) clump_of.push_back(-1);
+    if (!wall_free.empty()) wall_free.push_back(0);
+    return i;
+  }
+  // Every per-sphere array to n entries (new ones zero).
+  void resize_particles(size_t n) {
+#define DEMCAL_RESIZE_PARTICLE_FIELD(type, name) name.resize(n);
+    DEMCAL_PARTICLE_FIELDS(DEMCAL_RESIZE_PARTICLE_FIELD)
+#undef DEMCAL_RESIZE_PARTICLE_FIELD
+    if (!clump_of.empty()) clump_of.resize(n, -1);
+    if (!wall_free.empty()) wall_free.resize(n, 0);
+  }
 };
 
 }  // namespace demcal

@@ -197,15 +197,7 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   const int per_side = static_cast<int>(std::ceil(2.0 * half_domain / carpet_d));
   for (int a = 0; a < per_side; ++a)
     for (int b = 0; b < per_side; ++b) {
-      s.radius_m.push_back(0.5 * carpet_d);
-      s.inv_mass.push_back(0.0);
-      s.inv_inertia.push_back(0.0);
-      s.position_m.push_back({(a + 0.5) * carpet_d, (b + 0.5) * carpet_d, 0.5 * carpet_d});
-      s.velocity_m_s.push_back({});
-      s.angular_velocity.push_back({});
-      s.force_n.push_back({});
-      s.torque_nm.push_back({});
-      if (!s.clump_of.empty()) s.clump_of.push_back(-1);
+      s.add_sphere(0.5 * carpet_d, 0.0, 0.0, {(a + 0.5) * carpet_d, (b + 0.5) * carpet_d, 0.5 * carpet_d});  // fixed
     }
   s.wall_free.assign(s.size(), 0);
   for (size_t i = grain_spheres; i < s.size(); ++i) s.wall_free[i] = 1;

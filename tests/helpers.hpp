@@ -23,18 +23,10 @@ inline Model plain_model(double young = 1e7, double ratio = 0.25, double damping
 inline State manual_state(const Model& m, const std::vector<double>& radii, const std::vector<Vec3>& pos, double lo,
                           double hi) {
   State s;
-  const size_t n = radii.size();
-  s.radius_m = radii;
-  s.position_m = pos;
-  s.velocity_m_s.assign(n, Vec3{});
-  s.angular_velocity.assign(n, Vec3{});
-  s.force_n.assign(n, Vec3{});
-  s.torque_nm.assign(n, Vec3{});
-  for (size_t i = 0; i < n; ++i) {
-    const double mass = m.density_kg_m3 * 4.0 / 3.0 * kPi * radii[i] * radii[i] * radii[i];
-    s.inv_mass.push_back(1.0 / mass);
-    s.inv_inertia.push_back(1.0 / (0.4 * mass * radii[i] * radii[i]));
-    s.solid_volume_m3 += mass / m.density_kg_m3;
+  for (size_t i = 0; i < radii.size(); ++i) {
+    const SphereMass sm = sphere_mass(radii[i], m.density_kg_m3);
+    s.add_sphere(radii[i], sm.inv_mass, sm.inv_inertia, pos[i]);
+    s.solid_volume_m3 += sm.volume_m3;
   }
   for (int w = 0; w < 6; ++w) s.walls.position_m[w] = (w % 2 == 0) ? lo : hi, s.walls.mode[w] = WallMode::fixed;
   build_neighbors(m, s);

@@ -110,3 +110,21 @@ TEST(Dynamics, VelocityWallMovesAtItsPrescribedSpeed) {
   EXPECT_NEAR(s.walls.position_m[1], 1.0 - 0.2 * 1000 * m.dt_s, 1e-12);
   EXPECT_EQ(s.walls.position_m[0], 0.0);
 }
+
+// The per-sphere field list (state.hpp) grows every array together, optional ones included.
+TEST(ParticleFields, AddSphereAndResizeKeepEveryArrayTheStatesSize) {
+  State s;
+  s.add_sphere(0.1, 2.0, 3.0, {1, 2, 3});
+  s.clump_of.assign(1, 0);
+  s.add_sphere(0.2, 0.0, 0.0, {4, 5, 6});
+  s.resize_particles(5);
+#define DEMCAL_CHECK_FIELD(type, name) EXPECT_EQ(s.name.size(), 5u) << #name;
+  DEMCAL_PARTICLE_FIELDS(DEMCAL_CHECK_FIELD)
+#undef DEMCAL_CHECK_FIELD
+  EXPECT_EQ(s.clump_of.size(), 5u);
+  EXPECT_TRUE(s.wall_free.empty());  // not in use: stays empty
+  EXPECT_EQ(s.clump_of[1], -1);
+  EXPECT_EQ(s.radius_m[1], 0.2);
+  EXPECT_EQ(s.position_m[1].y, 5.0);
+  EXPECT_EQ(norm(s.velocity_m_s[1]) + norm(s.force_n[4]), 0.0);
+}
