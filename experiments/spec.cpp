@@ -24,52 +24,61 @@ struct KeyRule {
   double lo, hi;         // physical range
   bool lo_open, hi_open; // exclusive bounds
   const char* meaning;
+  void (*set)(TriaxialSpec& spec, const toml::node& value);  // where it goes; null when read specially
 };
+
+void assign(double& field, const toml::node& v) { field = *v.value<double>(); }
+void assign(long& field, const toml::node& v) { field = static_cast<long>(*v.value<double>()); }
+void assign(int& field, const toml::node& v) { field = static_cast<int>(*v.value<double>()); }
+void assign(std::string& field, const toml::node& v) { field = *v.value<std::string>(); }
+// The table row's setter: copies a validated value into its TriaxialSpec member.
+#define FIELD(member) [](TriaxialSpec& s, const toml::node& v) { assign(s.member, v); }
 
 constexpr double inf = INFINITY;
 
-// The schema: every key a triaxial spec may hold. Keep in step with TriaxialSpec and the README.
+// The schema: every key a triaxial spec may hold, with the TriaxialSpec member it fills. `demcal
+// keys` and the README list it.
 const KeyRule kRules[] = {
-    {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains"},
-    {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\" or \"clump\""},
-    {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/"},
-    {"sample", "clump_placement", Kind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": \"replace\" puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), \"insert\" gives each clump a non-overlapping sphere that bounds it"},
-    {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m"},
-    {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)"},
-    {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3"},
-    {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud"},
-    {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m"},
-    {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)"},
-    {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, true, "mass fraction of the fine grains (0 = one fraction)"},
-    {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\" or \"hertz_mindlin\" (`demcal keys` lists each law)"},
-    {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "Young's modulus E: linear kn = 2 E R1 R2/(R1+R2); hertz_mindlin E* = E/(2(1-nu^2)), Pa"},
-    {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "linear law: ks/kn"},
-    {"material", "poisson_ratio", Kind::number, "0.25", 0, 0.5, false, true, "hertz_mindlin law: Poisson's ratio nu of grains and walls"},
-    {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees"},
-    {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient"},
-    {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance"},
-    {"material", "rolling_friction", Kind::number, "0.0", 0, 2, false, false, "rolling moment limit eta * Fn * min(R1, R2) (YADE etaRoll); 0 = no rolling resistance"},
-    {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa"},
-    {"triaxial", "compaction_friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees"},
-    {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression"},
-    {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s"},
-    {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops"},
-    {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression"},
-    {"triaxial", "stress_tolerance", Kind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression"},
-    {"triaxial", "check_interval_steps", Kind::integer, "200", 1, 1e6, false, false, "steps between compression checks"},
-    {"triaxial", "curve_strain_step", Kind::number, "0.0025", 0, 0.1, true, false, "axial strain between curve rows"},
-    {"triaxial", "max_compression_steps", Kind::integer, "0", 0, 1e9, false, false, "give up compression after this many steps (0 = automatic)"},
-    {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s"},
-    {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)"},
-    {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)"},
-    {"servo", "stiffness_update_interval", Kind::integer, "10", 1, 1e6, false, false, "steps between wall stiffness updates"},
-    {"bonds", "normal_stiffness_pa_m", Kind::number, "1.8e13", 0, inf, true, false, "asperity parallel bond: normal stiffness per area, Pa/m (McDowell & Li)"},
-    {"bonds", "shear_stiffness_pa_m", Kind::number, "=bonds.normal_stiffness_pa_m", 0, inf, true, false, "asperity parallel bond: shear stiffness per area, Pa/m"},
-    {"bonds", "normal_strength_pa", Kind::number, "5e7", 0, inf, true, false, "asperity parallel bond: tensile strength on the rim, Pa"},
-    {"bonds", "shear_strength_pa", Kind::number, "=bonds.normal_strength_pa", 0, inf, true, false, "asperity parallel bond: shear strength on the rim, Pa"},
-    {"bonds", "radius_factor", Kind::number, "1.0", 0, 1, true, false, "asperity parallel bond radius = factor * min(R1, R2)"},
-    {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * the law's critical estimate (linear: PWaveTimeStep; hertz_mindlin: Rayleigh time step)"},
-    {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter"},
+    {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains", FIELD(particles)},
+    {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\" or \"clump\"", FIELD(shape)},
+    {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/", nullptr},
+    {"sample", "clump_placement", Kind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": \"replace\" puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), \"insert\" gives each clump a non-overlapping sphere that bounds it", FIELD(clump_placement)},
+    {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m", FIELD(sizes.diameter_m)},
+    {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)", FIELD(sizes.spread)},
+    {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3", FIELD(density_kg_m3)},
+    {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud", FIELD(initial_solid_fraction)},
+    {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m", FIELD(sizes.fine_diameter_m)},
+    {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)", FIELD(sizes.fine_spread)},
+    {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, true, "mass fraction of the fine grains (0 = one fraction)", FIELD(sizes.fine_mass_fraction)},
+    {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\" or \"hertz_mindlin\" (`demcal keys` lists each law)", FIELD(law)},
+    {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "Young's modulus E: linear kn = 2 E R1 R2/(R1+R2); hertz_mindlin E* = E/(2(1-nu^2)), Pa", FIELD(young_pa)},
+    {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "linear law: ks/kn", FIELD(stiffness_ratio)},
+    {"material", "poisson_ratio", Kind::number, "0.25", 0, 0.5, false, true, "hertz_mindlin law: Poisson's ratio nu of grains and walls", FIELD(poisson_ratio)},
+    {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees", FIELD(friction_deg)},
+    {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient", FIELD(damping)},
+    {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance", FIELD(rolling_stiffness)},
+    {"material", "rolling_friction", Kind::number, "0.0", 0, 2, false, false, "rolling moment limit eta * Fn * min(R1, R2) (YADE etaRoll); 0 = no rolling resistance", FIELD(rolling_friction)},
+    {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa", FIELD(confining_pa)},
+    {"triaxial", "compaction_friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees", FIELD(compaction_friction_deg)},
+    {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression", FIELD(compaction_rolling_friction)},
+    {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s", FIELD(strain_rate_per_s)},
+    {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops", FIELD(final_axial_strain)},
+    {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression", FIELD(stability_criterion)},
+    {"triaxial", "stress_tolerance", Kind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression", FIELD(stress_tolerance)},
+    {"triaxial", "check_interval_steps", Kind::integer, "200", 1, 1e6, false, false, "steps between compression checks", FIELD(check_interval_steps)},
+    {"triaxial", "curve_strain_step", Kind::number, "0.0025", 0, 0.1, true, false, "axial strain between curve rows", FIELD(curve_strain_step)},
+    {"triaxial", "max_compression_steps", Kind::integer, "0", 0, 1e9, false, false, "give up compression after this many steps (0 = automatic)", FIELD(max_compression_steps)},
+    {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s", FIELD(servo.max_wall_speed_m_s)},
+    {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)", FIELD(servo.stress_damping)},
+    {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)", FIELD(servo.strain_damping)},
+    {"servo", "stiffness_update_interval", Kind::integer, "10", 1, 1e6, false, false, "steps between wall stiffness updates", FIELD(servo.stiffness_update_interval)},
+    {"bonds", "normal_stiffness_pa_m", Kind::number, "1.8e13", 0, inf, true, false, "asperity parallel bond: normal stiffness per area, Pa/m (McDowell & Li)", FIELD(bonds.normal_stiffness_pa_m)},
+    {"bonds", "shear_stiffness_pa_m", Kind::number, "=bonds.normal_stiffness_pa_m", 0, inf, true, false, "asperity parallel bond: shear stiffness per area, Pa/m", FIELD(bonds.shear_stiffness_pa_m)},
+    {"bonds", "normal_strength_pa", Kind::number, "5e7", 0, inf, true, false, "asperity parallel bond: tensile strength on the rim, Pa", FIELD(bonds.normal_strength_pa)},
+    {"bonds", "shear_strength_pa", Kind::number, "=bonds.normal_strength_pa", 0, inf, true, false, "asperity parallel bond: shear strength on the rim, Pa", FIELD(bonds.shear_strength_pa)},
+    {"bonds", "radius_factor", Kind::number, "1.0", 0, 1, true, false, "asperity parallel bond radius = factor * min(R1, R2)", FIELD(bonds.radius_factor)},
+    {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * the law's critical estimate (linear: PWaveTimeStep; hertz_mindlin: Rayleigh time step)", FIELD(timestep_factor)},
+    {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter", FIELD(verlet_skin_factor)},
 };
 
 // Sections that other commands validate (calibration), passed through untouched here.
@@ -225,9 +234,6 @@ void validate(toml::table& root, const std::string& source) {
   }
 }
 
-double num(const toml::table& root, const char* section, const char* key) {
-  return *root[section][key].value<double>();
-}
 std::string text(const toml::table& root, const char* section, const char* key) {
   return *root[section][key].value<std::string>();
 }
@@ -272,44 +278,8 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
 
   TriaxialSpec s;
   s.source = source;
-  s.particles = static_cast<long>(num(root, "sample", "particles"));
-  s.shape = text(root, "sample", "shape");
-  s.sizes.diameter_m = num(root, "sample", "diameter_m");
-  s.sizes.spread = num(root, "sample", "diameter_spread");
-  s.sizes.fine_diameter_m = num(root, "sample", "fine_diameter_m");
-  s.sizes.fine_spread = num(root, "sample", "fine_diameter_spread");
-  s.sizes.fine_mass_fraction = num(root, "sample", "fine_mass_fraction");
-  s.density_kg_m3 = num(root, "sample", "density_kg_m3");
-  s.initial_solid_fraction = num(root, "sample", "initial_solid_fraction");
-  s.law = text(root, "material", "law");
-  s.young_pa = num(root, "material", "young_pa");
-  s.stiffness_ratio = num(root, "material", "stiffness_ratio");
-  s.poisson_ratio = num(root, "material", "poisson_ratio");
-  s.friction_deg = num(root, "material", "friction_deg");
-  s.damping = num(root, "material", "damping");
-  s.rolling_stiffness = num(root, "material", "rolling_stiffness");
-  s.rolling_friction = num(root, "material", "rolling_friction");
-  s.confining_pa = num(root, "triaxial", "confining_pa");
-  s.compaction_friction_deg = num(root, "triaxial", "compaction_friction_deg");
-  s.compaction_rolling_friction = num(root, "triaxial", "compaction_rolling_friction");
-  s.strain_rate_per_s = num(root, "triaxial", "strain_rate_per_s");
-  s.final_axial_strain = num(root, "triaxial", "final_axial_strain");
-  s.stability_criterion = num(root, "triaxial", "stability_criterion");
-  s.stress_tolerance = num(root, "triaxial", "stress_tolerance");
-  s.check_interval_steps = static_cast<long>(num(root, "triaxial", "check_interval_steps"));
-  s.curve_strain_step = num(root, "triaxial", "curve_strain_step");
-  s.max_compression_steps = static_cast<long>(num(root, "triaxial", "max_compression_steps"));
-  s.servo.max_wall_speed_m_s = num(root, "servo", "max_wall_speed_m_s");
-  s.servo.stress_damping = num(root, "servo", "stress_damping");
-  s.servo.strain_damping = num(root, "servo", "strain_damping");
-  s.servo.stiffness_update_interval = static_cast<int>(num(root, "servo", "stiffness_update_interval"));
-  s.bonds.normal_stiffness_pa_m = num(root, "bonds", "normal_stiffness_pa_m");
-  s.bonds.shear_stiffness_pa_m = num(root, "bonds", "shear_stiffness_pa_m");
-  s.bonds.normal_strength_pa = num(root, "bonds", "normal_strength_pa");
-  s.bonds.shear_strength_pa = num(root, "bonds", "shear_strength_pa");
-  s.bonds.radius_factor = num(root, "bonds", "radius_factor");
-  s.timestep_factor = num(root, "numerics", "timestep_factor");
-  s.verlet_skin_factor = num(root, "numerics", "verlet_skin_factor");
+  for (const KeyRule& r : kRules)
+    if (r.set) r.set(s, *root[r.section][r.key].node());
 
   // Checks that involve more than one key.
   if (s.shape != "sphere" && s.shape != "clump")
