@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdlib>
 #include <filesystem>
 #include <toml++/toml.h>
@@ -384,34 +385,56 @@ class LocalResiduals : public ceres::CostFunction {
 // or when the budget cannot pay for another step and Jacobian.
 class NoiseStop : public ceres::IterationCallback {
  public:
-  NoiseStop(const Driver& d, std::string& why) : d_(d), why_(why) {}
+  NoiseStop(const Driver& d, const LeastSquaresOptions& o, std::optional<LocalStop>& why) : d_(d), o_(o), why_(why) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (d_.error) return ceres::SOLVER_ABORT;
     if (s.iteration == 0) return ceres::SOLVER_CONTINUE;
     const double noise = d_.best().replica_sd / std::sqrt(static_cast<double>(d_.problem.seeds.size()));
-    if (s.step_is_successful && 2 * s.cost_change < 0.1 * noise) {
-      why_ = "objective stopped improving beyond its replica noise";
-      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-    }
-    if (s.trust_region_radius < 0.5 * kJacobianStep) {
-      why_ = "steps shrank below the finite-difference step (the objective is noise at that scale)";
-      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-    }
-    if (!d_.budget_left(1 + d_.problem.parameters.size())) {
-      why_ = "simulation budget reached";
-      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-    }
-    return ceres::SOLVER_CONTINUE;
+    if (s.step_is_successful && 2 * s.cost_change < o_.noise_stop_fraction * noise) why_ = LocalStop::noise_floor;
+    else if (s.trust_region_radius < 0.5 * o_.jacobian_step) why_ = LocalStop::below_jacobian_step;
+    else if (!d_.budget_left(1 + d_.problem.parameters.size())) why_ = LocalStop::budget;
+    return why_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
   }
 
  private:
   const Driver& d_;
-  std::string& why_;
+  const LeastSquaresOptions& o_;
+  std::optional<LocalStop>& why_;
 };
 }  // namespace
 
+const char* to_string(LocalStop stop) {
+  switch (stop) {
+    case LocalStop::converged: return "converged";
+    case LocalStop::noise_floor: return "objective stopped improving beyond its replica noise";
+    case LocalStop::below_jacobian_step: return "steps shrank below the finite-difference step (the objective is noise at that scale)";
+    case LocalStop::budget: return "simulation budget reached";
+    case LocalStop::solver_stopped: return "the solver stopped";
+    case LocalStop::skipped_infeasible: return "skipped: every point of the global stage was infeasible";
+    case LocalStop::skipped_budget: return "skipped: the budget left no room for it";
+  }
+  return "?";
+}
+
+bool LeastSquaresOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(global_share > 0 && global_share <= 1)) return fail("global_share must be in (0, 1]");
+  if (!(jacobian_step > 0 && jacobian_step < 0.5)) return fail("jacobian_step must be in (0, 0.5) of the box");
+  if (!(initial_trust_region > 0 && initial_trust_region <= max_trust_region)) return fail("initial_trust_region must be in (0, max_trust_region]");
+  if (!(max_trust_region > 0)) return fail("max_trust_region must be > 0");
+  if (max_local_iterations < 1) return fail("max_local_iterations must be >= 1");
+  if (!(parameter_tolerance > 0)) return fail("parameter_tolerance must be > 0");
+  if (!(noise_stop_fraction >= 0)) return fail("noise_stop_fraction must be >= 0");
+  return true;
+}
+
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, long budget,
-                            const std::function<void(size_t, size_t, const Evaluation&, const Evaluation&)>& progress) {
+                            const std::function<void(size_t, size_t, const Evaluation&, const Evaluation&)>& progress,
+                            const LeastSquaresOptions& opt) {
+  if (std::string why; !opt.IsValid(&why)) throw std::invalid_argument("LeastSquaresOptions: " + why);
   const unsigned d = static_cast<unsigned>(pr.parameters.size());
   const long per_eval = static_cast<long>(pr.seeds.size() * pr.targets.size());
   CalibrationResult result;
@@ -422,7 +445,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   // 2d + 1): it samples the whole box, every parameter at as many levels as points. (DIRECT-L spent
   // this share on its first sweep, the centre and two points per axis: a cross that, on a noisy
   // objective, said little about the corners; issue 11.) The local stage gets the rest.
-  const size_t n_global = std::min(drv.max_evals, std::max<size_t>(2 * d + 1, drv.max_evals / 4));
+  const size_t n_global = std::min(drv.max_evals, std::max<size_t>(2 * d + 1, static_cast<size_t>(opt.global_share * drv.max_evals)));
   objective.set_stage("global");
   std::vector<double> u(d, 0.5);
   for (const std::vector<double>& point : maximin_lhs(n_global, d, 1)) {
@@ -444,31 +467,33 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
     u = drv.units[result.best];
     drv.stage = "local";
     objective.set_stage("local");
-    std::string why = "converged";
+    std::optional<LocalStop> stop_kind;
     ceres::Problem problem;
-    problem.AddResidualBlock(new LocalResiduals(drv, start.residuals.size(), kJacobianStep), nullptr, u.data());
+    problem.AddResidualBlock(new LocalResiduals(drv, start.residuals.size(), opt.jacobian_step), nullptr, u.data());
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::DENSE_QR;
     options.trust_region_strategy_type = ceres::DOGLEG;
     // A true trust region in the normalised box (no Jacobi scaling): steps of at most a fifth of
     // the box at first, half at most, so that one bad linearisation cannot throw the search to a face.
     options.jacobi_scaling = false;
-    options.initial_trust_region_radius = 0.2;
-    options.max_trust_region_radius = 0.5;
-    options.max_num_iterations = 100;
-    options.parameter_tolerance = 1e-3;
+    options.initial_trust_region_radius = opt.initial_trust_region;
+    options.max_trust_region_radius = opt.max_trust_region;
+    options.max_num_iterations = opt.max_local_iterations;
+    options.parameter_tolerance = opt.parameter_tolerance;
     options.num_threads = 1;
     options.logging_type = ceres::SILENT;
-    NoiseStop stop(drv, why);
+    NoiseStop stop(drv, opt, stop_kind);
     options.callbacks.push_back(&stop);
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
     if (drv.error) std::rethrow_exception(drv.error);
-    const bool noise_stop = why != "converged" && why != "simulation budget reached";  // NoiseStop's own verdicts
-    if (why == "converged") why = summary.termination_type == ceres::CONVERGENCE ? "converged" : summary.message;
-    result.converged = why == "converged" || noise_stop;
-    result.local_stop = why;
-    status += "; local: " + why;
+    if (!stop_kind) stop_kind = summary.termination_type == ceres::CONVERGENCE ? LocalStop::converged : LocalStop::solver_stopped;
+    result.local_stop_kind = *stop_kind;
+    result.local_stop = *stop_kind == LocalStop::solver_stopped ? summary.message : to_string(*stop_kind);
+    // Converged as far as the packing noise lets it see: Ceres' own convergence or the noise verdicts.
+    result.converged = *stop_kind == LocalStop::converged || *stop_kind == LocalStop::noise_floor ||
+                       *stop_kind == LocalStop::below_jacobian_step;
+    status += "; local: " + result.local_stop;
     // The estimate is the local stage's final point, not the lowest objective seen: the Jacobian's
     // probes sit a fixed step away, and one of them scoring lower is noise at the step's scale.
     std::vector<double> x(d);
@@ -477,9 +502,11 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
       if (result.evaluations[k].parameters == x && result.evaluations[k].objective <= start.objective) result.best = k;
   } else if (!start.feasible) {
     status += "; local: skipped, every point of the global stage was infeasible";
-    result.local_stop = "skipped: every point of the global stage was infeasible";
+    result.local_stop_kind = LocalStop::skipped_infeasible;
+    result.local_stop = to_string(result.local_stop_kind);
   } else {
-    result.local_stop = "skipped: the budget left no room for it";
+    result.local_stop_kind = LocalStop::skipped_budget;
+    result.local_stop = to_string(result.local_stop_kind);
     status += "; local: " + result.local_stop;
   }
   objective.set_stage("");

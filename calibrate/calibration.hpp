@@ -116,6 +116,31 @@ class Objective {
   long recorded_ = 0;
 };
 
+// The least-squares method's tuning, with the defaults it was measured with (Ceres' Solver::Options
+// is the model). IsValid explains the first bad value.
+struct LeastSquaresOptions {
+  double global_share = 0.25;           // of the evaluations, for the maximin design (at least 2d + 1 points)
+  double jacobian_step = kJacobianStep; // forward-difference step in the normalised box
+  double initial_trust_region = 0.2;    // Ceres dogleg radius in the normalised box
+  double max_trust_region = 0.5;
+  int max_local_iterations = 100;
+  double parameter_tolerance = 1e-3;
+  double noise_stop_fraction = 0.1;     // stop when an iteration gains less than this share of the replica noise
+  bool IsValid(std::string* error) const;
+};
+
+// Why the local stage ended (Ceres' TerminationType is the model).
+enum class LocalStop {
+  converged,           // Ceres converged
+  noise_floor,         // an iteration gained less than the objective's replica noise allows to see
+  below_jacobian_step, // the trust region shrank below the finite-difference step
+  budget,              // the simulation budget ran out
+  solver_stopped,      // Ceres stopped otherwise (its message in local_stop)
+  skipped_infeasible,  // every point of the global stage failed
+  skipped_budget,      // no budget left after the global stage
+};
+const char* to_string(LocalStop stop);
+
 struct CalibrationResult {
   std::vector<Evaluation> evaluations;  // in order, with stage names below
   std::vector<std::string> stages;      // "global" (maximin design) or "local" (Ceres trust-region dogleg)
@@ -124,7 +149,8 @@ struct CalibrationResult {
   // The local stage reached a minimum as far as the packing noise lets it see one (converged, or
   // stopped by the noise); false when the budget or a failed evaluation stopped it, or it was skipped.
   bool converged = false;
-  std::string local_stop;               // why the local stage stopped
+  LocalStop local_stop_kind = LocalStop::skipped_budget;
+  std::string local_stop;               // why the local stage stopped, in words
 };
 
 // Global stage: a maximin Latin hypercube of the normalised box with a quarter of the evaluations
@@ -134,7 +160,8 @@ struct CalibrationResult {
 // budget counts simulations, including the d evaluations parameter_uncertainty needs afterwards:
 // each evaluation costs seeds x targets of them.
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& problem, long budget_simulations,
-                            const std::function<void(size_t k, size_t max, const Evaluation&, const Evaluation& best)>& progress = {});
+                            const std::function<void(size_t k, size_t max, const Evaluation&, const Evaluation& best)>& progress = {},
+                            const LeastSquaresOptions& options = {});
 
 // Parameter uncertainty at the optimum from the Jacobian J of the residual vector (forward
 // differences of step_unit in the normalised space, into the box).

@@ -297,3 +297,18 @@ budget = 80
   EXPECT_THROW(load_calibration_table((d / "bad.toml").string()), SpecError);
   fs::remove_all(d);
 }
+
+// The least-squares tuning is an Options struct that explains a bad value before anything runs.
+TEST(Calibration, LeastSquaresOptionsExplainBadValues) {
+  std::string why;
+  EXPECT_TRUE(LeastSquaresOptions{}.IsValid(&why)) << why;
+  LeastSquaresOptions o;
+  o.global_share = 0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("global_share"), std::string::npos);
+  o = {};
+  o.initial_trust_region = 0.8;  // above max_trust_region 0.5
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("initial_trust_region"), std::string::npos);
+  EXPECT_STREQ(to_string(LocalStop::budget), "simulation budget reached");
+}
