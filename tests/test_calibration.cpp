@@ -312,3 +312,22 @@ TEST(Calibration, LeastSquaresOptionsExplainBadValues) {
   EXPECT_NE(why.find("initial_trust_region"), std::string::npos);
   EXPECT_STREQ(to_string(LocalStop::budget), "simulation budget reached");
 }
+
+// Hertz-Mindlin's parameters are numeric keys like any other: Young's modulus and Poisson's ratio
+// calibrate; the linear law's stiffness ratio is refused for a Hertz spec (the law does not read it).
+TEST(Calibration, HertzMindlinParametersAreOrdinaryKeys) {
+  const std::string hertz = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast_hertz.toml";
+  const LabCurve target = synthetic_target(30, 15e6, {});
+  CalibrationProblem p{hertz, {{"sample.particles", "50"}},
+                       {parse_parameter("material.young_pa:2e8:5e9:log"), parse_parameter("material.poisson_ratio:0.1:0.4")},
+                       {target}, {1}};
+  EXPECT_NO_THROW(check_problem(p));
+  const std::vector<Override> o = target_overrides(p, {1e9, 0.3}, target);
+  const TriaxialSpec spec = load_spec(hertz, o);
+  EXPECT_EQ(spec.poisson_ratio, 0.3);
+  EXPECT_EQ(spec.young_pa, 1e9);
+  p.parameters[1] = parse_parameter("material.stiffness_ratio:0.1:0.4");
+  EXPECT_THROW(check_problem(p), SpecError);
+  p.parameters[1] = parse_parameter("material.poisson_ratio:0.1:0.6");  // beyond [0, 0.5)
+  EXPECT_THROW(check_problem(p), SpecError);
+}
