@@ -70,13 +70,14 @@ double critical_time_step(const ContactLaw& law, const std::vector<double>& radi
 double bond_time_step(const Model& model, const State& state);
 
 // ---- one time step (step.cpp) ----
-// Stages: neighbour update (when stale), forces (contacts of the Model's law, then bonds), wall
+// Stages: neighbour update (when stale), contact forces (of the Model's law), bond forces, wall
 // control, integration, wall motion.
 // with_stats fills State::stats (contact counts and mean force) for measurements.
 void step(const Model& model, State& state, bool with_stats);
 
 // Stage functions, exposed for tests.
 void build_neighbors(const Model& model, State& state);
+// Contact forces of particle pairs and walls (without bonds: add_bond_forces is its own stage).
 void compute_forces(const Model& model, State& state, bool with_stats);
 // Adds the parallel bonds' forces and moments; breaks bonds past their strength (bonds.cpp).
 void add_bond_forces(const Model& model, State& state);
@@ -104,7 +105,7 @@ Vec3 total_angular_momentum(const State& state);
 
 // Per-stage wall time, for benchmarks and profiling.
 struct StageSeconds {
-  double neighbors = 0, forces = 0, walls = 0, integrate = 0;
+  double neighbors = 0, forces = 0, bonds = 0, walls = 0, integrate = 0;
 };
 StageSeconds& stage_seconds();
 

@@ -123,7 +123,6 @@ void compute_forces(const Model& model, State& s, bool with_stats) {
       contact_pass(HertzMindlinContact(model.law), model, s, with_stats);
       break;
   }
-  if (s.bonds.size()) add_bond_forces(model, s);
 }
 
 }  // namespace demcal

@@ -27,8 +27,12 @@ void step(const Model& model, State& s, bool with_stats) {
   t.neighbors += std::chrono::duration<double>(t1 - t0).count();
 
   compute_forces(model, s, with_stats);
+  auto t_contacts = Clock::now();
+  t.forces += std::chrono::duration<double>(t_contacts - t1).count();
+
+  if (s.bonds.size()) add_bond_forces(model, s);
   auto t2 = Clock::now();
-  t.forces += std::chrono::duration<double>(t2 - t1).count();
+  t.bonds += std::chrono::duration<double>(t2 - t_contacts).count();
 
   control_walls(model, s);
   auto t3 = Clock::now();
