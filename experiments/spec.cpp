@@ -132,6 +132,17 @@ bool is_known_section(const std::string& section) {
   return false;
 }
 
+// "[sample], [material], ..., [calibration], [study], [heap]": every section a spec may hold.
+std::string known_sections() {
+  std::string out;
+  auto add = [&](const std::string& s) {
+    if (out.find("[" + s + "]") == std::string::npos) out += (out.empty() ? "[" : ", [") + s + "]";
+  };
+  for (const KeyRule& r : kRules) add(r.section);
+  for (const char* f : kForeignSections) add(f);
+  return out;
+}
+
 bool is_foreign_section(const std::string& section) {
   for (const char* f : kForeignSections)
     if (section == f) return true;
@@ -176,8 +187,7 @@ void validate(toml::table& root, const std::string& source) {
     const std::string section(k.str());
     if (is_foreign_section(section)) continue;
     if (!is_known_section(section))
-      throw SpecError(source + ": unknown section or key '" + section +
-                      "' (expected [sample], [material], [triaxial], [bonds], [servo], [numerics], [calibration])");
+      throw SpecError(source + ": unknown section or key '" + section + "' (expected " + known_sections() + ")");
     const toml::table* t = node.as_table();
     if (!t) throw SpecError(source + ": '" + section + "' must be a table ([" + section + "])");
     for (auto&& [kk, value] : *t) {
