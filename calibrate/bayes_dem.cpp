@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "replication.hpp"
 #include "run_h5.hpp"
 #include "summaries.hpp"
 

@@ -10,7 +10,8 @@
 #include <vector>
 
 #include "bayes.hpp"
-#include "calibration.hpp"
+#include "problem.hpp"
+#include "registry.hpp"
 
 namespace demcal {
 

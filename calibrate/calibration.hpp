@@ -1,120 +1,14 @@
 #pragma once
-// Calibration of spec parameters against lab curves (DESIGN.md, "Calibration").
-// Parameters live in a normalised space u in [0, 1]^d (linear or log scale per parameter). The
-// objective sums over targets the mean squared residual of the replica-mean simulated q (and eps_v
-// where the target has it) at the target's strain points, each normalised by its own scale
-// (max |q_lab|, max |eps_v,lab|). Replicas use the same seeds at every evaluation (common random
-// numbers), so the objective is a deterministic function of the parameters. Every simulation goes
-// through the run registry: an interrupted calibration, rerun, replays its evaluations from stored
-// runs and simulates only what is missing.
+// The least-squares calibration method: a maximin design, then Ceres trust-region Gauss-Newton on
+// the objective's residuals (objective.hpp), and the parameter uncertainty at its optimum. The
+// problem is in problem.hpp; the Bayesian method, the default, in bayes.hpp.
 #include <functional>
 #include <string>
 #include <vector>
 
-#include "lab_curve.hpp"
-#include "registry.hpp"
-#include "replication.hpp"
-#include "spec.hpp"
+#include "objective.hpp"
 
 namespace demcal {
-
-struct Parameter {
-  std::string name;  // a numeric spec key, section.key
-  double lower = 0, upper = 0;
-  bool log_scale = false;
-};
-// "name:lo:hi" or "name:lo:hi:log".
-Parameter parse_parameter(const std::string& flag);
-double to_unit(const Parameter& p, double x);
-double from_unit(const Parameter& p, double u);
-
-// The spec's optional [calibration] table (DESIGN.md): parameters = [{name, lower, upper, scale}],
-// targets = [{file, confining_pa}] (file relative to the spec's folder), method, seeds (least
-// squares), replicates (bayes), budget. Zero or empty
-// where not given. SpecError names the file and key on anything unexpected.
-struct CalibrationTable {
-  std::vector<Parameter> parameters;
-  std::vector<LabCurve> targets;
-  int seeds = 0;
-  long budget = 0;
-  double target_replicas = 0;  // 0: not given
-  std::string method;          // "bayes", "least-squares", or empty: not given
-  int replicates = 0;
-};
-CalibrationTable load_calibration_table(const std::string& spec_path);
-// One line per [calibration] key, for `demcal keys`.
-std::string describe_calibration_keys();
-
-struct CalibrationProblem {
-  std::string spec_path;
-  std::vector<Override> overrides;   // --set values, applied before the parameters
-  std::vector<Parameter> parameters;
-  std::vector<LabCurve> targets;
-  std::vector<uint64_t> seeds;       // the replicas of every evaluation
-  // How many independent specimens (or DEM runs) each target curve is the mean of: its own packing
-  // noise is the replicas' spread / sqrt(target_replicas). 1 for a single lab test.
-  double target_replicas = 1;
-};
-// The overrides that make one target's spec at physical parameter values x: --set values, the
-// parameters, the target's confining stress, and shearing a little past its last strain.
-std::vector<Override> target_overrides(const CalibrationProblem& problem, const std::vector<double>& x, const LabCurve& target);
-// Linear interpolation of a curve column (kCurveColumns) at each strain; the last value past the end.
-double at_strain(const std::vector<CurveRow>& curve, int column, double eps);
-std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains);
-
-// The text that names a problem's study (spec, overrides, parameters, every target point); each
-// method adds what else changes its runs (seeds).
-std::string problem_identity(const CalibrationProblem& problem);
-
-// Checks names (numeric spec keys) and bounds by building the spec at both corners. SpecError on failure.
-void check_problem(const CalibrationProblem& problem);
-
-struct Evaluation {
-  std::vector<double> parameters;    // physical values
-  double objective = 0;
-  double replica_sd = 0;             // spread of the single-replica objectives: the noise of this value
-  bool feasible = true;              // false: a run failed; the objective is then the penalty
-  std::string infeasible_reason;     // the failed run's outcome text
-  std::string status_text() const { return feasible ? "ok" : "infeasible: " + infeasible_reason; }  // as stored
-  long simulated = 0, cached = 0;
-  std::vector<double> residuals;     // normalised, weighted so that their squares sum to the objective (empty if infeasible)
-  std::vector<std::vector<double>> replica_residuals;  // the same, of each replica's own curve
-};
-
-constexpr double kInfeasiblePenalty = 1e3;
-// Finite-difference step in the normalised space, for the local stage and the uncertainty: DEM
-// curves are rough at small steps, and a step much below this differentiates packing noise.
-constexpr double kJacobianStep = 0.05;
-
-class Objective {
- public:
-  Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
-            std::function<void(const std::string&)> log = {});
-  Evaluation evaluate(const std::vector<double>& physical);
-  // Simulated q at each target's strain points for the last evaluated point, per target and
-  // replica (for plots of the fit and its replica band).
-  const std::vector<std::vector<std::vector<double>>>& last_replica_q() const { return last_replica_q_; }
-  const std::vector<std::vector<std::vector<double>>>& last_replica_ev() const { return last_replica_ev_; }
-  long simulations_run() const { return simulations_run_; }  // over every evaluate() so far
-  // While a stage is set, every evaluate() is also an `evaluations` row of this calibration's study
-  // (numbered in order); the study is named by the spec and a hash of the whole problem, and its
-  // rows are cleared when an Objective for it is made.
-  void set_stage(std::string stage) { stage_ = std::move(stage); }
-  long study_id() const { return study_id_; }
-
- private:
-  void record(const Evaluation& e);
-  CalibrationProblem problem_;
-  Registry& registry_;
-  int threads_;
-  std::string physics_id_;
-  std::function<void(const std::string&)> log_;
-  long study_id_;
-  std::vector<std::vector<std::vector<double>>> last_replica_q_, last_replica_ev_;
-  long simulations_run_ = 0;
-  std::string stage_;
-  long recorded_ = 0;
-};
 
 // The least-squares method's tuning, with the defaults it was measured with (Ceres' Solver::Options
 // is the model). IsValid explains the first bad value.

@@ -1,0 +1,182 @@
+#include "problem.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+namespace demcal {
+
+Parameter parse_parameter(const std::string& flag) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  for (size_t i = 0; i <= flag.size(); ++i)
+    if (i == flag.size() || flag[i] == ':') parts.push_back(flag.substr(start, i - start)), start = i + 1;
+  const std::string usage = "--param " + flag + ": expected name:lower:upper[:log], e.g. material.friction_deg:10:45";
+  if (parts.size() < 3 || parts.size() > 4 || parts[0].empty()) throw SpecError(usage);
+  Parameter p;
+  p.name = parts[0];
+  char* end = nullptr;
+  p.lower = std::strtod(parts[1].c_str(), &end);
+  if (*end != '\0' || parts[1].empty()) throw SpecError(usage);
+  p.upper = std::strtod(parts[2].c_str(), &end);
+  if (*end != '\0' || parts[2].empty()) throw SpecError(usage);
+  if (parts.size() == 4) {
+    if (parts[3] != "log" && parts[3] != "linear") throw SpecError(usage + " (scale is log or linear)");
+    p.log_scale = parts[3] == "log";
+  }
+  return p;
+}
+
+namespace {
+// Every key of [calibration]: the parser below accepts these and no others.
+const TableKeyDoc kCalibrationKeys[] = {
+    {"parameters", "array of tables", "none (then --param)",
+     "{ name = \"section.key\", lower = L, upper = U, scale = \"linear\" or \"log\" } per tuned spec key"},
+    {"targets", "array of tables", "none (then --target)", "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve"},
+    {"method", "\"bayes\" or \"least-squares\"", "\"bayes\"", "how to calibrate (--method wins)"},
+    {"seeds", "an integer >= 1", "3", "least squares: replicas per evaluation (the same seeds every time)"},
+    {"replicates", "an integer >= 1", "20", "bayes: runs at the box centre that measure the packing noise"},
+    {"budget", "an integer >= 1", "60 (least squares), none (bayes)", "simulations at most"},
+    {"target_replicas", "a number >= 1", "1", "how many specimens or runs each target is the mean of"},
+};
+}  // namespace
+
+std::string describe_calibration_keys() { return describe_table_keys("calibration", kCalibrationKeys); }
+
+CalibrationTable load_calibration_table(const std::string& spec_path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(spec_path);
+  } catch (const toml::parse_error& e) {
+    throw SpecError(spec_path + ": not valid TOML: " + std::string(e.description()));
+  }
+  CalibrationTable c;
+  const toml::table* t = root["calibration"].as_table();
+  if (!t) return c;
+  const std::filesystem::path folder = std::filesystem::path(spec_path).parent_path();
+  for (auto&& [k, v] : *t) {
+    const std::string key(k.str()), where = spec_path + ": key 'calibration." + key + "'";
+    if (key == "parameters" || key == "targets") {
+      const toml::array* a = v.as_array();
+      if (!a) throw SpecError(where + ": expected an array of tables");
+      for (auto& item : *a) {
+        const toml::table* e = item.as_table();
+        if (!e) throw SpecError(where + ": expected tables, e.g. { name = \"material.friction_deg\", lower = 10.0, upper = 45.0 }");
+        if (key == "parameters") {
+          Parameter p;
+          auto name = (*e)["name"].value<std::string>();
+          auto lo = (*e)["lower"].value<double>(), hi = (*e)["upper"].value<double>();
+          const std::string scale = (*e)["scale"].value_or(std::string("linear"));
+          if (!name || !lo || !hi || (scale != "linear" && scale != "log"))
+            throw SpecError(where + ": each parameter needs name, lower, upper and optionally scale = \"linear\" or \"log\"");
+          p.name = *name, p.lower = *lo, p.upper = *hi, p.log_scale = scale == "log";
+          c.parameters.push_back(p);
+        } else {
+          auto file = (*e)["file"].value<std::string>();
+          auto pa = (*e)["confining_pa"].value<double>();
+          if (!file || !pa) throw SpecError(where + ": each target needs file and confining_pa");
+          const std::filesystem::path f(*file);
+          c.targets.push_back(read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa));
+        }
+      }
+    } else if (key == "target_replicas") {
+      if (!v.is_number() || !(*v.value<double>() >= 1)) throw SpecError(where + ": expected a number >= 1");
+      c.target_replicas = *v.value<double>();
+    } else if (key == "method") {
+      const auto m = v.value<std::string>();
+      if (!m || (*m != "bayes" && *m != "least-squares")) throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
+      c.method = *m;
+    } else if (key == "seeds" || key == "budget" || key == "replicates") {
+      if (!v.is_integer() || *v.value<long>() < 1) throw SpecError(where + ": expected a positive integer");
+      if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());
+      else if (key == "replicates") c.replicates = static_cast<int>(*v.value<long>());
+      else c.budget = *v.value<long>();
+    } else {
+      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known in [calibration]: " + known_table_keys(kCalibrationKeys) + ")");
+    }
+  }
+  return c;
+}
+
+double to_unit(const Parameter& p, double x) {
+  return p.log_scale ? std::log(x / p.lower) / std::log(p.upper / p.lower) : (x - p.lower) / (p.upper - p.lower);
+}
+double from_unit(const Parameter& p, double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return p.log_scale ? p.lower * std::pow(p.upper / p.lower, u) : p.lower + u * (p.upper - p.lower);
+}
+
+namespace {
+std::string value_text(double x) { return fmt::format("{:.17g}", x); }
+
+}  // namespace
+
+std::vector<Override> target_overrides(const CalibrationProblem& pr, const std::vector<double>& x, const LabCurve& target) {
+  std::vector<Override> o = pr.overrides;
+  for (size_t i = 0; i < pr.parameters.size(); ++i) o.push_back({pr.parameters[i].name, value_text(x[i])});
+  o.push_back({"triaxial.confining_pa", value_text(target.confining_pa)});
+  // Shear a little past the last lab point, so that every point has a simulated neighbour after it.
+  o.push_back({"triaxial.final_axial_strain", value_text(std::min(0.6, target.axial_strain.back() + 0.005))});
+  return o;
+}
+
+double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
+  if (c.empty()) return NAN;
+  if (eps <= c.front().axial_strain) return curve_value(c.front(), column);
+  for (size_t k = 1; k < c.size(); ++k)
+    if (c[k].axial_strain >= eps) {
+      const double t = (eps - c[k - 1].axial_strain) / (c[k].axial_strain - c[k - 1].axial_strain);
+      return curve_value(c[k - 1], column) + t * (curve_value(c[k], column) - curve_value(c[k - 1], column));
+    }
+  return curve_value(c.back(), column);
+}
+
+std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains) {
+  std::vector<double> v;
+  for (double eps : strains) v.push_back(at_strain(curve, column, eps));
+  return v;
+}
+
+void check_problem(const CalibrationProblem& pr) {
+  if (pr.parameters.empty()) throw SpecError(pr.spec_path + ": no parameters to calibrate (give --param or [calibration] parameters)");
+  if (pr.targets.empty()) throw SpecError(pr.spec_path + ": no target curves (give --target FILE@CONFINING_PA or [calibration] targets)");
+  if (pr.seeds.empty()) throw SpecError(pr.spec_path + ": calibration needs at least one replica seed");
+  for (const Parameter& p : pr.parameters) {
+    if (!(p.lower < p.upper)) throw SpecError("parameter " + p.name + ": expected lower < upper");
+    if (p.log_scale && !(p.lower > 0)) throw SpecError("parameter " + p.name + ": a log scale needs lower > 0");
+    const std::string kind = spec_key_kind(p.name);
+    if (kind.empty()) throw SpecError("parameter " + p.name + ": no such spec key (see `demcal keys`)");
+    if (kind != "number")
+      throw SpecError("parameter " + p.name + ": a calibrated parameter must be a real-valued spec key, this one is " +
+                      (kind == "integer" ? "an integer" : "a string"));
+    if (p.name == "sample.particles" || p.name == "triaxial.confining_pa")
+      throw SpecError("parameter " + p.name + ": not a calibratable parameter (it is set by the study or the target)");
+  }
+  // Both corners of the box must be valid specs: catches unknown keys and bounds outside a key's range.
+  for (double corner : {0.0, 1.0}) {
+    std::vector<double> x;
+    for (const Parameter& p : pr.parameters) x.push_back(from_unit(p, corner));
+    for (const LabCurve& t : pr.targets) load_spec(pr.spec_path, target_overrides(pr, x, t));
+  }
+}
+
+std::string problem_identity(const CalibrationProblem& pr) {
+  std::string id = pr.spec_path + "\n";
+  for (const Override& o : pr.overrides) id += o.key + "=" + o.value + "\n";
+  for (const Parameter& p : pr.parameters)
+    id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
+  for (const LabCurve& t : pr.targets) {
+    id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
+    for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
+    for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
+    if (!t.broken_bond_fraction.empty()) id += " broken";
+    for (double v : t.broken_bond_fraction) id += fmt::format(" {:.17g}", v);
+    id += "\n";
+  }
+  return id;
+}
+
+}  // namespace demcal

@@ -1,0 +1,67 @@
+#pragma once
+// A calibration problem: parameters in a normalised space u in [0, 1]^d (linear or log scale per
+// parameter), the target curves, the replica seeds, the spec's [calibration] table, and the
+// overrides that make one target's spec at given parameter values. Both methods (least squares in
+// calibration.hpp, Bayesian in bayes.hpp) start from it.
+#include <string>
+#include <vector>
+
+#include "lab_curve.hpp"
+#include "spec.hpp"
+#include "triaxial.hpp"
+
+namespace demcal {
+
+struct Parameter {
+  std::string name;  // a numeric spec key, section.key
+  double lower = 0, upper = 0;
+  bool log_scale = false;
+};
+// "name:lo:hi" or "name:lo:hi:log".
+Parameter parse_parameter(const std::string& flag);
+double to_unit(const Parameter& p, double x);
+double from_unit(const Parameter& p, double u);
+
+// The spec's optional [calibration] table (DESIGN.md): parameters = [{name, lower, upper, scale}],
+// targets = [{file, confining_pa}] (file relative to the spec's folder), method, seeds (least
+// squares), replicates (bayes), budget. Zero or empty
+// where not given. SpecError names the file and key on anything unexpected.
+struct CalibrationTable {
+  std::vector<Parameter> parameters;
+  std::vector<LabCurve> targets;
+  int seeds = 0;
+  long budget = 0;
+  double target_replicas = 0;  // 0: not given
+  std::string method;          // "bayes", "least-squares", or empty: not given
+  int replicates = 0;
+};
+CalibrationTable load_calibration_table(const std::string& spec_path);
+// One line per [calibration] key, for `demcal keys`.
+std::string describe_calibration_keys();
+
+struct CalibrationProblem {
+  std::string spec_path;
+  std::vector<Override> overrides;   // --set values, applied before the parameters
+  std::vector<Parameter> parameters;
+  std::vector<LabCurve> targets;
+  std::vector<uint64_t> seeds;       // the replicas of every evaluation
+  // How many independent specimens (or DEM runs) each target curve is the mean of: its own packing
+  // noise is the replicas' spread / sqrt(target_replicas). 1 for a single lab test.
+  double target_replicas = 1;
+};
+// The overrides that make one target's spec at physical parameter values x: --set values, the
+// parameters, the target's confining stress, and shearing a little past its last strain.
+std::vector<Override> target_overrides(const CalibrationProblem& problem, const std::vector<double>& x, const LabCurve& target);
+// Linear interpolation of a curve column (kCurveColumns) at each strain; the last value past the end.
+double at_strain(const std::vector<CurveRow>& curve, int column, double eps);
+std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains);
+
+// The text that names a problem's study (spec, overrides, parameters, every target point); each
+// method adds what else changes its runs (seeds).
+std::string problem_identity(const CalibrationProblem& problem);
+
+// Checks names (numeric spec keys) and bounds by building the spec at both corners. SpecError on failure.
+void check_problem(const CalibrationProblem& problem);
+
+
+}  // namespace demcal
