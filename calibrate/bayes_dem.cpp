@@ -76,9 +76,9 @@ std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& r
         continue;
       }
       const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(o.run.key)).curve;
-      const std::vector<double> q = curve_at_strains(curve, 4, lab.axial_strain);
-      const std::vector<double> ev = curve_at_strains(curve, 1, lab.axial_strain);
-      const std::vector<double> bb = lab.broken_bond_fraction.empty() ? std::vector<double>{} : curve_at_strains(curve, 10, lab.axial_strain);
+      const std::vector<double> q = curve_at_strains(curve, col_q, lab.axial_strain);
+      const std::vector<double> ev = curve_at_strains(curve, col_volumetric_strain, lab.axial_strain);
+      const std::vector<double> bb = lab.broken_bond_fraction.empty() ? std::vector<double>{} : curve_at_strains(curve, col_broken_bond_fraction, lab.axial_strain);
       const std::vector<double> s = curve_summaries(lab.axial_strain, q, lab.volumetric_strain.empty() ? std::vector<double>{} : ev, bb);
       res.summaries.insert(res.summaries.end(), s.begin(), s.end());
       rc.q_pa.push_back(q), rc.ev.push_back(ev);

@@ -86,9 +86,9 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
         return e;
       }
       const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(run.key)).curve;
-      std::vector<double> q, ev, bb;  // curve columns 4, 1 and 10 (kCurveColumns)
-      for (double eps : lab.axial_strain)
-        q.push_back(at_strain(curve, 4, eps)), ev.push_back(at_strain(curve, 1, eps)), bb.push_back(at_strain(curve, 10, eps));
+      const std::vector<double> q = curve_at_strains(curve, col_q, lab.axial_strain);
+      const std::vector<double> ev = curve_at_strains(curve, col_volumetric_strain, lab.axial_strain);
+      const std::vector<double> bb = curve_at_strains(curve, col_broken_bond_fraction, lab.axial_strain);
       for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps, bb_mean[i] += bb[i] / reps;
       last_replica_q_[t].push_back(q);
       last_replica_ev_[t].push_back(ev);

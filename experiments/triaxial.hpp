@@ -31,6 +31,12 @@ inline constexpr double CurveRow::*kCurveMembers[kCurveColumnCount] = {
     &CurveRow::q_pa,         &CurveRow::p_pa,              &CurveRow::phi_mob_deg, &CurveRow::void_ratio,
     &CurveRow::coordination, &CurveRow::unbalanced_ratio,  &CurveRow::broken_bond_fraction};
 static_assert(sizeof(CurveRow) == kCurveColumnCount * sizeof(double), "every CurveRow member is a column");
+// Names for the column indices of kCurveColumns / kCurveMembers, in their order.
+enum CurveColumn : int {
+  col_axial_strain, col_volumetric_strain, col_sigma1, col_sigma3, col_q, col_p, col_phi_mob, col_void_ratio,
+  col_coordination, col_unbalanced_ratio, col_broken_bond_fraction
+};
+static_assert(col_broken_bond_fraction + 1 == kCurveColumnCount, "one name per column");
 // Column c of a row, in the order of kCurveColumns.
 inline double curve_value(const CurveRow& r, int c) { return r.*kCurveMembers[c]; }
 inline double& curve_value(CurveRow& r, int c) { return r.*kCurveMembers[c]; }
