@@ -7,6 +7,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace demcal {
 
@@ -27,7 +28,7 @@ struct ContactLaw {
 struct ContactLawInfo {
   ContactLawKind kind;
   const char* name;              // material.law in a spec
-  const char* keys;              // the [material] keys it reads besides friction and damping
+  const char* keys;              // the [material] keys it reads besides friction and damping, ", "-separated
   const char* summary;           // one line for `demcal keys` and messages
   bool rolling_resistance;       // may be combined with material.rolling_*
   bool asperity_bonds;           // may carry parallel bonds (their time step assumes this law)
@@ -40,6 +41,8 @@ std::span<const ContactLawInfo> contact_laws();
 const ContactLawInfo& contact_law_info(ContactLawKind kind);
 // Null when no law has that name.
 const ContactLawInfo* find_contact_law(std::string_view name);
+// The [material] keys a law reads (its keys, split).
+std::vector<std::string> contact_law_keys(const ContactLawInfo& law);
 // "\"linear\", \"hertz_mindlin\"": for messages.
 std::string contact_law_names();
 

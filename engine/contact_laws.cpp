@@ -1,4 +1,5 @@
 // The table of contact laws: adding a law is its header and one row here (contact_law.hpp).
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -44,6 +45,17 @@ const ContactLawInfo* find_contact_law(std::string_view name) {
   for (const ContactLawInfo& l : kContactLaws)
     if (name == l.name) return &l;
   return nullptr;
+}
+
+std::vector<std::string> contact_law_keys(const ContactLawInfo& law) {
+  std::vector<std::string> out;
+  const std::string_view keys = law.keys;
+  for (size_t start = 0; start < keys.size();) {
+    const size_t end = std::min(keys.find(", ", start), keys.size());
+    out.emplace_back(keys.substr(start, end - start));
+    start = end + 2;
+  }
+  return out;
 }
 
 std::string contact_law_names() {

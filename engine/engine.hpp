@@ -61,9 +61,8 @@ struct BoxCloud {
 BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,
                           const ClumpMassProperties* properties, Rng& rng);
 
-// YADE's PWaveTimeStep: min over particles of R sqrt(rho / E).
-double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa);
-// The law's critical time-step estimate (ContactLawInfo) for the smallest of the radii.
+// The law's critical time-step estimate (ContactLawInfo) for the smallest of the radii: for the
+// linear law YADE's PWaveTimeStep, min R sqrt(rho / E).
 double critical_time_step(const ContactLaw& law, const std::vector<double>& radii, double density_kg_m3);
 // The same for the bonded asperities of a State, with the bond's stiffness added to the contact's
 // (bonds.cpp); infinity without bonds.

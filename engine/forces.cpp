@@ -18,23 +18,15 @@ namespace {
 template <class Law>
 void wall_contacts(const Law& law, double ri, Vec3 pi, const double* wall_lo, const double* wall_hi, Vec3& fi,
                    double* wall_force, double* wall_k, double& sum_contact_force, long& contacts_pw, bool with_stats) {
-  for (int a = 0; a < 3; ++a) {
-    const double gap_lo = pi[a] - wall_lo[a];
-    const double gap_hi = wall_hi[a] - pi[a];
-    if (gap_lo < ri) {
-      const WallContact c = law.wall(ri, ri - gap_lo);
-      fi[a] += c.force_n;
-      wall_force[2 * a] += c.force_n;
-      wall_k[2 * a] += c.stiffness_n_m;
-      if (with_stats) sum_contact_force += c.force_n, ++contacts_pw;
-    }
-    if (gap_hi < ri) {
-      const WallContact c = law.wall(ri, ri - gap_hi);
-      fi[a] -= c.force_n;
-      wall_force[2 * a + 1] += c.force_n;
-      wall_k[2 * a + 1] += c.stiffness_n_m;
-      if (with_stats) sum_contact_force += c.force_n, ++contacts_pw;
-    }
+  for (int w = 0; w < 6; ++w) {
+    const int a = w / 2;
+    const double gap = w % 2 == 0 ? pi[a] - wall_lo[a] : wall_hi[a] - pi[a];
+    if (gap >= ri) continue;
+    const WallContact c = law.wall(ri, ri - gap);
+    fi[a] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
+    wall_force[w] += c.force_n;
+    wall_k[w] += c.stiffness_n_m;
+    if (with_stats) sum_contact_force += c.force_n, ++contacts_pw;
   }
 }
 

@@ -37,10 +37,6 @@ std::vector<double> sample_radii(const SizeDistribution& dist, size_t n, Rng& rn
   return r;
 }
 
-double pwave_time_step(const std::vector<double>& radii, double density_kg_m3, double young_pa) {
-  return pwave_time_step_s(*std::min_element(radii.begin(), radii.end()), density_kg_m3, young_pa);
-}
-
 double critical_time_step(const ContactLaw& law, const std::vector<double>& radii, double density_kg_m3) {
   return contact_law_info(law.kind).critical_time_step_s(law, *std::min_element(radii.begin(), radii.end()), density_kg_m3);
 }

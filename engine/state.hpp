@@ -95,8 +95,8 @@ struct Bonds {
 
 // Every per-sphere array of State, declared once (MuJoCo's mjxmacro.h is the model): X(type, name)
 // with the unit in the name. The list declares the members and drives add_sphere and
-// resize_particles, so a new per-sphere field is one line here. Order is memory order of nothing:
-// each is its own array (structure of arrays).
+// resize_particles, so a new per-sphere field is one line here. Each is its own array (structure of
+// arrays).
 //   radius_m; inv_mass 1/kg (0 for a fixed sphere: no motion, no gravity, no energy);
 //   inv_inertia 1/(kg m^2) (spheres: I = 2/5 m r^2); position_m; velocity_m_s; angular_velocity rad/s;
 //   force_n, torque_nm: the totals of the last force stage (before damping).

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -250,19 +251,23 @@ std::string text(const toml::table& root, const char* section, const char* key) 
 
 // material.law names a row of the contact-law registry; keys another law reads are refused when
 // set and kept out of the canonical text, so that linear specs keep their run keys.
-void check_contact_law(TriaxialSpec& s, const std::string& source, bool stiffness_ratio_given, bool poisson_ratio_given,
+// given_material: the [material] keys the spec set itself (before defaults were filled in).
+void check_contact_law(TriaxialSpec& s, const std::string& source, const std::set<std::string>& given_material,
                        toml::table& root) {
   const ContactLawInfo* law = find_contact_law(s.law);
   if (!law)
     throw SpecError(source + ": key 'material.law': expected one of " + contact_law_names() + ", got \"" + s.law + "\"");
   s.contact_law = law->kind;
   toml::table& material = *root["material"].as_table();
-  const bool linear = law->kind == ContactLawKind::linear;
-  const char* unused = linear ? "poisson_ratio" : "stiffness_ratio";
-  if (linear ? poisson_ratio_given : stiffness_ratio_given)
-    throw SpecError(source + ": key 'material." + unused + "': set, but material.law = \"" + s.law + "\" does not read it (it reads " +
-                    law->keys + ")");
-  material.erase(unused);
+  const std::vector<std::string> reads = contact_law_keys(*law);
+  for (const ContactLawInfo& other : contact_laws())
+    for (const std::string& key : contact_law_keys(other)) {
+      if (std::find(reads.begin(), reads.end(), key) != reads.end()) continue;
+      if (given_material.count(key))
+        throw SpecError(source + ": key 'material." + key + "': set, but material.law = \"" + s.law +
+                        "\" does not read it (it reads " + law->keys + ")");
+      material.erase(key);
+    }
   if (!law->rolling_resistance && (s.rolling_stiffness > 0 || s.rolling_friction > 0 || s.compaction_rolling_friction > 0))
     throw SpecError(source + ": keys 'material.rolling_*': rolling resistance is not offered with material.law = \"" + s.law +
                     "\" (only with \"linear\"); set rolling_stiffness and rolling_friction to 0");
@@ -282,8 +287,9 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   for (const Override& o : overrides) apply_override(root, o, source);
   const bool bonds_given = root.contains("bonds");
   const bool placement_given = root["sample"]["clump_placement"].node() != nullptr;
-  const bool stiffness_ratio_given = root["material"]["stiffness_ratio"].node() != nullptr;
-  const bool poisson_ratio_given = root["material"]["poisson_ratio"].node() != nullptr;
+  std::set<std::string> given_material;
+  if (const toml::table* m = root["material"].as_table())
+    for (auto&& [k, v] : *m) given_material.insert(std::string(k.str()));
   validate(root, source);
 
   TriaxialSpec s;
@@ -319,7 +325,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     }
     s.clump_properties = union_mass_properties(s.clump);
   }
-  check_contact_law(s, source, stiffness_ratio_given, poisson_ratio_given, root);
+  check_contact_law(s, source, given_material, root);
   if (s.sizes.fine_mass_fraction > 0) {
     if (!(s.sizes.fine_diameter_m > 0))
       throw SpecError(source + ": key 'sample.fine_diameter_m': expected a diameter > 0 when sample.fine_mass_fraction > 0");

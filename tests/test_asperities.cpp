@@ -123,7 +123,7 @@ TEST(Asperities, FreeBondedClumpKeepsMomentaAndAsperities) {
   const ClumpTemplate t = tetra(8);
   Rng rng(5, RngStream::shuffle);
   State s = make_clump_state(m, cloud, t, union_mass_properties(t), rng);
-  m.dt_s = 0.5 * std::min(pwave_time_step(s.radius_m, m.density_kg_m3, m.law.young_pa), bond_time_step(m, s));
+  m.dt_s = 0.5 * std::min(critical_time_step(m.law, s.radius_m, m.density_kg_m3), bond_time_step(m, s));
   s.clumps.velocity_m_s[0] = {0.05, -0.02, 0.01};
   // Spinning at 20 rad/s about a body axis: every sphere, asperities too, starts with the rigid motion.
   RigidRotation& rot = s.clumps.rotation[0];
@@ -183,7 +183,7 @@ TEST(Asperities, HangingAsperityIsHeldByItsBondOrFalls) {
   for (double ratio : {3.0, 0.8}) {  // strength over the weight's stress
     m.bond = bond_law(ratio * weight / area);
     State s = held_clump(m);
-    m.dt_s = 0.3 * std::min(pwave_time_step(s.radius_m, m.density_kg_m3, m.law.young_pa), bond_time_step(m, s));
+    m.dt_s = 0.3 * std::min(critical_time_step(m.law, s.radius_m, m.density_kg_m3), bond_time_step(m, s));
     const Vec3 start = s.position_m[a];
     for (int k = 0; k < 40000; ++k) step(m, s, false);
     if (ratio > 1) {

@@ -15,7 +15,7 @@ State random_gas(Model& m, size_t n, uint64_t seed, double solid_fraction) {
   d.diameter_m = 0.1;
   d.spread = 0.2;
   auto radii = sample_radii(d, n, sizes);
-  m.dt_s = 0.5 * pwave_time_step(radii, m.density_kg_m3, m.law.young_pa);
+  m.dt_s = 0.5 * critical_time_step(m.law, radii, m.density_kg_m3);
   m.skin_m = 0.01;
   Rng cloud_rng(seed, RngStream::cloud);
   State s = make_state(m, random_cloud(radii, solid_fraction, cloud_rng));
