@@ -3,10 +3,9 @@
 // model). Each X(name, unit, study, meaning) row declares a RunScalars member and drives every
 // writer and reader: the runs table of the registry (columns, inserts, selects, and the column an
 // older database gains on opening), runs.csv, summary.json, run.h5's /scalars, the quantities that
-// replicate and cov-study summarise (study = true) and `demcal keys`. Adding a quantity is one row
+// replicate and cov-study summarise (study = true) and `demcal fields`. Adding a quantity is one row
 // here plus the line that computes it (uq/run_outputs.cpp, run_scalars()).
 #include <cmath>
-#include <span>
 #include <string>
 
 namespace demcal {
