@@ -24,6 +24,15 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED)  # threads inside one run (engine/), deterministic for any count
+# Studies over MPI (uq/mpi_dispatch.hpp): on when Open MPI is installed (scripts/install-deps.sh
+# installs it), off with -DDEMCAL_MPI=OFF. Either build runs studies on its thread pool unless
+# started by mpirun.
+find_package(MPI COMPONENTS CXX)
+option(DEMCAL_MPI "Build the MPI task dispatch (needs libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(DEMCAL_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "DEMCAL_MPI=ON but no MPI found: apt-get install libopenmpi-dev openmpi-bin")
+endif()
 find_package(nlohmann_json REQUIRED)
 find_package(OpenTURNS CONFIG REQUIRED)  # kriging, Metropolis-Hastings, Sobol indices (target OT)
 find_package(PkgConfig REQUIRED)

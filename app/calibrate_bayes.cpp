@@ -45,7 +45,7 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
 
 int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
   const BayesOptions o = bayes_options(problem, c);
-  DemSimulator sim(problem, c.first_seed, registry, c.threads, kPhysicsId);
+  DemSimulator sim(problem, c.first_seed, registry, c.parallelism, kPhysicsId);
   const BayesProblem bp = bayes_problem(problem);
 
   const bool tty = isatty(fileno(stderr));

@@ -14,7 +14,7 @@ struct BayesCommandOptions {
   int replicates = 20, initial_runs = 0, rounds = 3, batch_runs = 5, predictive_runs = 10;
   long max_runs = 0;  // requests (each runs every target); 0: the rounds limit only
   uint64_t first_seed = 1001;
-  int threads = 0;
+  Parallelism parallelism;
   std::string out_dir, command;
 };
 

@@ -19,6 +19,7 @@
 #include "density.hpp"
 #include "heap.hpp"
 #include "heap_report.hpp"
+#include "mpi_dispatch.hpp"
 #include "physics_id.hpp"
 #include "curve_metrics.hpp"
 #include "registry.hpp"
@@ -76,10 +77,19 @@ int db_command(const std::string& path) {
   return check == "ok" ? 0 : 1;
 }
 
+// --threads-per-run 0 (the default of a single run): every core for a sample of at least
+// kThreadedRunParticles spheres, one below it, where a step is too short to share
+// (bench/RESULTS.md, "Threads inside one run").
+constexpr long kThreadedRunParticles = 2000;
+int engine_threads(int threads_per_run, long particles) {
+  if (threads_per_run > 0) return threads_per_run;
+  return particles >= kThreadedRunParticles ? resolve_threads(0) : 1;
+}
+
 // With --db the run is looked up in (and stored into) the run registry; without it a single run
 // always simulates, so that benchmarks and quick checks never read a cached result.
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
-                const std::string& db_path) {
+                const std::string& db_path, int threads_per_run) {
   std::vector<Override> overrides;
   for (const std::string& s : sets) overrides.push_back(parse_override(s));
   const TriaxialSpec spec = load_spec(spec_path, overrides);  // throws SpecError before anything runs
@@ -111,7 +121,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
     }
   }
   ProgressFn progress = terminal_progress();
-  TriaxialResult result = run_triaxial(spec, seed, progress);
+  TriaxialResult result = run_triaxial(spec, seed, progress, engine_threads(threads_per_run, spec.particles));
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (result.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind
     if (!out_existed) fs::remove(out_dir, ec);
@@ -169,6 +179,7 @@ struct StudyOptions {
   std::string out_dir;
   std::string db_path;   // default: demcal.sqlite in the output folder's parent
   int threads = 0;
+  int threads_per_run = 1;
   int seeds = 0;
   uint64_t first_seed = 1;
   std::vector<long> sizes;
@@ -233,7 +244,7 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   std::fprintf(stderr, "demcal %s %s: %zu runs (%zu sizes x %d seeds), database %s\n", DEMCAL_VERSION, kind.c_str(),
                tasks.size(), sizes.size(), o.seeds, o.db_path.c_str());
 
-  const auto outcomes = run_replicas(tasks, o.threads, registry, study_id, kPhysicsId, study_log(o.quiet));
+  const auto outcomes = run_replicas(tasks, {o.threads, o.threads_per_run}, registry, study_id, kPhysicsId, study_log(o.quiet));
   std::vector<StoredRun> runs;
   long cached = 0;
   for (const auto& r : outcomes) runs.push_back(r.run), cached += r.from_cache;
@@ -270,6 +281,7 @@ struct CalibrateOptions {
   long budget = 0;              // 0: [calibration] budget, else 60
   double target_replicas = 0;   // 0: [calibration] target_replicas, else 1
   int threads = 0;
+  int threads_per_run = 1;
   std::string db_path, out_dir = "out/calibrate";
   std::string method;         // empty: [calibration] method, else bayes
   int replicates = 0;         // bayes; 0: [calibration] replicates, else 20
@@ -309,7 +321,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
                     " simulations each");
   BayesCommandOptions b = o.bayes;
   if (bayes) {
-    b.first_seed = o.first_seed, b.threads = o.threads, b.out_dir = o.out_dir, b.command = command;
+    b.first_seed = o.first_seed, b.parallelism = {o.threads, o.threads_per_run}, b.out_dir = o.out_dir, b.command = command;
     b.replicates = o.replicates > 0 ? o.replicates : (table.replicates > 0 ? table.replicates : 20);
     // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
     const long given = o.budget > 0 ? o.budget : table.budget;
@@ -324,7 +336,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (bayes) return calibrate_bayes(problem, registry, b);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
                DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
-  Objective objective(problem, registry, o.threads, kPhysicsId,
+  Objective objective(problem, registry, {o.threads, o.threads_per_run}, kPhysicsId,
                       [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
   const bool tty = isatty(fileno(stderr));
   auto progress = [&](size_t k, size_t max, const Evaluation& e, const Evaluation& best) {
@@ -450,7 +462,7 @@ int shape_command(const std::string& name, int orientations) {
 
 // demcal heap: the angle of repose of the spec's grains (experiments/heap.hpp).
 int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
-                 bool plot) {
+                 bool plot, int threads_per_run) {
   std::vector<Override> spec_overrides, all;
   for (const std::string& s : sets) {
     all.push_back(parse_override(s));
@@ -476,7 +488,7 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
                    p.steps_per_s);
       std::fflush(stderr);
     };
-  const HeapResult r = run_heap(spec, options, seed, progress);
+  const HeapResult r = run_heap(spec, options, seed, progress, engine_threads(threads_per_run, spec.particles));
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (r.outcome.status == RunStatus::bad_input) throw SpecError(r.outcome.reason);  // nothing written
   write_heap_outputs(out_dir, r, command, plot);
@@ -496,6 +508,9 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun, ranks 1..K-1 only simulate what rank 0 hands them; they read no flags and open no file.
+  MpiSession mpi(argc, argv);
+  if (mpi.is_worker()) return serve_as_mpi_worker();
   CLI::App app{"demcal: calibration and uncertainty workbench for DEM models of railway ballast"};
   app.set_version_flag("--version", std::string(DEMCAL_VERSION) + " (" + kPhysicsId + ")");
   app.require_subcommand(1);
@@ -511,6 +526,11 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_dir, "output folder")->capture_default_str();
   std::string run_db;
   run->add_option("--db", run_db, "run database: reuse the run if stored, store it if not (default: none, always simulate)");
+  int run_threads = 0;
+  run->add_option("--threads-per-run", run_threads,
+                  "engine threads (default 0: all cores from " + std::to_string(kThreadedRunParticles) +
+                      " particles, else 1; results do not depend on it)")
+      ->check(CLI::NonNegativeNumber);
 
   std::string heap_spec = DEMCAL_DEFAULT_HEAP_SPEC, heap_out = "out/heap";
   uint64_t heap_seed = 1;
@@ -522,6 +542,8 @@ int main(int argc, char** argv) {
   heap->add_option("--set", heap_sets, "override a spec or heap value, section.key=value (repeatable)");
   heap->add_option("--out", heap_out, "output folder")->capture_default_str();
   heap->add_flag("--no-plot", heap_no_plot, "skip heap.svg (no gnuplot needed)");
+  int heap_threads = 0;
+  heap->add_option("--threads-per-run", heap_threads, "engine threads (default 0: as for run)")->check(CLI::NonNegativeNumber);
 
   app.add_subcommand("keys", "list every key a spec may hold, every section, with its type, default and range")->callback([] {
     std::cout << describe_spec_keys() << describe_study_keys() << describe_heap_keys() << describe_calibration_keys()
@@ -537,7 +559,9 @@ int main(int argc, char** argv) {
     c->add_option("spec", o.spec_path, "spec file (TOML)")->capture_default_str();
     c->add_option("--seeds", o.seeds, "replicas (seeds first-seed, first-seed+1, ...)");
     c->add_option("--first-seed", o.first_seed, "seed of the first replica")->capture_default_str();
-    c->add_option("--threads", o.threads, "worker threads (default: all cores; results do not depend on it)");
+    c->add_option("--threads", o.threads, "runs at once (default: all cores; results do not depend on it)");
+    c->add_option("--threads-per-run", o.threads_per_run, "engine threads of each run (results do not depend on it)")
+        ->capture_default_str()->check(CLI::PositiveNumber);
     c->add_option("--set", o.sets, "override a spec value, section.key=value (repeatable)");
     c->add_option("--db", o.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
     c->add_option("--out", o.out_dir, "output folder")->capture_default_str();
@@ -559,7 +583,9 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target is the mean of, for the packing-noise interval (default: [calibration] target_replicas, else 1)");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
   calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else 60)");
-  calibrate_cmd->add_option("--threads", cal.threads, "worker threads (default: all cores)");
+  calibrate_cmd->add_option("--threads", cal.threads, "runs at once (default: all cores)");
+  calibrate_cmd->add_option("--threads-per-run", cal.threads_per_run, "engine threads of each run (results do not depend on it)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
   calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
@@ -599,7 +625,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadInput;
   }
   try {
-    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db);
+    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db, run_threads);
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);
@@ -607,7 +633,7 @@ int main(int argc, char** argv) {
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
     if (*shape) return shape_command(shape_name, shape_orientations);
-    if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot);
+    if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot, heap_threads);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

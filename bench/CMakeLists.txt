@@ -1,5 +1,5 @@
 add_executable(demcal_bench bench_engine.cpp)
 set_target_properties(demcal_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(demcal_bench PRIVATE demcal_experiments)
+target_link_libraries(demcal_bench PRIVATE demcal_experiments PkgConfig::XXHASH)
 target_compile_definitions(demcal_bench PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_bench)

@@ -1,11 +1,24 @@
-// Engine throughput on a dense packing, for the LAMMPS comparison (bench/run_bench.sh).
+// Engine throughput on a dense packing, for the LAMMPS comparison (bench/run_bench.sh), and the
+// engine's threads against one thread on the same packing.
 //
-//   demcal_bench dense N STEPS DATA_FILE
+//   demcal_bench dense N STEPS DATA_FILE [THREADS]
+//   demcal_bench threads N STEPS T1,T2,... PAIRS
+//   demcal_bench protocol N STRAIN THREADS
 //
 // Builds the Jimenez sample at N spheres, compresses it isotropically at zero friction (a dense
 // packing, mean coordination above 4) to sigma3, writes it as a LAMMPS data file, then times
-// STEPS steps with the walls fixed and 30 degree friction, single thread. Prints one JSON line:
-// particle-steps per second, coordination, peak memory and the time per stage.
+// STEPS steps with the walls fixed and 30 degree friction, on THREADS OpenMP threads (default 1;
+// compression as well). Prints one JSON line: particle-steps per second, coordination, peak
+// memory, the time per stage, and a hash of the final state (equal for every thread count).
+//
+// threads: the same packing, then PAIRS rounds that each run STEPS steps from it at every thread
+// count in turn (alternated, so that a slow spell of a shared machine hits all counts alike).
+// Prints one JSON line: per count the rates and final-state hashes of every round, and the median
+// speed-up over the first count. The hashes must agree (the engine's results do not depend on the
+// thread count).
+//
+// protocol: the whole triaxial test of the Jimenez spec at N spheres to the axial STRAIN on THREADS
+// engine threads. Prints one JSON line: wall time per phase and per engine stage.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -14,31 +27,86 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
+
+#include <xxhash.h>
 
 #include "spec.hpp"
 #include "triaxial.hpp"
 
 using namespace demcal;
 
-int main(int argc, char** argv) {
-  if (argc != 5 || std::string(argv[1]) != "dense") {
-    std::fprintf(stderr, "usage: demcal_bench dense N STEPS DATA_FILE\n");
-    return 2;
-  }
-  const long n = std::atol(argv[2]), steps = std::atol(argv[3]);
-  const std::string data_file = argv[4];
-  TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
-                                {{"sample.particles", std::to_string(n)},
-                                 {"triaxial.compaction_friction_deg", "0"},
-                                 {"triaxial.stability_criterion", "0.01"}});
+namespace {
+
+// The Jimenez sample at n spheres compressed at zero friction to sigma3 (a dense packing), then
+// set for the timed part: fixed walls, 30 degree friction, at rest under its own contact forces.
+struct Packing {
+  TriaxialSpec spec;
   Model model;
-  State s = prepare_sample(spec, 1, model);
-  const std::string bad = compress_isotropically(spec, model, s);
+  State state;
+};
+Packing dense_packing(long n, int threads) {
+  Packing p;
+  p.spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
+                     {{"sample.particles", std::to_string(n)},
+                      {"triaxial.compaction_friction_deg", "0"},
+                      {"triaxial.stability_criterion", "0.01"}});
+  p.state = prepare_sample(p.spec, 1, p.model);
+  p.model.threads = threads;  // compression too: the packing is the same for every count
+  const std::string bad = compress_isotropically(p.spec, p.model, p.state);
   if (!bad.empty()) {
     std::fprintf(stderr, "compression failed: %s\n", bad.c_str());
-    return 1;
+    std::exit(1);
   }
+  p.state.friction_tan = std::tan(30.0 * 3.14159265358979323846 / 180.0);
+  for (int k = 0; k < 6; ++k) p.state.walls.mode[k] = WallMode::fixed;
+  return p;
+}
 
+unsigned long long state_hash(const State& s) {
+  XXH3_state_t* hash = XXH3_createState();
+  XXH3_64bits_reset(hash);
+  XXH3_64bits_update(hash, s.position_m.data(), s.size() * sizeof(Vec3));
+  XXH3_64bits_update(hash, s.velocity_m_s.data(), s.size() * sizeof(Vec3));
+  XXH3_64bits_update(hash, s.angular_velocity.data(), s.size() * sizeof(Vec3));
+  XXH3_64bits_update(hash, s.walls.force_n.data(), sizeof s.walls.force_n);
+  const unsigned long long h = XXH3_64bits_digest(hash);
+  XXH3_freeState(hash);
+  return h;
+}
+
+struct Timing {
+  double seconds, rate, best_chunk_rate;
+  long rebuilds;
+  StageSeconds stages;
+};
+// Times `steps` steps in five chunks: the best chunk is a steadier figure on a shared machine than the total.
+Timing time_steps(const Model& model, State& s, long steps) {
+  stage_seconds() = StageSeconds{};
+  const long builds0 = s.neighbors.builds;
+  const auto t0 = std::chrono::steady_clock::now();
+  double best_chunk = INFINITY;
+  for (int chunk = 0; chunk < 5; ++chunk) {
+    const auto c0 = std::chrono::steady_clock::now();
+    for (long k = chunk * steps / 5; k < (chunk + 1) * steps / 5; ++k) step(model, s, false);
+    best_chunk = std::min(best_chunk, std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count());
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double n = static_cast<double>(s.size());
+  return {seconds, n * steps / seconds, n * (steps / 5) / best_chunk, s.neighbors.builds - builds0, stage_seconds()};
+}
+
+double peak_rss_bytes() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss * 1024.0;
+}
+
+int dense(long n, long steps, const std::string& data_file, int threads) {
+  Packing p = dense_packing(n, threads);
+  const TriaxialSpec& spec = p.spec;
+  const Model& model = p.model;
+  State& s = p.state;
   FILE* f = std::fopen(data_file.c_str(), "w");
   if (!f) {
     std::fprintf(stderr, "%s: cannot write\n", data_file.c_str());
@@ -58,37 +126,99 @@ int main(int argc, char** argv) {
                  s.position_m[i].x, s.position_m[i].y, s.position_m[i].z);
   std::fclose(f);
 
-  // Timed part: fixed walls, shearing friction, the packing at rest under its own contact forces.
-  s.friction_tan = std::tan(30.0 * 3.14159265358979323846 / 180.0);
-  for (int k = 0; k < 6; ++k) s.walls.mode[k] = WallMode::fixed;
   step(model, s, true);
   const double coordination = coordination_number(s);
-  stage_seconds() = StageSeconds{};
-  const long builds0 = s.neighbors.builds;
-  // Timed in five chunks: the best chunk is a steadier figure on a shared machine than the total.
-  const auto t0 = std::chrono::steady_clock::now();
-  double best_chunk = INFINITY;
-  for (int chunk = 0; chunk < 5; ++chunk) {
-    const auto c0 = std::chrono::steady_clock::now();
-    for (long k = chunk * steps / 5; k < (chunk + 1) * steps / 5; ++k) step(model, s, false);
-    best_chunk = std::min(best_chunk, std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count());
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  const double rss = ru.ru_maxrss * 1024.0;
-  const StageSeconds& t = stage_seconds();
+  const Timing t = time_steps(model, s, steps);
+  const double rss = peak_rss_bytes();
   std::printf(
-      "{\"engine\": \"demcal\", \"particles\": %zu, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, "
-      "\"best_chunk_particle_steps_per_s\": %.4g, "
+      "{\"engine\": \"demcal\", \"threads\": %d, \"state_hash\": \"%016llx\", \"particles\": %zu, \"steps\": %ld, "
+      "\"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"best_chunk_particle_steps_per_s\": %.4g, "
       "\"coordination\": %.3f, \"pairs_listed\": %zu, \"rebuilds\": %ld, \"dt_s\": %.6g, \"skin_m\": %.4g, "
       "\"peak_rss_bytes\": %.0f, \"rss_bytes_per_particle\": %.0f, "
       "\"walls_m\": [%.17g, %.17g, %.17g, %.17g, %.17g, %.17g], \"young_pa\": %.6g, \"mean_radius_m\": %.6g, "
       "\"stage_seconds\": {\"neighbors\": %.4f, \"forces\": %.4f, \"walls\": %.4f, \"integrate\": %.4f}}\n",
-      s.size(), steps, seconds, s.size() * steps / seconds, s.size() * (steps / 5) / best_chunk, coordination, s.neighbors.partner.size(),
-      s.neighbors.builds - builds0, model.dt_s, model.skin_m, rss, rss / s.size(), s.walls.position_m[0],
+      threads, state_hash(s), s.size(), steps, t.seconds, t.rate, t.best_chunk_rate, coordination,
+      s.neighbors.partner.size(), t.rebuilds, model.dt_s, model.skin_m, rss, rss / s.size(), s.walls.position_m[0],
       s.walls.position_m[1], s.walls.position_m[2], s.walls.position_m[3], s.walls.position_m[4], s.walls.position_m[5],
-      model.law.young_pa, 0.5 * spec.sizes.diameter_m, t.neighbors, t.forces, t.walls,
-      t.integrate);
+      model.law.young_pa, 0.5 * spec.sizes.diameter_m, t.stages.neighbors, t.stages.forces, t.stages.walls,
+      t.stages.integrate);
   return 0;
+}
+
+int threads_mode(long n, long steps, const std::vector<int>& counts, int pairs) {
+  Packing p = dense_packing(n, *std::max_element(counts.begin(), counts.end()));
+  step(p.model, p.state, true);
+  std::vector<std::vector<double>> rates(counts.size());
+  std::vector<std::vector<unsigned long long>> hashes(counts.size());
+  std::vector<StageSeconds> stages(counts.size());  // of the last round
+  for (int r = 0; r < pairs; ++r)
+    for (size_t c = 0; c < counts.size(); ++c) {
+      Model model = p.model;
+      model.threads = counts[c];
+      State s = p.state;
+      const Timing t = time_steps(model, s, steps);
+      rates[c].push_back(t.rate);
+      stages[c] = t.stages;
+      hashes[c].push_back(state_hash(s));
+    }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  bool same = true;
+  for (const auto& h : hashes)
+    for (unsigned long long x : h) same = same && x == hashes[0][0];
+  std::printf("{\"engine\": \"demcal\", \"particles\": %zu, \"steps\": %ld, \"pairs\": %d, \"hashes_identical\": %s, \"counts\": [",
+              p.state.size(), steps, pairs, same ? "true" : "false");
+  for (size_t c = 0; c < counts.size(); ++c) {
+    std::vector<double> speedup;
+    for (int r = 0; r < pairs; ++r) speedup.push_back(rates[c][r] / rates[0][r]);
+    std::printf("%s{\"threads\": %d, \"median_particle_steps_per_s\": %.4g, \"median_speedup\": %.3f, \"rates\": [", c ? ", " : "",
+                counts[c], median(rates[c]), median(speedup));
+    for (int r = 0; r < pairs; ++r) std::printf("%s%.4g", r ? ", " : "", rates[c][r]);
+    const StageSeconds& t = stages[c];
+    std::printf("], \"state_hash\": \"%016llx\", \"stage_seconds\": {\"neighbors\": %.4f, \"forces\": %.4f, \"bonds\": %.4f, "
+                "\"walls\": %.4f, \"integrate\": %.4f}}",
+                hashes[c][0], t.neighbors, t.forces, t.bonds, t.walls, t.integrate);
+  }
+  std::printf("], \"peak_rss_bytes\": %.0f}\n", peak_rss_bytes());
+  return same ? 0 : 1;
+}
+
+int protocol(long n, double strain, int threads) {
+  const TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
+                                      {{"sample.particles", std::to_string(n)},
+                                       {"triaxial.final_axial_strain", std::to_string(strain)}});
+  stage_seconds() = StageSeconds{};
+  const TriaxialResult r = run_triaxial(spec, 1, {}, threads);
+  const StageSeconds& t = stage_seconds();
+  std::printf("{\"engine\": \"demcal\", \"threads\": %d, \"particles\": %zu, \"status\": \"%s\", \"wall_seconds\": %.3f, "
+              "\"shear_wall_seconds\": %.3f, \"compression_steps\": %ld, \"shear_steps\": %ld, "
+              "\"stage_seconds\": {\"neighbors\": %.4f, \"forces\": %.4f, \"bonds\": %.4f, \"walls\": %.4f, \"integrate\": %.4f}}\n",
+              threads, r.particles, r.outcome.text().c_str(), r.wall_seconds, r.shear_wall_seconds, r.compression_steps,
+              r.shear_steps, t.neighbors, t.forces, t.bonds, t.walls, t.integrate);
+  return r.ok() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string mode = argc > 1 ? argv[1] : "";
+  if (mode == "dense" && (argc == 5 || argc == 6))
+    return dense(std::atol(argv[2]), std::atol(argv[3]), argv[4], argc == 6 ? std::atoi(argv[5]) : 1);
+  if (mode == "threads" && argc == 6) {
+    std::vector<int> counts;
+    for (const char* c = argv[4]; *c;) {
+      char* end;
+      counts.push_back(static_cast<int>(std::strtol(c, &end, 10)));
+      c = *end == ',' ? end + 1 : end;
+      if (counts.back() < 1 || (*end && *end != ',')) break;
+    }
+    if (!counts.empty() && counts.back() >= 1) return threads_mode(std::atol(argv[2]), std::atol(argv[3]), counts, std::atoi(argv[5]));
+  }
+  if (mode == "protocol" && argc == 5) return protocol(std::atol(argv[2]), std::atof(argv[3]), std::atoi(argv[4]));
+  std::fprintf(stderr,
+               "usage: demcal_bench dense N STEPS DATA_FILE [THREADS]\n       demcal_bench threads N STEPS T1,T2,... PAIRS\n"
+               "       demcal_bench protocol N STRAIN THREADS\n");
+  return 2;
 }

@@ -8,8 +8,8 @@
 
 namespace demcal {
 
-DemSimulator::DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, int threads, std::string physics_id)
-    : problem_(std::move(problem)), first_seed_(first_seed), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)) {
+DemSimulator::DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, Parallelism parallelism, std::string physics_id)
+    : problem_(std::move(problem)), first_seed_(first_seed), registry_(registry), parallelism_(parallelism), physics_id_(std::move(physics_id)) {
   // The study holds every run of this problem's Bayesian calibration (named by the whole problem).
   const std::string id = problem_identity(problem_) + "bayes, first seed " + std::to_string(first_seed_) + "\n";
   study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " bayes " + content_hash(id), "calibrate --method bayes");
@@ -54,7 +54,7 @@ std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& r
   }
   ReplicationLog log;  // no per-run lines: they would drown the calibration's
   log.progress = progress_;
-  const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, physics_id_, log);
+  const auto outcomes = run_replicas(tasks, parallelism_, registry_, study_id_, physics_id_, log);
   std::vector<RunResult> results;
   for (size_t k = 0; k < requests.size(); ++k) {
     RunResult res;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bayes.hpp"
+#include "workers.hpp"
 #include "problem.hpp"
 #include "registry.hpp"
 
@@ -21,7 +22,7 @@ BayesProblem bayes_problem(const CalibrationProblem& problem);
 
 class DemSimulator {
  public:
-  DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, int threads, std::string physics_id);
+  DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, Parallelism parallelism, std::string physics_id);
   std::vector<RunResult> operator()(const std::vector<RunRequest>& requests);
 
   struct RunCurves {                            // per target, at the lab strains
@@ -43,7 +44,7 @@ class DemSimulator {
   CalibrationProblem problem_;
   uint64_t first_seed_;
   Registry& registry_;
-  int threads_;
+  Parallelism parallelism_;
   std::string physics_id_;
   long study_id_ = 0;
   std::map<long, RunCurves> curves_;

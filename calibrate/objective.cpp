@@ -39,9 +39,9 @@ double target_misfit(const LabCurve& t, const std::vector<double>& q, const std:
 }
 }  // namespace
 
-Objective::Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
+Objective::Objective(CalibrationProblem problem, Registry& registry, Parallelism parallelism, std::string physics_id,
                      std::function<void(const std::string&)> log)
-    : problem_(std::move(problem)), registry_(registry), threads_(threads), physics_id_(std::move(physics_id)),
+    : problem_(std::move(problem)), registry_(registry), parallelism_(parallelism), physics_id_(std::move(physics_id)),
       log_(std::move(log)) {
   // Everything that changes the sequence of evaluations names the study.
   std::string id = problem_identity(problem_);
@@ -61,7 +61,7 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
     for (uint64_t seed : problem_.seeds) tasks.push_back({spec, seed, fmt::format("{} seed {}", t.path, seed)});
   }
   ReplicationLog quiet;  // per-run lines would drown the calibration log
-  const auto outcomes = run_replicas(tasks, threads_, registry_, study_id_, physics_id_, quiet);
+  const auto outcomes = run_replicas(tasks, parallelism_, registry_, study_id_, physics_id_, quiet);
   for (const auto& o : outcomes) (o.from_cache ? e.cached : e.simulated) += 1;
   simulations_run_ += e.simulated;
 

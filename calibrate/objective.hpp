@@ -11,6 +11,7 @@
 
 #include "problem.hpp"
 #include "registry.hpp"
+#include "workers.hpp"
 
 namespace demcal {
 
@@ -33,7 +34,7 @@ constexpr double kJacobianStep = 0.05;
 
 class Objective {
  public:
-  Objective(CalibrationProblem problem, Registry& registry, int threads, std::string physics_id,
+  Objective(CalibrationProblem problem, Registry& registry, Parallelism parallelism, std::string physics_id,
             std::function<void(const std::string&)> log = {});
   Evaluation evaluate(const std::vector<double>& physical);
   // Simulated q at each target's strain points for the last evaluated point, per target and
@@ -51,7 +52,7 @@ class Objective {
   void record(const Evaluation& e);
   CalibrationProblem problem_;
   Registry& registry_;
-  int threads_;
+  Parallelism parallelism_;
   std::string physics_id_;
   std::function<void(const std::string&)> log_;
   long study_id_;

@@ -76,6 +76,13 @@ void step(const Model& model, State& state, bool with_stats);
 
 // Stage functions, exposed for tests.
 void build_neighbors(const Model& model, State& state);
+// The threaded force stage's rows are cut into `blocks` blocks, block b starting at this row.
+inline size_t row_block_begin(size_t particles, int b, int blocks) {
+  return particles * static_cast<size_t>(b) / static_cast<size_t>(blocks);
+}
+// The gather lists and buffers of the threaded force stage (NeighborList, forces.cpp) for the list
+// as it stands, cut into `blocks` row blocks; build_neighbors makes them when Model::threads > 1.
+void build_gather_lists(NeighborList& list, size_t particles, int blocks);
 // Contact forces of particle pairs and walls (without bonds: add_bond_forces is its own stage).
 void compute_forces(const Model& model, State& state, bool with_stats);
 // Adds the parallel bonds' forces and moments; breaks bonds past their strength (bonds.cpp).

@@ -1,7 +1,21 @@
-// Force stage: particle-particle contacts over the Verlet list, then particle-wall contacts, in one
-// pass per particle (measured faster than two sweeps, commit 8d24125). The loop is written once and
-// instantiated per contact law (contact_law.hpp); the switch at the bottom is the only place that
-// names the laws.
+// Force stage: particle-particle contacts over the Verlet list, then particle-wall contacts. The
+// loops are written once and instantiated per contact law (contact_law.hpp); the switch at the
+// bottom is the only place that names the laws.
+//
+// Bit-identical for every thread count (Model::threads). One thread walks the rows and scatters:
+// pair k of row i adds its force to i's row sum and subtracts it from force[j] at once, then the
+// row sum (its pairs in row order, then its walls) is added to force[i]. Per-thread force arrays
+// summed at the end would change the bits with the count (design/SCALE.md 2a measured it). With T
+// threads the rows are cut into T blocks, and the scatter's order is kept exactly:
+// 1. parallel over blocks: a block's rows scatter into the block's own particles as one thread
+//    would, except into "gathered" particles (those that rows of an earlier block list: the few
+//    near a block's start), whose pair shares go to buffers, and whose row sum is kept apart;
+// 2. parallel over gathered particles: the buffered shares in slot order, then the row sum: again
+//    the scatter's order, so its bits;
+// 3. one thread, in particle order: the sums over all particles (each wall's force and stiffness,
+//    the contact statistics), cheap beside pass 1 (six comparisons per particle).
+// The golden runs pin every path and thread count to the same hashes (tests/test_golden.cpp).
+#include <algorithm>
 #include <cmath>
 
 #include "contact_hertz_mindlin.hpp"
@@ -13,95 +27,212 @@ namespace demcal {
 
 namespace {
 
-// Walls: frictionless planes, normal force only, from the law's wall function. Done while particle
-// i is in registers. Sums each wall's force and tangent stiffness (for the servo).
+// Everything a pass reads and writes, taken from the State once.
+struct ForceArrays {
+  size_t n;
+  double dt, tan_phi, eta;
+  Vec3* force;
+  Vec3* torque;
+  const Vec3* pos;
+  const Vec3* vel;
+  const Vec3* ang;
+  const double* rad;
+  const uint32_t* start;
+  const uint32_t* partner;
+  Vec3* shear;
+  Vec3* rolling;  // null without rolling resistance
+  double wall_lo[3], wall_hi[3];
+
+  ForceArrays(const Model& model, State& s)
+      : n(s.size()), dt(model.dt_s), tan_phi(s.friction_tan), eta(s.rolling_friction), force(s.force_n.data()),
+        torque(s.torque_nm.data()), pos(s.position_m.data()), vel(s.velocity_m_s.data()),
+        ang(s.angular_velocity.data()), rad(s.radius_m.data()), start(s.neighbors.row_start.data()),
+        partner(s.neighbors.partner.data()), shear(s.neighbors.shear_force_n.data()),
+        // build_neighbors carries a rolling moment per pair when the law has rolling stiffness.
+        rolling(model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr) {
+    for (int a = 0; a < 3; ++a) wall_lo[a] = s.walls.position_m[2 * a], wall_hi[a] = s.walls.position_m[2 * a + 1];
+  }
+};
+
+// Sums over all particles, in particle order.
+struct ContactSums {
+  double wall_force[6] = {0, 0, 0, 0, 0, 0}, wall_k[6] = {0, 0, 0, 0, 0, 0};
+  double sum_contact_force = 0;
+  long contacts_pp = 0, contacts_pw = 0;
+
+  void add_pair(double fn, Vec3 shear) {
+    sum_contact_force += std::sqrt(fn * fn + norm2(shear));
+    ++contacts_pp;
+  }
+  void store(State& s, bool with_stats) const {
+    for (int k = 0; k < 6; ++k) s.walls.force_n[k] = wall_force[k], s.walls.contact_stiffness[k] = wall_k[k];
+    if (with_stats) {
+      s.stats.sum_contact_force_n = sum_contact_force;
+      s.stats.contacts_pp = contacts_pp;
+      s.stats.contacts_pw = contacts_pw;
+    }
+  }
+};
+
+// Spheres marked wall-free (a heap's floor carpet, which reaches beyond the side walls) meet none.
+inline bool meets_walls(const State& s, size_t i) { return s.wall_free.empty() || !s.wall_free[i]; }
+
+// Sphere i against the six walls (frictionless planes, normal force only, from the law's wall
+// function): adds the forces to fi and, when sums is given, to the walls' sums.
 template <class Law>
-void wall_contacts(const Law& law, double ri, Vec3 pi, const double* wall_lo, const double* wall_hi, Vec3& fi,
-                   double* wall_force, double* wall_k, double& sum_contact_force, long& contacts_pw, bool with_stats) {
+inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& fi, ContactSums* sums, bool with_stats) {
+  const Vec3 p = a.pos[i];
+  const double ri = a.rad[i];
   for (int w = 0; w < 6; ++w) {
-    const int a = w / 2;
-    const double gap = w % 2 == 0 ? pi[a] - wall_lo[a] : wall_hi[a] - pi[a];
+    const int axis = w / 2;
+    const double gap = w % 2 == 0 ? p[axis] - a.wall_lo[axis] : a.wall_hi[axis] - p[axis];
     if (gap >= ri) continue;
     const WallContact c = law.wall(ri, ri - gap);
-    fi[a] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
-    wall_force[w] += c.force_n;
-    wall_k[w] += c.stiffness_n_m;
-    if (with_stats) sum_contact_force += c.force_n, ++contacts_pw;
+    fi[axis] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
+    if (!sums) continue;
+    sums->wall_force[w] += c.force_n;
+    sums->wall_k[w] += c.stiffness_n_m;
+    if (with_stats) sums->sum_contact_force += c.force_n, ++sums->contacts_pw;
   }
+}
+
+// Listed pair k = (i, partner[k]): false when it does not touch (its history is then cleared);
+// else its forces, with its shear spring and rolling moment updated in their slots.
+template <class Law>
+inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& a, size_t i, uint32_t k, PairResult& c) {
+  const uint32_t j = a.partner[k];
+  const Vec3 d = a.pos[j] - a.pos[i];
+  const double ri = a.rad[i], rr = ri + a.rad[j];
+  const double dist2 = norm2(d);
+  if (dist2 >= rr * rr) {
+    // A new contact starts with no tangential spring. Written only when needed, so that the many
+    // listed pairs that do not touch cost no store.
+    Vec3& shear = a.shear[k];
+    if (shear.x != 0.0 || shear.y != 0.0 || shear.z != 0.0) shear = Vec3{};
+    if (a.rolling) a.rolling[k] = Vec3{};
+    return false;
+  }
+  const double dist = std::sqrt(dist2);
+  c = law.pair(a.tan_phi, a.dt, ri, a.rad[j], d, dist, a.vel[i], a.vel[j], a.ang[i], a.ang[j], a.shear[k]);
+  if (a.rolling)
+    update_rolling_moment(model.law, a.eta, a.dt, ri, a.rad[j], (1.0 / dist) * d, c.normal_force_n, a.ang[i], a.ang[j],
+                          a.rolling[k]);
+  return true;
+}
+
+template <class Law>
+void scatter_pass(const Law& law, const Model& model, State& s, bool with_stats) {
+  const ForceArrays a(model, s);
+  for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
+  ContactSums sums;
+  for (size_t i = 0; i < a.n; ++i) {
+    Vec3 fi{}, ti{};
+    for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
+      PairResult c;
+      if (!pair_contact(law, model, a, i, k, c)) continue;
+      const uint32_t j = a.partner[k];
+      fi += c.force_on_i;
+      ti += c.torque_i;
+      a.force[j] -= c.force_on_i;
+      a.torque[j] += c.torque_j;
+      if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
+      if (with_stats) sums.add_pair(c.normal_force_n, a.shear[k]);
+    }
+    if (meets_walls(s, i)) wall_contacts(law, a, i, fi, &sums, with_stats);
+    a.force[i] += fi;
+    a.torque[i] += ti;
+  }
+  sums.store(s, with_stats);
+}
+
+template <class Law>
+void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats) {
+  NeighborList& nl = s.neighbors;
+  // The list may have been built on one thread (a sample is prepared before its run's threads are set).
+  if (nl.gather_blocks != model.threads || nl.pair_touching.size() != nl.partner.size())
+    build_gather_lists(nl, s.size(), model.threads);
+  const ForceArrays a(model, s);
+  const uint32_t* share_of_pair = nl.share_of_pair.data();
+  PairShare* share = nl.pair_share.data();
+  uint8_t* touching = nl.pair_touching.data();
+  double* pair_fn = nl.pair_normal_force_n.data();
+  const int blocks = model.threads;
+
+  // Pass 1: row blocks. A block's rows scatter into the block's own particles, except into gathered
+  // ones (which rows of earlier blocks list), whose pair shares are buffered instead.
+#pragma omp parallel for schedule(static, 1) num_threads(blocks)
+  for (int b = 0; b < blocks; ++b) {
+    const size_t first = row_block_begin(a.n, b, blocks), end = row_block_begin(a.n, b + 1, blocks);
+    for (size_t i = first; i < end; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
+    // The block's gathered particles, walked along with the rows.
+    const uint32_t* next_gathered = std::lower_bound(nl.gathered.data(), nl.gathered.data() + nl.gathered.size(), first);
+    for (size_t i = first; i < end; ++i) {
+      const bool i_gathered = next_gathered != nl.gathered.data() + nl.gathered.size() && *next_gathered == i;
+      if (i_gathered) ++next_gathered;
+      Vec3 fi{}, ti{};
+      for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
+        PairResult c;
+        touching[k] = pair_contact(law, model, a, i, k, c);
+        if (!touching[k]) continue;
+        if (with_stats) pair_fn[k] = c.normal_force_n;
+        fi += c.force_on_i;
+        ti += c.torque_i;
+        if (share_of_pair[k] != NeighborList::kNoShare) {
+          share[share_of_pair[k]] = {c.force_on_i, c.torque_j};
+          if (a.rolling) ti += a.rolling[k];
+        } else {
+          const uint32_t j = a.partner[k];
+          a.force[j] -= c.force_on_i;
+          a.torque[j] += c.torque_j;
+          if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
+        }
+      }
+      if (meets_walls(s, i)) wall_contacts(law, a, i, fi, nullptr, false);
+      if (i_gathered) {  // its row sum, added after its shares in pass 2 (stored as is: 0 + x is not x for x = -0)
+        a.force[i] = fi;
+        a.torque[i] = ti;
+      } else {
+        a.force[i] += fi;
+        a.torque[i] += ti;
+      }
+    }
+  }
+
+  // Pass 2: each gathered particle adds its buffered shares in slot order, then its row sum.
+  const long gathered = static_cast<long>(nl.gathered.size());
+#pragma omp parallel for schedule(static) num_threads(blocks)
+  for (long g = 0; g < gathered; ++g) {
+    const uint32_t j = nl.gathered[g];
+    Vec3 f{}, t{};
+    for (uint32_t m = nl.incoming_start[g]; m < nl.incoming_start[g + 1]; ++m) {
+      const uint32_t k = nl.incoming_pair[m];
+      if (!touching[k]) continue;
+      f -= share[m].force_on_i_n;
+      t += share[m].torque_j_nm;
+      if (a.rolling) t -= a.rolling[k];
+    }
+    a.force[j] = f + a.force[j];
+    a.torque[j] = t + a.torque[j];
+  }
+
+  // Pass 3: the sums, in particle order.
+  ContactSums sums;
+  Vec3 unused{};
+  for (size_t i = 0; i < a.n; ++i) {
+    if (with_stats)
+      for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
+        if (touching[k]) sums.add_pair(pair_fn[k], a.shear[k]);
+    if (meets_walls(s, i)) wall_contacts(law, a, i, unused, &sums, with_stats);
+  }
+  sums.store(s, with_stats);
 }
 
 template <class Law>
 void contact_pass(const Law& law, const Model& model, State& s, bool with_stats) {
-  const size_t n = s.size();
-  const double dt = model.dt_s;
-  const double tan_phi = s.friction_tan;
-  Vec3* force = s.force_n.data();
-  Vec3* torque = s.torque_nm.data();
-  const Vec3* pos = s.position_m.data();
-  const Vec3* vel = s.velocity_m_s.data();
-  const Vec3* ang = s.angular_velocity.data();
-  const double* rad = s.radius_m.data();
-  const uint32_t* start = s.neighbors.row_start.data();
-  const uint32_t* partner = s.neighbors.partner.data();
-  Vec3* shear = s.neighbors.shear_force_n.data();
-  // build_neighbors carries a rolling moment per pair when the law has rolling stiffness.
-  Vec3* rolling = model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr;
-  const double eta = s.rolling_friction;
-
-  for (size_t i = 0; i < n; ++i) force[i] = Vec3{}, torque[i] = Vec3{};
-  double sum_contact_force = 0;
-  long contacts_pp = 0, contacts_pw = 0;
-
-  Walls& w = s.walls;
-  double wall_force[6] = {0, 0, 0, 0, 0, 0}, wall_k[6] = {0, 0, 0, 0, 0, 0};
-  double wall_lo[3], wall_hi[3];
-  for (int a = 0; a < 3; ++a) wall_lo[a] = w.position_m[2 * a], wall_hi[a] = w.position_m[2 * a + 1];
-
-  for (size_t i = 0; i < n; ++i) {
-    const Vec3 pi = pos[i], vi = vel[i], wi = ang[i];
-    const double ri = rad[i];
-    Vec3 fi{}, ti{};
-    for (uint32_t k = start[i]; k < start[i + 1]; ++k) {
-      const uint32_t j = partner[k];
-      const Vec3 d = pos[j] - pi;
-      const double rr = ri + rad[j];
-      const double dist2 = norm2(d);
-      if (dist2 >= rr * rr) {
-        // The contact is lost; a new one starts with no tangential spring. Written only when
-        // needed, so that the many listed pairs that do not touch cost no store.
-        if (shear[k].x != 0.0 || shear[k].y != 0.0 || shear[k].z != 0.0) shear[k] = Vec3{};
-        if (rolling) rolling[k] = Vec3{};
-        continue;
-      }
-      const double dist = std::sqrt(dist2);
-      const PairResult c = law.pair(tan_phi, dt, ri, rad[j], d, dist, vi, vel[j], wi, ang[j], shear[k]);
-      fi += c.force_on_i;
-      ti += c.torque_i;
-      force[j] -= c.force_on_i;
-      torque[j] += c.torque_j;
-      if (rolling) {
-        update_rolling_moment(model.law, eta, dt, ri, rad[j], (1.0 / dist) * d, c.normal_force_n, wi, ang[j], rolling[k]);
-        ti += rolling[k];
-        torque[j] -= rolling[k];
-      }
-      if (with_stats) {
-        sum_contact_force += std::sqrt(c.normal_force_n * c.normal_force_n + norm2(shear[k]));
-        ++contacts_pp;
-      }
-    }
-    // Spheres marked wall-free (a heap's floor carpet, which reaches beyond the side walls) meet none.
-    if (s.wall_free.empty() || !s.wall_free[i])
-      wall_contacts(law, ri, pi, wall_lo, wall_hi, fi, wall_force, wall_k, sum_contact_force, contacts_pw, with_stats);
-    force[i] += fi;
-    torque[i] += ti;
-  }
-
-  for (int k = 0; k < 6; ++k) w.force_n[k] = wall_force[k], w.contact_stiffness[k] = wall_k[k];
-  if (with_stats) {
-    s.stats.sum_contact_force_n = sum_contact_force;
-    s.stats.contacts_pp = contacts_pp;
-    s.stats.contacts_pw = contacts_pw;
-  }
+  if (model.threads > 1)
+    threaded_pass(law, model, s, with_stats);
+  else
+    scatter_pass(law, model, s, with_stats);
 }
 
 }  // namespace

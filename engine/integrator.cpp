@@ -21,8 +21,16 @@ inline void damp(Vec3& acc, Vec3 vel, double lambda, double half_dt) {
 }
 }  // namespace
 
+// The largest of two squared displacements, where NaN counts as infinity: (!(d2 <= max)) catches
+// NaN, so a blow-up is never taken for a small move. step() skips the rebuild for a non-finite
+// value and check_state reports the blow-up. A maximum does not depend on the order it is taken in,
+// so threads may take it in any order.
+inline void take_max(double& max_disp2, double d2) {
+  if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
+}
+
 double integrate_particles(const Model& model, State& s) {
-  const size_t n = s.size();
+  const long n = static_cast<long>(s.size());
   const double dt = model.dt_s, half_dt = 0.5 * dt, lambda = model.damping;
   Vec3* pos = s.position_m.data();
   Vec3* vel = s.velocity_m_s.data();
@@ -34,50 +42,61 @@ double integrate_particles(const Model& model, State& s) {
   const bool clumped = !s.clump_of.empty();
   const Vec3 g = model.gravity_m_s2;
   const bool gravity = g.x != 0.0 || g.y != 0.0 || g.z != 0.0;
-  for (size_t i = 0; i < n; ++i) {
-    if (clumped && s.clump_of[i] >= 0) continue;
-    Vec3 a = s.inv_mass[i] * force[i];
-    if (gravity && s.inv_mass[i] != 0.0) a += g;  // a body of zero inverse mass is held in place
-    damp(a, vel[i], lambda, half_dt);
-    vel[i] += dt * a;
-    pos[i] += dt * vel[i];
-    Vec3 alpha = s.inv_inertia[i] * torque[i];
-    damp(alpha, ang[i], lambda, half_dt);
-    ang[i] += dt * alpha;
-    const double d2 = norm2(pos[i] - at_build[i]);
-    // NaN fails every comparison; (!(d2 <= max)) catches it and turns it into infinity, so a
-    // blow-up is never taken for a small move. step() skips the rebuild for a non-finite value and
-    // check_state reports the blow-up.
-    if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
+  const int threads = model.threads;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    double thread_max = 0;
+#pragma omp for schedule(static) nowait
+    for (long i = 0; i < n; ++i) {
+      if (clumped && s.clump_of[i] >= 0) continue;
+      Vec3 a = s.inv_mass[i] * force[i];
+      if (gravity && s.inv_mass[i] != 0.0) a += g;  // a body of zero inverse mass is held in place
+      damp(a, vel[i], lambda, half_dt);
+      vel[i] += dt * a;
+      pos[i] += dt * vel[i];
+      Vec3 alpha = s.inv_inertia[i] * torque[i];
+      damp(alpha, ang[i], lambda, half_dt);
+      ang[i] += dt * alpha;
+      take_max(thread_max, norm2(pos[i] - at_build[i]));
+    }
+#pragma omp critical(demcal_integrate_max)
+    take_max(max_disp2, thread_max);
   }
   Clumps& c = s.clumps;
-  for (size_t k = 0; k < c.size(); ++k) {
-    Vec3 f{}, t{};
-    for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {
-      const uint32_t i = c.member[m];
-      f += force[i];
-      t += torque[i] + cross(pos[i] - c.position_m[k], force[i]);
+  const long clumps = static_cast<long>(c.size());
+#pragma omp parallel num_threads(threads) if (threads > 1 && clumps > 1)
+  {
+    double thread_max = 0;
+#pragma omp for schedule(static) nowait
+    for (long k = 0; k < clumps; ++k) {
+      Vec3 f{}, t{};
+      for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {
+        const uint32_t i = c.member[m];
+        f += force[i];
+        t += torque[i] + cross(pos[i] - c.position_m[k], force[i]);
+      }
+      Vec3 a = c.inv_mass[k] * f;
+      if (gravity && c.inv_mass[k] != 0.0) a += g;
+      damp(a, c.velocity_m_s[k], lambda, half_dt);
+      c.velocity_m_s[k] += dt * a;
+      c.position_m[k] += dt * c.velocity_m_s[k];
+      const Vec3 w = c.rotation[k].angular_velocity_world();
+      t.x *= 1.0 - lambda * sign(t.x * w.x);
+      t.y *= 1.0 - lambda * sign(t.y * w.y);
+      t.z *= 1.0 - lambda * sign(t.z * w.z);
+      advance_rotation(c.rotation[k], t, dt);
+      const Vec3 w_new = c.rotation[k].angular_velocity_world();
+      for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {
+        const uint32_t i = c.member[m];
+        const Vec3 arm = to_world(c.rotation[k].orientation, c.member_offset_body[m]);
+        pos[i] = c.position_m[k] + arm;
+        vel[i] = c.velocity_m_s[k] + cross(w_new, arm);
+        ang[i] = w_new;
+        take_max(thread_max, norm2(pos[i] - at_build[i]));
+      }
     }
-    Vec3 a = c.inv_mass[k] * f;
-    if (gravity && c.inv_mass[k] != 0.0) a += g;
-    damp(a, c.velocity_m_s[k], lambda, half_dt);
-    c.velocity_m_s[k] += dt * a;
-    c.position_m[k] += dt * c.velocity_m_s[k];
-    const Vec3 w = c.rotation[k].angular_velocity_world();
-    t.x *= 1.0 - lambda * sign(t.x * w.x);
-    t.y *= 1.0 - lambda * sign(t.y * w.y);
-    t.z *= 1.0 - lambda * sign(t.z * w.z);
-    advance_rotation(c.rotation[k], t, dt);
-    const Vec3 w_new = c.rotation[k].angular_velocity_world();
-    for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {
-      const uint32_t i = c.member[m];
-      const Vec3 arm = to_world(c.rotation[k].orientation, c.member_offset_body[m]);
-      pos[i] = c.position_m[k] + arm;
-      vel[i] = c.velocity_m_s[k] + cross(w_new, arm);
-      ang[i] = w_new;
-      const double d2 = norm2(pos[i] - at_build[i]);
-      if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
-    }
+#pragma omp critical(demcal_integrate_max)
+    take_max(max_disp2, thread_max);
   }
   return max_disp2;
 }

@@ -35,6 +35,9 @@ struct Model {
   double skin_m = 0;             // Verlet skin; list rebuilt when a particle moved more than skin/2
   Vec3 gravity_m_s2;             // zero for the triaxial test; for settling and heaps
   ServoOptions servo;
+  // Execution, not physics: OpenMP threads for this run's stages. Every count gives the same bits
+  // (forces.cpp), so it is in no run key.
+  int threads = 1;
 };
 
 }  // namespace demcal

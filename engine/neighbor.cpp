@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 #include "engine.hpp"
 
 namespace demcal {
@@ -55,46 +57,79 @@ void build_neighbors(const Model& model, State& s) {
     for (size_t i = 0; i < n; ++i) in_cell[fill[cell_of[i]]++] = static_cast<uint32_t>(i);
   }
 
-  std::vector<uint32_t> new_start(n + 1, 0);
-  std::vector<uint32_t> new_partner;
-  std::vector<Vec3> new_shear, new_rolling;
+  // Rows in parallel: each thread lists a contiguous block of rows into its own buffers, and the
+  // blocks are joined in row order, so the list is the same for every thread count.
   const bool with_rolling = model.law.rolling();
   const bool clumped = !s.clump_of.empty();
-  new_partner.reserve(nl.partner.size() + n);
-  new_shear.reserve(nl.partner.size() + n);
   const bool have_old = nl.row_start.size() == n + 1;
-  std::vector<uint32_t> row;
-
-  for (size_t i = 0; i < n; ++i) {
-    row.clear();
-    const Vec3 pi = s.position_m[i];
-    const double ri = s.radius_m[i];
-    const int cx = cell_coord(i, 0), cy = cell_coord(i, 1), cz = cell_coord(i, 2);
-    for (int z = std::max(0, cz - 1); z <= std::min(dims[2] - 1, cz + 1); ++z)
-      for (int y = std::max(0, cy - 1); y <= std::min(dims[1] - 1, cy + 1); ++y)
-        for (int x = std::max(0, cx - 1); x <= std::min(dims[0] - 1, cx + 1); ++x) {
-          const size_t c = (static_cast<size_t>(z) * dims[1] + y) * dims[0] + x;
-          for (uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
-            const uint32_t j = in_cell[k];
-            if (j <= i) continue;
-            if (clumped && s.clump_of[i] >= 0 && s.clump_of[i] == s.clump_of[j]) continue;  // one rigid body
-            if (s.inv_mass[i] == 0.0 && s.inv_mass[j] == 0.0) continue;  // two fixed spheres never interact
-            const double reach = ri + s.radius_m[j] + skin;
-            if (norm2(s.position_m[j] - pi) < reach * reach) row.push_back(j);
+  struct Block {
+    size_t first_row = 0, end_row = 0;
+    std::vector<uint32_t> row_length, partner;
+    std::vector<Vec3> shear, rolling;
+  };
+  const int threads = std::max(1, model.threads);
+  std::vector<Block> blocks(static_cast<size_t>(threads));
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const size_t t = static_cast<size_t>(omp_get_thread_num()), nt = static_cast<size_t>(omp_get_num_threads());
+    Block& b = blocks[t];
+    b.first_row = n * t / nt, b.end_row = n * (t + 1) / nt;
+    const size_t old_pairs = have_old ? nl.row_start[b.end_row] - nl.row_start[b.first_row] : 0;
+    b.partner.reserve(old_pairs + (b.end_row - b.first_row));
+    b.shear.reserve(old_pairs + (b.end_row - b.first_row));
+    std::vector<uint32_t> row;
+    for (size_t i = b.first_row; i < b.end_row; ++i) {
+      row.clear();
+      const Vec3 pi = s.position_m[i];
+      const double ri = s.radius_m[i];
+      const int cx = cell_coord(i, 0), cy = cell_coord(i, 1), cz = cell_coord(i, 2);
+      for (int z = std::max(0, cz - 1); z <= std::min(dims[2] - 1, cz + 1); ++z)
+        for (int y = std::max(0, cy - 1); y <= std::min(dims[1] - 1, cy + 1); ++y)
+          for (int x = std::max(0, cx - 1); x <= std::min(dims[0] - 1, cx + 1); ++x) {
+            const size_t c = (static_cast<size_t>(z) * dims[1] + y) * dims[0] + x;
+            for (uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
+              const uint32_t j = in_cell[k];
+              if (j <= i) continue;
+              if (clumped && s.clump_of[i] >= 0 && s.clump_of[i] == s.clump_of[j]) continue;  // one rigid body
+              if (s.inv_mass[i] == 0.0 && s.inv_mass[j] == 0.0) continue;  // two fixed spheres never interact
+              const double reach = ri + s.radius_m[j] + skin;
+              if (norm2(s.position_m[j] - pi) < reach * reach) row.push_back(j);
+            }
           }
-        }
-    std::sort(row.begin(), row.end());
-    // Carry the tangential history of pairs that were already listed (both rows ascending).
-    uint32_t old_k = have_old ? nl.row_start[i] : 0;
-    const uint32_t old_end = have_old ? nl.row_start[i + 1] : 0;
-    for (uint32_t j : row) {
-      while (old_k < old_end && nl.partner[old_k] < j) ++old_k;
-      const bool kept = old_k < old_end && nl.partner[old_k] == j;
-      new_partner.push_back(j);
-      new_shear.push_back(kept ? nl.shear_force_n[old_k] : Vec3{});
-      if (with_rolling) new_rolling.push_back(kept && !nl.rolling_moment_nm.empty() ? nl.rolling_moment_nm[old_k] : Vec3{});
+      std::sort(row.begin(), row.end());
+      // Carry the tangential history of pairs that were already listed (both rows ascending).
+      uint32_t old_k = have_old ? nl.row_start[i] : 0;
+      const uint32_t old_end = have_old ? nl.row_start[i + 1] : 0;
+      for (uint32_t j : row) {
+        while (old_k < old_end && nl.partner[old_k] < j) ++old_k;
+        const bool kept = old_k < old_end && nl.partner[old_k] == j;
+        b.partner.push_back(j);
+        b.shear.push_back(kept ? nl.shear_force_n[old_k] : Vec3{});
+        if (with_rolling) b.rolling.push_back(kept && !nl.rolling_moment_nm.empty() ? nl.rolling_moment_nm[old_k] : Vec3{});
+      }
+      b.row_length.push_back(static_cast<uint32_t>(row.size()));
     }
-    new_start[i + 1] = static_cast<uint32_t>(new_partner.size());
+  }
+
+  std::vector<uint32_t> new_start(n + 1, 0);
+  size_t pairs = 0;
+  for (const Block& b : blocks) {
+    for (size_t r = 0; r < b.row_length.size(); ++r) new_start[b.first_row + r + 1] = new_start[b.first_row + r] + b.row_length[r];
+    pairs += b.partner.size();
+  }
+  std::vector<uint32_t> new_partner;
+  std::vector<Vec3> new_shear, new_rolling;
+  if (blocks.size() == 1) {  // one thread: no copy (the list's peak memory stays that of a serial build)
+    new_partner = std::move(blocks[0].partner), new_shear = std::move(blocks[0].shear), new_rolling = std::move(blocks[0].rolling);
+  } else {
+    new_partner.reserve(pairs);
+    new_shear.reserve(pairs);
+    if (with_rolling) new_rolling.reserve(pairs);
+    for (const Block& b : blocks) {
+      new_partner.insert(new_partner.end(), b.partner.begin(), b.partner.end());
+      new_shear.insert(new_shear.end(), b.shear.begin(), b.shear.end());
+      new_rolling.insert(new_rolling.end(), b.rolling.begin(), b.rolling.end());
+    }
   }
 
   nl.row_start = std::move(new_start);
@@ -103,6 +138,47 @@ void build_neighbors(const Model& model, State& s) {
   nl.rolling_moment_nm = std::move(new_rolling);
   nl.position_at_build = s.position_m;
   ++nl.builds;
+  if (model.threads > 1) {
+    build_gather_lists(nl, n, model.threads);
+  } else {  // the one-thread force stage scatters and needs none of them
+    nl.gather_blocks = 0;
+    nl.gathered = {}, nl.incoming_start = {}, nl.incoming_pair = {}, nl.share_of_pair = {};
+    nl.pair_touching = {}, nl.pair_normal_force_n = {}, nl.pair_share = {};
+  }
+}
+
+void build_gather_lists(NeighborList& nl, size_t n, int blocks) {
+  const size_t pairs = nl.partner.size();
+  nl.gather_blocks = blocks;
+  // gather_slot: 0 for a scattered particle, else 1 + its index in nl.gathered.
+  std::vector<uint32_t> gather_slot(n, 0);
+  for (int b = 0; b < blocks; ++b) {
+    const size_t end = row_block_begin(n, b + 1, blocks);
+    for (size_t k = nl.row_start[row_block_begin(n, b, blocks)]; k < nl.row_start[end]; ++k)
+      if (nl.partner[k] >= end) gather_slot[nl.partner[k]] = 1;
+  }
+  nl.gathered.clear();
+  for (size_t j = 0; j < n; ++j)
+    if (gather_slot[j]) nl.gathered.push_back(static_cast<uint32_t>(j)), gather_slot[j] = static_cast<uint32_t>(nl.gathered.size());
+  // The incoming pairs of each gathered particle, by a counting sort over the slots in ascending order.
+  const size_t g = nl.gathered.size();
+  nl.incoming_start.assign(g + 1, 0);
+  for (uint32_t j : nl.partner)
+    if (gather_slot[j]) ++nl.incoming_start[gather_slot[j]];
+  for (size_t m = 0; m < g; ++m) nl.incoming_start[m + 1] += nl.incoming_start[m];
+  nl.incoming_pair.resize(nl.incoming_start[g]);
+  nl.share_of_pair.assign(pairs, NeighborList::kNoShare);
+  std::vector<uint32_t> fill(nl.incoming_start.begin(), nl.incoming_start.end() - 1);
+  for (size_t k = 0; k < pairs; ++k) {
+    const uint32_t slot = gather_slot[nl.partner[k]];
+    if (!slot) continue;
+    const uint32_t m = fill[slot - 1]++;
+    nl.incoming_pair[m] = static_cast<uint32_t>(k);
+    nl.share_of_pair[k] = m;
+  }
+  nl.pair_share.resize(nl.incoming_pair.size());
+  nl.pair_touching.assign(pairs, 0);
+  nl.pair_normal_force_n.resize(pairs);
 }
 
 }  // namespace demcal

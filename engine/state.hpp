@@ -40,6 +40,12 @@ struct Walls {
   double stress_pa(int w) const { return force_n[w] / area(w); }
 };
 
+// A buffered pair's force on i and torque on j, as the threaded force stage keeps them (forces.cpp).
+struct PairShare {
+  Vec3 force_on_i_n;
+  Vec3 torque_j_nm;
+};
+
 // Half neighbour list (j > i) in CSR form, with the tangential force history of each pair.
 // History is carried over on rebuilds by matching pairs, so a contact keeps its spring.
 struct NeighborList {
@@ -49,6 +55,21 @@ struct NeighborList {
   std::vector<Vec3> rolling_moment_nm;  // rolling moment on i of each pair; empty without rolling resistance
   std::vector<Vec3> position_at_build;
   long builds = 0;
+  // For the threaded force stage (forces.cpp), rebuilt with the list, for its rows cut into
+  // gather_blocks blocks: the particles that a row of an earlier block lists ("gathered": they
+  // take their pair forces from buffers, every other particle by direct scatter), and for each
+  // gathered particle the pair slots that list it, in ascending slot order (CSR). Empty on one thread.
+  int gather_blocks = 0;
+  std::vector<uint32_t> gathered;        // ascending particle indices
+  std::vector<uint32_t> incoming_start;  // gathered.size() + 1 entries, into incoming_pair
+  std::vector<uint32_t> incoming_pair;   // pair slots
+  std::vector<uint32_t> share_of_pair;   // per pair slot: its entry in incoming_pair, or kNoShare
+  static constexpr uint32_t kNoShare = 0xffffffffu;
+  // Force-stage scratch, written by the row's owner only: per pair slot whether it touches this
+  // step and its normal force (for the statistics); per incoming entry the buffered pair's share.
+  std::vector<uint8_t> pair_touching;
+  std::vector<double> pair_normal_force_n;
+  std::vector<PairShare> pair_share;
 };
 
 struct StepStats {

@@ -140,7 +140,8 @@ void measure_heap(const std::vector<Vec3>& pos, const std::vector<double>& rad, 
   r.angle_se_deg = se / (1.0 + c1 * c1) * 180.0 / kPi;
 }
 
-HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t seed, const ProgressFn& progress) {
+HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t seed, const ProgressFn& progress,
+                    int threads_per_run) {
   const auto t_start = Clock::now();
   HeapResult res;
   auto fail = [&](const std::string& why) {
@@ -190,6 +191,7 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
     return res;
   }
   model.gravity_m_s2 = {0, 0, -opt.gravity_m_s2};
+  model.threads = std::max(1, threads_per_run);
   const size_t grain_spheres = s.size();
   res.grains = n;
 

@@ -58,7 +58,8 @@ struct HeapResult {
   bool ok() const { return outcome.ok(); }
 };
 
-HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& options, uint64_t seed, const ProgressFn& progress = {});
+HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& options, uint64_t seed, const ProgressFn& progress = {},
+                    int threads_per_run = 1);
 
 // The surface and its fit, from final sphere positions (exposed for tests): rings of width
 // ring_m about (axis_x, axis_y); the flank is the rings whose top lies between 20 % and 80 % of the

@@ -1,5 +1,6 @@
 #include "triaxial.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -197,7 +198,7 @@ std::string compress_isotropically(const TriaxialSpec& spec, const Model& model,
   }
 }
 
-TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress) {
+TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress, int threads_per_run) {
   const auto t_start = Clock::now();
   TriaxialResult res;
   res.particles = static_cast<size_t>(spec.particles);
@@ -217,6 +218,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     res.wall_seconds = since(t_start);
     return res;
   }
+  model.threads = std::max(1, threads_per_run);
   res.dt_s = model.dt_s;
   double mean_d = 0;
   for (double r : s.radius_m) mean_d += 2.0 * r;

@@ -84,7 +84,10 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii);
 // Runs the whole test. Bad specs are caught by parse_spec, samples the spec cannot give come back as
 // bad_input (status "bad input: ..."); numerical trouble comes back as status "failed: ..." with the
 // curve cleared and the phase, the likely cause and the keys that control it; never an exception.
-TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress = {});
+// threads_per_run: OpenMP threads for the engine's stages (Model::threads); the result's bits do
+// not depend on it.
+TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress = {},
+                            int threads_per_run = 1);
 
 // The loose cloud and State of the test before compression (for tests and benchmarks). Throws
 // SampleError naming the keys to change when the spec cannot give a sample that runs.

@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libceres-dev libnlopt-cxx-dev libgsl-dev
           libsqlite3-dev sqlite3 libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev libgtest-dev
-          libxxhash-dev nlohmann-json3-dev libopenturns-dev
+          libxxhash-dev nlohmann-json3-dev libopenturns-dev libopenmpi-dev openmpi-bin
           gnuplot-nox)
 if [ "${1:-}" = "--bench" ]; then packages+=(yade lammps python3-numpy python3-scipy); fi
 sudo=""

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp test_hertz_mindlin.cpp)
+add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp test_hertz_mindlin.cpp test_parallel.cpp)
 target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports demcal_calibrate OT GSL::gsl PkgConfig::XXHASH SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(demcal_tests PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_tests)
@@ -13,6 +13,7 @@ add_test(NAME cli_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run.sh $<TARGET_FI
 add_test(NAME concurrent_db COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/concurrent_db.sh $<TARGET_FILE:demcal>)
 add_test(NAME calibrate_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_resume.sh $<TARGET_FILE:demcal>)
 add_test(NAME bayes_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bayes_resume.sh $<TARGET_FILE:demcal>)
+add_test(NAME threads_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/threads_identical.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 
 # Fuzzing the readers: the libFuzzer target's body, replayed with a fixed number of mutations of the
 # seed corpus by a portable driver (scripts/fuzz.sh runs clang's libFuzzer on it for longer).
@@ -35,3 +36,11 @@ target_link_libraries(demcal_sbc PRIVATE demcal_calibrate OT GSL::gsl)
 demcal_flags(demcal_sbc)
 add_test(NAME sbc_coverage COMMAND demcal_sbc --truths 200)
 add_test(NAME sbc_negative_control COMMAND demcal_sbc --truths 200 --negative-control)
+
+# Studies over MPI (uq/mpi_dispatch.hpp), in builds with DEMCAL_MPI. The scripts add
+# --oversubscribe, and --allow-run-as-root when run as root (CI).
+if(DEMCAL_MPI)
+  add_test(NAME mpi_study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_study.sh $<TARGET_FILE:demcal> ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS})
+  add_test(NAME mpi_kill_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_kill_resume.sh $<TARGET_FILE:demcal> ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS})
+  set_tests_properties(mpi_study mpi_kill_resume PROPERTIES LABELS mpi)
+endif()

@@ -93,7 +93,7 @@ TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {11, 12});
   CalibrationProblem p = friction_and_modulus(target, {11, 12});
-  Objective f(p, reg, 2, "test");
+  Objective f(p, reg, {2}, "test");
   Evaluation at_truth = f.evaluate({25, 30e6});
   EXPECT_TRUE(at_truth.feasible) << at_truth.status_text();
   EXPECT_LT(at_truth.objective, 1e-6);  // rows sit within 0.01 % strain of the points
@@ -117,7 +117,7 @@ TEST(Calibration, RecoversFrictionAndModulusFromAnotherSeedsTarget) {
                        {parse_parameter("material.friction_deg:15:40"), parse_parameter("material.young_pa:1e7:1e8:log")},
                        {target}, {1, 2, 3}, 6};
   check_problem(p);
-  Objective f(p, reg, 2, "test");
+  Objective f(p, reg, {2}, "test");
   CalibrationResult r = calibrate(f, p, 60);
   const Evaluation& best = r.evaluations[r.best];
   const ParameterUncertainty u = parameter_uncertainty(f, p, best.parameters);  // paid from the same budget
@@ -144,7 +144,7 @@ TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {11, 12});
   CalibrationProblem p = friction_and_modulus(target, {1, 2});
-  Objective f(p, reg, 2, "test");
+  Objective f(p, reg, {2}, "test");
   ParameterUncertainty u = parameter_uncertainty(f, p, {25, 30e6});
   ASSERT_TRUE(u.ok) << u.message;
   for (const auto* kind : {&u.standard_errors, &u.packing_standard_errors, &u.interval_halfwidths})
@@ -173,7 +173,7 @@ TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
   CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6});  // t(0.975, 5) = 2.57: friction is pinned
   p.parameters[1] = parse_parameter("material.rolling_stiffness:0.1:1");
   check_problem(p);
-  Objective f(p, reg, 2, "test");
+  Objective f(p, reg, {2}, "test");
   const ParameterUncertainty u = parameter_uncertainty(f, p, {25, 0.5});
   ASSERT_TRUE(u.ok) << u.message;
   ASSERT_EQ(u.identification.size(), 2u);
@@ -220,7 +220,7 @@ TEST(Calibration, JointObjectiveIsTheSumOverTargets) {
   const std::vector<Parameter> params = {parse_parameter("material.friction_deg:15:40")};
   CalibrationProblem pa{kSpec, kSmall, params, {a}, {1}}, pb{kSpec, kSmall, params, {b}, {1}},
       pab{kSpec, kSmall, params, {a, b}, {1}};
-  Objective fa(pa, reg, 2, "test"), fb(pb, reg, 2, "test"), fab(pab, reg, 2, "test");
+  Objective fa(pa, reg, {2}, "test"), fb(pb, reg, {2}, "test"), fab(pab, reg, {2}, "test");
   const double ea = fa.evaluate({28}).objective, eb = fb.evaluate({28}).objective;
   const Evaluation eab = fab.evaluate({28});
   EXPECT_GT(ea, 0.0);
@@ -242,7 +242,7 @@ TEST(Calibration, FailedSimulationsAreAnInfeasiblePoint) {
   // A stability criterion this strict cannot be met in 2000 steps: every run fails in compression.
   CalibrationProblem p{kSpec, o, {parse_parameter("triaxial.stability_criterion:1e-9:1e-8:log")}, {target}, {1}};
   check_problem(p);
-  Objective f(p, reg, 2, "test");
+  Objective f(p, reg, {2}, "test");
   const Evaluation e = f.evaluate({3e-9});
   EXPECT_FALSE(e.feasible);
   EXPECT_EQ(e.status_text().rfind("infeasible: failed: isotropic compression did not converge", 0), 0u) << e.status_text();

@@ -70,12 +70,13 @@ void add_state(StateHash& h, const State& s) {
 }
 
 // The sample of a spec after `steps` steps of isotropic compression (servo walls at sigma3).
-std::string compression_hash(const std::string& path, std::vector<Override> o, long steps, uint64_t seed) {
+std::string compression_hash(const std::string& path, std::vector<Override> o, long steps, uint64_t seed, int threads) {
   o.push_back({"triaxial.max_compression_steps", std::to_string(steps)});
   o.push_back({"triaxial.check_interval_steps", "100"});
   const TriaxialSpec spec = load_spec(path, o);
   Model model;
   State s = prepare_sample(spec, seed, model);
+  model.threads = threads;
   const std::string status = compress_isotropically(spec, model, s);
   StateHash h;
   h.add(status), h.add(model.dt_s);
@@ -83,38 +84,39 @@ std::string compression_hash(const std::string& path, std::vector<Override> o, l
   return h.hex();
 }
 
-std::string triaxial_hash() {
+std::string triaxial_hash(int threads) {
   const TriaxialSpec spec = load_spec(kBallast, {{"sample.particles", "100"}, {"triaxial.final_axial_strain", "0.01"},
                                                  {"triaxial.strain_rate_per_s", "0.05"}});
-  const TriaxialResult r = run_triaxial(spec, 1);
+  const TriaxialResult r = run_triaxial(spec, 1, {}, threads);
   EXPECT_TRUE(r.ok() && r.shear_steps > 0) << r.outcome.text();  // the golden run covers both phases
   StateHash h;
   h.add(r.outcome.text()), h.add(r.e0), h.add(r.compression_steps), h.add(r.shear_steps), h.add(r.dt_s), h.add(r.curve);
   return h.hex();
 }
 
-std::string heap_hash() {
+std::string heap_hash(int threads) {
   HeapOptions o;
   o.release_speed_m_s = 0.5;
-  const HeapResult r = run_heap(load_spec(kBallast, {{"sample.particles", "60"}}), o, 2);
+  const HeapResult r = run_heap(load_spec(kBallast, {{"sample.particles", "60"}}), o, 2, {}, threads);
   EXPECT_TRUE(r.ok() && r.release_steps > 0) << r.outcome.text();
   StateHash h;
   h.add(r.outcome.text()), h.add(r.settle_steps), h.add(r.release_steps), h.add(r.sphere_position_m), h.add(r.angle_deg);
   return h.hex();
 }
 
-std::map<std::string, std::string> golden_runs() {
+// threads: the engine's OpenMP threads per run (Model::threads), which must not change any hash.
+std::map<std::string, std::string> golden_runs(int threads = 1) {
   std::map<std::string, std::string> h;
-  h["sphere_triaxial"] = triaxial_hash();
-  h["binary_mixture"] = compression_hash(kMixture, {{"sample.particles", "300"}}, 400, 3);
+  h["sphere_triaxial"] = triaxial_hash(threads);
+  h["binary_mixture"] = compression_hash(kMixture, {{"sample.particles", "300"}}, 400, 3, threads);
   h["clump"] = compression_hash(kBallast, {{"sample.particles", "60"}, {"sample.shape", "\"clump\""},
-                                           {"sample.clump_template", "\"kumara_clump4\""}}, 400, 4);
-  h["asperity_bonds"] = compression_hash(kMcDowell, {{"sample.particles", "40"}, {"sample.initial_solid_fraction", "0.15"}}, 400, 5);
+                                           {"sample.clump_template", "\"kumara_clump4\""}}, 400, 4, threads);
+  h["asperity_bonds"] = compression_hash(kMcDowell, {{"sample.particles", "40"}, {"sample.initial_solid_fraction", "0.15"}}, 400, 5, threads);
   h["rolling_resistance"] = compression_hash(
       kBallast, {{"sample.particles", "80"}, {"material.rolling_stiffness", "0.5"}, {"material.rolling_friction", "0.3"}},
-      400, 6);
-  h["heap"] = heap_hash();
-  h["hertz_mindlin"] = compression_hash(kHertz, {{"sample.particles", "80"}}, 400, 7);
+      400, 6, threads);
+  h["heap"] = heap_hash(threads);
+  h["hertz_mindlin"] = compression_hash(kHertz, {{"sample.particles", "80"}}, 400, 7, threads);
   return h;
 }
 
@@ -136,6 +138,16 @@ TEST(Golden, RunsMatchThePinnedHashesOfThisPhysicsId) {
 
 // Same seed, same state: the golden runs are themselves deterministic within a process.
 TEST(Golden, RunsAreRepeatable) {
-  EXPECT_EQ(compression_hash(kBallast, {{"sample.particles", "60"}}, 200, 9),
-            compression_hash(kBallast, {{"sample.particles", "60"}}, 200, 9));
+  EXPECT_EQ(compression_hash(kBallast, {{"sample.particles", "60"}}, 200, 9, 1),
+            compression_hash(kBallast, {{"sample.particles", "60"}}, 200, 9, 1));
+}
+
+// The engine's threads inside one run (forces.cpp's fixed-order gather, neighbor.cpp's joined row
+// blocks, the integrator's order-free maximum) give the serial bits: every golden run, at every
+// thread count, has the pinned hash.
+TEST(Golden, EveryThreadCountGivesThePinnedHashes) {
+  for (int threads : {2, 3, 4}) {
+    const std::map<std::string, std::string> now = golden_runs(threads);
+    for (const GoldenHash& g : kGoldenHashes) EXPECT_EQ(now.at(g.run), g.xxh3_128) << g.run << " at " << threads << " threads";
+  }
 }

@@ -114,8 +114,8 @@ TEST(Replication, ResultsDoNotDependOnThreadCount) {
   const fs::path d = fresh_dir("threads");
   const auto tasks = small_tasks(4);
   Registry one((d / "one" / "db.sqlite").string()), two((d / "two" / "db.sqlite").string());
-  auto a = run_replicas(tasks, 1, one, one.ensure_study("replicate", "a", "test"), "test", {});
-  auto b = run_replicas(tasks, 2, two, two.ensure_study("replicate", "b", "test"), "test", {});
+  auto a = run_replicas(tasks, {1}, one, one.ensure_study("replicate", "a", "test"), "test", {});
+  auto b = run_replicas(tasks, {2}, two, two.ensure_study("replicate", "b", "test"), "test", {});
   EXPECT_EQ(runs_csv(runs_of(a)), runs_csv(runs_of(b)));
   EXPECT_EQ(stats_csv(study_stats(runs_of(a)), false), stats_csv(study_stats(runs_of(b)), false));
   // Bit-identical, as the README promises: every curve value byte for byte.
@@ -135,12 +135,12 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   const auto tasks = small_tasks(3);
   Registry reg((d / "db.sqlite").string());
   const long study = reg.ensure_study("replicate", "x", "test");
-  auto first = run_replicas(tasks, 2, reg, study, "test", {});
+  auto first = run_replicas(tasks, {2}, reg, study, "test", {});
   for (const auto& o : first) EXPECT_FALSE(o.from_cache);
   EXPECT_EQ(reg.count_runs(), 3);
   std::vector<std::string> lines;
   ReplicationLog log{[&](const std::string& m) { lines.push_back(m); }, {}};
-  auto second = run_replicas(tasks, 2, reg, study, "test", log);
+  auto second = run_replicas(tasks, {2}, reg, study, "test", log);
   for (const auto& o : second) EXPECT_TRUE(o.from_cache);
   EXPECT_EQ(reg.count_runs(), 3);
   EXPECT_EQ(runs_csv(runs_of(first)), runs_csv(runs_of(second)));
@@ -149,7 +149,7 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   // Another physics id is another run: the stored ones are stale to it, never returned.
   EXPECT_EQ(reg.stale_runs("test"), 0);
   EXPECT_EQ(reg.stale_runs("test-2"), 3);
-  auto other = run_replicas({tasks[0]}, 1, reg, study, "test-2", {});
+  auto other = run_replicas({tasks[0]}, {1}, reg, study, "test-2", {});
   EXPECT_FALSE(other[0].from_cache);
   EXPECT_EQ(reg.count_runs(), 4);
   EXPECT_EQ(reg.stale_runs("test-2"), 3);
@@ -158,7 +158,7 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   ASSERT_EQ(sqlite3_open((d / "db.sqlite").c_str(), &db), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(db, "UPDATE runs SET physics_id = 'edited'", nullptr, nullptr, nullptr), SQLITE_OK);
   sqlite3_close(db);
-  EXPECT_FALSE(run_replicas({tasks[1]}, 1, reg, study, "test", {})[0].from_cache);
+  EXPECT_FALSE(run_replicas({tasks[1]}, {1}, reg, study, "test", {})[0].from_cache);
   fs::remove_all(d);
 }
 
@@ -172,7 +172,7 @@ TEST(Replication, AStoreThatFailsStopsTheStudyCleanly) {
   std::ofstream(d / "curves") << "not a folder";
   const auto tasks = small_tasks(3);
   try {
-    run_replicas(tasks, 2, reg, reg.ensure_study("replicate", "x", "test"), "test", {});
+    run_replicas(tasks, {2}, reg, reg.ensure_study("replicate", "x", "test"), "test", {});
     ADD_FAILURE() << "the failed store was not reported";
   } catch (const SpecError&) {
     ADD_FAILURE() << "a storage failure is not bad input";
@@ -230,7 +230,7 @@ TEST(Report, EveryPlotTheMarkdownNamesExists) {
                                       {"triaxial.strain_rate_per_s", "0.02"}});
     for (uint64_t seed : replica_seeds(1, 3)) tasks.push_back({s, seed, "N"});
   }
-  auto runs = runs_of(run_replicas(tasks, 2, reg, reg.ensure_study("cov-study", "r", "t"), "test", {}));
+  auto runs = runs_of(run_replicas(tasks, {2}, reg, reg.ensure_study("cov-study", "r", "t"), "test", {}));
   for (const std::string kind : {"cov-study", "replicate"}) {
     const fs::path out = d / kind;
     fs::create_directories(out);

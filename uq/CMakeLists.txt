@@ -1,4 +1,11 @@
-add_library(demcal_uq curve_metrics.cpp run_outputs.cpp statistics.cpp replication.cpp study.cpp)
+add_library(demcal_uq curve_metrics.cpp run_outputs.cpp statistics.cpp replication.cpp study.cpp run_message.cpp)
 target_include_directories(demcal_uq PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demcal_uq PUBLIC demcal_experiments demcal_database Threads::Threads nlohmann_json::nlohmann_json PRIVATE Ceres::ceres GSL::gsl fmt::fmt)
+# Studies over MPI (mpi_dispatch.hpp); without it the same interface has no workers.
+if(DEMCAL_MPI)
+  target_sources(demcal_uq PRIVATE mpi_dispatch.cpp)
+  target_link_libraries(demcal_uq PUBLIC MPI::MPI_CXX)
+else()
+  target_sources(demcal_uq PRIVATE mpi_dispatch_none.cpp)
+endif()
 demcal_flags(demcal_uq)

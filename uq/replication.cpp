@@ -1,13 +1,17 @@
 #include "replication.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 
+#include "mpi_dispatch.hpp"
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
 #include "workers.hpp"
@@ -47,7 +51,7 @@ struct Finished {
 };
 }  // namespace
 
-std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, int threads, Registry& registry,
+std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, const Parallelism& parallelism, Registry& registry,
                                          long study_id, const std::string& physics_id, const ReplicationLog& log) {
   std::vector<ReplicaOutcome> out(tasks.size());
   std::vector<size_t> todo;
@@ -66,33 +70,65 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     }
   }
   if (todo.empty()) return out;
+  // Longest first, so that no long run starts last while the other workers idle (a run's cost
+  // grows with its particles and its shearing steps); results are placed by task, so order only
+  // changes the wall time.
+  auto cost = [&](size_t i) {
+    const TriaxialSpec& s = tasks[i].spec;
+    return static_cast<double>(s.particles) * s.final_axial_strain / s.strain_rate_per_s;
+  };
+  std::stable_sort(todo.begin(), todo.end(), [&](size_t a, size_t b) { return cost(a) > cost(b); });
 
+  std::atomic<bool> stopping{false};
+  std::function<Finished()> next_finished;  // blocks until a run comes back; once per task
+  std::unique_ptr<MpiDispatch> mpi;
+  std::vector<std::thread> pool;
   std::mutex mu;
   std::condition_variable cv;
   std::deque<Finished> done_queue;
-  std::atomic<bool> stopping{false};
-  // Workers never throw: whatever happens to a run comes to the writer as a Finished.
-  std::vector<std::thread> pool = start_workers(todo.size(), threads, [&](size_t k) {
-    Finished f{todo[k], {}, {}, {}, false};
-    if (stopping) {
-      f.skipped = true;
-    } else {
-      try {
-        const ReplicaTask& t = tasks[todo[k]];
-        f.result = run_triaxial(t.spec, t.seed);
-        if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
-      } catch (const std::exception& e) {
-        f.error = e.what();
-      } catch (...) {
-        f.error = "unknown exception";
+  if (mpi_workers() > 0) {
+    // Under mpirun: the runs go to the worker ranks; this process only stores them.
+    std::vector<WireTask> wire;
+    for (size_t i : todo)
+      wire.push_back({tasks[i].spec.canonical_toml, tasks[i].spec.source, tasks[i].seed, parallelism.threads_per_run});
+    mpi = std::make_unique<MpiDispatch>(std::move(wire));
+    next_finished = [&] {
+      MpiDispatch::Returned r = mpi->next(stopping);
+      Finished f{todo[r.task], std::move(r.result.result), {}, std::move(r.result.error), r.skipped};
+      if (f.error.empty() && f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+      return f;
+    };
+  } else {
+    // Workers never throw: whatever happens to a run comes to the writer as a Finished.
+    pool = start_workers(todo.size(), parallelism.threads, [&](size_t k) {
+      Finished f{todo[k], {}, {}, {}, false};
+      if (stopping) {
+        f.skipped = true;
+      } else {
+        try {
+          const ReplicaTask& t = tasks[todo[k]];
+          f.result = run_triaxial(t.spec, t.seed, {}, parallelism.threads_per_run);
+          if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+        } catch (const std::exception& e) {
+          f.error = e.what();
+        } catch (...) {
+          f.error = "unknown exception";
+        }
       }
-    }
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      done_queue.push_back(std::move(f));
-    }
-    cv.notify_one();
-  });
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        done_queue.push_back(std::move(f));
+      }
+      cv.notify_one();
+    });
+    next_finished = [&] {
+      std::unique_lock<std::mutex> lock(mu);
+      cv.wait(lock, [&] { return !done_queue.empty(); });
+      Finished f = std::move(done_queue.front());
+      done_queue.pop_front();
+      return f;
+    };
+  }
 
   // The single writer: curve file first (atomic rename), then the row, so a kill never leaves a
   // row without its curve. A run that cannot be stored stops the study cleanly: the workers finish
@@ -101,13 +137,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   long stored_now = 0, errors = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (size_t received = 0; received < todo.size(); ++received) {
-    Finished f;
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      cv.wait(lock, [&] { return !done_queue.empty(); });
-      f = std::move(done_queue.front());
-      done_queue.pop_front();
-    }
+    Finished f = next_finished();
     if (f.skipped) continue;
     const ReplicaTask& t = tasks[f.task];
     if (f.result.outcome.status == RunStatus::bad_input) {

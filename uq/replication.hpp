@@ -1,9 +1,10 @@
 #pragma once
-// The replication manager: runs many (spec, seed) tasks on a thread pool. Workers only simulate;
-// the calling thread is the single writer that stores each finished run (HDF5 curve file, then
-// its registry row). Tasks already in the registry are returned without simulating. Results are
-// placed by task index, so they are identical for any thread count and order of completion:
-// each run is single-threaded and its randomness comes from its own seed only.
+// The replication manager: runs many (spec, seed) tasks on a thread pool, or under mpirun on the
+// MPI worker ranks (mpi_dispatch.hpp), longest first. Workers only simulate; the calling thread is
+// the single writer that stores each finished run (HDF5 curve file, then its registry row). Tasks
+// already in the registry are returned without simulating. Results are placed by task index, so
+// they are identical for any thread count, rank count and order of completion: a run's randomness
+// comes from its own seed only, and its bits do not depend on its engine threads.
 #include <functional>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "registry.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
+#include "workers.hpp"
 
 namespace demcal {
 
@@ -34,8 +36,8 @@ struct ReplicationLog {
 // Seeds of replica r: first_seed + r (each run derives all its streams from its seed).
 std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas);
 
-// Runs every task not yet stored, stores it, adds every task to the study. threads <= 0: all cores.
-std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, int threads, Registry& registry,
+// Runs every task not yet stored, stores it, adds every task to the study.
+std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, const Parallelism& parallelism, Registry& registry,
                                          long study_id, const std::string& physics_id, const ReplicationLog& log);
 
 // The stored form of one finished simulation (also used by `demcal run`).

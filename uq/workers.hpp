@@ -10,6 +10,13 @@
 
 namespace demcal {
 
+// How a study spreads its simulations: `threads` runs at once in this process (<= 0: all cores),
+// each on `threads_per_run` engine threads (Model::threads). Neither changes any result.
+struct Parallelism {
+  int threads = 0;
+  int threads_per_run = 1;
+};
+
 // threads <= 0 means all cores.
 inline int resolve_threads(int threads) {
   return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Studies over MPI (issue 12): `mpiexec -n 3 demcal cov-study` (rank 0 the scheduler and writer,
+# two workers) gives runs.csv, cov.csv and critical.json byte-identical to the threaded run, with
+# engine threads per run on the workers; a rerun under MPI reuses every stored run.
+#   mpi_study.sh DEMCAL MPIEXEC [PREFLAGS...]
+set -u
+demcal="$1" mpiexec="$2"; shift 2
+pre=("$@" --oversubscribe)
+[ "$(id -u)" = 0 ] && pre+=(--allow-run-as-root)  # CI runs as root
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+args=(cov-study --sizes 150,200 --seeds 3 --set triaxial.final_axial_strain=0.03 --quiet)
+
+"$demcal" "${args[@]}" --threads 2 --db "$work/threads.sqlite" --out "$work/threads/study" >"$work/log_threads" 2>&1 ||
+  fail "threaded study: $(cat "$work/log_threads")"
+"$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --threads-per-run 2 --db "$work/mpi.sqlite" --out "$work/mpi/study" \
+  >"$work/log_mpi" 2>&1 || fail "MPI study: $(cat "$work/log_mpi")"
+grep -q "6 runs: 0 from the database, 6 simulated" "$work/log_mpi" || fail "MPI study did not simulate 6 runs: $(tail -3 "$work/log_mpi")"
+for f in runs.csv cov.csv critical.json; do
+  cmp -s "$work/threads/study/$f" "$work/mpi/study/$f" || fail "$f differs between the threaded and the MPI study"
+done
+[ "$(sqlite3 "$work/mpi.sqlite" 'SELECT COUNT(*) FROM runs')" = 6 ] || fail "the MPI study stored $(sqlite3 "$work/mpi.sqlite" 'SELECT COUNT(*) FROM runs') rows, not 6"
+
+"$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --db "$work/mpi.sqlite" --out "$work/mpi/study" >"$work/log_again" 2>&1 ||
+  fail "MPI rerun: $(cat "$work/log_again")"
+grep -q "6 runs: 6 from the database, 0 simulated" "$work/log_again" || fail "the rerun simulated again: $(tail -3 "$work/log_again")"
+
+# Bad input under mpirun: a clear error and a non-zero exit, no hang, nothing created.
+timeout 60 "$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --set sample.density_kg_m3=-1 --db "$work/bad.sqlite" \
+  --out "$work/bad/study" >"$work/log_bad" 2>&1 && fail "a bad spec under MPI exited 0"
+grep -q "density_kg_m3" "$work/log_bad" || fail "the MPI error does not name the key: $(head -3 "$work/log_bad")"
+[ ! -e "$work/bad.sqlite" ] || fail "a bad spec under MPI created the database"
+echo "MPI study: ok (runs.csv, cov.csv, critical.json identical to the threaded study)"

@@ -1,0 +1,130 @@
+// What travels between MPI ranks (uq/run_message.hpp) and the engine's threads inside one run.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "engine.hpp"
+#include "run_message.hpp"
+#include "spec.hpp"
+#include "triaxial.hpp"
+
+using namespace demcal;
+
+namespace {
+const std::string kBallast = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
+
+TriaxialSpec small_clumps() {
+  return load_spec(kBallast, {{"sample.particles", "60"}, {"sample.shape", "\"clump\""},
+                              {"sample.clump_template", "\"kumara_clump4\""}, {"triaxial.final_axial_strain", "0.01"},
+                              {"triaxial.strain_rate_per_s", "0.05"}});
+}
+
+void expect_same_result(const TriaxialResult& a, const TriaxialResult& b) {
+  EXPECT_EQ(a.outcome.status, b.outcome.status);
+  EXPECT_EQ(a.outcome.reason, b.outcome.reason);
+  ASSERT_EQ(a.curve.size(), b.curve.size());
+  EXPECT_EQ(0, std::memcmp(a.curve.data(), b.curve.data(), a.curve.size() * sizeof(CurveRow)));
+  EXPECT_EQ(a.particles, b.particles);
+  EXPECT_EQ(std::memcmp(&a.e0, &b.e0, sizeof a.e0), 0);
+  EXPECT_EQ(a.compression_steps, b.compression_steps);
+  EXPECT_EQ(a.shear_steps, b.shear_steps);
+  EXPECT_EQ(a.shear_neighbor_builds, b.shear_neighbor_builds);
+  EXPECT_EQ(a.dt_s, b.dt_s);
+  EXPECT_EQ(a.inertial_number, b.inertial_number);
+  EXPECT_EQ(a.warnings, b.warnings);
+}
+}  // namespace
+
+TEST(RunMessage, TaskRoundTrips) {
+  const WireTask t{"[sample]\nparticles = 10\n", "some/spec.toml", 0xfedcba9876543210ull, 3};
+  const WireTask u = decode_task(encode_task(t));
+  EXPECT_EQ(u.spec_toml, t.spec_toml);
+  EXPECT_EQ(u.spec_source, t.spec_source);
+  EXPECT_EQ(u.seed, t.seed);
+  EXPECT_EQ(u.threads_per_run, 3);
+}
+
+TEST(RunMessage, ResultRoundTripsBitForBit) {
+  WireResult x;
+  x.result = run_triaxial(small_clumps(), 4);
+  ASSERT_TRUE(x.result.ok()) << x.result.outcome.text();
+  x.result.warnings = {"first warning", ""};
+  x.result.wall_seconds = 1.25, x.result.shear_wall_seconds = 0.5;
+  const WireResult y = decode_result(encode_result(x));
+  EXPECT_EQ(y.error, "");
+  expect_same_result(x.result, y.result);
+  EXPECT_EQ(y.result.wall_seconds, 1.25);
+  EXPECT_EQ(y.result.shear_wall_seconds, 0.5);
+
+  WireResult failed;
+  failed.result.outcome = Outcome::bad_input("sample: no room");
+  failed.error = "worker: out of memory";
+  const WireResult z = decode_result(encode_result(failed));
+  EXPECT_EQ(z.result.outcome.status, RunStatus::bad_input);
+  EXPECT_EQ(z.result.outcome.reason, "sample: no room");
+  EXPECT_EQ(z.error, "worker: out of memory");
+}
+
+TEST(RunMessage, MalformedMessagesAreRefused) {
+  std::vector<char> bytes = encode_result(WireResult{});
+  EXPECT_THROW(decode_task(bytes), std::runtime_error);  // a result is not a task
+  bytes.pop_back();
+  EXPECT_THROW(decode_result(bytes), std::runtime_error);  // truncated
+  bytes = encode_task(WireTask{"x", "y", 1, 1});
+  bytes.push_back(0);
+  EXPECT_THROW(decode_task(bytes), std::runtime_error);  // bytes left over
+  EXPECT_THROW(decode_result({}), std::runtime_error);
+}
+
+// A worker re-reads the spec from its canonical text (a clump template by name, resolved beside
+// the spec) and runs it on its own threads: the same bits as the run on rank 0 would have.
+TEST(RunMessage, WorkerRunEqualsTheLocalRun) {
+  const TriaxialSpec spec = small_clumps();
+  const TriaxialResult local = run_triaxial(spec, 7);
+  const WireResult remote = run_wire_task({spec.canonical_toml, spec.source, 7, 2});
+  ASSERT_EQ(remote.error, "");
+  expect_same_result(local, remote.result);
+}
+
+TEST(RunMessage, WorkerRefusesASpecItReadsDifferently) {
+  const TriaxialSpec spec = small_clumps();
+  std::string text = spec.canonical_toml;
+  text += "# appended by hand\n";  // parses, but to another canonical text
+  const WireResult r = run_wire_task({text, spec.source, 7, 1});
+  EXPECT_NE(r.error.find("differently"), std::string::npos) << r.error;
+}
+
+// The threaded force stage's lists: the particles that rows of earlier blocks list are exactly the
+// gathered ones, and every pair into a gathered particle is buffered in slot order.
+TEST(EngineThreads, GatherListsMatchTheirDefinition) {
+  const TriaxialSpec spec = load_spec(kBallast, {{"sample.particles", "400"}});
+  Model model;
+  State s = prepare_sample(spec, 2, model);
+  for (int blocks : {2, 3, 5}) {
+    build_gather_lists(s.neighbors, s.size(), blocks);
+    const NeighborList& nl = s.neighbors;
+    std::vector<int> block_of(s.size());
+    for (int b = 0; b < blocks; ++b)
+      for (size_t i = row_block_begin(s.size(), b, blocks); i < row_block_begin(s.size(), b + 1, blocks); ++i) block_of[i] = b;
+    std::vector<char> expect_gathered(s.size(), 0);
+    for (size_t i = 0; i < s.size(); ++i)
+      for (uint32_t k = nl.row_start[i]; k < nl.row_start[i + 1]; ++k)
+        if (block_of[nl.partner[k]] != block_of[i]) expect_gathered[nl.partner[k]] = 1;
+    std::vector<uint32_t> expect;
+    for (size_t j = 0; j < s.size(); ++j)
+      if (expect_gathered[j]) expect.push_back(static_cast<uint32_t>(j));
+    EXPECT_EQ(nl.gathered, expect) << blocks << " blocks";
+    EXPECT_FALSE(expect.empty());
+    for (size_t g = 0; g < nl.gathered.size(); ++g)
+      for (uint32_t m = nl.incoming_start[g]; m < nl.incoming_start[g + 1]; ++m) {
+        EXPECT_EQ(nl.partner[nl.incoming_pair[m]], nl.gathered[g]);
+        EXPECT_EQ(nl.share_of_pair[nl.incoming_pair[m]], m);
+        if (m > nl.incoming_start[g]) {
+          EXPECT_LT(nl.incoming_pair[m - 1], nl.incoming_pair[m]);
+        }
+      }
+    size_t buffered = 0;
+    for (uint32_t m : nl.share_of_pair) buffered += m != NeighborList::kNoShare;
+    EXPECT_EQ(buffered, nl.incoming_pair.size());
+  }
+}

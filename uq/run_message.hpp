@@ -1,0 +1,36 @@
+#pragma once
+// The bytes a run travels in between processes (MPI workers, batch result files): a task (spec
+// text, seed, engine threads) and a finished run (TriaxialResult, or the error that stopped it).
+// Doubles travel as their bytes, so a decoded result has the bits the worker computed. No MPI here:
+// the format is tested on its own.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "triaxial.hpp"
+
+namespace demcal {
+
+struct WireTask {
+  std::string spec_toml;    // TriaxialSpec::canonical_toml: what the run key hashes
+  std::string spec_source;  // TriaxialSpec::source, against which relative template paths resolve
+  uint64_t seed = 0;
+  int threads_per_run = 1;
+};
+
+struct WireResult {
+  TriaxialResult result;
+  std::string error;  // an exception in the worker: the run is not stored
+};
+
+std::vector<char> encode_task(const WireTask& task);
+WireTask decode_task(const std::vector<char>& bytes);  // std::runtime_error on a short or malformed message
+std::vector<char> encode_result(const WireResult& result);
+WireResult decode_result(const std::vector<char>& bytes);
+
+// The worker's side of one task: the spec parsed from its text (and checked to give the same
+// canonical text, so that a template file missing or different on the worker is an error, not
+// another experiment), then the run. Never throws.
+WireResult run_wire_task(const WireTask& task);
+
+}  // namespace demcal
