@@ -18,6 +18,7 @@
 #include "clump_template.hpp"
 #include "density.hpp"
 #include "heap.hpp"
+#include "batch.hpp"
 #include "heap_report.hpp"
 #include "mpi_dispatch.hpp"
 #include "physics_id.hpp"
@@ -186,6 +187,7 @@ struct StudyOptions {
   double threshold = -1;
   std::vector<std::string> quantities;
   bool quiet = false;
+  std::string plan_dir;  // batch mode: write the missing runs as a plan instead of simulating
 };
 
 std::string default_db(const std::string& out_dir) {
@@ -240,6 +242,16 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
   Registry registry(o.db_path);
   note_stale_runs(registry);
+  if (!o.plan_dir.empty()) {
+    const size_t n = write_plan(o.plan_dir, tasks, registry, kPhysicsId, o.threads_per_run);
+    std::fprintf(stderr,
+                 "plan: %zu of %zu runs are missing from %s; their tasks are in %s/plan.tsv. Run the shards, e.g.\n"
+                 "  sbatch --array=0-%zu demcal worker %s --shards %zu --index '$SLURM_ARRAY_TASK_ID'\n"
+                 "then `demcal ingest %s --db %s`, then this command again without --plan for the outputs.\n",
+                 n, tasks.size(), o.db_path.c_str(), o.plan_dir.c_str(), std::max<size_t>(n, 1) - 1, o.plan_dir.c_str(),
+                 std::max<size_t>(n, 1), o.plan_dir.c_str(), o.db_path.c_str());
+    return 0;
+  }
   const long study_id = registry.ensure_study(kind, fs::absolute(o.out_dir).string(), command);
   std::fprintf(stderr, "demcal %s %s: %zu runs (%zu sizes x %d seeds), database %s\n", DEMCAL_VERSION, kind.c_str(),
                tasks.size(), sizes.size(), o.seeds, o.db_path.c_str());
@@ -566,6 +578,8 @@ int main(int argc, char** argv) {
     c->add_option("--db", o.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
     c->add_option("--out", o.out_dir, "output folder")->capture_default_str();
     c->add_flag("--quiet", o.quiet, "no per-run log lines");
+    c->add_option("--plan", o.plan_dir, "batch mode: write the runs not yet stored as tasks in this folder, simulate nothing "
+                                        "(then demcal worker, demcal ingest)");
   };
   CLI::App* replicate = app.add_subcommand("replicate", "one spec over seeds: runs.csv, stats.csv, report.md");
   study_flags(replicate, rep, "out/replicate");
@@ -614,6 +628,15 @@ int main(int argc, char** argv) {
   std::string db_file;
   CLI::App* db = app.add_subcommand("db", "what a run database holds: runs per physics id (stale ones marked), integrity check");
   db->add_option("file", db_file, "the run database (e.g. out/demcal.sqlite)")->required();
+  std::string batch_dir, ingest_db;
+  int shard_index = 0, shards = 1;
+  CLI::App* worker = app.add_subcommand("worker", "batch mode: run one shard of a plan (tasks index, index + shards, ...); opens no database");
+  worker->add_option("plan", batch_dir, "the plan folder (a study command's --plan)")->required();
+  worker->add_option("--index", shard_index, "this shard, 0 <= index < shards (e.g. $SLURM_ARRAY_TASK_ID)")->required();
+  worker->add_option("--shards", shards, "how many shards the plan is cut into")->capture_default_str();
+  CLI::App* ingest = app.add_subcommand("ingest", "batch mode: store a plan's results in the run database (its single writer)");
+  ingest->add_option("plan", batch_dir, "the plan folder")->required();
+  ingest->add_option("--db", ingest_db, "run database (default: demcal.sqlite in the plan folder's parent)");
   std::string report_dir;
   CLI::App* report = app.add_subcommand("report", "rebuild report.md, tables and plots of a finished study");
   report->add_option("dir", report_dir, "the study's output folder")->required();
@@ -629,6 +652,21 @@ int main(int argc, char** argv) {
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*report) return report_command(report_dir);
+    if (*worker) {
+      const ShardSummary s = run_plan_shard(batch_dir, shard_index, shards);
+      std::fprintf(stderr, "shard %d of %d: %zu runs simulated, %zu already had results\n", shard_index, shards, s.ran, s.already_done);
+      return 0;
+    }
+    if (*ingest) {
+      if (!fs::exists(fs::path(batch_dir) / "plan.tsv")) throw SpecError(batch_dir + ": no plan.tsv (not a plan folder)");
+      Registry registry(ingest_db.empty() ? default_db(batch_dir) : ingest_db);
+      const IngestSummary s = ingest_plan(batch_dir, registry, kPhysicsId);
+      const std::string missing = s.missing ? " (tasks " + s.missing_indices + ": run their shards again)" : "";
+      const std::string errors = s.errors ? "; the first: " + s.first_error : "";
+      std::fprintf(stderr, "ingest: %zu runs stored, %zu were already stored, %zu without a result yet%s, %zu errors%s\n",
+                   s.stored, s.already_stored, s.missing, missing.c_str(), s.errors, errors.c_str());
+      return s.missing || s.errors ? kExitRunFailed : 0;
+    }
     if (*db) return db_command(db_file);
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);

@@ -14,6 +14,7 @@ add_test(NAME concurrent_db COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/concurrent_db.sh
 add_test(NAME calibrate_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_resume.sh $<TARGET_FILE:demcal>)
 add_test(NAME bayes_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bayes_resume.sh $<TARGET_FILE:demcal>)
 add_test(NAME threads_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/threads_identical.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
+add_test(NAME batch_mode COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/batch_mode.sh $<TARGET_FILE:demcal>)
 
 # Fuzzing the readers: the libFuzzer target's body, replayed with a fixed number of mutations of the
 # seed corpus by a portable driver (scripts/fuzz.sh runs clang's libFuzzer on it for longer).

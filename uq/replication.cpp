@@ -41,6 +41,24 @@ StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::st
   return r;
 }
 
+std::optional<StoredRun> find_usable_run(Registry& registry, const std::string& key, const std::string& physics_id) {
+  auto stored = registry.find_run(key);
+  // A stored row whose curve file went missing is simulated again rather than trusted. A row of
+  // other physics under this key (the key includes the physics id, so only an edited database has
+  // one) is not trusted either.
+  if (stored && stored->physics_id == physics_id && std::filesystem::exists(registry.curve_path(key))) return stored;
+  return std::nullopt;
+}
+
+StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
+                             const TriaxialResult& result, const CurveMetrics& metrics) {
+  StoredRun run = make_stored_run(spec, seed, physics_id, result, metrics);
+  write_run_h5(registry.curve_path(run.key),
+               RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, result.curve, run.scalars});
+  registry.store_run(run);
+  return run;
+}
+
 namespace {
 struct Finished {
   size_t task;
@@ -57,11 +75,8 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   std::vector<size_t> todo;
   for (size_t i = 0; i < tasks.size(); ++i) {
     const std::string key = run_key(tasks[i].spec.canonical_toml, tasks[i].seed, physics_id);
-    auto stored = registry.find_run(key);
-    // A stored row whose curve file went missing is simulated again rather than trusted.
-    // A row of other physics under this key (the key includes the physics id, so only an edited
-    // database has one) is not trusted either.
-    if (stored && stored->physics_id == physics_id && std::filesystem::exists(registry.curve_path(key))) {
+    auto stored = find_usable_run(registry, key, physics_id);
+    if (stored) {
       out[i] = {*stored, true};
       registry.add_to_study(study_id, key, tasks[i].label);
       if (log.line) log.line("cached: " + tasks[i].label + " (run " + key + "), not simulated");
@@ -153,10 +168,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     }
     if (!store_error.empty()) continue;
     try {
-      StoredRun run = make_stored_run(t.spec, t.seed, physics_id, f.result, f.metrics);
-      write_run_h5(registry.curve_path(run.key),
-                   RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, f.result.curve, run.scalars});
-      registry.store_run(run);
+      StoredRun run = store_finished_run(registry, t.spec, t.seed, physics_id, f.result, f.metrics);
       registry.add_to_study(study_id, run.key, t.label);
       out[f.task] = {run, false};
       ++stored_now;

@@ -6,6 +6,7 @@
 // they are identical for any thread count, rank count and order of completion: a run's randomness
 // comes from its own seed only, and its bits do not depend on its engine threads.
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,14 @@ std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas);
 // Runs every task not yet stored, stores it, adds every task to the study.
 std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, const Parallelism& parallelism, Registry& registry,
                                          long study_id, const std::string& physics_id, const ReplicationLog& log);
+
+// The stored run under a key, when it can be reused: of this physics id, with its curve file.
+std::optional<StoredRun> find_usable_run(Registry& registry, const std::string& key, const std::string& physics_id);
+
+// Stores one finished simulation as the single writer does: its curve file (written, then renamed
+// into place), then its row. Returns the row.
+StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
+                             const TriaxialResult& result, const CurveMetrics& metrics);
 
 // The stored form of one finished simulation (also used by `demcal run`).
 StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
