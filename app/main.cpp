@@ -571,7 +571,7 @@ int main(int argc, char** argv) {
     c->add_option("spec", o.spec_path, "spec file (TOML)")->capture_default_str();
     c->add_option("--seeds", o.seeds, "replicas (seeds first-seed, first-seed+1, ...)");
     c->add_option("--first-seed", o.first_seed, "seed of the first replica")->capture_default_str();
-    c->add_option("--threads", o.threads, "runs at once (default: all cores; results do not depend on it)");
+    c->add_option("--threads", o.threads, "runs at once (default: the cores over --threads-per-run; results do not depend on it)");
     c->add_option("--threads-per-run", o.threads_per_run, "engine threads of each run (results do not depend on it)")
         ->capture_default_str()->check(CLI::PositiveNumber);
     c->add_option("--set", o.sets, "override a spec value, section.key=value (repeatable)");
@@ -597,7 +597,7 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target is the mean of, for the packing-noise interval (default: [calibration] target_replicas, else 1)");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
   calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else 60)");
-  calibrate_cmd->add_option("--threads", cal.threads, "runs at once (default: all cores)");
+  calibrate_cmd->add_option("--threads", cal.threads, "runs at once (default: the cores over --threads-per-run)");
   calibrate_cmd->add_option("--threads-per-run", cal.threads_per_run, "engine threads of each run (results do not depend on it)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");

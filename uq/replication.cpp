@@ -115,7 +115,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     };
   } else {
     // Workers never throw: whatever happens to a run comes to the writer as a Finished.
-    pool = start_workers(todo.size(), parallelism.threads, [&](size_t k) {
+    pool = start_workers(todo.size(), runs_at_once(parallelism), [&](size_t k) {
       Finished f{todo[k], {}, {}, {}, false};
       if (stopping) {
         f.skipped = true;

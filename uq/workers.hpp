@@ -10,8 +10,9 @@
 
 namespace demcal {
 
-// How a study spreads its simulations: `threads` runs at once in this process (<= 0: all cores),
-// each on `threads_per_run` engine threads (Model::threads). Neither changes any result.
+// How a study spreads its simulations: `threads` runs at once in this process (<= 0: as many as
+// fill the cores, runs_at_once), each on `threads_per_run` engine threads (Model::threads).
+// Neither changes any result.
 struct Parallelism {
   int threads = 0;
   int threads_per_run = 1;
@@ -20,6 +21,11 @@ struct Parallelism {
 // threads <= 0 means all cores.
 inline int resolve_threads(int threads) {
   return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// Runs at once: the given count, or (<= 0) as many as fill the cores with their engine threads.
+inline int runs_at_once(const Parallelism& p) {
+  return p.threads > 0 ? p.threads : std::max(1, resolve_threads(0) / std::max(1, p.threads_per_run));
 }
 
 // Starts min(threads, jobs) workers calling job(k) for k in [0, jobs); the caller joins them.
