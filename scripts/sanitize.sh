@@ -9,6 +9,12 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 cmake -S . -B build-asan -DDEMCAL_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
 cmake --build build-asan -j2
-ctest --test-dir build-asan --output-on-failure -j2 -E '^sbc_'
+ctest --test-dir build-asan --output-on-failure -j2 -E '^sbc_|^mpi_'
+# Open MPI's components are unloaded before LeakSanitizer looks, so their allocations at start-up
+# show as leaks of "<unknown module>" that no suppression can name: the MPI tests run with every
+# check but the leak check (the code they reach beyond mpi_dispatch.cpp is leak-checked above).
+if ctest --test-dir build-asan -N -L mpi | grep -q 'mpi_'; then
+  ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest --test-dir build-asan --output-on-failure -L mpi
+fi
 build-asan/tests/demcal_sbc --truths 20 --report-only
 build-asan/tests/demcal_sbc --truths 20 --negative-control --report-only
