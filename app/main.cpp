@@ -99,8 +99,9 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   fs::create_directories(out_dir, ec);
   if (ec) throw SpecError(out_dir + ": cannot create the output folder: " + ec.message());
 
-  std::fprintf(stderr, "demcal %s (%s): triaxial test, %ld particles, seed %llu, spec %s\n", DEMCAL_VERSION, kPhysicsId, spec.particles,
-               static_cast<unsigned long long>(seed), spec_path.c_str());
+  const int threads = engine_threads(threads_per_run, spec.particles);
+  std::fprintf(stderr, "demcal %s (%s): triaxial test, %ld particles, seed %llu, %d engine thread%s, spec %s\n", DEMCAL_VERSION,
+               kPhysicsId, spec.particles, static_cast<unsigned long long>(seed), threads, threads == 1 ? "" : "s", spec_path.c_str());
   const fs::path dir(out_dir);
   std::unique_ptr<Registry> registry;
   const std::string key = run_key(spec.canonical_toml, seed, kPhysicsId);
@@ -122,7 +123,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
     }
   }
   ProgressFn progress = terminal_progress();
-  TriaxialResult result = run_triaxial(spec, seed, progress, engine_threads(threads_per_run, spec.particles));
+  TriaxialResult result = run_triaxial(spec, seed, progress, threads);
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (result.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind
     if (!out_existed) fs::remove(out_dir, ec);

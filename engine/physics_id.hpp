@@ -13,6 +13,7 @@ namespace demcal {
 // History: physics-1, the first pinned hashes (commit 7d66f3b); physics-2, replace-placed clumps
 // start inside walls that hold every sphere (only the clump golden run moved). The contact-law
 // registry kept every hash; the hertz_mindlin run was added with the law (no stored run changed).
+// Threads inside a run (forces.cpp) keep every hash at every thread count.
 inline constexpr const char* kPhysicsId = "physics-2";
 
 struct GoldenHash {

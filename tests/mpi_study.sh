@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Studies over MPI (issue 12): `mpiexec -n 3 demcal cov-study` (rank 0 the scheduler and writer,
 # two workers) gives runs.csv, cov.csv and critical.json byte-identical to the threaded run, with
-# engine threads per run on the workers; a rerun under MPI reuses every stored run.
+# engine threads per run on the workers; a rerun under MPI reuses every stored run; a Bayesian
+# calibration under MPI gives the threaded one's design and posterior.
 #   mpi_study.sh DEMCAL MPIEXEC [PREFLAGS...]
 set -u
 demcal="$1" mpiexec="$2"; shift 2
@@ -25,9 +26,25 @@ done
   fail "MPI rerun: $(cat "$work/log_again")"
 grep -q "6 runs: 6 from the database, 0 simulated" "$work/log_again" || fail "the rerun simulated again: $(tail -3 "$work/log_again")"
 
+# A Bayesian calibration (its rounds feed back into the next runs) over MPI: the same design and posterior.
+small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
+"$demcal" run "${small[@]}" --set triaxial.final_axial_strain=0.03 --set material.friction_deg=26 --seed 77 --out "$work/t" \
+  >/dev/null 2>&1 || fail "target run"
+awk -F, 'NR == 1 { print "axial_strain,q_pa"; next } NR > 2 { print $1 "," $5 }' "$work/t/curve.csv" > "$work/lab.csv"
+cal=(calibrate "$(cd "$(dirname "$0")/.." && pwd)/experiments/jimenez/clean_ballast.toml" --method bayes
+     --param material.friction_deg:15:40 --target "$work/lab.csv@50e3" --replicates 6 --initial-runs 5 --rounds 1 --batch 2
+     --predictive-runs 2 "${small[@]}")
+"$demcal" "${cal[@]}" --threads 2 --db "$work/cal_threads.sqlite" --out "$work/cal_threads" >"$work/log_cal_t" 2>&1 ||
+  fail "threaded calibration: $(tail -3 "$work/log_cal_t")"
+"$mpiexec" -n 3 "${pre[@]}" "$demcal" "${cal[@]}" --db "$work/cal_mpi.sqlite" --out "$work/cal_mpi" >"$work/log_cal_m" 2>&1 ||
+  fail "MPI calibration: $(tail -3 "$work/log_cal_m")"
+for f in design.csv posterior_summary.csv posterior_samples.csv sobol.csv predictive.csv; do
+  cmp -s "$work/cal_threads/$f" "$work/cal_mpi/$f" || fail "calibration $f differs between the threaded and the MPI run"
+done
+
 # Bad input under mpirun: a clear error and a non-zero exit, no hang, nothing created.
 timeout 60 "$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --set sample.density_kg_m3=-1 --db "$work/bad.sqlite" \
   --out "$work/bad/study" >"$work/log_bad" 2>&1 && fail "a bad spec under MPI exited 0"
 grep -q "density_kg_m3" "$work/log_bad" || fail "the MPI error does not name the key: $(head -3 "$work/log_bad")"
 [ ! -e "$work/bad.sqlite" ] || fail "a bad spec under MPI created the database"
-echo "MPI study: ok (runs.csv, cov.csv, critical.json identical to the threaded study)"
+echo "MPI study: ok (runs.csv, cov.csv, critical.json and a calibration's design and posterior identical to the threaded runs)"

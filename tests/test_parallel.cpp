@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "engine.hpp"
+#include "physics_id.hpp"
 #include "run_message.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
@@ -50,8 +51,10 @@ TEST(RunMessage, ResultRoundTripsBitForBit) {
   ASSERT_TRUE(x.result.ok()) << x.result.outcome.text();
   x.result.warnings = {"first warning", ""};
   x.result.wall_seconds = 1.25, x.result.shear_wall_seconds = 0.5;
+  x.physics_id = "physics-7";
   const WireResult y = decode_result(encode_result(x));
   EXPECT_EQ(y.error, "");
+  EXPECT_EQ(y.physics_id, "physics-7");
   expect_same_result(x.result, y.result);
   EXPECT_EQ(y.result.wall_seconds, 1.25);
   EXPECT_EQ(y.result.shear_wall_seconds, 0.5);
@@ -84,6 +87,17 @@ TEST(RunMessage, WorkerRunEqualsTheLocalRun) {
   const WireResult remote = run_wire_task({spec.canonical_toml, spec.source, 7, 2});
   ASSERT_EQ(remote.error, "");
   expect_same_result(local, remote.result);
+}
+
+// A result is stored only by a build of the physics that made it (nodes of a cluster may run other builds).
+TEST(RunMessage, ResultsOfOtherPhysicsOrWithErrorsAreUnusable) {
+  const TriaxialSpec spec = small_clumps();
+  WireResult r = run_wire_task({spec.canonical_toml, spec.source, 7, 1});
+  EXPECT_EQ(r.physics_id, kPhysicsId);
+  EXPECT_EQ(unusable_result_reason(r, kPhysicsId), "");
+  EXPECT_NE(unusable_result_reason(r, "physics-0").find("same demcal build"), std::string::npos);
+  r.error = "worker: out of memory";
+  EXPECT_EQ(unusable_result_reason(r, kPhysicsId), "worker: out of memory");
 }
 
 TEST(RunMessage, WorkerRefusesASpecItReadsDifferently) {

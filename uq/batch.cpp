@@ -107,8 +107,8 @@ IngestSummary ingest_plan(const std::string& dir_text, Registry& registry, const
     }
     const WireTask task = decode_task(read_bytes(task_path(dir, i)));
     WireResult r = decode_result(read_bytes(result_path(dir, i)));
-    if (!r.error.empty()) {
-      if (s.errors++ == 0) s.first_error = "task " + std::to_string(i) + ": " + r.error;
+    if (const std::string why = unusable_result_reason(r, physics_id); !why.empty()) {
+      if (s.errors++ == 0) s.first_error = "task " + std::to_string(i) + ": " + why;
       continue;
     }
     // The spec as the study read it: the same canonical text, so the same key.

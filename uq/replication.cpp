@@ -109,7 +109,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     mpi = std::make_unique<MpiDispatch>(std::move(wire));
     next_finished = [&] {
       MpiDispatch::Returned r = mpi->next(stopping);
-      Finished f{todo[r.task], std::move(r.result.result), {}, std::move(r.result.error), r.skipped};
+      Finished f{todo[r.task], std::move(r.result.result), {}, r.skipped ? "" : unusable_result_reason(r.result, physics_id), r.skipped};
       if (f.error.empty() && f.result.ok()) f.metrics = curve_metrics(f.result.curve);
       return f;
     };

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "physics_id.hpp"
+
 namespace demcal {
 
 namespace {
@@ -89,7 +91,7 @@ std::vector<char> encode_result(const WireResult& x) {
   const TriaxialResult& r = x.result;
   Writer w;
   w.put(kResultMagic);
-  w.put(x.error);
+  w.put(x.error), w.put(x.physics_id);
   w.put(static_cast<int32_t>(r.outcome.status)), w.put(r.outcome.reason);
   w.put(static_cast<uint64_t>(r.curve.size()));
   for (const CurveRow& row : r.curve) w.put(row);
@@ -107,6 +109,7 @@ WireResult decode_result(const std::vector<char>& bytes) {
   WireResult x;
   TriaxialResult& r = x.result;
   x.error = rd.text();
+  x.physics_id = rd.text();
   const int32_t status = rd.get<int32_t>();
   if (status < static_cast<int32_t>(RunStatus::ok) || status > static_cast<int32_t>(RunStatus::bad_input))
     throw std::runtime_error("run message: unknown run status " + std::to_string(status));
@@ -128,6 +131,7 @@ WireResult decode_result(const std::vector<char>& bytes) {
 
 WireResult run_wire_task(const WireTask& task) {
   WireResult x;
+  x.physics_id = kPhysicsId;
   try {
     const TriaxialSpec spec = parse_spec(task.spec_toml, task.spec_source);
     if (spec.canonical_toml != task.spec_toml)
@@ -140,6 +144,14 @@ WireResult run_wire_task(const WireTask& task) {
     x.error = "unknown exception";
   }
   return x;
+}
+
+std::string unusable_result_reason(const WireResult& x, const std::string& physics_id) {
+  if (!x.error.empty()) return x.error;
+  if (x.physics_id != physics_id)
+    return "simulated by a build of physics " + x.physics_id + ", not this build's " + physics_id +
+           " (every node must run the same demcal build)";
+  return {};
 }
 
 }  // namespace demcal

@@ -20,7 +20,8 @@ struct WireTask {
 
 struct WireResult {
   TriaxialResult result;
-  std::string error;  // an exception in the worker: the run is not stored
+  std::string error;       // an exception in the worker: the run is not stored
+  std::string physics_id;  // of the build that simulated it: a run of other physics is never stored
 };
 
 std::vector<char> encode_task(const WireTask& task);
@@ -30,7 +31,11 @@ WireResult decode_result(const std::vector<char>& bytes);
 
 // The worker's side of one task: the spec parsed from its text (and checked to give the same
 // canonical text, so that a template file missing or different on the worker is an error, not
-// another experiment), then the run. Never throws.
+// another experiment), then the run, stamped with this build's physics id. Never throws.
 WireResult run_wire_task(const WireTask& task);
+
+// Empty when the result may be stored by a build of physics_id; else why not (an error in the
+// worker, or a worker built with other physics: a cluster whose nodes run different builds).
+std::string unusable_result_reason(const WireResult& result, const std::string& physics_id);
 
 }  // namespace demcal
