@@ -122,13 +122,17 @@ void build_neighbors(const Model& model, State& s) {
   if (blocks.size() == 1) {  // one thread: no copy (the list's peak memory stays that of a serial build)
     new_partner = std::move(blocks[0].partner), new_shear = std::move(blocks[0].shear), new_rolling = std::move(blocks[0].rolling);
   } else {
+    // The old list has given its history to the blocks: free it first, and each block once copied,
+    // so that the peak stays two lists, as on one thread (not the old list, the blocks and the new).
+    nl.partner = {}, nl.shear_force_n = {}, nl.rolling_moment_nm = {};
     new_partner.reserve(pairs);
     new_shear.reserve(pairs);
     if (with_rolling) new_rolling.reserve(pairs);
-    for (const Block& b : blocks) {
+    for (Block& b : blocks) {
       new_partner.insert(new_partner.end(), b.partner.begin(), b.partner.end());
       new_shear.insert(new_shear.end(), b.shear.begin(), b.shear.end());
       new_rolling.insert(new_rolling.end(), b.rolling.begin(), b.rolling.end());
+      b = Block{};
     }
   }
 
