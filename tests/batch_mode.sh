@@ -21,7 +21,6 @@ db="$work/db.sqlite"
 victim=$!
 for _ in $(seq 1 600); do [ -e "$work/plan/results/1.result" ] && break; sleep 0.02; done
 kill -9 $victim 2>/dev/null; wait $victim 2>/dev/null
-ls "$work/plan/results" | grep -q '\.tmp$' && rm -f "$work"/plan/results/*.tmp  # a killed writer's partial file is never a result
 done_before=$(ls "$work/plan/results" | grep -c '\.result$')
 "$demcal" ingest "$work/plan" --db "$db" >"$work/log_i1" 2>&1
 status=$?

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "curve_metrics.hpp"
+#include "run_outputs.hpp"
 #include "run_message.hpp"
 
 namespace demcal {
@@ -22,15 +23,10 @@ std::vector<char> read_bytes(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// Written beside, then renamed: a reader never sees half a file.
+// Written beside under a name of its own, then renamed: a reader never sees half a file, and two
+// workers of a resubmitted shard never write into one.
 void write_bytes_atomically(const fs::path& path, const std::vector<char>& bytes) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out.flush()) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
+  write_text_atomically(path.string(), std::string(bytes.begin(), bytes.end()));
 }
 
 fs::path task_path(const fs::path& dir, size_t index) { return dir / "tasks" / (std::to_string(index) + ".task"); }

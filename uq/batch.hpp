@@ -6,7 +6,8 @@
 // stored and writes its outputs. Calibration has no batch mode: its next runs depend on the last.
 //
 // The plan folder: plan.tsv (index, run key, seed, label; one line per task), tasks/<index>.task
-// (run_message.hpp's task bytes), results/<index>.result (its result bytes).
+// (run_message.hpp's task bytes), results/<index>.result (its result bytes; a killed worker may
+// leave a <index>.result.tmp.* beside, which is never read).
 #include <string>
 #include <vector>
 

@@ -26,8 +26,6 @@ class MpiSession {
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
   bool is_worker() const { return rank_ > 0; }
-  int rank() const { return rank_; }
-  int size() const { return size_; }
 
  private:
   int rank_ = 0, size_ = 1;
