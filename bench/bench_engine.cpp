@@ -4,6 +4,7 @@
 //   demcal_bench dense N STEPS DATA_FILE [THREADS]
 //   demcal_bench threads N STEPS T1,T2,... PAIRS
 //   demcal_bench protocol N STRAIN THREADS
+//   demcal_bench voidfill N SIZE_RATIO SEED
 //
 // Builds the Jimenez sample at N spheres, compresses it isotropically at zero friction (a dense
 // packing, mean coordination above 4) to sigma3, writes it as a LAMMPS data file, then times
@@ -19,6 +20,11 @@
 //
 // protocol: the whole triaxial test of the Jimenez spec at N spheres to the axial STRAIN on THREADS
 // engine threads. Prints one JSON line: wall time per phase and per engine stage.
+//
+// voidfill: the Jimenez skeleton at N spheres compressed to sigma3, then fines of D/SIZE_RATIO
+// inserted by random sequential addition (fouling's method, 2000 tries each) until one finds no
+// room. Prints one JSON line: the fines' solid fraction of the voids reached, i.e. the most that
+// direct insertion gives (the fouling keys' limit, experiments/spec.cpp).
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -32,6 +38,7 @@
 #include <xxhash.h>
 
 #include "spec.hpp"
+#include "fouling.hpp"
 #include "triaxial.hpp"
 
 using namespace demcal;
@@ -200,6 +207,32 @@ int protocol(long n, double strain, int threads) {
   return r.ok() ? 0 : 1;
 }
 
+int voidfill(long n, double size_ratio, uint64_t seed) {
+  const TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
+                                      {{"sample.particles", std::to_string(n)}});
+  Model model;
+  State s = prepare_sample(spec, seed, model);
+  if (std::string bad = compress_isotropically(spec, model, s); !bad.empty()) {
+    std::fprintf(stderr, "%s\n", bad.c_str());
+    return 1;
+  }
+  const double voids = s.walls.volume() - s.solid_volume_m3;
+  const double d_f = spec.sizes.diameter_m / size_ratio;
+  // Ask for more fines than the voids hold: insertion stops at the first that finds no room.
+  const size_t ask = static_cast<size_t>(fines_for_vci(1.0, voids, 0.0, d_f, 0.0));
+  Rng rng(seed, RngStream::fines);
+  Vec3 lo, hi;
+  for (int a = 0; a < 3; ++a) lo[a] = s.walls.position_m[2 * a], hi[a] = s.walls.position_m[2 * a + 1];
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<Vec3> placed = place_in_voids(s, std::vector<double>(ask, 0.5 * d_f), lo, hi, rng, 2000);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double solid = static_cast<double>(placed.size()) * 3.14159265358979323846 / 6.0 * d_f * d_f * d_f;
+  std::printf("{\"particles\": %ld, \"size_ratio\": %g, \"seed\": %llu, \"skeleton_void_ratio\": %.4f, \"fines_placed\": %zu, "
+              "\"solid_fraction_of_voids\": %.4f, \"seconds\": %.2f}\n",
+              n, size_ratio, static_cast<unsigned long long>(seed), void_ratio(s), placed.size(), solid / voids, seconds);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -217,8 +250,9 @@ int main(int argc, char** argv) {
     if (!counts.empty() && counts.back() >= 1) return threads_mode(std::atol(argv[2]), std::atol(argv[3]), counts, std::atoi(argv[5]));
   }
   if (mode == "protocol" && argc == 5) return protocol(std::atol(argv[2]), std::atof(argv[3]), std::atoi(argv[4]));
+  if (mode == "voidfill" && argc == 5) return voidfill(std::atol(argv[2]), std::atof(argv[3]), std::strtoull(argv[4], nullptr, 10));
   std::fprintf(stderr,
                "usage: demcal_bench dense N STEPS DATA_FILE [THREADS]\n       demcal_bench threads N STEPS T1,T2,... PAIRS\n"
-               "       demcal_bench protocol N STRAIN THREADS\n");
+               "       demcal_bench protocol N STRAIN THREADS\n       demcal_bench voidfill N SIZE_RATIO SEED\n");
   return 2;
 }

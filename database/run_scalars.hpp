@@ -18,7 +18,9 @@ namespace demcal {
   X(E0_pa, "Pa", true, "initial tangent modulus of the hyperbolic fit q = eps/(1/E0 + eps/q_ult)")            \
   X(q_ult_pa, "Pa", true, "asymptotic deviator stress of the hyperbolic fit")                                   \
   X(E50_pa, "Pa", true, "secant modulus at half the peak deviator stress")                                      \
-  X(fit_rmse_pa, "Pa", false, "root-mean-square residual of the hyperbolic fit")
+  X(fit_rmse_pa, "Pa", false, "root-mean-square residual of the hyperbolic fit")                               \
+  X(vci, "-", false, "fouling: void contaminant index achieved, fines' volume at fouling.porosity over the skeleton's voids (empty: clean)") \
+  X(fines, "-", false, "fouling: fine spheres inserted before shearing (empty: clean)")
 
 struct RunScalars {
 #define DEMCAL_DECLARE_SCALAR(name, unit, study, meaning) double name = NAN;

@@ -35,6 +35,10 @@ struct Cloud {
 };
 Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng);
 
+// Indices of the centres in the order of a Morton (Z-order) curve over cubic cells of cell_m from
+// origin_m (10 bits per axis): spheres that touch sit near each other in memory.
+std::vector<size_t> morton_order(const std::vector<Vec3>& centres_m, Vec3 origin_m, double cell_m);
+
 // A State holding the cloud inside six fixed walls on the cube's faces, particles sorted by cell
 // so that neighbours sit near each other in memory.
 State make_state(const Model& model, const Cloud& cloud);
@@ -60,6 +64,14 @@ struct BoxCloud {
 };
 BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,
                           const ClumpMassProperties* properties, Rng& rng);
+
+// Random sequential addition into the voids of a State (fines into a compressed skeleton): each
+// sphere of `radii` in turn at a uniform random position in the region (clipped to the walls, the
+// sphere inside them), kept when it overlaps no sphere of the State and none placed before it.
+// Returns the centres placed, in order; fewer than radii.size() when a sphere found no room in
+// max_tries (jammed). The State is not changed.
+std::vector<Vec3> place_in_voids(const State& state, const std::vector<double>& radii, Vec3 region_lo_m, Vec3 region_hi_m,
+                                 Rng& rng, int max_tries);
 
 // The law's critical time-step estimate (ContactLawInfo) for the smallest of the radii: for the
 // linear law YADE's PWaveTimeStep, min R sqrt(rho / E).

@@ -1,5 +1,6 @@
-// Neighbour search: a uniform cell grid (cell >= largest diameter + skin) builds a half Verlet
-// list of pairs closer than r_i + r_j + skin. It is rebuilt only when some particle has moved
+// Neighbour search: uniform cell grids, one per size class (cell >= the class's largest diameter
+// + skin), build a half Verlet list of pairs closer than r_i + r_j + skin; each particle searches
+// every class's cells within r_i + that class's largest radius + skin. It is rebuilt only when some particle has moved
 // more than skin/2 since the last build, so no contact can be missed in between. Work per build
 // and per step is O(N).
 #include <algorithm>
@@ -11,52 +12,88 @@
 
 namespace demcal {
 
-void build_neighbors(const Model& model, State& s) {
-  const size_t n = s.size();
-  NeighborList& nl = s.neighbors;
-  const double skin = model.skin_m;
+namespace {
 
-  Vec3 lo = s.position_m[0], hi = s.position_m[0];
+// Radii within this factor share a grid; classes beyond the last are merged into it.
+constexpr double kClassSpan = 3.0;
+constexpr int kMaxClasses = 8;
+
+// One size class binned in a uniform grid (cell >= the class's largest diameter + skin), by a
+// counting sort of its particles into cells.
+struct CellGrid {
   double rmax = 0;
-  for (size_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], s.position_m[i][a]);
-      hi[a] = std::max(hi[a], s.position_m[i][a]);
-    }
-    rmax = std::max(rmax, s.radius_m[i]);
-  }
-  const double min_cell = 2.0 * rmax + skin;
-  int dims[3];
-  double inv_cell[3];
+  size_t members = 0;
+  int dims[3] = {1, 1, 1};
+  double inv_cell[3] = {1, 1, 1};
+  double inv_cell_min = 1;  // 1 / the smallest cell side: cells a distance spans, rounded up
+  Vec3 lo;
+  std::vector<uint32_t> cell_start, in_cell;
+  int coord(Vec3 p, int a) const { return std::clamp(static_cast<int>((p[a] - lo[a]) * inv_cell[a]), 0, dims[a] - 1); }
+};
+
+void bin_class(CellGrid& g, const State& s, const std::vector<uint8_t>& class_of, uint8_t c, Vec3 lo, Vec3 hi, double skin) {
+  const double min_cell = 2.0 * g.rmax + skin;
   double extent[3], cells_wanted = 1;
   for (int a = 0; a < 3; ++a) {
     extent[a] = std::max(hi[a] - lo[a], 1e-12);
     cells_wanted *= std::max(1.0, extent[a] / min_cell);
   }
   // No more than ~4 cells per particle: a sample that flew apart must not allocate a huge grid.
-  const double shrink = std::max(1.0, std::cbrt(cells_wanted / (4.0 * static_cast<double>(n) + 8.0)));
+  const double shrink = std::max(1.0, std::cbrt(cells_wanted / (4.0 * static_cast<double>(g.members) + 8.0)));
+  double max_inv = 0;
   for (int a = 0; a < 3; ++a) {
-    dims[a] = std::max(1, static_cast<int>(extent[a] / min_cell / shrink));
-    inv_cell[a] = dims[a] / extent[a] * (1.0 - 1e-12);
+    g.dims[a] = std::max(1, static_cast<int>(extent[a] / min_cell / shrink));
+    g.inv_cell[a] = g.dims[a] / extent[a] * (1.0 - 1e-12);
+    max_inv = std::max(max_inv, g.inv_cell[a]);
   }
-  const size_t ncells = static_cast<size_t>(dims[0]) * dims[1] * dims[2];
-
-  // Counting sort of particles into cells.
-  std::vector<uint32_t> cell_of(n), cell_start(ncells + 1, 0), in_cell(n);
-  auto cell_coord = [&](size_t i, int a) {
-    return std::clamp(static_cast<int>((s.position_m[i][a] - lo[a]) * inv_cell[a]), 0, dims[a] - 1);
-  };
+  g.inv_cell_min = max_inv;
+  g.lo = lo;
+  const size_t ncells = static_cast<size_t>(g.dims[0]) * g.dims[1] * g.dims[2];
+  const size_t n = s.size();
+  std::vector<uint32_t> cell_of(n);
+  g.cell_start.assign(ncells + 1, 0);
   for (size_t i = 0; i < n; ++i) {
-    const int cx = cell_coord(i, 0), cy = cell_coord(i, 1), cz = cell_coord(i, 2);
-    cell_of[i] = static_cast<uint32_t>((static_cast<size_t>(cz) * dims[1] + cy) * dims[0] + cx);
-    ++cell_start[cell_of[i] + 1];
+    if (class_of[i] != c) continue;
+    const Vec3 p = s.position_m[i];
+    cell_of[i] = static_cast<uint32_t>((static_cast<size_t>(g.coord(p, 2)) * g.dims[1] + g.coord(p, 1)) * g.dims[0] + g.coord(p, 0));
+    ++g.cell_start[cell_of[i] + 1];
   }
-  for (size_t c = 0; c < ncells; ++c) cell_start[c + 1] += cell_start[c];
-  {
-    std::vector<uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (size_t i = 0; i < n; ++i) in_cell[fill[cell_of[i]]++] = static_cast<uint32_t>(i);
-  }
+  for (size_t k = 0; k < ncells; ++k) g.cell_start[k + 1] += g.cell_start[k];
+  g.in_cell.resize(g.members);
+  std::vector<uint32_t> fill(g.cell_start.begin(), g.cell_start.end() - 1);
+  for (size_t i = 0; i < n; ++i)
+    if (class_of[i] == c) g.in_cell[fill[cell_of[i]]++] = static_cast<uint32_t>(i);
+}
 
+}  // namespace
+
+void build_neighbors(const Model& model, State& s) {
+  const size_t n = s.size();
+  NeighborList& nl = s.neighbors;
+  const double skin = model.skin_m;
+
+  Vec3 lo = s.position_m[0], hi = s.position_m[0];
+  double rmin = s.radius_m[0];
+  for (size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], s.position_m[i][a]);
+      hi[a] = std::max(hi[a], s.position_m[i][a]);
+    }
+    rmin = std::min(rmin, s.radius_m[i]);
+  }
+  // Size classes of radii within a factor kClassSpan, each binned in its own grid: a fouled
+  // sample's fines would crowd hundreds to a cell sized for the ballast. One class, one grid.
+  std::vector<CellGrid> classes;
+  std::vector<uint8_t> class_of(n);
+  for (size_t i = 0; i < n; ++i) {
+    const int c = std::min(kMaxClasses - 1, static_cast<int>(std::log(s.radius_m[i] / rmin) / std::log(kClassSpan)));
+    if (static_cast<int>(classes.size()) <= c) classes.resize(static_cast<size_t>(c) + 1);
+    class_of[i] = static_cast<uint8_t>(c);
+    classes[static_cast<size_t>(c)].rmax = std::max(classes[static_cast<size_t>(c)].rmax, s.radius_m[i]);
+    ++classes[static_cast<size_t>(c)].members;
+  }
+  for (size_t c = 0; c < classes.size(); ++c)
+    if (classes[c].members) bin_class(classes[c], s, class_of, static_cast<uint8_t>(c), lo, hi, skin);
   // Rows in parallel: each thread lists a contiguous block of rows into its own buffers, and the
   // blocks are joined in row order, so the list is the same for every thread count.
   const bool with_rolling = model.law.rolling();
@@ -82,20 +119,29 @@ void build_neighbors(const Model& model, State& s) {
       row.clear();
       const Vec3 pi = s.position_m[i];
       const double ri = s.radius_m[i];
-      const int cx = cell_coord(i, 0), cy = cell_coord(i, 1), cz = cell_coord(i, 2);
-      for (int z = std::max(0, cz - 1); z <= std::min(dims[2] - 1, cz + 1); ++z)
-        for (int y = std::max(0, cy - 1); y <= std::min(dims[1] - 1, cy + 1); ++y)
-          for (int x = std::max(0, cx - 1); x <= std::min(dims[0] - 1, cx + 1); ++x) {
-            const size_t c = (static_cast<size_t>(z) * dims[1] + y) * dims[0] + x;
-            for (uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
-              const uint32_t j = in_cell[k];
-              if (j <= i) continue;
-              if (clumped && s.clump_of[i] >= 0 && s.clump_of[i] == s.clump_of[j]) continue;  // one rigid body
-              if (s.inv_mass[i] == 0.0 && s.inv_mass[j] == 0.0) continue;  // two fixed spheres never interact
-              const double reach = ri + s.radius_m[j] + skin;
-              if (norm2(s.position_m[j] - pi) < reach * reach) row.push_back(j);
+      for (const CellGrid& g : classes) {
+        if (!g.members) continue;
+        // Cells within reach of i: r_i + the class's largest radius + skin.
+        const int span = static_cast<int>(std::ceil((ri + g.rmax + skin) * g.inv_cell_min));
+        int c0[3], c1[3];
+        for (int a = 0; a < 3; ++a) {
+          const int ca = g.coord(pi, a);
+          c0[a] = std::max(0, ca - span), c1[a] = std::min(g.dims[a] - 1, ca + span);
+        }
+        for (int z = c0[2]; z <= c1[2]; ++z)
+          for (int y = c0[1]; y <= c1[1]; ++y)
+            for (int x = c0[0]; x <= c1[0]; ++x) {
+              const size_t c = (static_cast<size_t>(z) * g.dims[1] + y) * g.dims[0] + x;
+              for (uint32_t k = g.cell_start[c]; k < g.cell_start[c + 1]; ++k) {
+                const uint32_t j = g.in_cell[k];
+                if (j <= i) continue;
+                if (clumped && s.clump_of[i] >= 0 && s.clump_of[i] == s.clump_of[j]) continue;  // one rigid body
+                if (s.inv_mass[i] == 0.0 && s.inv_mass[j] == 0.0) continue;  // two fixed spheres never interact
+                const double reach = ri + s.radius_m[j] + skin;
+                if (norm2(s.position_m[j] - pi) < reach * reach) row.push_back(j);
+              }
             }
-          }
+      }
       std::sort(row.begin(), row.end());
       // Carry the tangential history of pairs that were already listed (both rows ascending).
       uint32_t old_k = have_old ? nl.row_start[i] : 0;

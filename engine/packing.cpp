@@ -141,22 +141,27 @@ State close_in_cube(const Model& model, State s, double side_m) {
 }
 }  // namespace
 
+std::vector<size_t> morton_order(const std::vector<Vec3>& centres_m, Vec3 origin_m, double cell_m) {
+  const size_t n = centres_m.size();
+  std::vector<uint32_t> key(n);
+  for (size_t i = 0; i < n; ++i) {
+    auto q = [&](double x) { return static_cast<uint32_t>(std::clamp(x / cell_m, 0.0, 1023.0)); };
+    const Vec3 p = centres_m[i] - origin_m;
+    key[i] = spread_bits(q(p.x)) | (spread_bits(q(p.y)) << 1) | (spread_bits(q(p.z)) << 2);
+  }
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
+  return order;
+}
+
 State make_state(const Model& model, const Cloud& cloud) {
   const size_t n = cloud.radius_m.size();
   // Spatial sort along a Morton (Z-order) curve over cells about one radius wide: particles that
   // touch sit near each other in memory in all three directions, so the force loop's working set
   // stays in cache at any N (a row-by-row cell order puts z-neighbours a whole plane apart).
   const double rmin = *std::min_element(cloud.radius_m.begin(), cloud.radius_m.end());
-  const double cell = std::max(rmin, cloud.side_m / 1024.0);
-  std::vector<uint32_t> key(n);
-  for (size_t i = 0; i < n; ++i) {
-    auto q = [&](double x) { return static_cast<uint32_t>(std::clamp(x / cell, 0.0, 1023.0)); };
-    const Vec3 p = cloud.centre_m[i];
-    key[i] = spread_bits(q(p.x)) | (spread_bits(q(p.y)) << 1) | (spread_bits(q(p.z)) << 2);
-  }
-  std::vector<size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
+  const std::vector<size_t> order = morton_order(cloud.centre_m, Vec3{}, std::max(rmin, cloud.side_m / 1024.0));
 
   State s;
   for (size_t k = 0; k < n; ++k) {

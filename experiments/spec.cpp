@@ -69,6 +69,14 @@ const KeyRule kRules[] = {
     {"triaxial", "check_interval_steps", Kind::integer, "200", 1, 1e6, false, false, "steps between compression checks", FIELD(check_interval_steps)},
     {"triaxial", "curve_strain_step", Kind::number, "0.0025", 0, 0.1, true, false, "axial strain between curve rows", FIELD(curve_strain_step)},
     {"triaxial", "max_compression_steps", Kind::integer, "0", 0, 1e9, false, false, "give up compression after this many steps (0 = automatic)", FIELD(max_compression_steps)},
+    {"fouling", "vci", Kind::number, "0.0", 0, 1, false, false, "void contaminant index: fines' total volume (at fouling.porosity) over the voids of the compressed skeleton, inserted before shearing; 0 = clean", FIELD(fouling.vci)},
+    {"fouling", "size_ratio", Kind::number, "10.0", 1, inf, true, false, "D_b/D_f: sample.diameter_m over the fines' mean diameter (Jimenez: 10; below ~6.5 fines jam the pore throats)", FIELD(fouling.size_ratio)},
+    {"fouling", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fines' diameters uniform in D_f (1 +- spread)", FIELD(fouling.diameter_spread)},
+    {"fouling", "porosity", Kind::number, "0.36", 0, 1, true, true, "porosity n_f of the fines that converts VCI into a count: N_f = VCI V_void (1 - n_f) / v_f (Jimenez Fig. 1: 0.36)", FIELD(fouling.porosity)},
+    {"fouling", "placement", Kind::text, "\"uniform\"", 0, 0, false, false, "\"uniform\": anywhere in the voids; \"bottom\": the voids filled from the bottom (z) wall up to VCI x H, the bilayer of Eq. 5", FIELD(fouling.placement)},
+    {"fouling", "insertion_radius_factor", Kind::number, "1.0", 0.3, 1, false, false, "fines inserted at this fraction of their radius, then grown to full size (below 1 reaches VCIs that direct insertion cannot)", FIELD(fouling.insertion_radius_factor)},
+    {"fouling", "growth_steps", Kind::integer, "5000", 1, 1e8, false, false, "steps over which inserted fines grow to full size (with insertion_radius_factor < 1)", FIELD(fouling.growth_steps)},
+    {"fouling", "density_scale", Kind::number, "1.0", 1, 1e6, false, false, "fines' density x this: mass scaling that lengthens the time step by its square root (opt-in; (D_b/D_f)^2 keeps the fines' inertial number at the ballast's)", FIELD(fouling.density_scale)},
     {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s", FIELD(servo.max_wall_speed_m_s)},
     {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)", FIELD(servo.stress_damping)},
     {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)", FIELD(servo.strain_damping)},
@@ -273,6 +281,44 @@ void check_contact_law(TriaxialSpec& s, const std::string& source, const std::se
                     "\" (only with \"linear\"); set rolling_stiffness and rolling_friction to 0");
 }
 
+// Direct random insertion jams near a solid fraction of 0.38 in free space and lower in a skeleton's
+// narrow voids; these are the fines' solid fractions in the voids that insertion is allowed to aim
+// for (measured in bench/RESULTS.md, "Fines at a VCI"), at insertion and after growth.
+constexpr double kInsertionSolidFractionLimit = 0.20;
+constexpr double kGrownSolidFractionLimit = 0.50;
+
+void check_fouling(const TriaxialSpec& s, const std::string& source) {
+  const FoulingSpec& f = s.fouling;
+  if (!f.enabled()) return;
+  if (f.placement != "uniform" && f.placement != "bottom")
+    throw SpecError(source + ": key 'fouling.placement': expected \"uniform\" or \"bottom\", got \"" + f.placement + "\"");
+  if (s.sizes.fine_mass_fraction > 0)
+    throw SpecError(source + ": key 'fouling.vci': fouling a binary mixture (sample.fine_mass_fraction > 0) is not supported: "
+                    "which fraction is the skeleton would be ambiguous");
+  // Fines' solid fraction in the voids they go into: VCI (1 - n_f) spread over all voids, or the
+  // voids of the bottom VCI x H filled completely.
+  const double in_voids = f.placement == "bottom" ? 1.0 - f.porosity : f.vci * (1.0 - f.porosity);
+  const double g3 = f.insertion_radius_factor * f.insertion_radius_factor * f.insertion_radius_factor;
+  std::ostringstream m;
+  m.precision(3);
+  if (in_voids > kGrownSolidFractionLimit) {
+    m << source << ": keys 'fouling.vci' = " << f.vci << ", 'fouling.porosity' = " << f.porosity << ", 'fouling.placement' = \""
+      << f.placement << "\": the fines would fill " << in_voids << " of the voids they go into, more than the "
+      << kGrownSolidFractionLimit << " that inserting and growing them can reach (a random packing of the fines holds about 0.64 "
+      << "at most, and only when compacted); lower fouling.vci or raise fouling.porosity";
+    throw SpecError(m.str());
+  }
+  if (in_voids * g3 > kInsertionSolidFractionLimit) {
+    const double factor = std::cbrt(kInsertionSolidFractionLimit / in_voids);
+    m << source << ": keys 'fouling.vci' = " << f.vci << ", 'fouling.insertion_radius_factor' = " << f.insertion_radius_factor
+      << ": direct random insertion would have to place fines at a solid fraction of " << in_voids * g3
+      << " of the voids, above the " << kInsertionSolidFractionLimit << " it reaches between ballast grains; set "
+      << "fouling.insertion_radius_factor <= " << std::floor(factor * 100.0) / 100.0 << " (the fines are inserted small, then grown "
+      << "over fouling.growth_steps)";
+    throw SpecError(m.str());
+  }
+}
+
 }  // namespace
 
 Override parse_override(const std::string& s) {
@@ -348,6 +394,11 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
       throw SpecError(source + ": section [bonds]: set, but the grains have no asperities (use a clump template with an asperity column)");
     root.erase("bonds");
   }
+
+  check_fouling(s, source);
+  // A clean sample keeps the canonical text (and run keys) it had before [fouling] existed; VCI 0
+  // is that clean run, whatever else [fouling] says.
+  if (!s.fouling.enabled()) root.erase("fouling");
 
   std::ostringstream canonical;
   canonical << root;

@@ -19,6 +19,21 @@ struct SpecError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// [fouling]: fines inserted into the voids of the compressed skeleton before shearing (Jimenez et
+// al., seed 002), at a void contaminant index VCI = V_fines,total / V_voids (experiments/fouling.hpp).
+struct FoulingSpec {
+  double vci = 0;                      // 0: clean (no [fouling] in the canonical text)
+  double size_ratio = 10;              // D_b / D_f, D_b = sample.diameter_m
+  double diameter_spread = 0;          // fines' diameters uniform in D_f (1 +- spread)
+  double porosity = 0.36;              // n_f: the fines' own porosity, V_fines,total = V_solid,f / (1 - n_f)
+  std::string placement = "uniform";   // or "bottom": the voids filled from the bottom wall up to VCI x H
+  double insertion_radius_factor = 1;  // inserted at this fraction of their radius, then grown (< 1 reaches high VCI)
+  long growth_steps = 5000;            // steps over which inserted fines grow to full size
+  double density_scale = 1;            // fines' density x this (opt-in mass scaling, see fouling.hpp)
+  bool enabled() const { return vci > 0; }
+  double fine_diameter_m(double coarse_diameter_m) const { return coarse_diameter_m / size_ratio; }
+};
+
 struct TriaxialSpec {
   std::string source;          // file name (or "<text>") for messages
   std::string canonical_toml;  // the spec after overrides, with defaults filled in: hashed and stored
@@ -58,6 +73,9 @@ struct TriaxialSpec {
 
   // [bonds] (only for clump templates with asperities)
   BondLaw bonds;
+
+  // [fouling]
+  FoulingSpec fouling;
 
   // [servo]
   ServoOptions servo;

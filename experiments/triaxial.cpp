@@ -1,5 +1,7 @@
 #include "triaxial.hpp"
 
+#include "fouling.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -158,10 +160,6 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& s, const ProgressFn& progress) {
   s.friction_tan = tan_deg(spec.compaction_friction_deg);
   s.rolling_friction = spec.compaction_rolling_friction;
-  for (int k = 0; k < 6; ++k) {
-    s.walls.mode[k] = WallMode::stress_servo;
-    s.walls.target_stress_pa[k] = spec.confining_pa;
-  }
   // Automatic cap: the walls close the cloud at up to ~max speed; allow that time many times
   // over plus a generous settling budget before calling the servo stuck.
   long max_steps = spec.max_compression_steps;
@@ -170,14 +168,25 @@ std::string compress_isotropically(const TriaxialSpec& spec, const Model& model,
     const double closing_steps = side / std::max(spec.servo.max_wall_speed_m_s, 1e-12) / model.dt_s;
     max_steps = static_cast<long>(std::min(2e8, 20.0 * closing_steps + 2e6));
   }
+  return servo_until_stable(spec, model, s, max_steps, "isotropic compression", progress);
+}
+
+std::string servo_until_stable(const TriaxialSpec& spec, const Model& model, State& s, long max_steps, const char* phase,
+                               const ProgressFn& progress) {
+  for (int k = 0; k < 6; ++k) {
+    s.walls.mode[k] = WallMode::stress_servo;
+    s.walls.target_stress_pa[k] = spec.confining_pa;
+  }
   const long interval = spec.check_interval_steps;
+  const long first_step = s.step;
+  const char* progress_phase = std::string(phase) == "isotropic compression" ? "compression" : "fouling";
   const auto t_phase = Clock::now();
   for (;;) {
     const bool check = (s.step + 1) % interval == 0;
     step(model, s, check);
     if (!check) continue;
     const std::string bad = check_state(s);
-    if (!bad.empty()) return bad + " during isotropic compression";
+    if (!bad.empty()) return bad + " during " + phase;
     const double unbalanced = unbalanced_force_ratio(s);
     bool walls_ok = true;
     for (int k = 0; k < 6; ++k)
@@ -185,15 +194,14 @@ std::string compress_isotropically(const TriaxialSpec& spec, const Model& model,
     if (walls_ok && unbalanced < spec.stability_criterion) return {};
     if (s.step >= max_steps) {
       std::ostringstream m;
-      m << "isotropic compression did not converge in " << max_steps << " steps (unbalanced " << unbalanced
-        << ", wall stresses";
+      m << phase << " did not converge in " << max_steps - first_step << " steps (unbalanced " << unbalanced << ", wall stresses";
       for (int k = 0; k < 6; ++k) m << " " << s.walls.stress_pa(k);
       m << " Pa)";
       return m.str();
     }
     if (progress && s.step % (interval * 10) == 0) {
       const double el = since(t_phase);
-      progress({"compression", s.step, 0.0, 0.0, unbalanced, s.step / std::max(el, 1e-9), -1.0});
+      progress({progress_phase, s.step, 0.0, 0.0, unbalanced, (s.step - first_step) / std::max(el, 1e-9), -1.0});
     }
   }
 }
@@ -234,6 +242,33 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   if (std::string bad = compress_isotropically(spec, model, s, progress); !bad.empty()) return fail(bad);
   res.compression_steps = s.step;
   res.e0 = void_ratio(s);
+
+  // ---- fouling: fines into the skeleton's voids, then relaxation to sigma3 ----
+  if (spec.fouling.enabled()) {
+    FoulingResult fines;
+    try {
+      fines = insert_fines(spec, seed, model, s);
+    } catch (const SampleError& e) {
+      res.outcome = Outcome::bad_input(e.what());
+      res.curve.clear();
+      res.wall_seconds = since(t_start);
+      return res;
+    }
+    res.fines = fines.fines;
+    res.vci = fines.vci;
+    res.dt_s = model.dt_s;
+    const double fines_inertial = spec.strain_rate_per_s * fines.fine_mean_diameter_m *
+                                  std::sqrt(spec.density_kg_m3 * spec.fouling.density_scale / spec.confining_pa);
+    res.inertial_number = std::max(res.inertial_number, fines_inertial);
+    if (fines_inertial > 1e-3) {
+      std::ostringstream w;
+      w << "the fines' inertial number " << fines_inertial << " > 1e-3 (fouling.density_scale " << spec.fouling.density_scale
+        << "): shearing may not be quasi-static";
+      res.warnings.push_back(w.str());
+    }
+    if (std::string bad = relax_fouled_sample(spec, model, s, fines, progress); !bad.empty()) return fail(bad);
+    res.compression_steps = s.step;  // every step before shearing
+  }
 
   // ---- shearing ----
   s.friction_tan = tan_deg(spec.friction_deg);  // existing springs are capped at the next step

@@ -6,6 +6,7 @@
 // 3. friction switched to phi_shr on particles and existing contacts; strains zeroed;
 // 4. shearing: the two axial (z) walls at the true strain rate, four lateral servo walls at sigma3,
 //    to the final engineering axial strain.
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -42,7 +43,7 @@ inline double curve_value(const CurveRow& r, int c) { return r.*kCurveMembers[c]
 inline double& curve_value(CurveRow& r, int c) { return r.*kCurveMembers[c]; }
 
 struct Progress {
-  const char* phase;      // "compression" or "shearing"
+  const char* phase;      // "compression", "fouling" (fines growing, then relaxing) or "shearing"
   long step;
   double axial_strain;
   double q_pa;
@@ -69,7 +70,9 @@ struct TriaxialResult {
   double dt_s = 0;
   double wall_seconds = 0;
   double shear_wall_seconds = 0;
-  double inertial_number = 0;  // strain_rate * d_mean * sqrt(rho / sigma3)
+  double inertial_number = 0;  // strain_rate * d_mean * sqrt(rho / sigma3); with fines, the larger of theirs and the skeleton's
+  size_t fines = 0;            // fouling: fines inserted before shearing (0: clean)
+  double vci = NAN;            // fouling: the void contaminant index achieved (NaN: clean)
   std::vector<std::string> warnings;
   bool ok() const { return outcome.ok(); }
 };
@@ -108,5 +111,10 @@ State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grai
 // holds. Returns "" on success or the reason it failed. Used by the test and by density targeting.
 std::string compress_isotropically(const TriaxialSpec& spec, const Model& model, State& state,
                                    const ProgressFn& progress = {});
+// The loop of phase 2 at the State's friction: all six walls servo to sigma3 until every wall is
+// within stress_tolerance and the unbalanced ratio below the criterion, or until max_steps (the
+// State's step count). "" on success, else why not, naming `phase`.
+std::string servo_until_stable(const TriaxialSpec& spec, const Model& model, State& state, long max_steps, const char* phase,
+                               const ProgressFn& progress = {});
 
 }  // namespace demcal

@@ -84,7 +84,8 @@ WireTask decode_task(const std::vector<char>& bytes) {
 // Every member of TriaxialResult, in declaration order. A new member must be added here and in
 // decode_result; the size check below is the reminder.
 static_assert(sizeof(TriaxialResult) == sizeof(Outcome) + sizeof(std::vector<CurveRow>) + sizeof(size_t) + sizeof(double) +
-                                            3 * sizeof(long) + 4 * sizeof(double) + sizeof(std::vector<std::string>),
+                                            3 * sizeof(long) + 4 * sizeof(double) + sizeof(size_t) + sizeof(double) +
+                                            sizeof(std::vector<std::string>),
               "TriaxialResult changed: encode its new member in run_message.cpp");
 
 std::vector<char> encode_result(const WireResult& x) {
@@ -97,7 +98,7 @@ std::vector<char> encode_result(const WireResult& x) {
   for (const CurveRow& row : r.curve) w.put(row);
   w.put(static_cast<uint64_t>(r.particles)), w.put(r.e0), w.put(r.compression_steps), w.put(r.shear_steps),
       w.put(r.shear_neighbor_builds), w.put(r.dt_s), w.put(r.wall_seconds), w.put(r.shear_wall_seconds),
-      w.put(r.inertial_number);
+      w.put(r.inertial_number), w.put(static_cast<uint64_t>(r.fines)), w.put(r.vci);
   w.put(static_cast<uint64_t>(r.warnings.size()));
   for (const std::string& s : r.warnings) w.put(s);
   return std::move(w.bytes);
@@ -122,6 +123,7 @@ WireResult decode_result(const std::vector<char>& bytes) {
   r.particles = rd.get<uint64_t>(), r.e0 = rd.get<double>(), r.compression_steps = rd.get<long>(),
   r.shear_steps = rd.get<long>(), r.shear_neighbor_builds = rd.get<long>(), r.dt_s = rd.get<double>(),
   r.wall_seconds = rd.get<double>(), r.shear_wall_seconds = rd.get<double>(), r.inertial_number = rd.get<double>();
+  r.fines = rd.get<uint64_t>(), r.vci = rd.get<double>();
   const uint64_t warnings = rd.get<uint64_t>();
   if (warnings > bytes.size()) throw std::runtime_error("run message: truncated");
   for (uint64_t k = 0; k < warnings; ++k) r.warnings.push_back(rd.text());

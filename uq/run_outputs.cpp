@@ -52,14 +52,17 @@ RunScalars run_scalars(const TriaxialResult& result, const CurveMetrics& m) {
   s.phi_peak_deg = m.phi_peak_deg, s.E50_pa = m.E50_pa;
   s.E0_pa = m.fit.E0_pa, s.q_ult_pa = m.fit.q_ult_pa, s.fit_rmse_pa = m.fit.rmse_pa;
   s.fit_status = m.fit.ok ? "ok" : "failed: " + m.fit.message;
+  if (result.fines > 0) s.vci = result.vci, s.fines = static_cast<double>(result.fines);
   return s;
 }
 
 std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_t seed) {
   const long steps = r.compression_steps + r.shear_steps;
-  const double rate = r.wall_seconds > 0 ? static_cast<double>(r.particles) * steps / r.wall_seconds : NAN;
-  const double shear_rate =
-      r.shear_wall_seconds > 0 ? static_cast<double>(r.particles) * r.shear_steps / r.shear_wall_seconds : NAN;
+  // Particle-steps count every sphere a step moves: with fines, the skeleton's and theirs (the fines
+  // only from insertion on, but counted for every step, so a fouled run's rate reads low).
+  const double spheres = static_cast<double>(r.particles + r.fines);
+  const double rate = r.wall_seconds > 0 ? spheres * steps / r.wall_seconds : NAN;
+  const double shear_rate = r.shear_wall_seconds > 0 ? spheres * r.shear_steps / r.shear_wall_seconds : NAN;
   const RunScalars scalars = run_scalars(r, m);
   nlohmann::ordered_json j;  // NaN and infinities are written as null
   j["particles"] = r.particles;
