@@ -30,6 +30,8 @@
 #include "run_outputs.hpp"
 #include "spec.hpp"
 #include "study.hpp"
+#include "sweep.hpp"
+#include "sweep_report.hpp"
 #include "triaxial.hpp"
 
 namespace fs = std::filesystem;
@@ -48,7 +50,7 @@ ProgressFn terminal_progress() {
     auto now = std::chrono::steady_clock::now();
     if (now - *last < std::chrono::milliseconds(250)) return;
     *last = now;
-    if (std::string(p.phase) == "compression")
+    if (std::string(p.phase) != "shearing")
       std::fprintf(stderr, "\r\033[K%-11s step %9ld  unbalanced %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced,
                    p.steps_per_s);
     else
@@ -268,6 +270,88 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   const auto critical = write_study_outputs(o.out_dir, info, runs, registry);
   if (kind == "cov-study")
     std::printf("critical N: %s\n", critical ? std::to_string(*critical).c_str() : "none of the tested sizes");
+  std::printf("report: %s\n", (fs::path(o.out_dir) / "report.md").c_str());
+  return 0;
+}
+
+struct SweepOptions {
+  StudyOptions study;
+  std::string key, key2;
+  std::vector<std::string> values, values2;
+  bool unpaired = false;
+};
+
+// The values of a sweep axis, checked: a spec key, a non-empty list without repeats, no --set of it.
+SweepAxis sweep_axis(const std::string& flag, const std::string& key, const std::vector<std::string>& values,
+                     const std::vector<std::string>& sets) {
+  if (spec_key_kind(key).empty())
+    throw SpecError(flag + " " + key + ": not a spec key (expected section.key, e.g. fouling.vci; `demcal keys` lists them)");
+  if (values.empty()) throw SpecError(flag + " " + key + ": no values (give them as a list, e.g. --values 0,0.1,0.2)");
+  for (size_t i = 0; i < values.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (values[i] == values[j]) throw SpecError(flag + " " + key + ": the value " + values[i] + " is listed twice");
+  for (const std::string& set : sets)
+    if (set.rfind(key + "=", 0) == 0) throw SpecError("--set " + set + ": the key is swept; drop the --set or the sweep of " + key);
+  return {key, values};
+}
+
+int sweep_command(SweepOptions so, const std::string& command) {
+  StudyOptions& o = so.study;
+  std::vector<Override> overrides;
+  for (const std::string& s : o.sets) overrides.push_back(parse_override(s));
+  if (so.key.empty()) throw SpecError("--key: expected the spec key to sweep, e.g. --key fouling.vci");
+  std::vector<SweepAxis> axes{sweep_axis("--key", so.key, so.values, o.sets)};
+  if (!so.key2.empty() || !so.values2.empty()) {
+    if (so.key2 == so.key) throw SpecError("--key2 " + so.key2 + ": the same key as --key");
+    axes.push_back(sweep_axis("--key2", so.key2, so.values2, o.sets));
+  }
+  if (o.seeds < 2) throw SpecError("--seeds: expected at least 2 replicas per point");
+  // Every point's spec is validated before anything runs.
+  const size_t points = sweep_point_count(axes);
+  std::vector<ReplicaTask> tasks;
+  std::vector<size_t> point_of_task;
+  for (size_t p = 0; p < points; ++p) {
+    std::vector<Override> with_point = overrides;
+    std::string label;
+    const std::vector<std::string> values = sweep_point_values(axes, p);
+    for (size_t a = 0; a < axes.size(); ++a) {
+      with_point.push_back({axes[a].key, values[a]});
+      label += (a ? " " : "") + axes[a].key + "=" + values[a];
+    }
+    TriaxialSpec spec;
+    try {
+      spec = load_spec(o.spec_path, with_point);
+    } catch (const SpecError& e) {
+      throw SpecError("sweep point " + label + ": " + e.what());
+    }
+    const uint64_t first = so.unpaired ? o.first_seed + p * static_cast<uint64_t>(o.seeds) : o.first_seed;
+    for (uint64_t seed : replica_seeds(first, o.seeds)) {
+      tasks.push_back({spec, seed, label + " seed=" + std::to_string(seed)});
+      point_of_task.push_back(p);
+    }
+  }
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
+  Registry registry(o.db_path);
+  note_stale_runs(registry);
+  if (!o.plan_dir.empty()) {
+    const size_t n = write_plan(o.plan_dir, tasks, registry, kPhysicsId, o.threads_per_run);
+    std::fprintf(stderr, "plan: %zu of %zu runs are missing from %s; their tasks are in %s/plan.tsv (demcal worker, demcal ingest)\n",
+                 n, tasks.size(), o.db_path.c_str(), o.plan_dir.c_str());
+    return 0;
+  }
+  const long study_id = registry.ensure_study("sweep", fs::absolute(o.out_dir).string(), command);
+  std::fprintf(stderr, "demcal %s sweep: %zu runs (%zu points x %d seeds, %s), database %s\n", DEMCAL_VERSION, tasks.size(), points,
+               o.seeds, so.unpaired ? "unpaired" : "paired", o.db_path.c_str());
+  const auto outcomes = run_replicas(tasks, {o.threads, o.threads_per_run}, registry, study_id, kPhysicsId, study_log(o.quiet));
+  std::vector<SweepRun> runs;
+  long cached = 0;
+  for (size_t k = 0; k < outcomes.size(); ++k) runs.push_back({point_of_task[k], outcomes[k].run}), cached += outcomes[k].from_cache;
+  std::fprintf(stderr, "%zu runs: %ld from the database, %zu simulated\n", runs.size(), cached, runs.size() - cached);
+  const SweepInfo info{command, o.spec_path, kPhysicsId, o.db_path, axes, o.seeds, !so.unpaired};
+  write_sweep_outputs(o.out_dir, info, runs, registry);
   std::printf("report: %s\n", (fs::path(o.out_dir) / "report.md").c_str());
   return 0;
 }
@@ -589,6 +673,14 @@ int main(int argc, char** argv) {
   cov_study->add_option("--sizes", cov.sizes, "particle counts, e.g. 500,1000,2000")->delimiter(',');
   cov_study->add_option("--threshold", cov.threshold, "cov_ci threshold for the critical N (default 0.05)");
   cov_study->add_option("--quantities", cov.quantities, "quantities for the critical N (default E0_pa,q_ult_pa)")->delimiter(',');
+  SweepOptions swp;
+  CLI::App* sweep = app.add_subcommand("sweep", "a spec key (or a grid of two) over values, replicated over seeds: points.csv, runs.csv, report.md");
+  study_flags(sweep, swp.study, "out/sweep");
+  sweep->add_option("--key", swp.key, "the spec key to sweep, e.g. fouling.vci")->required();
+  sweep->add_option("--values", swp.values, "its values, e.g. 0,0.1,0.2 (ratios are to the first)")->delimiter(',')->required();
+  sweep->add_option("--key2", swp.key2, "a second key: the sweep is the grid of both");
+  sweep->add_option("--values2", swp.values2, "the second key's values")->delimiter(',');
+  sweep->add_flag("--unpaired", swp.unpaired, "each point its own seeds (default: the same seeds at every point, paired ratios)");
   CalibrateOptions cal;
   CLI::App* calibrate_cmd = app.add_subcommand("calibrate", "tune spec parameters to lab curves: best.json, evaluations.csv");
   calibrate_cmd->add_option("spec", cal.spec_path, "spec file (TOML)")->capture_default_str();
@@ -652,6 +744,7 @@ int main(int argc, char** argv) {
     if (*run) return run_command(spec_path, seed, sets, out_dir, run_db, run_threads);
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
+    if (*sweep) return sweep_command(swp, command_line(argc, argv));
     if (*report) return report_command(report_dir);
     if (*worker) {
       const ShardSummary s = run_plan_shard(batch_dir, shard_index, shards);

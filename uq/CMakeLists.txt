@@ -1,4 +1,4 @@
-add_library(demcal_uq curve_metrics.cpp run_outputs.cpp statistics.cpp replication.cpp study.cpp run_message.cpp batch.cpp)
+add_library(demcal_uq curve_metrics.cpp run_outputs.cpp statistics.cpp replication.cpp study.cpp sweep.cpp run_message.cpp batch.cpp)
 target_include_directories(demcal_uq PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demcal_uq PUBLIC demcal_experiments demcal_database Threads::Threads nlohmann_json::nlohmann_json PRIVATE Ceres::ceres GSL::gsl fmt::fmt)
 # Studies over MPI (mpi_dispatch.hpp); without it the same interface has no workers.

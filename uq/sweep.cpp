@@ -1,0 +1,143 @@
+#include "sweep.hpp"
+
+#include <fmt/format.h>
+#include <gsl/gsl_fit.h>
+
+#include <cmath>
+#include <map>
+
+#include "study.hpp"
+
+namespace demcal {
+
+size_t sweep_point_count(const std::vector<SweepAxis>& axes) {
+  size_t n = 1;
+  for (const SweepAxis& a : axes) n *= a.values.size();
+  return n;
+}
+
+std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, size_t point) {
+  std::vector<std::string> v;
+  for (const SweepAxis& a : axes) {
+    v.push_back(a.values[point % a.values.size()]);
+    point /= a.values.size();
+  }
+  return v;
+}
+
+size_t sweep_reference_point(const std::vector<SweepAxis>& axes, size_t point) {
+  return point - point % axes.front().values.size();
+}
+
+std::vector<std::string> sweep_quantities() {
+  std::vector<std::string> q = kStudyQuantities;
+  q.push_back("vci");
+  q.push_back("fines");
+  return q;
+}
+
+namespace {
+double value_of(const StoredRun& r, const std::string& quantity) {
+  if (!r.outcome.ok()) return NAN;
+  return r.scalars.*find_run_scalar(quantity)->member;
+}
+std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : ""; }
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+std::string axis_header(const std::vector<SweepAxis>& axes) {
+  std::string t;
+  for (const SweepAxis& a : axes) t += a.key + ",";
+  return t;
+}
+std::string axis_values(const std::vector<SweepAxis>& axes, size_t point) {
+  std::string t;
+  for (const std::string& v : sweep_point_values(axes, point)) t += csv_field(v) + ",";
+  return t;
+}
+}  // namespace
+
+std::vector<SweepPointStats> sweep_stats(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs, bool paired) {
+  const size_t points = sweep_point_count(axes);
+  std::vector<std::vector<const StoredRun*>> by_point(points);
+  std::vector<std::map<uint64_t, const StoredRun*>> by_seed(points);
+  for (const SweepRun& r : runs) by_point[r.point].push_back(&r.run), by_seed[r.point][r.run.seed] = &r.run;
+  std::vector<SweepPointStats> out;
+  for (size_t p = 0; p < points; ++p)
+    for (const std::string& q : sweep_quantities()) {
+      SweepPointStats s;
+      s.point = p, s.quantity = q;
+      std::vector<double> v, ratio;
+      for (const StoredRun* r : by_point[p]) v.push_back(value_of(*r, q));
+      s.stats = sample_stats(v);
+      if (paired) {
+        const size_t ref = sweep_reference_point(axes, p);
+        for (const auto& [seed, r] : by_seed[p]) {
+          auto it = by_seed[ref].find(seed);
+          if (it != by_seed[ref].end()) ratio.push_back(value_of(*r, q) / value_of(*it->second, q));
+        }
+        s.ratio = sample_stats(ratio);
+      }
+      out.push_back(s);
+    }
+  return out;
+}
+
+std::string sweep_points_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepPointStats>& stats) {
+  std::string t = "point," + axis_header(axes) +
+                  "quantity,n,mean,sd,halfwidth95,cov_ci,ratio_n,ratio_mean,ratio_halfwidth95,ratio_lo95,ratio_hi95\n";
+  for (const SweepPointStats& s : stats) {
+    const SampleStats& a = s.stats;
+    const SampleStats& r = s.ratio;
+    t += fmt::format("{},{}{},{},{},{},{},{},{},{},{},{},{}\n", s.point, axis_values(axes, s.point), s.quantity, a.n, num(a.mean),
+                     num(a.sd), num(a.halfwidth95), num(a.cov_ci), r.n, num(r.mean), num(r.halfwidth95),
+                     num(r.mean - r.halfwidth95), num(r.mean + r.halfwidth95));
+  }
+  return t;
+}
+
+std::string sweep_runs_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs) {
+  std::string t = "point," + axis_header(axes) + "N,seed,run_key,status,";
+  for (const RunScalarField& f : kRunScalarFields) t += std::string(f.name) + ",";
+  t += "fit_status\n";
+  for (const SweepRun& sr : runs) {
+    const StoredRun& r = sr.run;
+    t += fmt::format("{},{}{},{},{},{},", sr.point, axis_values(axes, sr.point), r.particles, r.seed, r.key, csv_field(r.outcome.text()));
+    for (const RunScalarField& f : kRunScalarFields) t += num(r.scalars.*f.member) + ",";
+    t += csv_field(r.scalars.fit_status) + "\n";
+  }
+  return t;
+}
+
+BilayerFit fit_bilayer(const std::vector<double>& vci, const std::vector<double>& ratio) {
+  BilayerFit f;
+  std::vector<double> x, y;
+  for (size_t i = 0; i < vci.size() && i < ratio.size(); ++i)
+    if (vci[i] > 0 && std::isfinite(vci[i]) && ratio[i] > 0 && std::isfinite(ratio[i]))
+      x.push_back(vci[i]), y.push_back(1.0 / ratio[i] - 1.0);
+  f.n = static_cast<int>(x.size());
+  if (f.n < 2) {
+    f.message = "fewer than two fouled runs with a finite ratio";
+    return f;
+  }
+  double c = 0, cov = 0, sumsq = 0;
+  gsl_fit_mul(x.data(), 1, y.data(), 1, x.size(), &c, &cov, &sumsq);
+  f.rmse = std::sqrt(sumsq / f.n);
+  const double half = student_t_quantile(0.95, f.n - 1) * std::sqrt(cov);
+  if (!(1.0 + c > 0)) {
+    f.message = fmt::format("1 + c = {:.3g} <= 0: the fouled samples are so much stiffer that Eq. 5 has no finite E_b+f", 1.0 + c);
+    return f;
+  }
+  f.saturated_ratio = 1.0 / (1.0 + c);
+  f.ratio_lo = 1.0 / (1.0 + c + half);
+  f.ratio_hi = 1.0 + c - half > 0 ? 1.0 / (1.0 + c - half) : INFINITY;
+  f.ok = true;
+  return f;
+}
+
+double bilayer_ratio(double vci, double saturated_ratio) { return 1.0 / (1.0 - vci * (1.0 - 1.0 / saturated_ratio)); }
+
+}  // namespace demcal
