@@ -285,7 +285,7 @@ void check_contact_law(TriaxialSpec& s, const std::string& source, const std::se
 // narrow voids; these are the fines' solid fractions in the voids that insertion is allowed to aim
 // for (measured in bench/RESULTS.md, "Fines at a VCI"), at insertion and after growth.
 constexpr double kInsertionSolidFractionLimit = 0.20;
-constexpr double kGrownSolidFractionLimit = 0.50;
+constexpr double kGrownSolidFractionLimit = 0.40;
 
 void check_fouling(const TriaxialSpec& s, const std::string& source) {
   const FoulingSpec& f = s.fouling;

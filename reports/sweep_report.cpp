@@ -177,7 +177,7 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
   for (const SweepAxis& a : axes) {
     std::string v;
     for (const std::string& x : a.values) v += (v.empty() ? "" : ", ") + x;
-    axes_text += fmt::format("- `{}`: {}\n", a.key, v);
+    axes_text += fmt::format("  - `{}`: {}\n", a.key, v);
   }
   md += fmt::format("- spec: `{}`\n- physics id: {}\n- swept:\n{}- {} seeds per point, {}\n- runs: {} ({} failed; a failed run or "
                     "fit is left out, so n can be smaller than the seeds)\n- database: `{}`\n\n",

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp test_hertz_mindlin.cpp test_parallel.cpp)
+add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp test_hertz_mindlin.cpp test_parallel.cpp test_fouling.cpp)
 target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports demcal_calibrate OT GSL::gsl PkgConfig::XXHASH SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(demcal_tests PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_tests)
@@ -15,6 +15,7 @@ add_test(NAME calibrate_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_res
 add_test(NAME bayes_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bayes_resume.sh $<TARGET_FILE:demcal>)
 add_test(NAME threads_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/threads_identical.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 add_test(NAME batch_mode COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/batch_mode.sh $<TARGET_FILE:demcal>)
+add_test(NAME sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 
 # Fuzzing the readers: the libFuzzer target's body, replayed with a fixed number of mutations of the
 # seed corpus by a portable driver (scripts/fuzz.sh runs clang's libFuzzer on it for longer).

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# demcal sweep end to end: a small fouling.vci sweep (points, intervals, paired ratios, the bilayer
+# fit in report.md), killed with SIGKILL while it runs and rerun (only the missing runs simulated,
+# outputs equal to an uninterrupted sweep's), and bad sweep keys (exit 2, the key named, nothing run).
+set -u
+demcal="$1"; src="$2"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+spec="$src/experiments/jimenez/clean_ballast.toml"
+args=(sweep "$spec" --key fouling.vci --values 0,0.1,0.2 --seeds 2 --threads 1 --quiet
+      --set sample.particles=60 --set triaxial.final_axial_strain=0.02 --set fouling.density_scale=100)
+rows() { sqlite3 "$1" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0; }
+
+# Uninterrupted.
+"$demcal" "${args[@]}" --db "$work/a.sqlite" --out "$work/a" >"$work/log_a" 2>&1 || fail "sweep failed: $(tail -3 "$work/log_a")"
+[ "$(rows "$work/a.sqlite")" = 6 ] || fail "expected 6 stored runs"
+pts="$work/a/points.csv"
+head -1 "$pts" | grep -q '^point,fouling.vci,quantity,n,mean,sd,halfwidth95,cov_ci,ratio_n,ratio_mean,ratio_halfwidth95' || fail "points.csv header: $(head -1 "$pts")"
+grep -q '^0,0,E0_pa,2,[^,]*,[^,]*,[^,]*,[^,]*,2,1,0,' "$pts" || fail "the first point's paired E0 ratio should be exactly 1"
+awk -F, '$1 == 2 && $3 == "vci" { ok = ($4 == 2 && $5 > 0.199 && $5 < 0.201) } END { exit !ok }' "$pts" ||
+  fail "the achieved VCI of the last point: $(grep '^2,0.2,vci' "$pts")"
+grep -q '^1,0.1,E50_pa,2,[0-9.e+-]*,[^,]*,[^,]*,[^,]*,2,[0-9.]' "$pts" || fail "a paired E50 ratio at VCI 0.1"
+grep -q 'Bilayer model' "$work/a/report.md" || fail "report.md has no bilayer fit"
+grep -q 'demcal sweep' "$work/a/report.md" && grep -q -- '--key fouling.vci' "$work/a/report.md" || fail "report.md does not print the command"
+[ -s "$work/a/q_eps.svg" ] && [ -s "$work/a/E0_pa_ratio.svg" ] || fail "plots missing"
+[ "$(($(wc -l < "$work/a/runs.csv") - 1))" = 6 ] || fail "runs.csv should have 6 rows"
+
+# Killed, then rerun.
+"$demcal" "${args[@]}" --db "$work/b.sqlite" --out "$work/b" >"$work/log_b1" 2>&1 &
+pid=$!
+for _ in $(seq 1 1200); do n=$(rows "$work/b.sqlite"); [ "${n:-0}" -ge 2 ] && break; sleep 0.02; done
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+before=$(rows "$work/b.sqlite")
+[ "$before" -ge 1 ] && [ "$before" -lt 6 ] || fail "expected a partial sweep after the kill, found $before rows"
+[ "$(sqlite3 "$work/b.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after kill"
+"$demcal" "${args[@]}" --db "$work/b.sqlite" --out "$work/b" >"$work/log_b2" 2>&1 || fail "rerun failed: $(tail -3 "$work/log_b2")"
+grep -q "$before from the database, $((6 - before)) simulated" "$work/log_b2" || fail "rerun did not reuse the stored runs: $(tail -2 "$work/log_b2")"
+cut -d, -f1-13 "$work/a/points.csv" > "$work/pa"; cut -d, -f1-13 "$work/b/points.csv" > "$work/pb"
+cmp -s "$work/pa" "$work/pb" || fail "points.csv after kill and resume differs from the uninterrupted sweep"
+
+# Bad sweep keys: exit 2, the key named, no database made.
+bad() {  # expected-text, then the flags
+  local want="$1"; shift
+  "$demcal" sweep "$spec" --seeds 2 --db "$work/bad.sqlite" --out "$work/bad" "$@" >"$work/log_bad" 2>&1
+  local rc=$?
+  [ $rc = 2 ] || fail "bad sweep ($*) exited $rc, expected 2: $(cat "$work/log_bad")"
+  grep -q -- "$want" "$work/log_bad" || fail "bad sweep ($*): the message does not name $want: $(cat "$work/log_bad")"
+  [ ! -e "$work/bad.sqlite" ] || fail "bad sweep ($*) made a database"
+}
+bad "fouling.nope" --key fouling.nope --values 0,1
+bad "fouling.vci" --key fouling.vci --values 0,1.5
+bad "listed twice" --key fouling.vci --values 0.1,0.1
+bad "the same key" --key fouling.vci --values 0,0.1 --key2 fouling.vci --values2 0.2
+bad "fouling.placement" --key fouling.vci --values 0,0.1 --set fouling.placement=top
+bad "is swept" --key fouling.vci --values 0,0.1 --set fouling.vci=0.3
+echo "sweep: ok ($before of 6 runs stored before the kill)"
