@@ -25,7 +25,6 @@ struct CellGrid {
   size_t members = 0;
   int dims[3] = {1, 1, 1};
   double inv_cell[3] = {1, 1, 1};
-  double inv_cell_min = 1;  // 1 / the smallest cell side: cells a distance spans, rounded up
   Vec3 lo;
   std::vector<uint32_t> cell_start, in_cell;
   int coord(Vec3 p, int a) const { return std::clamp(static_cast<int>((p[a] - lo[a]) * inv_cell[a]), 0, dims[a] - 1); }
@@ -40,13 +39,10 @@ void bin_class(CellGrid& g, const State& s, const std::vector<uint8_t>& class_of
   }
   // No more than ~4 cells per particle: a sample that flew apart must not allocate a huge grid.
   const double shrink = std::max(1.0, std::cbrt(cells_wanted / (4.0 * static_cast<double>(g.members) + 8.0)));
-  double max_inv = 0;
   for (int a = 0; a < 3; ++a) {
     g.dims[a] = std::max(1, static_cast<int>(extent[a] / min_cell / shrink));
     g.inv_cell[a] = g.dims[a] / extent[a] * (1.0 - 1e-12);
-    max_inv = std::max(max_inv, g.inv_cell[a]);
   }
-  g.inv_cell_min = max_inv;
   g.lo = lo;
   const size_t ncells = static_cast<size_t>(g.dims[0]) * g.dims[1] * g.dims[2];
   const size_t n = s.size();
@@ -121,10 +117,11 @@ void build_neighbors(const Model& model, State& s) {
       const double ri = s.radius_m[i];
       for (const CellGrid& g : classes) {
         if (!g.members) continue;
-        // Cells within reach of i: r_i + the class's largest radius + skin.
-        const int span = static_cast<int>(std::ceil((ri + g.rmax + skin) * g.inv_cell_min));
+        // Cells within reach of i: r_i + the class's largest radius + skin (at most the grid).
+        const double class_reach = ri + g.rmax + skin;
         int c0[3], c1[3];
         for (int a = 0; a < 3; ++a) {
+          const int span = static_cast<int>(std::min<double>(g.dims[a], std::ceil(class_reach * g.inv_cell[a])));
           const int ca = g.coord(pi, a);
           c0[a] = std::max(0, ca - span), c1[a] = std::min(g.dims[a] - 1, ca + span);
         }
