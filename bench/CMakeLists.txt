@@ -3,3 +3,8 @@ set_target_properties(demcal_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 target_link_libraries(demcal_bench PRIVATE demcal_experiments PkgConfig::XXHASH)
 target_compile_definitions(demcal_bench PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_bench)
+
+add_executable(demcal_e0_definitions e0_definitions.cpp)
+set_target_properties(demcal_e0_definitions PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_link_libraries(demcal_e0_definitions PRIVATE demcal_reports demcal_uq demcal_database GSL::gsl)
+demcal_flags(demcal_e0_definitions)

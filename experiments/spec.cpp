@@ -64,6 +64,7 @@ const KeyRule kRules[] = {
     {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression", FIELD(compaction_rolling_friction)},
     {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s", FIELD(strain_rate_per_s)},
     {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops", FIELD(final_axial_strain)},
+    {"triaxial", "rate_reference_particles", Kind::integer, "0", 0, 5e6, false, false, "0: strain_rate_per_s at every size; N0 > 0: strain_rate_per_s is the rate at N0 particles and a sample of N shears at rate (N0/N)^(1/3), the same wall speed (Jimenez's N_b^(1/3) scaling)", nullptr},
     {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression", FIELD(stability_criterion)},
     {"triaxial", "stress_tolerance", Kind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression", FIELD(stress_tolerance)},
     {"triaxial", "check_interval_steps", Kind::integer, "200", 1, 1e6, false, false, "steps between compression checks", FIELD(check_interval_steps)},
@@ -396,6 +397,13 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   }
 
   check_fouling(s, source);
+  // Rate scaling with the cell: the cell's side grows as N^(1/3), so the rate at N that keeps the
+  // reference size's wall speed is rate (N0/N)^(1/3). Kept out of the canonical text when off.
+  const long rate_reference = static_cast<long>(*root["triaxial"]["rate_reference_particles"].value<double>());
+  if (rate_reference > 0)
+    s.strain_rate_per_s *= std::cbrt(static_cast<double>(rate_reference) / static_cast<double>(s.particles));
+  else
+    root["triaxial"].as_table()->erase("rate_reference_particles");
   // A clean sample keeps the canonical text (and run keys) it had before [fouling] existed; VCI 0
   // is that clean run, whatever else [fouling] says.
   if (!s.fouling.enabled()) root.erase("fouling");

@@ -63,7 +63,7 @@ struct TriaxialSpec {
   double confining_pa = 0;
   double compaction_friction_deg = 0;
   double compaction_rolling_friction = 0;
-  double strain_rate_per_s = 0;
+  double strain_rate_per_s = 0;     // the rate this sample shears at (with triaxial.rate_reference_particles, scaled)
   double final_axial_strain = 0;
   double stability_criterion = 0.001;
   double stress_tolerance = 0.01;

@@ -136,6 +136,10 @@ TEST(RunScalarList, DrivesSummaryJsonAndRunsCsv) {
   CurveMetrics m;
   m.q_peak_pa = 5e4, m.axial_strain_at_peak = 0.05, m.phi_peak_deg = 30, m.E50_pa = 1e6;
   m.fit.ok = true, m.fit.E0_pa = 2e6, m.fit.q_ult_pa = 6e4, m.fit.rmse_pa = 100;
+  // A clean run has no VCI or fines: they are empty (null), as in older databases' rows.
+  const nlohmann::json clean = nlohmann::json::parse(summary_json(r, m, 3));
+  EXPECT_TRUE(clean["vci"].is_null() && clean["fines"].is_null());
+  r.fines = 120, r.vci = 0.2;  // a fouled run reports every scalar
   const RunScalars s = run_scalars(r, m);
   const nlohmann::json j = nlohmann::json::parse(summary_json(r, m, 3));
   for (const RunScalarField& f : kRunScalarFields) {

@@ -164,7 +164,7 @@ TEST(Spec, KeysListingMatchesEveryParser) {
     return std::string("no error");
   };
   std::set<std::string> parsed;
-  for (const char* section : {"sample", "material", "triaxial", "servo", "bonds", "numerics"}) {
+  for (const char* section : {"sample", "material", "triaxial", "servo", "bonds", "fouling", "numerics"}) {
     if (std::string(section) == "sample" || std::string(section) == "material" || std::string(section) == "triaxial") {
       // kGood already has these tables: add the key through --set instead.
       try {
