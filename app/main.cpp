@@ -197,6 +197,14 @@ std::string default_db(const std::string& out_dir) {
   return (fs::absolute(out_dir).parent_path() / "demcal.sqlite").string();
 }
 
+// The study's output folder, made; its database path, defaulted beside it.
+void make_output_folder(StudyOptions& o) {
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
+}
+
 ReplicationLog study_log(bool quiet) {
   ReplicationLog log;
   log.line = [quiet](const std::string& m) {
@@ -239,10 +247,7 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
     for (uint64_t seed : replica_seeds(o.first_seed, o.seeds))
       tasks.push_back({spec, seed, "N=" + std::to_string(n) + " seed=" + std::to_string(seed)});
   }
-  std::error_code ec;
-  fs::create_directories(o.out_dir, ec);
-  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
-  if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
+  make_output_folder(o);
   Registry registry(o.db_path);
   note_stale_runs(registry);
   if (!o.plan_dir.empty()) {
@@ -330,10 +335,7 @@ int sweep_command(SweepOptions so, const std::string& command) {
       point_of_task.push_back(p);
     }
   }
-  std::error_code ec;
-  fs::create_directories(o.out_dir, ec);
-  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
-  if (o.db_path.empty()) o.db_path = default_db(o.out_dir);
+  make_output_folder(o);
   Registry registry(o.db_path);
   note_stale_runs(registry);
   if (!o.plan_dir.empty()) {

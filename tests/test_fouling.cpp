@@ -175,7 +175,9 @@ TEST(Bilayer, ModelHasThePapersProperties) {
   for (int k = 1; k <= 100; ++k) {
     const double v = k / 100.0, e = bilayer_ratio(v, R), slope = (e - last) / 0.01;
     EXPECT_GT(e, last);
-    if (k > 1) EXPECT_GT(slope, last_slope);  // convex
+    if (k > 1) {
+      EXPECT_GT(slope, last_slope);  // convex
+    }
     last = e, last_slope = slope;
   }
   // End slopes E_b (1 - 1/R) and E_b R (R - 1): their ratio is R^2.
@@ -200,6 +202,10 @@ TEST(Bilayer, FitRecoversTheSaturatedRatioFromSyntheticData) {
   EXPECT_LT(f.ratio_lo, 2.5);
   EXPECT_GT(f.ratio_hi, 2.5);
   EXPECT_FALSE(fit_bilayer({0.0, 0.1}, {1.0, 1.1}).ok);  // one fouled point is no fit
+  // Ratios above Eq. 5's bound 1/(1 - VCI) for any E_b+f are model error, not a number.
+  const BilayerFit beyond = fit_bilayer({0.1, 0.3, 0.3}, {1.3, 2.5, 2.4});
+  EXPECT_FALSE(beyond.ok);
+  EXPECT_NE(beyond.message.find("model error"), std::string::npos);
 }
 
 TEST(Sweep, PairedRatiosAreTakenSeedBySeed) {

@@ -47,25 +47,33 @@ std::vector<QuantityStats> study_stats(const std::vector<StoredRun>& runs) {
   return out;
 }
 
-namespace {
-std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : ""; }
+std::string csv_number(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : ""; }
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string q = "\"";
   for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
   return q + "\"";
 }
+
+namespace {
+std::string num(double x) { return csv_number(x); }
 }  // namespace
 
-std::string runs_csv(const std::vector<StoredRun>& runs) {
+std::string run_csv_columns() {
   std::string t = "N,seed,run_key,status,";
   for (const RunScalarField& f : kRunScalarFields) t += std::string(f.name) + ",";
-  t += "fit_status\n";
-  for (const StoredRun& r : runs) {
-    t += fmt::format("{},{},{},{},", r.particles, r.seed, r.key, csv_field(r.outcome.text()));
-    for (const RunScalarField& f : kRunScalarFields) t += num(r.scalars.*f.member) + ",";
-    t += csv_field(r.scalars.fit_status) + "\n";
-  }
+  return t + "fit_status";
+}
+
+std::string run_csv_row(const StoredRun& r) {
+  std::string t = fmt::format("{},{},{},{},", r.particles, r.seed, r.key, csv_field(r.outcome.text()));
+  for (const RunScalarField& f : kRunScalarFields) t += num(r.scalars.*f.member) + ",";
+  return t + csv_field(r.scalars.fit_status);
+}
+
+std::string runs_csv(const std::vector<StoredRun>& runs) {
+  std::string t = run_csv_columns() + "\n";
+  for (const StoredRun& r : runs) t += run_csv_row(r) + "\n";
   return t;
 }
 

@@ -27,6 +27,13 @@ struct QuantityStats {
 std::vector<QuantityStats> study_stats(const std::vector<StoredRun>& runs);
 
 std::string runs_csv(const std::vector<StoredRun>& runs);
+// The columns of one run in runs.csv (N, seed, run_key, status, every run scalar, fit_status), and
+// a run's row (no newline): shared by every study's runs.csv.
+std::string run_csv_columns();
+std::string run_csv_row(const StoredRun& run);
+// A CSV field, quoted when it needs to be; a number with 10 digits, empty when not finite.
+std::string csv_field(const std::string& text);
+std::string csv_number(double x);
 // stats.csv without the N column, cov.csv with it.
 std::string stats_csv(const std::vector<QuantityStats>& stats, bool with_particles);
 

@@ -41,13 +41,7 @@ double value_of(const StoredRun& r, const std::string& quantity) {
   if (!r.outcome.ok()) return NAN;
   return r.scalars.*find_run_scalar(quantity)->member;
 }
-std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : ""; }
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
+std::string num(double x) { return csv_number(x); }
 std::string axis_header(const std::vector<SweepAxis>& axes) {
   std::string t;
   for (const SweepAxis& a : axes) t += a.key + ",";
@@ -100,15 +94,8 @@ std::string sweep_points_csv(const std::vector<SweepAxis>& axes, const std::vect
 }
 
 std::string sweep_runs_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs) {
-  std::string t = "point," + axis_header(axes) + "N,seed,run_key,status,";
-  for (const RunScalarField& f : kRunScalarFields) t += std::string(f.name) + ",";
-  t += "fit_status\n";
-  for (const SweepRun& sr : runs) {
-    const StoredRun& r = sr.run;
-    t += fmt::format("{},{}{},{},{},{},", sr.point, axis_values(axes, sr.point), r.particles, r.seed, r.key, csv_field(r.outcome.text()));
-    for (const RunScalarField& f : kRunScalarFields) t += num(r.scalars.*f.member) + ",";
-    t += csv_field(r.scalars.fit_status) + "\n";
-  }
+  std::string t = "point," + axis_header(axes) + run_csv_columns() + "\n";
+  for (const SweepRun& sr : runs) t += fmt::format("{},{}{}\n", sr.point, axis_values(axes, sr.point), run_csv_row(sr.run));
   return t;
 }
 
@@ -128,7 +115,8 @@ BilayerFit fit_bilayer(const std::vector<double>& vci, const std::vector<double>
   f.rmse = std::sqrt(sumsq / f.n);
   const double half = student_t_quantile(0.95, f.n - 1) * std::sqrt(cov);
   if (!(1.0 + c > 0)) {
-    f.message = fmt::format("1 + c = {:.3g} <= 0: the fouled samples are so much stiffer that Eq. 5 has no finite E_b+f", 1.0 + c);
+    f.message = fmt::format("model error: the ratios rise faster than Eq. 5 allows for any E_b+f (it bounds E_eq/E_b by "
+                            "1/(1 - VCI); the fit needs 1 + c = {:.3g} <= 0)", 1.0 + c);
     return f;
   }
   f.saturated_ratio = 1.0 / (1.0 + c);
