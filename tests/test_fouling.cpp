@@ -118,6 +118,20 @@ TEST(Fouling, RunReportsTheAchievedVciAndFines) {
   EXPECT_LT(r.inertial_number, 1e-3);
 }
 
+TEST(Fouling, FouledRunIsBitIdenticalOnEveryThreadCount) {
+  // Growth included: its own neighbour rebuilds must not depend on the threads either.
+  const TriaxialSpec spec = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.density_scale", "100"},
+                                                    {"fouling.insertion_radius_factor", "0.8"}, {"fouling.growth_steps", "1000"},
+                                                    {"triaxial.final_axial_strain", "0.005"}}));
+  const TriaxialResult one = run_triaxial(spec, 4, {}, 1);
+  ASSERT_TRUE(one.ok()) << one.outcome.text();
+  for (int threads : {2}) {
+    const TriaxialResult many = run_triaxial(spec, 4, {}, threads);
+    EXPECT_TRUE(same_curves(one.curve, many.curve)) << threads << " threads";
+    EXPECT_EQ(one.compression_steps, many.compression_steps);
+  }
+}
+
 TEST(Fouling, BottomPlacementFillsTheLowestVciOfTheHeight) {
   // The bottom 30 % filled at the fines' porosity 0.65 (0.35 of those voids solid), inserted small.
   Compressed c = compressed(small({{"fouling.vci", "0.3"}, {"fouling.placement", "bottom"}, {"fouling.porosity", "0.65"},

@@ -32,6 +32,8 @@ void expect_same_result(const TriaxialResult& a, const TriaxialResult& b) {
   EXPECT_EQ(a.shear_neighbor_builds, b.shear_neighbor_builds);
   EXPECT_EQ(a.dt_s, b.dt_s);
   EXPECT_EQ(a.inertial_number, b.inertial_number);
+  EXPECT_EQ(a.fines, b.fines);
+  EXPECT_EQ(std::memcmp(&a.vci, &b.vci, sizeof a.vci), 0);  // NaN for a clean run: compared as bits
   EXPECT_EQ(a.warnings, b.warnings);
 }
 }  // namespace
@@ -51,6 +53,7 @@ TEST(RunMessage, ResultRoundTripsBitForBit) {
   ASSERT_TRUE(x.result.ok()) << x.result.outcome.text();
   x.result.warnings = {"first warning", ""};
   x.result.wall_seconds = 1.25, x.result.shear_wall_seconds = 0.5;
+  x.result.fines = 4321, x.result.vci = 0.3;
   x.physics_id = "physics-7";
   const WireResult y = decode_result(encode_result(x));
   EXPECT_EQ(y.error, "");
