@@ -6,7 +6,7 @@
 // STUDY_DIR is a cov-study's output folder (its study.toml names the database and the runs).
 // Prints a markdown table: per definition and N, n, the mean and cov_ci = t S/(sqrt(n) mean);
 // then the critical N per definition (the smallest tested N from which cov_ci stays below the
-// threshold, default 0.05), and the same for the stored E0 with the first 3 and 5 seeds only.
+// threshold, default 0.05), and the same with the first 3 and 5 seeds only.
 #include <gsl/gsl_fit.h>
 
 #include <cmath>
@@ -65,14 +65,14 @@ int main(int argc, char** argv) {
   Registry registry(study.info.db_path);
   struct Definition {
     std::string name;
-    double (*value)(const std::vector<CurveRow>&);
+    double (*value)(const StoredRun&, const std::vector<CurveRow>&);
   };
   const std::vector<Definition> definitions = {
-      {"E0, hyperbola to 20 % (stored)", [](const std::vector<CurveRow>& r) { return hyperbolic_e0(r, 0.2); }},
-      {"E0, hyperbola to 5 %", [](const std::vector<CurveRow>& r) { return hyperbolic_e0(r, 0.05); }},
-      {"E0, hyperbola to 2 %", [](const std::vector<CurveRow>& r) { return hyperbolic_e0(r, 0.02); }},
-      {"initial slope to 1 %", [](const std::vector<CurveRow>& r) { return initial_slope(r, 0.01); }},
-      {"E50 (secant at q_peak/2)", [](const std::vector<CurveRow>& r) { return curve_metrics(r).E50_pa; }},
+      {"E0, hyperbola over the whole curve (stored)", [](const StoredRun& run, const std::vector<CurveRow>&) { return run.scalars.E0_pa; }},
+      {"E0, hyperbola to 5 %", [](const StoredRun&, const std::vector<CurveRow>& r) { return hyperbolic_e0(r, 0.05); }},
+      {"E0, hyperbola to 2 %", [](const StoredRun&, const std::vector<CurveRow>& r) { return hyperbolic_e0(r, 0.02); }},
+      {"initial slope to 1 %", [](const StoredRun&, const std::vector<CurveRow>& r) { return initial_slope(r, 0.01); }},
+      {"E50 (stored)", [](const StoredRun& run, const std::vector<CurveRow>&) { return run.scalars.E50_pa; }},
   };
   // value[definition][N] over runs in seed order.
   std::vector<std::map<long, std::vector<double>>> value(definitions.size());
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
     const auto run = registry.find_run(key);
     if (!run || !run->outcome.ok()) continue;
     const RunFile f = read_run_h5(registry.curve_path(key));
-    for (size_t d = 0; d < definitions.size(); ++d) value[d][run->particles].push_back(definitions[d].value(f.curve));
+    for (size_t d = 0; d < definitions.size(); ++d) value[d][run->particles].push_back(definitions[d].value(*run, f.curve));
   }
   std::printf("| definition | N | n | mean (MPa) | cov_ci |\n|---|---|---|---|---|\n");
   auto critical_of = [&](const std::map<long, std::vector<double>>& by_n, size_t seeds) {
@@ -103,9 +103,10 @@ int main(int argc, char** argv) {
     const auto c = critical_of(value[d], 1000);
     std::printf("| %s | all | %s |\n", definitions[d].name.c_str(), c ? std::to_string(*c).c_str() : "none");
   }
-  for (size_t seeds : {3, 5}) {
-    const auto c = critical_of(value[0], seeds);
-    std::printf("| %s | first %zu | %s |\n", definitions[0].name.c_str(), seeds, c ? std::to_string(*c).c_str() : "none");
-  }
+  for (size_t seeds : {3, 5})
+    for (size_t d = 0; d < definitions.size(); ++d) {
+      const auto c = critical_of(value[d], seeds);
+      std::printf("| %s | first %zu | %s |\n", definitions[d].name.c_str(), seeds, c ? std::to_string(*c).c_str() : "none");
+    }
   return 0;
 }

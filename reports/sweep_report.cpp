@@ -129,6 +129,8 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
           plot += fmt::format(", [0:1] 1/(1 - x*(1 - 1/{:.6g})) with lines dt 2 lw 2 title 'Eq. 5, E_{{b+f}}/E_b = {:.3g}'",
                               f.saturated_ratio, f.saturated_ratio);
       }
+      // Eq. 5 cannot rise above 1/(1 - VCI) whatever E_b+f: ratios beyond it are model error.
+      if (vci_sweep) plot += ", 1/(1 - x) with lines dt 3 lw 1 lc rgb '#808080' title 'Eq. 5 with E_{b+f} infinite (its bound)'";
       script += plot + "\n";
       plots.push_back(base + ".svg");
     }
