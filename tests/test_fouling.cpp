@@ -158,6 +158,9 @@ TEST(Fouling, BadKeysAreRefusedNamingThem) {
   // Above what direct insertion reaches: the message names the key that reaches it.
   EXPECT_NE(error_of({{"fouling.vci", "0.5"}}).find("fouling.insertion_radius_factor <="), std::string::npos);
   EXPECT_NE(error_of({{"fouling.vci", "0.95"}, {"fouling.insertion_radius_factor", "0.5"}}).find("lower fouling.vci"), std::string::npos);
+  EXPECT_NE(error_of({{"fouling.vci", "0.2"}, {"fouling.placement", "bottom"}, {"fouling.insertion_radius_factor", "0.5"}})
+                .find("raise fouling.porosity to at least 0.60"),
+            std::string::npos);
   EXPECT_NE(error_of({{"fouling.vci", "0.1"}, {"sample.fine_diameter_m", "0.02"}, {"sample.fine_mass_fraction", "0.2"}}).find("binary mixture"),
             std::string::npos);
 }
