@@ -46,7 +46,7 @@ FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model
   const std::vector<Vec3> centre = place_in_voids(s, inserted, lo, hi, rng, kMaxInsertionTries);
   if (centre.size() < count) {
     double placed_volume = 0;
-    for (size_t k = 0; k < centre.size(); ++k) placed_volume += kPi / 6.0 * 8.0 * radius[k] * radius[k] * radius[k];
+    for (size_t k = 0; k < centre.size(); ++k) placed_volume += sphere_mass(radius[k], spec.density_kg_m3).volume_m3;
     std::ostringstream m;
     m.precision(3);
     m << spec.source << ": key 'fouling.vci' = " << f.vci << ": random insertion jammed after " << centre.size() << " of " << count
@@ -64,7 +64,7 @@ FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model
     const SphereMass mass = sphere_mass(radius[k], density);
     s.add_sphere(inserted[k], mass.inv_mass, mass.inv_inertia, centre[k]);
     out.full_radius_m.push_back(radius[k]);
-    solid += kPi / 6.0 * 8.0 * radius[k] * radius[k] * radius[k];
+    solid += mass.volume_m3;
     sum_d += 2.0 * radius[k];
     rmin = std::min(rmin, radius[k]);
   }

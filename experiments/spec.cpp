@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <set>
 #include <sstream>
@@ -306,10 +307,12 @@ void check_fouling(const TriaxialSpec& s, const std::string& source) {
     m << source << ": keys 'fouling.vci' = " << f.vci << ", 'fouling.porosity' = " << f.porosity << ", 'fouling.placement' = \""
       << f.placement << "\": the fines would fill " << in_voids << " of the voids they go into, more than the "
       << kGrownSolidFractionLimit << " that inserting and growing them can reach (a random packing of the fines holds about 0.64 "
-      << "at most, and only when compacted); "
-      << (f.placement == "bottom" ? "bottom placement fills its layer at the fines' own porosity, so raise fouling.porosity to at least "
-                                          + std::to_string(1.0 - kGrownSolidFractionLimit).substr(0, 4) + " or use placement = \"uniform\""
-                                    : std::string("lower fouling.vci or raise fouling.porosity"));
+      << "at most, and only when compacted); ";
+    if (f.placement == "bottom")
+      m << "bottom placement fills its layer at the fines' own porosity, so raise fouling.porosity to at least "
+        << std::fixed << std::setprecision(2) << 1.0 - kGrownSolidFractionLimit << " or use placement = \"uniform\"";
+    else
+      m << "lower fouling.vci or raise fouling.porosity";
     throw SpecError(m.str());
   }
   if (in_voids * g3 > kInsertionSolidFractionLimit) {

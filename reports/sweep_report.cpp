@@ -78,9 +78,9 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
           if (group_of(axes, r.point) != grp || !r.run.outcome.ok() || !std::isfinite(r.run.scalars.vci)) continue;
           auto c = clean.find(r.run.seed);
           if (c == clean.end() || !c->second->outcome.ok()) continue;
-          const double* value = &(r.run.scalars.*find_run_scalar(q)->member);
+          const auto member = find_run_scalar(q)->member;
           vci.push_back(r.run.scalars.vci);
-          ratio.push_back(*value / c->second->scalars.*find_run_scalar(q)->member);
+          ratio.push_back(r.run.scalars.*member / c->second->scalars.*member);
         }
         bilayer[{grp, q}] = fit_bilayer(vci, ratio);
       }

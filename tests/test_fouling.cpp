@@ -93,8 +93,11 @@ TEST(Fouling, InsertionLeavesTheSkeletonAloneAndOverlapsNothing) {
   }
   EXPECT_EQ(overlaps, 0);
   EXPECT_EQ(outside, 0);
-  // Fines at the skeleton's density scale 1: their own time step, 10 times shorter.
-  EXPECT_LT(c.model.dt_s, 0.11 * c.spec.timestep_factor * 0.04 * std::sqrt(2600 / 15e6) * 10.0);
+  // Unscaled fines set the time step: theirs, on the monodisperse fines' radius (0.005 m), 10 times
+  // shorter than the skeleton's at its smallest radius of 0.04 m.
+  EXPECT_NEAR(s.radius_m[n_b], 0.005, 1e-15);
+  EXPECT_EQ(c.model.dt_s, c.spec.timestep_factor * critical_time_step(c.model.law, {s.radius_m[n_b]}, 2600.0));
+  EXPECT_LT(c.model.dt_s, 0.13 * c.spec.timestep_factor * critical_time_step(c.model.law, {0.04}, 2600.0));
 }
 
 TEST(Fouling, RelaxedFouledSampleHasEveryWallAtSigma3) {
