@@ -44,5 +44,6 @@ add_test(NAME sbc_negative_control COMMAND demcal_sbc --truths 200 --negative-co
 if(DEMCAL_MPI)
   add_test(NAME mpi_study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_study.sh $<TARGET_FILE:demcal> ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS})
   add_test(NAME mpi_kill_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_kill_resume.sh $<TARGET_FILE:demcal> ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS})
-  set_tests_properties(mpi_study mpi_kill_resume PROPERTIES LABELS mpi)
+  # One at a time: both oversubscribe the cores, and the kill test must find only its own ranks.
+  set_tests_properties(mpi_study mpi_kill_resume PROPERTIES LABELS mpi RESOURCE_LOCK mpi)
 endif()

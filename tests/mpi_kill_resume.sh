@@ -19,9 +19,10 @@ job=$!
 for _ in $(seq 1 1200); do  # until some but not all 8 runs are stored
   n=$(rows); [ "${n:-0}" -ge 1 ] && break; sleep 0.05
 done
-# Worker rank 2, by the rank Open MPI puts in each process's environment.
+# Worker rank 2 of this job (its own database path: ctest runs other MPI tests at the same time),
+# by the rank Open MPI puts in each process's environment.
 victim=""
-for p in $(pgrep -f "demcal cov-study"); do
+for p in $(pgrep -f -- "--db $db"); do
   tr '\0' '\n' < "/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=2" && victim=$p
 done
 [ -n "$victim" ] || fail "no worker rank 2 found (rows: $(rows))"
