@@ -41,6 +41,10 @@ namespace {
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitRunFailed = 3;
+// A study step that failed numerically (not the input's fault): exit 3 with its reason.
+struct RunFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 // Progress on a terminal only: one line rewritten in place, at most a few times a second.
 ProgressFn terminal_progress() {
@@ -91,11 +95,18 @@ int engine_threads(int threads_per_run, long particles) {
 
 // With --db the run is looked up in (and stored into) the run registry; without it a single run
 // always simulates, so that benchmarks and quick checks never read a cached result.
+// The commands that run a spec as given cannot take a relative-density target.
+void refuse_relative_density(const TriaxialSpec& spec) {
+  const std::string why = relative_density_refusal(spec);
+  if (!why.empty()) throw SpecError(why);
+}
+
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
                 const std::string& db_path, int threads_per_run) {
   std::vector<Override> overrides;
   for (const std::string& s : sets) overrides.push_back(parse_override(s));
   const TriaxialSpec spec = load_spec(spec_path, overrides);  // throws SpecError before anything runs
+  refuse_relative_density(spec);
   std::error_code ec;
   const bool out_existed = fs::exists(out_dir);
   fs::create_directories(out_dir, ec);
@@ -221,6 +232,7 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   std::vector<Override> overrides;
   for (const std::string& s : o.sets) overrides.push_back(parse_override(s));
   const TriaxialSpec base = load_spec(o.spec_path, overrides);  // throws SpecError before anything runs
+  refuse_relative_density(base);
   const StudyDefaults d = load_study_defaults(o.spec_path);
   if (o.seeds == 0) o.seeds = d.seeds;
   if (o.seeds < 2) throw SpecError("--seeds: expected at least 2 replicas (or study.seeds in " + o.spec_path + ")");
@@ -287,6 +299,25 @@ struct SweepOptions {
 };
 
 // The values of a sweep axis, checked: a spec key, a non-empty list without repeats, no --set of it.
+// A point with triaxial.relative_density > 0: the compaction friction that gives it over these
+// seeds (calibrate-density's search on the spec without the target, so that every Dr of one sample
+// shares the e_min and e_max compressions), and the spec at that friction without the target.
+// A search that fails ends the command as a failed run.
+TriaxialSpec resolve_relative_density(const std::string& spec_path, std::vector<Override> overrides,
+                                      const std::vector<uint64_t>& seeds, int threads, Registry& registry, SweepDensity& out) {
+  out.relative_density = load_spec(spec_path, overrides).relative_density;
+  overrides.push_back({"triaxial.relative_density", "0"});
+  const TriaxialSpec base = load_spec(spec_path, overrides);
+  const DensityResult r = target_density(base, {-1, out.relative_density}, seeds, threads, 0.1, &registry, kPhysicsId);
+  if (!r.outcome.ok())
+    throw RunFailure(fmt::format("{}: triaxial.relative_density = {}: {}", spec_path, out.relative_density, r.outcome.text()));
+  out.e_min = r.e_min, out.e_max = r.e_max, out.e_reached = r.e_reached;
+  out.target_void_ratio = r.target_void_ratio, out.phi_iso_deg = r.phi_iso_deg;
+  out.compressions = r.compressions, out.reused = r.reused;
+  overrides.push_back({"triaxial.compaction_friction_deg", fmt::format("{:.17g}", r.phi_iso_deg)});
+  return load_spec(spec_path, overrides);
+}
+
 SweepAxis sweep_axis(const std::string& flag, const std::string& key, const std::vector<std::string>& values,
                      const std::vector<std::string>& sets) {
   if (spec_key_kind(key).empty())
@@ -315,6 +346,12 @@ int sweep_command(SweepOptions so, const std::string& command) {
   const size_t points = sweep_point_count(axes);
   std::vector<ReplicaTask> tasks;
   std::vector<size_t> point_of_task;
+  struct DensityPoint {
+    size_t point;
+    std::vector<Override> overrides;
+    std::string label;
+  };
+  std::vector<DensityPoint> density_points;  // resolved once the database is open
   for (size_t p = 0; p < points; ++p) {
     std::vector<Override> with_point = overrides;
     std::string label;
@@ -334,10 +371,26 @@ int sweep_command(SweepOptions so, const std::string& command) {
       tasks.push_back({spec, seed, label + " seed=" + std::to_string(seed)});
       point_of_task.push_back(p);
     }
+    if (spec.relative_density > 0) density_points.push_back({p, with_point, label});
   }
   make_output_folder(o);
   Registry registry(o.db_path);
   note_stale_runs(registry);
+  std::vector<SweepDensity> densities;
+  for (const DensityPoint& dp : density_points) {
+    const size_t first_task = dp.point * static_cast<size_t>(o.seeds);
+    std::vector<uint64_t> seeds;
+    for (int k = 0; k < o.seeds; ++k) seeds.push_back(tasks[first_task + k].seed);
+    SweepDensity d;
+    const TriaxialSpec resolved = resolve_relative_density(o.spec_path, dp.overrides, seeds, o.threads, registry, d);
+    d.point = dp.point;
+    if (!o.quiet)
+      std::fprintf(stderr, "density: %s: e_min %.4f e_max %.4f, Dr %.2f at phi_iso %.2f deg (e %.4f; %d compressions, %d from the database)\n",
+                   dp.label.c_str(), d.e_min.mean, d.e_max.mean, d.relative_density, d.phi_iso_deg, d.e_reached.mean,
+                   d.compressions, d.reused);
+    for (int k = 0; k < o.seeds; ++k) tasks[first_task + k].spec = resolved;
+    densities.push_back(d);
+  }
   if (!o.plan_dir.empty()) {
     const size_t n = write_plan(o.plan_dir, tasks, registry, kPhysicsId, o.threads_per_run);
     std::fprintf(stderr, "plan: %zu of %zu runs are missing from %s; their tasks are in %s/plan.tsv (demcal worker, demcal ingest)\n",
@@ -352,7 +405,7 @@ int sweep_command(SweepOptions so, const std::string& command) {
   long cached = 0;
   for (size_t k = 0; k < outcomes.size(); ++k) runs.push_back({point_of_task[k], outcomes[k].run}), cached += outcomes[k].from_cache;
   std::fprintf(stderr, "%zu runs: %ld from the database, %zu simulated\n", runs.size(), cached, runs.size() - cached);
-  const SweepInfo info{command, o.spec_path, kPhysicsId, o.db_path, axes, o.seeds, !so.unpaired};
+  const SweepInfo info{command, o.spec_path, kPhysicsId, o.db_path, axes, o.seeds, !so.unpaired, densities};
   write_sweep_outputs(o.out_dir, info, runs, registry);
   std::printf("report: %s\n", (fs::path(o.out_dir) / "report.md").c_str());
   return 0;
@@ -410,7 +463,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   problem.seeds = replica_seeds(o.first_seed, seeds);
   if (o.target_replicas != 0 && !(o.target_replicas >= 1)) throw SpecError("--target-replicas: expected a number >= 1");
   problem.target_replicas = o.target_replicas > 0 ? o.target_replicas : (table.target_replicas > 0 ? table.target_replicas : 1);
-  load_spec(o.spec_path, problem.overrides);
+  refuse_relative_density(load_spec(o.spec_path, problem.overrides));
   check_problem(problem);  // everything is validated before the first simulation
   const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
   const long min_evals = 2 + static_cast<long>(problem.parameters.size());  // two, and the uncertainty's Jacobian
@@ -500,11 +553,17 @@ struct DensityOptions {
 int density_command(const DensityOptions& o) {
   std::vector<Override> overrides;
   for (const std::string& s : o.sets) overrides.push_back(parse_override(s));
+  // The spec's triaxial.relative_density is the target when no flag gives one; the search runs on
+  // the spec without it, as a sweep's does, so both share their stored compressions.
+  double relative_density = o.relative_density;
+  const double spec_target = load_spec(o.spec_path, overrides).relative_density;
+  if (o.void_ratio < 0 && relative_density < 0 && spec_target > 0) relative_density = spec_target;
+  overrides.push_back({"triaxial.relative_density", "0"});
   const TriaxialSpec spec = load_spec(o.spec_path, overrides);
-  if ((o.void_ratio >= 0) == (o.relative_density >= 0))
-    throw SpecError("calibrate-density: give exactly one of --void-ratio E or --relative-density DR");
+  if ((o.void_ratio >= 0) == (relative_density >= 0))
+    throw SpecError("calibrate-density: give exactly one of --void-ratio E or --relative-density DR (or set triaxial.relative_density in the spec)");
   if (o.void_ratio >= 0 && !(o.void_ratio > 0)) throw SpecError("--void-ratio: expected a void ratio > 0");
-  if (o.relative_density >= 0 && !(o.relative_density <= 1))
+  if (relative_density >= 0 && !(relative_density <= 1))
     throw SpecError("--relative-density: expected a fraction in [0, 1], e.g. 0.5 for Dr = 50 %");
   if (o.seeds < 1) throw SpecError("--seeds: expected at least 1 replica");
   std::error_code ec;
@@ -514,7 +573,7 @@ int density_command(const DensityOptions& o) {
   note_stale_runs(registry);
   std::fprintf(stderr, "demcal %s calibrate-density: %ld particles, %d replicas, database %s\n", DEMCAL_VERSION,
                spec.particles, o.seeds, registry.path().c_str());
-  const DensityResult r = target_density(spec, {o.void_ratio, o.relative_density}, replica_seeds(o.first_seed, o.seeds),
+  const DensityResult r = target_density(spec, {o.void_ratio, relative_density}, replica_seeds(o.first_seed, o.seeds),
                                          o.threads, 0.1, &registry, kPhysicsId);
   const fs::path file = fs::path(o.out_dir) / "density.json";
   write_text_atomically(file.string(), density_json(r));
@@ -771,6 +830,9 @@ int main(int argc, char** argv) {
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;
+  } catch (const RunFailure& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitRunFailed;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -18,6 +18,7 @@ double mean_cube(double d, double s) { return d * d * d * (1.0 + s * s); }
 size_t fine_count(const SizeDistribution& dist, size_t n) {
   if (dist.fine_mass_fraction <= 0.0) return 0;
   const double f = dist.fine_mass_fraction;
+  if (f >= 1.0) return n;  // the fine grains alone (Kumara's 100 % sand)
   // N_f / N_c = f / (1 - f) * E[Dc^3] / E[Df^3]: equal density, mass proportional to volume.
   const double ratio = f / (1.0 - f) * mean_cube(dist.diameter_m, dist.spread) /
                        mean_cube(dist.fine_diameter_m, dist.fine_spread);

@@ -51,7 +51,7 @@ const KeyRule kRules[] = {
     {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud", FIELD(initial_solid_fraction)},
     {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m", FIELD(sizes.fine_diameter_m)},
     {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)", FIELD(sizes.fine_spread)},
-    {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, true, "mass fraction of the fine grains (0 = one fraction)", FIELD(sizes.fine_mass_fraction)},
+    {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, false, "mass fraction of the fine grains (0: the coarse grains alone; 1: the fine ones alone)", FIELD(sizes.fine_mass_fraction)},
     {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\" or \"hertz_mindlin\" (`demcal keys` lists each law)", FIELD(law)},
     {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "Young's modulus E: linear kn = 2 E R1 R2/(R1+R2); hertz_mindlin E* = E/(2(1-nu^2)), Pa", FIELD(young_pa)},
     {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "linear law: ks/kn", FIELD(stiffness_ratio)},
@@ -65,6 +65,7 @@ const KeyRule kRules[] = {
     {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression", FIELD(compaction_rolling_friction)},
     {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s", FIELD(strain_rate_per_s)},
     {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops", FIELD(final_axial_strain)},
+    {"triaxial", "relative_density", Kind::number, "0.0", 0, 1, false, false, "0: compact at compaction_friction_deg; Dr > 0 (a fraction): `demcal sweep` (and calibrate-density) finds the compaction friction that gives Dr = (e_max - e)/(e_max - e_min) over the point's seeds, as Kumara et al. did, and runs at it", FIELD(relative_density)},
     {"triaxial", "rate_reference_particles", Kind::integer, "0", 0, 5e6, false, false, "0: strain_rate_per_s at every size; N0 > 0: strain_rate_per_s is the rate at N0 particles and a sample of N shears at rate (N0/N)^(1/3), the same wall speed (Jimenez's N_b^(1/3) scaling)", nullptr},
     {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression", FIELD(stability_criterion)},
     {"triaxial", "stress_tolerance", Kind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression", FIELD(stress_tolerance)},
@@ -385,7 +386,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     if (s.sizes.fine_diameter_m >= s.sizes.diameter_m)
       throw SpecError(source + ": key 'sample.fine_diameter_m': expected less than sample.diameter_m (the coarse fraction)");
     const size_t nf = fine_count(s.sizes, static_cast<size_t>(s.particles));
-    if (nf == 0 || nf >= static_cast<size_t>(s.particles))
+    if (s.sizes.fine_mass_fraction < 1 && (nf == 0 || nf >= static_cast<size_t>(s.particles)))
       throw SpecError(source + ": key 'sample.particles': too few grains to hold both fractions at this mass fraction");
   }
 
@@ -410,6 +411,9 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     s.strain_rate_per_s *= std::cbrt(static_cast<double>(rate_reference) / static_cast<double>(s.particles));
   else
     root["triaxial"].as_table()->erase("rate_reference_particles");
+  // A relative-density target is resolved into a compaction friction before any run (the resolved
+  // spec carries the friction, not the target); kept out of the canonical text when off.
+  if (!(s.relative_density > 0)) root["triaxial"].as_table()->erase("relative_density");
   // A clean sample keeps the canonical text (and run keys) it had before [fouling] existed; VCI 0
   // is that clean run, whatever else [fouling] says.
   if (!s.fouling.enabled()) root.erase("fouling");

@@ -62,6 +62,7 @@ struct TriaxialSpec {
   // [triaxial]
   double confining_pa = 0;
   double compaction_friction_deg = 0;
+  double relative_density = 0;      // 0: off; a target Dr that a study resolves into compaction_friction_deg
   double compaction_rolling_friction = 0;
   double strain_rate_per_s = 0;     // the rate this sample shears at (with triaxial.rate_reference_particles, scaled)
   double final_axial_strain = 0;

@@ -206,6 +206,13 @@ std::string servo_until_stable(const TriaxialSpec& spec, const Model& model, Sta
   }
 }
 
+std::string relative_density_refusal(const TriaxialSpec& spec) {
+  if (!(spec.relative_density > 0)) return "";
+  return spec.source + ": key 'triaxial.relative_density': a target relative density is resolved into a compaction friction over "
+                       "a set of seeds, by `demcal sweep` or `demcal calibrate-density`; a single run or another study needs "
+                       "triaxial.compaction_friction_deg (the one calibrate-density finds) with relative_density = 0";
+}
+
 TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress, int threads_per_run) {
   const auto t_start = Clock::now();
   TriaxialResult res;
@@ -217,6 +224,10 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     return res;
   };
 
+  if (!relative_density_refusal(spec).empty()) {
+    res.outcome = Outcome::bad_input(relative_density_refusal(spec));
+    return res;
+  }
   Model model;
   State s;
   try {

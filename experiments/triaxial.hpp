@@ -59,6 +59,10 @@ struct SampleError : SpecError {
   using SpecError::SpecError;
 };
 
+// Non-empty (the message) when the spec sets triaxial.relative_density, which only the sweep and
+// calibrate-density resolve: every other command refuses it before anything runs.
+std::string relative_density_refusal(const TriaxialSpec& spec);
+
 struct TriaxialResult {
   Outcome outcome;  // ok, failed (numerical), or bad_input (SampleError)
   std::vector<CurveRow> curve;

@@ -9,6 +9,7 @@
 #include "plotting.hpp"
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
+#include "study.hpp"
 
 namespace fs = std::filesystem;
 
@@ -44,6 +45,26 @@ std::string group_title(const std::vector<SweepAxis>& axes, size_t group) {
   const auto v = sweep_point_values(axes, group * axes.front().values.size());
   std::string t;
   for (size_t a = 1; a < axes.size(); ++a) t += (t.empty() ? "" : ", ") + axes[a].key + " = " + v[a];
+  return t;
+}
+
+// Dr = (e_max - e)/(e_max - e_min) with the point's own extremes.
+double relative_density_of(const SweepDensity& d, double e) { return (d.e_max.mean - e) / (d.e_max.mean - d.e_min.mean); }
+
+std::string density_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepDensity>& densities) {
+  std::string t = "point,";
+  for (const SweepAxis& a : axes) t += a.key + ",";
+  t += "target_relative_density,e_min,e_min_halfwidth95,e_max,e_max_halfwidth95,target_void_ratio,phi_iso_deg,e_reached,"
+       "e_reached_halfwidth95,relative_density_reached,seeds,compressions,compressions_from_database\n";
+  for (const SweepDensity& d : densities) {
+    t += fmt::format("{},", d.point);
+    for (const std::string& v : sweep_point_values(axes, d.point)) t += csv_field(v) + ",";
+    t += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_number(d.relative_density), csv_number(d.e_min.mean),
+                     csv_number(d.e_min.halfwidth95), csv_number(d.e_max.mean), csv_number(d.e_max.halfwidth95),
+                     csv_number(d.target_void_ratio), csv_number(d.phi_iso_deg), csv_number(d.e_reached.mean),
+                     csv_number(d.e_reached.halfwidth95), csv_number(relative_density_of(d, d.e_reached.mean)), d.e_min.n,
+                     d.compressions, d.reused);
+  }
   return t;
 }
 
@@ -168,6 +189,28 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
             ev_plot + "\n";
   plots.push_back("q_eps.svg");
   plots.push_back("ev_eps.svg");
+  // Void-ratio extremes and the void ratios reached, against the first key (Kumara's Fig. 4).
+  if (!info.densities.empty()) {
+    write_file(dir / "density.csv", density_csv(axes, info.densities));
+    std::string data = "# " + axes.front().key + " e_min hw e_max hw e_reached hw target_relative_density (one block per point group)\n";
+    for (size_t grp = 0; grp < groups; ++grp) {
+      data += fmt::format("# group {}: {}\n", grp, group_title(axes, grp));
+      for (const SweepDensity& d : info.densities)
+        if (group_of(axes, d.point) == grp)
+          data += fmt::format("{:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}\n", x_of(axes.front(), d.point), d.e_min.mean,
+                              d.e_min.halfwidth95, d.e_max.mean, d.e_max.halfwidth95, d.e_reached.mean, d.e_reached.halfwidth95,
+                              d.relative_density);
+      data += "\n\n";
+    }
+    write_file(dir / "density.dat", data);
+    std::string plot = "plot 'density.dat' index 0 using 1:2:3 with yerrorlines pt 7 lw 2 title 'e_{min} ({/Symbol f}_{iso} = 0)', "
+                       "'density.dat' index 0 using 1:4:5 with yerrorlines pt 5 lw 2 title 'e_{max} ({/Symbol f}_{iso} = 90 deg)'";
+    for (size_t grp = 0; grp < groups; ++grp)
+      plot += fmt::format(", 'density.dat' index {} using 1:6:7 with yerrorlines pt 9 lw 1 title 'e reached{}'", grp,
+                          groups > 1 ? ", " + group_title(axes, grp) : "");
+    script += "set output 'void_ratios.svg'\nset ylabel 'void ratio after isotropic compression'\nset key top center\n" + plot + "\n";
+    plots.push_back("void_ratios.svg");
+  }
   write_file(dir / "plots.gp", script);
   run_gnuplot(dir.string(), "plots.gp");
 
@@ -229,9 +272,35 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
     md += "\n";
   }
   md += "## Curves\n\nThe mean over seeds of each point.\n\n![q_eps](q_eps.svg)\n\n![ev_eps](ev_eps.svg)\n\n";
-  md += "## Achieved VCI and fines\n\n| point | vci (mean) | fines (mean) |\n|---|---|---|\n";
-  for (size_t p = 0; p < points; ++p)
-    md += fmt::format("| {} | {} | {} |\n", p, g(stat_of(p, "vci").stats.mean, 5), g(stat_of(p, "fines").stats.mean, 6));
+  if (!info.densities.empty()) {
+    md += "## Relative density\n\n"
+          "Each point's compaction friction was found for its `triaxial.relative_density` as `demcal calibrate-density` does "
+          "(Kumara et al.): e_min and e_max from compacting at phi_iso = 0 and 90 degrees, then GSL's Brent solver on "
+          "e(phi_iso) = e_max - Dr (e_max - e_min), each e the mean over the point's seeds, the same seeds its runs use; the runs "
+          "were compacted at that friction. The compressions are the database's `evaluations` (stage `density`): a rerun "
+          "reads them back. `density.csv` has every number.\n\n![void_ratios](void_ratios.svg)\n\n"
+          "| point |";
+    for (const SweepAxis& a : axes) md += " " + a.key + " |";
+    md += " e_min | e_max | e_max - e_min | phi_iso (deg) | e target | e reached | Dr reached |\n|---|";
+    for (size_t a = 0; a < axes.size(); ++a) md += "---|";
+    md += "---|---|---|---|---|---|---|\n";
+    for (const SweepDensity& d : info.densities) {
+      md += fmt::format("| {} |", d.point);
+      for (const std::string& v : sweep_point_values(axes, d.point)) md += " " + v + " |";
+      md += fmt::format(" {} ± {} | {} ± {} | {} | {} | {} | {} ± {} | {} |\n", g(d.e_min.mean), g(d.e_min.halfwidth95, 2),
+                        g(d.e_max.mean), g(d.e_max.halfwidth95, 2), g(d.e_max.mean - d.e_min.mean, 3), g(d.phi_iso_deg, 3),
+                        g(d.target_void_ratio), g(d.e_reached.mean), g(d.e_reached.halfwidth95, 2),
+                        g(relative_density_of(d, d.e_reached.mean), 3));
+    }
+    md += "\n";
+  }
+  bool fouled = false;
+  for (size_t p = 0; p < points; ++p) fouled = fouled || stat_of(p, "vci").stats.n > 0;
+  if (fouled) {
+    md += "## Achieved VCI and fines\n\n| point | vci (mean) | fines (mean) |\n|---|---|---|\n";
+    for (size_t p = 0; p < points; ++p)
+      md += fmt::format("| {} | {} | {} |\n", p, g(stat_of(p, "vci").stats.mean, 5), g(stat_of(p, "fines").stats.mean, 6));
+  }
   write_file(dir / "report.md", md);
 }
 

@@ -38,6 +38,32 @@ grep -q "$before from the database, $((6 - before)) simulated" "$work/log_b2" ||
 cut -d, -f1-13 "$work/a/points.csv" > "$work/pa"; cut -d, -f1-13 "$work/b/points.csv" > "$work/pb"
 cmp -s "$work/pa" "$work/pb" || fail "points.csv after kill and resume differs from the uninterrupted sweep"
 
+# A relative-density sweep (Kumara's protocol): each point's compaction friction is found for its Dr
+# over the point's seeds; the runs are compacted at exactly that friction (their mean e0 is the e
+# the search reached), Dr 0.8 needs less friction than 0.5, both share the e_min and e_max
+# compressions, and a rerun compresses nothing.
+mix=(sweep "$src/experiments/kumara/spheres.toml" --key triaxial.relative_density --values 0.5,0.8 --seeds 2 --threads 1
+     --set sample.particles=300 --set triaxial.final_axial_strain=0.01 --db "$work/d.sqlite" --out "$work/d")
+"$demcal" "${mix[@]}" >"$work/log_d" 2>&1 || fail "relative-density sweep failed: $(tail -3 "$work/log_d")"
+dens="$work/d/density.csv"
+head -1 "$dens" | grep -q '^point,triaxial.relative_density,target_relative_density,e_min,e_min_halfwidth95,e_max,' ||
+  fail "density.csv header: $(head -1 "$dens")"
+[ "$(($(wc -l < "$dens") - 1))" = 2 ] || fail "density.csv should have a row per point"
+# columns: 3 target, 4 e_min, 6 e_max, 9 phi_iso_deg, 10 e_reached, 12 relative_density_reached
+awk -F, 'NR > 1 { if (!($4 < $10 && $10 < $6) || ($12 - $3) > 0.1 || ($3 - $12) > 0.1) bad = 1; phi[$1] = $9 }
+         END { exit bad || !(phi[1] < phi[0]) }' "$dens" || fail "density.csv: e outside [e_min, e_max], Dr off by > 0.1, or phi(0.8) >= phi(0.5): $(cat "$dens")"
+awk -F, 'FNR == NR { if (FNR > 1) e[$1] = $10; next } FNR > 1 { sum[$1] += $7; n[$1]++ }  # runs.csv: 7 e0
+         END { for (p in e) if (n[p] != 2 || (sum[p] / n[p] - e[p])^2 > 1e-18) exit 1 }' "$dens" "$work/d/runs.csv" ||
+  fail "the runs' mean e0 is not the e the density search reached: $(cat "$dens"; cut -d, -f1-7 "$work/d/runs.csv")"
+awk -F, 'NR > 2 && $15 == 0 { exit 1 }' "$dens" || fail "the second point did not reuse e_min and e_max"
+grep -q 'Relative density' "$work/d/report.md" && [ -s "$work/d/void_ratios.svg" ] || fail "report.md has no relative-density section"
+"$demcal" "${mix[@]}" >"$work/log_d2" 2>&1 || fail "relative-density rerun failed"
+[ "$(grep -c '^density: .*(e [0-9.]*; 0 compressions' "$work/log_d2")" = 2 ] ||
+  fail "the rerun compressed again: $(grep '^density' "$work/log_d2")"
+"$demcal" run "$src/experiments/kumara/spheres.toml" --out "$work/single" >"$work/log_single" 2>&1
+[ $? = 2 ] && grep -q "triaxial.relative_density" "$work/log_single" && [ ! -e "$work/single" ] ||
+  fail "a single run with a relative-density target: $(cat "$work/log_single")"
+
 # Bad sweep keys: exit 2, the key named, no database made.
 bad() {  # expected-text, then the flags
   local want="$1"; shift
@@ -53,4 +79,5 @@ bad "listed twice" --key fouling.vci --values 0.1,0.1
 bad "the same key" --key fouling.vci --values 0,0.1 --key2 fouling.vci --values2 0.2
 bad "fouling.placement" --key fouling.vci --values 0,0.1 --set fouling.placement=top
 bad "is swept" --key fouling.vci --values 0,0.1 --set fouling.vci=0.3
+bad "triaxial.relative_density" --key triaxial.relative_density --values 0.5,1.2
 echo "sweep: ok ($before of 6 runs stored before the kill)"

@@ -2,6 +2,7 @@
 // peak, the same spec and seed give a bit-identical curve, a blow-up is reported as failed.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "curve_metrics.hpp"
@@ -91,4 +92,30 @@ TEST(Protocol, BinaryMixtureHoldsTheMassFraction) {
     if (r < cut) fine += v;
   }
   EXPECT_NEAR(fine / total, spec.sizes.fine_mass_fraction, 0.03);
+}
+
+// TARGETS.md a.8' 1 on Kumara's sphere mixtures, 0 to 100 % sand: gap-graded (no grain between the
+// classes), the stone count of a.3's formula N (1 - x)/((1 - x) + x r^3) (equal spreads cancel),
+// and the sand's mass fraction within 2 points (the grains' own sizes are random).
+TEST(Protocol, KumaraMixturesFromGravelToSand) {
+  for (double x : {0.0, 0.15, 0.3, 0.5, 0.7, 1.0}) {
+    const TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/spheres.toml",
+                                        {{"sample.fine_mass_fraction", std::to_string(x)}});
+    Model model;
+    const State s = prepare_sample(spec, 5, model);
+    const double n = static_cast<double>(spec.particles);
+    const double r3 = std::pow(spec.sizes.diameter_m / spec.sizes.fine_diameter_m, 3);
+    const double fine_max = 0.5 * spec.sizes.fine_diameter_m * (1 + spec.sizes.fine_spread);
+    const double coarse_min = 0.5 * spec.sizes.diameter_m * (1 - spec.sizes.spread);
+    double fine = 0, total = 0;
+    long stones = 0;
+    for (double r : s.radius_m) {
+      EXPECT_TRUE(r <= fine_max || r >= coarse_min) << "x = " << x << ": a grain of radius " << r << " between the classes";
+      const double v = r * r * r;
+      total += v;
+      if (r <= fine_max) fine += v; else ++stones;
+    }
+    EXPECT_NEAR(static_cast<double>(stones), std::round(n * (1 - x) / ((1 - x) + x * r3)), 1.0) << "x = " << x;
+    EXPECT_NEAR(fine / total, x, 0.02) << "x = " << x;
+  }
 }

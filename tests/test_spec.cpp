@@ -136,6 +136,7 @@ TEST(Spec, MissingFile) {
 TEST(Spec, ShippedSpecsAreValid) {
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml"));
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml"));
+  EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/spheres.toml"));
 }
 
 // `demcal keys` lists every key of every section, and exactly the keys each section's parser
@@ -182,6 +183,6 @@ TEST(Spec, KeysListingMatchesEveryParser) {
   for (const std::string& k : known_from(error_of("calibration", [&] { load_calibration_table(path); }), "calibration"))
     parsed.insert(k);
   EXPECT_EQ(listed, parsed);
-  EXPECT_EQ(listed.size(), 67u);  // 49 keys of the triaxial spec (8 of [fouling]), 4 of [study], 7 of [heap], 7 of [calibration]
+  EXPECT_EQ(listed.size(), 68u);  // 50 keys of the triaxial spec (8 of [fouling]), 4 of [study], 7 of [heap], 7 of [calibration]
   std::filesystem::remove(path);
 }
