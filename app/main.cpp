@@ -295,6 +295,7 @@ struct SweepOptions {
   StudyOptions study;
   std::string key, key2;
   std::vector<std::string> values, values2;
+  std::vector<std::string> with;  // KEY=v1,v2,...: moves with --key
   bool unpaired = false;
 };
 
@@ -331,6 +332,34 @@ SweepAxis sweep_axis(const std::string& flag, const std::string& key, const std:
   return {key, values};
 }
 
+// --with KEY=v1,v2,...: a key whose values go one by one with --key's.
+LinkedKey linked_key(const std::string& text, const std::vector<SweepAxis>& axes, const std::vector<std::string>& sets) {
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw SpecError("--with " + text + ": expected KEY=v1,v2,... (one value per --values), e.g. --with material.friction_deg=45,42.8");
+  LinkedKey l{text.substr(0, eq), {}};
+  std::string rest = text.substr(eq + 1);
+  for (size_t start = 0;;) {
+    const size_t comma = rest.find(',', start);
+    l.values.push_back(rest.substr(start, comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (spec_key_kind(l.key).empty())
+    throw SpecError("--with " + l.key + ": not a spec key (expected section.key, e.g. material.friction_deg; `demcal keys` lists them)");
+  for (const SweepAxis& a : axes) {
+    if (a.key == l.key) throw SpecError("--with " + l.key + ": the key is already swept");
+    for (const LinkedKey& o : a.linked)
+      if (o.key == l.key) throw SpecError("--with " + l.key + ": given twice");
+  }
+  if (l.values.size() != axes.front().values.size())
+    throw SpecError(fmt::format("--with {}: {} values for the {} of --key {}", l.key, l.values.size(), axes.front().values.size(),
+                                axes.front().key));
+  for (const std::string& set : sets)
+    if (set.rfind(l.key + "=", 0) == 0) throw SpecError("--set " + set + ": the key moves with --key (--with); drop one of them");
+  return l;
+}
+
 int sweep_command(SweepOptions so, const std::string& command) {
   StudyOptions& o = so.study;
   std::vector<Override> overrides;
@@ -341,6 +370,7 @@ int sweep_command(SweepOptions so, const std::string& command) {
     if (so.key2 == so.key) throw SpecError("--key2 " + so.key2 + ": the same key as --key");
     axes.push_back(sweep_axis("--key2", so.key2, so.values2, o.sets));
   }
+  for (const std::string& w : so.with) axes.front().linked.push_back(linked_key(w, axes, o.sets));
   if (o.seeds < 2) throw SpecError("--seeds: expected at least 2 replicas per point");
   // Every point's spec is validated before anything runs.
   const size_t points = sweep_point_count(axes);
@@ -356,10 +386,8 @@ int sweep_command(SweepOptions so, const std::string& command) {
     std::vector<Override> with_point = overrides;
     std::string label;
     const std::vector<std::string> values = sweep_point_values(axes, p);
-    for (size_t a = 0; a < axes.size(); ++a) {
-      with_point.push_back({axes[a].key, values[a]});
-      label += (a ? " " : "") + axes[a].key + "=" + values[a];
-    }
+    for (size_t a = 0; a < axes.size(); ++a) label += (a ? " " : "") + axes[a].key + "=" + values[a];
+    for (const auto& [key, value] : sweep_point_settings(axes, p)) with_point.push_back({key, value});
     TriaxialSpec spec;
     try {
       spec = load_spec(o.spec_path, with_point);
@@ -739,6 +767,7 @@ int main(int argc, char** argv) {
   study_flags(sweep, swp.study, "out/sweep");
   sweep->add_option("--key", swp.key, "the spec key to sweep, e.g. fouling.vci")->required();
   sweep->add_option("--values", swp.values, "its values, e.g. 0,0.1,0.2 (ratios are to the first)")->delimiter(',')->required();
+  sweep->add_option("--with", swp.with, "KEY=v1,v2,...: a key whose values go one by one with --values (repeatable)");
   sweep->add_option("--key2", swp.key2, "a second key: the sweep is the grid of both");
   sweep->add_option("--values2", swp.values2, "the second key's values")->delimiter(',');
   sweep->add_flag("--unpaired", swp.unpaired, "each point its own seeds (default: the same seeds at every point, paired ratios)");

@@ -368,8 +368,6 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   if (s.shape == "clump") {
     if (clump_name.empty())
       throw SpecError(source + ": key 'sample.clump_template': expected a template file or name when sample.shape = \"clump\"");
-    if (s.sizes.fine_mass_fraction > 0)
-      throw SpecError(source + ": key 'sample.fine_mass_fraction': binary mixtures of clumps are not supported yet");
     const std::filesystem::path p(clump_name), beside = std::filesystem::path(source).parent_path() / p;
     try {
       s.clump = find_clump_template(p.is_relative() && std::filesystem::is_regular_file(beside) ? beside.string() : clump_name,

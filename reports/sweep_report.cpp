@@ -53,12 +53,12 @@ double relative_density_of(const SweepDensity& d, double e) { return (d.e_max.me
 
 std::string density_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepDensity>& densities) {
   std::string t = "point,";
-  for (const SweepAxis& a : axes) t += a.key + ",";
+  for (const auto& [key, value] : sweep_point_settings(axes, 0)) t += key + ",";
   t += "target_relative_density,e_min,e_min_halfwidth95,e_max,e_max_halfwidth95,target_void_ratio,phi_iso_deg,e_reached,"
        "e_reached_halfwidth95,relative_density_reached,seeds,compressions,compressions_from_database\n";
   for (const SweepDensity& d : densities) {
     t += fmt::format("{},", d.point);
-    for (const std::string& v : sweep_point_values(axes, d.point)) t += csv_field(v) + ",";
+    for (const auto& [key, value] : sweep_point_settings(axes, d.point)) t += csv_field(value) + ",";
     t += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_number(d.relative_density), csv_number(d.e_min.mean),
                      csv_number(d.e_min.halfwidth95), csv_number(d.e_max.mean), csv_number(d.e_max.halfwidth95),
                      csv_number(d.target_void_ratio), csv_number(d.phi_iso_deg), csv_number(d.e_reached.mean),
@@ -223,6 +223,11 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
     std::string v;
     for (const std::string& x : a.values) v += (v.empty() ? "" : ", ") + x;
     axes_text += fmt::format("  - `{}`: {}\n", a.key, v);
+    for (const LinkedKey& l : a.linked) {
+      std::string lv;
+      for (const std::string& x : l.values) lv += (lv.empty() ? "" : ", ") + x;
+      axes_text += fmt::format("    - with `{}`: {}\n", l.key, lv);
+    }
   }
   md += fmt::format("- spec: `{}`\n- physics id: {}\n- swept:\n{}- {} seeds per point, {}\n- runs: {} ({} failed; a failed run or "
                     "fit is left out, so n can be smaller than the seeds)\n- database: `{}`\n\n",

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # demcal sweep end to end: a small fouling.vci sweep (points, intervals, paired ratios, the bilayer
 # fit in report.md), killed with SIGKILL while it runs and rerun (only the missing runs simulated,
-# outputs equal to an uninterrupted sweep's), and bad sweep keys (exit 2, the key named, nothing run).
+# outputs equal to an uninterrupted sweep's), a relative-density sweep, a linked key (--with), and
+# bad sweep keys (exit 2, the key named, nothing run).
 set -u
 demcal="$1"; src="$2"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -64,6 +65,14 @@ grep -q 'Relative density' "$work/d/report.md" && [ -s "$work/d/void_ratios.svg"
 [ $? = 2 ] && grep -q "triaxial.relative_density" "$work/log_single" && [ ! -e "$work/single" ] ||
   fail "a single run with a relative-density target: $(cat "$work/log_single")"
 
+# A key that moves with --key (--with): its values go point by point with --key's, in points.csv
+# as a column of its own.
+"$demcal" sweep "$spec" --key material.friction_deg --values 20,30 --with material.young_pa=50e6,100e6 --seeds 2 --quiet --threads 1 \
+  --set sample.particles=60 --set triaxial.final_axial_strain=0.005 --db "$work/w.sqlite" --out "$work/w" >"$work/log_w" 2>&1 ||
+  fail "sweep with --with failed: $(tail -3 "$work/log_w")"
+head -1 "$work/w/points.csv" | grep -q '^point,material.friction_deg,material.young_pa,quantity,' || fail "--with column: $(head -1 "$work/w/points.csv")"
+grep -q '^1,30,100e6,E0_pa,' "$work/w/points.csv" || fail "the second point should pair friction 30 with E 100e6"
+
 # Bad sweep keys: exit 2, the key named, no database made.
 bad() {  # expected-text, then the flags
   local want="$1"; shift
@@ -80,4 +89,7 @@ bad "the same key" --key fouling.vci --values 0,0.1 --key2 fouling.vci --values2
 bad "fouling.placement" --key fouling.vci --values 0,0.1 --set fouling.placement=top
 bad "is swept" --key fouling.vci --values 0,0.1 --set fouling.vci=0.3
 bad "triaxial.relative_density" --key triaxial.relative_density --values 0.5,1.2
+bad "1 values for the 2" --key material.friction_deg --values 20,30 --with material.young_pa=1e6
+bad "already swept" --key material.friction_deg --values 20,30 --with material.friction_deg=1,2
+bad "material.young_pa" --key material.friction_deg --values 20,30 --with material.young_pa=1e6,-1
 echo "sweep: ok ($before of 6 runs stored before the kill)"

@@ -137,6 +137,7 @@ TEST(Spec, ShippedSpecsAreValid) {
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml"));
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml"));
   EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/spheres.toml"));
+  EXPECT_NO_THROW(load_spec(DEMCAL_SOURCE_DIR "/experiments/kumara/clumps.toml"));
 }
 
 // `demcal keys` lists every key of every section, and exactly the keys each section's parser

@@ -25,6 +25,17 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
   return v;
 }
 
+std::vector<std::pair<std::string, std::string>> sweep_point_settings(const std::vector<SweepAxis>& axes, size_t point) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const SweepAxis& a : axes) {
+    const size_t i = point % a.values.size();
+    out.emplace_back(a.key, a.values[i]);
+    for (const LinkedKey& l : a.linked) out.emplace_back(l.key, l.values[i]);
+    point /= a.values.size();
+  }
+  return out;
+}
+
 size_t sweep_reference_point(const std::vector<SweepAxis>& axes, size_t point) {
   return point - point % axes.front().values.size();
 }
@@ -44,12 +55,12 @@ double value_of(const StoredRun& r, const std::string& quantity) {
 std::string num(double x) { return csv_number(x); }
 std::string axis_header(const std::vector<SweepAxis>& axes) {
   std::string t;
-  for (const SweepAxis& a : axes) t += a.key + ",";
+  for (const auto& [key, value] : sweep_point_settings(axes, 0)) t += key + ",";
   return t;
 }
 std::string axis_values(const std::vector<SweepAxis>& axes, size_t point) {
   std::string t;
-  for (const std::string& v : sweep_point_values(axes, point)) t += csv_field(v) + ",";
+  for (const auto& [key, value] : sweep_point_settings(axes, point)) t += csv_field(value) + ",";
   return t;
 }
 }  // namespace

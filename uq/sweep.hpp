@@ -12,9 +12,17 @@
 
 namespace demcal {
 
+// A key that moves with an axis: its i-th value goes with the axis's i-th (Kumara's friction and
+// stiffness per sand fraction, Ngo's friction per VCI).
+struct LinkedKey {
+  std::string key;
+  std::vector<std::string> values;  // as many as the axis's
+};
+
 struct SweepAxis {
   std::string key;                  // a spec key, "section.key"
   std::vector<std::string> values;  // as given (TOML values)
+  std::vector<LinkedKey> linked{};
 };
 
 // One run of the sweep: its point (index into the grid) and the run stored for it.
@@ -26,6 +34,8 @@ struct SweepRun {
 // Point p of a grid: axis 0 varies fastest. values_of(p)[a] is axis a's value.
 size_t sweep_point_count(const std::vector<SweepAxis>& axes);
 std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, size_t point);
+// Every key = value a point sets: each axis's, then its linked keys', axis by axis.
+std::vector<std::pair<std::string, std::string>> sweep_point_settings(const std::vector<SweepAxis>& axes, size_t point);
 // The point a ratio is taken to: the first value of axis 0, the same values of the other axes.
 size_t sweep_reference_point(const std::vector<SweepAxis>& axes, size_t point);
 
