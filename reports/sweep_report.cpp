@@ -109,7 +109,7 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
   // ---- plot data and script ----
   std::string script = "# Draws the plots of report.md: run `gnuplot plots.gp` in this folder.\n";
   script += gnuplot_preamble();
-  script += fmt::format("set xlabel '{}'\nset key top left\n", axes.front().key);
+  script += fmt::format("set xlabel '{}'\nset key top left\n", gnuplot_text(axes.front().key));
   std::vector<std::string> plots;
   for (const Shown& sh : kShown) {
     std::string data = fmt::format("# {} mean halfwidth95 ratio_mean ratio_halfwidth95 (scaled to the plot's unit; one block per group)\n",
@@ -130,7 +130,7 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
     std::string plot;
     for (size_t grp = 0; grp < groups; ++grp)
       plot += fmt::format("{}'{}.dat' index {} using 1:2:3 with yerrorlines pt 7 lw 2 title '{}'", grp ? ", " : "plot ", base, grp,
-                          groups > 1 ? group_title(axes, grp) : "mean and 95 % interval");
+                          groups > 1 ? gnuplot_text(group_title(axes, grp)) : "mean and 95 % interval");
     script += fmt::format("set output '{}.svg'\nset ylabel '{}'\n{}\n", base, sh.label, plot);
     plots.push_back(base + ".svg");
   }
@@ -143,7 +143,7 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
       std::string plot;
       for (size_t grp = 0; grp < groups; ++grp)
         plot += fmt::format("{}'{}.dat' index {} using 1:4:5 with yerrorlines pt 7 lw 2 title 'paired ratio, 95 %{}'",
-                            grp ? ", " : "plot ", q, grp, groups > 1 ? ", " + group_title(axes, grp) : "");
+                            grp ? ", " : "plot ", q, grp, groups > 1 ? ", " + gnuplot_text(group_title(axes, grp)) : "");
       for (size_t grp = 0; grp < groups && vci_sweep; ++grp) {
         const BilayerFit& f = bilayer[{grp, q}];
         if (f.ok)
@@ -181,8 +181,8 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
   for (size_t p = 0; p < points; ++p) {
     std::string label;
     for (size_t a = 0; a < axes.size(); ++a) label += (a ? ", " : "") + axes[a].key + " = " + sweep_point_values(axes, p)[a];
-    q_plot += fmt::format("{}'curves.dat' index {} using 1:2 with lines lw 2 title '{}'", p ? ", " : "plot ", p, label);
-    ev_plot += fmt::format("{}'curves.dat' index {} using 1:3 with lines lw 2 title '{}'", p ? ", " : "plot ", p, label);
+    q_plot += fmt::format("{}'curves.dat' index {} using 1:2 with lines lw 2 title '{}'", p ? ", " : "plot ", p, gnuplot_text(label));
+    ev_plot += fmt::format("{}'curves.dat' index {} using 1:3 with lines lw 2 title '{}'", p ? ", " : "plot ", p, gnuplot_text(label));
   }
   script += "set output 'q_eps.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'mean deviator stress q (kPa)'\nset key bottom right\n" +
             q_plot + "\nset output 'ev_eps.svg'\nset ylabel 'mean volumetric strain (%, compression positive)'\nset key top left\n" +
@@ -207,8 +207,9 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
                        "'density.dat' index 0 using 1:4:5 with yerrorlines pt 5 lw 2 title 'e_{max} ({/Symbol f}_{iso} = 90 deg)'";
     for (size_t grp = 0; grp < groups; ++grp)
       plot += fmt::format(", 'density.dat' index {} using 1:6:7 with yerrorlines pt 9 lw 1 title 'e reached{}'", grp,
-                          groups > 1 ? ", " + group_title(axes, grp) : "");
-    script += "set output 'void_ratios.svg'\nset ylabel 'void ratio after isotropic compression'\nset key top center\n" + plot + "\n";
+                          groups > 1 ? ", " + gnuplot_text(group_title(axes, grp)) : "");
+    script += fmt::format("set output 'void_ratios.svg'\nset xlabel '{}'\nset ylabel 'void ratio after isotropic compression'\n"
+                          "set key top center\n{}\n", gnuplot_text(axes.front().key), plot);
     plots.push_back("void_ratios.svg");
   }
   write_file(dir / "plots.gp", script);
