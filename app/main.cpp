@@ -93,13 +93,14 @@ int engine_threads(int threads_per_run, long particles) {
   return particles >= kThreadedRunParticles ? resolve_threads(0) : 1;
 }
 
-// With --db the run is looked up in (and stored into) the run registry; without it a single run
-// always simulates, so that benchmarks and quick checks never read a cached result.
 // The commands that run a spec as given cannot take a relative-density target.
 void refuse_relative_density(const TriaxialSpec& spec) {
   const std::string why = relative_density_refusal(spec);
   if (!why.empty()) throw SpecError(why);
 }
+
+// With --db the run is looked up in (and stored into) the run registry; without it a single run
+// always simulates, so that benchmarks and quick checks never read a cached result.
 
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
                 const std::string& db_path, int threads_per_run) {
@@ -299,7 +300,6 @@ struct SweepOptions {
   bool unpaired = false;
 };
 
-// The values of a sweep axis, checked: a spec key, a non-empty list without repeats, no --set of it.
 // A point with triaxial.relative_density > 0: the compaction friction that gives it over these
 // seeds (calibrate-density's search on the spec without the target, so that every Dr of one sample
 // shares the e_min and e_max compressions), and the spec at that friction without the target.
@@ -319,6 +319,7 @@ TriaxialSpec resolve_relative_density(const std::string& spec_path, std::vector<
   return load_spec(spec_path, overrides);
 }
 
+// The values of a sweep axis, checked: a spec key, a non-empty list without repeats, no --set of it.
 SweepAxis sweep_axis(const std::string& flag, const std::string& key, const std::vector<std::string>& values,
                      const std::vector<std::string>& sets) {
   if (spec_key_kind(key).empty())
