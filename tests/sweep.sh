@@ -61,6 +61,13 @@ grep -q 'Relative density' "$work/d/report.md" && [ -s "$work/d/void_ratios.svg"
 "$demcal" "${mix[@]}" >"$work/log_d2" 2>&1 || fail "relative-density rerun failed"
 [ "$(grep -c '^density: .*(e [0-9.]*; 0 compressions' "$work/log_d2")" = 2 ] ||
   fail "the rerun compressed again: $(grep '^density' "$work/log_d2")"
+# calibrate-density takes the spec's target and shares the sweep's stored compressions.
+"$demcal" calibrate-density "$src/experiments/kumara/spheres.toml" --seeds 2 --threads 1 --set sample.particles=300 \
+  --set triaxial.final_axial_strain=0.01 --db "$work/d.sqlite" --out "$work/cd" >"$work/log_cd" 2>&1 || fail "calibrate-density: $(tail -2 "$work/log_cd")"
+grep -q "(0 compressions, [1-9][0-9]* from the database)" "$work/log_cd" || fail "calibrate-density compressed again: $(tail -2 "$work/log_cd")"
+phi_cd=$(sed -n 's/.*"phi_iso_deg": \([^,]*\),.*/\1/p' "$work/cd/density.json")
+awk -F, -v phi="$phi_cd" 'NR == 2 { d = $9 - phi; exit !(phi != "" && d * d < 1e-12) }' "$dens" ||
+  fail "calibrate-density's phi_iso differs from the sweep's: $(cat "$work/cd/density.json")"
 "$demcal" run "$src/experiments/kumara/spheres.toml" --out "$work/single" >"$work/log_single" 2>&1
 [ $? = 2 ] && grep -q "triaxial.relative_density" "$work/log_single" && [ ! -e "$work/single" ] ||
   fail "a single run with a relative-density target: $(cat "$work/log_single")"
