@@ -3,9 +3,11 @@
 triaxial.relative_density: void-ratio extremes and the void ratios reached against 001 Table 2
 (TARGETS.md a.3, a.8'), and the strength checks (q_peak and phi_peak per fraction and Dr).
 
-    bench/kumara/compare.py OUT_DIR [--particles N]
+    bench/kumara/compare.py OUT_DIR [--particles N] [--clumps]
 
-OUT_DIR is the sweep's --out folder (density.csv, points.csv). Prints a markdown report.
+OUT_DIR is the sweep's --out folder (density.csv, points.csv). Prints a markdown report. With
+--clumps the compaction frictions are set beside 000 Table 2's (Kumara & Hayano, clumps) and the
+extremes' minimum against 000's 50 % sand.
 """
 import csv
 import math
@@ -22,6 +24,8 @@ TABLE2 = {  # sand %: (e at Dr 50 %, e at Dr 80 %, e_max, e_min)
 }
 FRACTION = "sample.fine_mass_fraction"
 DR = "triaxial.relative_density"
+# 000 Table 2 (verbatim): phi_iso of the clumps at Dr 50 % and 80 %, degrees.
+TABLE2_000 = {0: (17.5, 5.0), 15: (14.0, 5.0), 30: (13.5, 4.5), 50: (12.0, 4.5), 70: (18.0, 8.7), 100: (21.0, 6.0)}
 
 
 def rows(path):
@@ -42,6 +46,7 @@ def main():
         sys.exit(__doc__)
     out = sys.argv[1]
     particles = int(sys.argv[sys.argv.index("--particles") + 1]) if "--particles" in sys.argv else None
+    clumps = "--clumps" in sys.argv
     density = rows(f"{out}/density.csv")
     points = rows(f"{out}/points.csv")
     by = {}  # (sand %, Dr) -> {quantity: row}
@@ -65,11 +70,22 @@ def main():
     if fr:
         at_min = min(fr, key=lambda s: extremes[s][0])
         at_max = min(fr, key=lambda s: extremes[s][1])
-        print(f"- e_min is lowest at {at_min} % sand, e_max at {at_max} % (001's DEM: both at 30 %; its lab: 50 %).")
+        print(f"- e_min is lowest at {at_min} % sand, e_max at {at_max} % "
+              + ("(000's clumps: both at 50 %, as its lab)." if clumps else "(001's DEM: both at 30 %; its lab: 50 %)."))
+    if clumps:
+        print()
+        print("| sand % | phi_iso Dr 50 % (deg) | 000 | phi_iso Dr 80 % (deg) | 000 |")
+        print("|---|---|---|---|---|")
+        phi = {(pct(d[FRACTION]), float(d[DR])): float(d["phi_iso_deg"]) for d in density}
+        for s in sorted({k[0] for k in phi}):
+            ref = TABLE2_000.get(s, (math.nan, math.nan))
+            print(f"| {s} | {phi.get((s, 0.5), math.nan):.2f} | {ref[0]} | {phi.get((s, 0.8), math.nan):.2f} | {ref[1]} |")
+        print()
         within = [s for s in fr if s in TABLE2 and abs(extremes[s][0] - TABLE2[s][3]) <= 0.03]
-        print(f"- e_min within ±0.03 of 001's derived e_min at: {', '.join(map(str, within)) or 'none'} % sand.")
+        if not clumps:
+            print(f"- e_min within ±0.03 of 001's derived e_min at: {', '.join(map(str, within)) or 'none'} % sand.")
         print("- e_max - e_min: " + ", ".join(f"{s} %: {extremes[s][1] - extremes[s][0]:.3f}" for s in fr) +
-              " (001: 0.18 to 0.24).")
+              ("." if clumps else " (001: 0.18 to 0.24)."))
     print()
 
     print("| sand % | Dr | n | q_peak (kPa) | phi_peak (deg) | E50 (MPa) |"
