@@ -13,7 +13,10 @@ ctest --test-dir build-asan --output-on-failure -j2 -E '^sbc_|^mpi_'
 # Open MPI's components are unloaded before LeakSanitizer looks, so their allocations at start-up
 # show as leaks of "<unknown module>" that no suppression can name: the MPI tests run with every
 # check but the leak check (the code they reach beyond mpi_dispatch.cpp is leak-checked above).
-if ctest --test-dir build-asan -N -L mpi | grep -q 'mpi_'; then
+# (Listed into a variable first: `ctest | grep -q` under pipefail fails when grep exits early and
+# ctest gets SIGPIPE, which skipped these tests silently.)
+mpi_tests=$(ctest --test-dir build-asan -N -L mpi)
+if [[ $mpi_tests == *mpi_* ]]; then
   ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest --test-dir build-asan --output-on-failure -L mpi
 fi
 build-asan/tests/demcal_sbc --truths 20 --report-only
