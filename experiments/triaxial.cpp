@@ -224,8 +224,8 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     return res;
   };
 
-  if (!relative_density_refusal(spec).empty()) {
-    res.outcome = Outcome::bad_input(relative_density_refusal(spec));
+  if (const std::string why = relative_density_refusal(spec); !why.empty()) {
+    res.outcome = Outcome::bad_input(why);
     return res;
   }
   Model model;
