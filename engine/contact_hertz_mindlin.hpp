@@ -9,10 +9,12 @@
 // YADE's law (no Mindlin-Deresiewicz unloading correction). A wall is a virtual sphere of the
 // particle's own radius and material (YADE's Ig2_Box_Sphere_ScGeom): R* = R/2, same E*, and no
 // friction; its tangent stiffness dFn/dd = 2 E* sqrt(R* d) feeds the servo (YADE's kn = 3/2 kno sqrt(d)).
+// Spheres of two materials mix as below.
 #include <cmath>
 
 #include "contact_kinematics.hpp"
 #include "contact_law.hpp"
+#include "model.hpp"
 
 namespace demcal {
 
@@ -25,6 +27,17 @@ inline HertzMindlinModuli hertz_mindlin_moduli(const ContactLaw& law) {
   const double nu = law.poisson_ratio;
   const double shear_modulus_pa = law.young_pa / (2.0 * (1.0 + nu));
   return {law.young_pa / (2.0 * (1.0 - nu * nu)), shear_modulus_pa / (2.0 * (2.0 - nu))};
+}
+
+// Two materials meet as Mindlin's theory mixes them (Johnson, Contact Mechanics, 3.1 and 7.2), which is
+// what YADE 2023.02 (Debian 12) computes in Ip2_FrictMat_FrictMat_MindlinPhys (measured:
+// experiments/jimenez/reference/yade_two_materials.csv; older YADE averaged G and nu instead):
+//   1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2,  1/G* = (2 - nu1)/G1 + (2 - nu2)/G2.
+// For one material these are the moduli above (up to rounding); pairs of one material keep those.
+inline HertzMindlinModuli hertz_mindlin_mixed_moduli(const ContactLaw& a, const ContactLaw& b) {
+  const double na = a.poisson_ratio, nb = b.poisson_ratio;
+  const double ga = a.young_pa / (2.0 * (1.0 + na)), gb = b.young_pa / (2.0 * (1.0 + nb));
+  return {1.0 / ((1.0 - na * na) / a.young_pa + (1.0 - nb * nb) / b.young_pa), 1.0 / ((2.0 - na) / ga + (2.0 - nb) / gb)};
 }
 
 inline PairResult hertz_mindlin_pair_force(const HertzMindlinModuli& m, double tan_phi, double dt, double ri, double rj,
@@ -43,15 +56,30 @@ inline WallContact hertz_mindlin_wall_force(const HertzMindlinModuli& m, double 
   return {(4.0 / 3.0) * m.effective_young_pa * contact_radius_m * overlap, 2.0 * m.effective_young_pa * contact_radius_m};
 }
 
-// The law as the force stage uses it (forces.cpp).
+// The law as the force stage uses it (forces.cpp): pair() and wall() for spheres of the Model's
+// material (class 0), pair_between() and wall_of() for classes given (Model::extra_materials), with
+// each class pair's moduli computed once.
 struct HertzMindlinContact {
-  explicit HertzMindlinContact(const ContactLaw& law) : moduli(hertz_mindlin_moduli(law)) {}
+  explicit HertzMindlinContact(const Model& model) : moduli(hertz_mindlin_moduli(model.law)) {
+    const ContactLaw* laws[kMaxMaterials] = {&model.law};
+    const int classes = 1 + static_cast<int>(model.extra_materials.size());
+    for (int c = 1; c < classes; ++c) laws[c] = &model.extra_materials[c - 1].law;
+    for (int a = 0; a < classes; ++a)
+      for (int b = 0; b < classes; ++b)
+        between[a][b] = a == b ? hertz_mindlin_moduli(*laws[a]) : hertz_mindlin_mixed_moduli(*laws[a], *laws[b]);
+  }
   PairResult pair(double tan_phi, double dt, double ri, double rj, Vec3 d, double dist, Vec3 vi, Vec3 vj, Vec3 wi,
                   Vec3 wj, Vec3& shear) const {
     return hertz_mindlin_pair_force(moduli, tan_phi, dt, ri, rj, d, dist, vi, vj, wi, wj, shear);
   }
+  PairResult pair_between(int ci, int cj, double tan_phi, double dt, double ri, double rj, Vec3 d, double dist, Vec3 vi,
+                          Vec3 vj, Vec3 wi, Vec3 wj, Vec3& shear) const {
+    return hertz_mindlin_pair_force(between[ci][cj], tan_phi, dt, ri, rj, d, dist, vi, vj, wi, wj, shear);
+  }
   WallContact wall(double r, double overlap) const { return hertz_mindlin_wall_force(moduli, r, overlap); }
+  WallContact wall_of(int c, double r, double overlap) const { return hertz_mindlin_wall_force(between[c][c], r, overlap); }
   HertzMindlinModuli moduli;
+  HertzMindlinModuli between[kMaxMaterials][kMaxMaterials] = {};
 };
 
 }  // namespace demcal

@@ -41,6 +41,10 @@ struct ForceArrays {
   const uint32_t* partner;
   Vec3* shear;
   Vec3* rolling;  // null without rolling resistance
+  // Per sphere its material class, null with one material (Model::extra_materials empty); then
+  // every pair takes the single-material path, bit for bit what it was before classes existed.
+  const uint8_t* material;
+  double class_tan[kMaxMaterials];  // tan(phi) per class: class 0 the State's (switched), others fixed
   double wall_lo[3], wall_hi[3];
 
   ForceArrays(const Model& model, State& s)
@@ -49,7 +53,10 @@ struct ForceArrays {
         ang(s.angular_velocity.data()), rad(s.radius_m.data()), start(s.neighbors.row_start.data()),
         partner(s.neighbors.partner.data()), shear(s.neighbors.shear_force_n.data()),
         // build_neighbors carries a rolling moment per pair when the law has rolling stiffness.
-        rolling(model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr) {
+        rolling(model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr),
+        material(model.extra_materials.empty() || s.material_class.empty() ? nullptr : s.material_class.data()),
+        class_tan{s.friction_tan} {
+    for (size_t c = 0; c < model.extra_materials.size(); ++c) class_tan[c + 1] = model.extra_materials[c].friction_tan;
     for (int a = 0; a < 3; ++a) wall_lo[a] = s.walls.position_m[2 * a], wall_hi[a] = s.walls.position_m[2 * a + 1];
   }
 };
@@ -87,7 +94,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
     const int axis = w / 2;
     const double gap = w % 2 == 0 ? p[axis] - a.wall_lo[axis] : a.wall_hi[axis] - p[axis];
     if (gap >= ri) continue;
-    const WallContact c = law.wall(ri, ri - gap);
+    const WallContact c = a.material && a.material[i] ? law.wall_of(a.material[i], ri, ri - gap) : law.wall(ri, ri - gap);
     fi[axis] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
     if (!sums) continue;
     sums->wall_force[w] += c.force_n;
@@ -113,7 +120,13 @@ inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& 
     return false;
   }
   const double dist = std::sqrt(dist2);
-  c = law.pair(a.tan_phi, a.dt, ri, a.rad[j], d, dist, a.vel[i], a.vel[j], a.ang[i], a.ang[j], a.shear[k]);
+  if (!a.material || (a.material[i] | a.material[j]) == 0) {
+    c = law.pair(a.tan_phi, a.dt, ri, a.rad[j], d, dist, a.vel[i], a.vel[j], a.ang[i], a.ang[j], a.shear[k]);
+  } else {  // the smaller friction angle of the two materials (YADE's default)
+    const int ci = a.material[i], cj = a.material[j];
+    c = law.pair_between(ci, cj, std::min(a.class_tan[ci], a.class_tan[cj]), a.dt, ri, a.rad[j], d, dist, a.vel[i],
+                         a.vel[j], a.ang[i], a.ang[j], a.shear[k]);
+  }
   if (a.rolling)
     update_rolling_moment(model.law, a.eta, a.dt, ri, a.rad[j], (1.0 / dist) * d, c.normal_force_n, a.ang[i], a.ang[j],
                           a.rolling[k]);
@@ -240,10 +253,10 @@ void contact_pass(const Law& law, const Model& model, State& s, bool with_stats)
 void compute_forces(const Model& model, State& s, bool with_stats) {
   switch (model.law.kind) {
     case ContactLawKind::linear:
-      contact_pass(LinearContact(model.law), model, s, with_stats);
+      contact_pass(LinearContact(model), model, s, with_stats);
       break;
     case ContactLawKind::hertz_mindlin:
-      contact_pass(HertzMindlinContact(model.law), model, s, with_stats);
+      contact_pass(HertzMindlinContact(model), model, s, with_stats);
       break;
   }
 }

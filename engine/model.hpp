@@ -3,6 +3,7 @@
 // controller gains, numerical settings). Built once, never changed during a run; per-run data
 // (particles, walls, contacts) lives in State.
 #include <string>
+#include <vector>
 
 #include "contact_law.hpp"
 #include "vec3.hpp"
@@ -26,8 +27,21 @@ struct BondLaw {
   double radius_factor = 1.0;        // Rb = factor * min(R1, R2)
 };
 
+// A material of its own for some spheres (the fines of a fouled sample): a sphere of class c >= 1
+// (State::material_class) is made of extra_materials[c - 1]; class 0 is the Model's law with the
+// State's friction. Two materials meet as YADE's Ip2 functors mix them (contact_linear.hpp,
+// contact_hertz_mindlin.hpp), with the smaller friction angle.
+struct ExtraMaterial {
+  ContactLaw law;             // of the Model's kind; rolling resistance is not mixed (refused by the spec)
+  double friction_tan = 0;    // fixed: the protocol's friction switch acts on class 0
+};
+
+// Classes in one run (class 0 and at most three extra materials).
+constexpr int kMaxMaterials = 4;
+
 struct Model {
   ContactLaw law;               // which law and its parameters (contact_law.hpp)
+  std::vector<ExtraMaterial> extra_materials;  // empty: one material, the single-material code path
   BondLaw bond;                  // used only by a State that has bonds
   double density_kg_m3 = 2600;
   double damping = 0.2;          // Cundall non-viscous damping coefficient

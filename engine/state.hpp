@@ -149,6 +149,7 @@ struct State {
   // Optional per-sphere arrays: empty when unused, else of length n.
   std::vector<int32_t> clump_of;       // per sphere: its clump, or -1; empty when there are no clumps
   std::vector<char> wall_free;         // per sphere: 1 = meets no wall (a heap's carpet); empty: all meet walls
+  std::vector<uint8_t> material_class; // per sphere: 0 = Model::law, c = Model::extra_materials[c - 1]; empty: all 0
   Clumps clumps;
   Bonds bonds;
 
@@ -174,6 +175,7 @@ struct State {
     radius_m[i] = radius, inv_mass[i] = inverse_mass, inv_inertia[i] = inverse_inertia, position_m[i] = position;
     if (!clump_of.empty()) clump_of.push_back(-1);
     if (!wall_free.empty()) wall_free.push_back(0);
+    if (!material_class.empty()) material_class.push_back(0);
     return i;
   }
   // Every per-sphere array to n entries (new ones zero).
@@ -183,6 +185,7 @@ struct State {
 #undef DEMCAL_RESIZE_PARTICLE_FIELD
     if (!clump_of.empty()) clump_of.resize(n, -1);
     if (!wall_free.empty()) wall_free.resize(n, 0);
+    if (!material_class.empty()) material_class.resize(n, 0);
   }
 };
 

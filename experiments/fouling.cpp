@@ -59,10 +59,20 @@ FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model
   // Appended in Morton order over cells a fine wide, at rest, with their full-size masses.
   const std::vector<size_t> order = morton_order(centre, lo, d_f);
   double solid = 0, sum_d = 0, rmin = INFINITY;
-  const double density = spec.density_kg_m3 * f.density_scale;
+  const double density = f.density_kg_m3 * f.density_scale;
+  // Fines of their own material are class 1 (engine/model.hpp); otherwise the single-material path.
+  ContactLaw fine_law = model.law;
+  if (fines_have_own_contact_material(spec) && count) {
+    fine_law.young_pa = f.young_pa;
+    fine_law.stiffness_ratio = f.stiffness_ratio;
+    fine_law.poisson_ratio = f.poisson_ratio;
+    model.extra_materials = {ExtraMaterial{fine_law, std::tan(f.friction_deg * kPi / 180.0)}};
+    s.material_class.assign(s.size(), 0);
+  }
   for (size_t k : order) {
     const SphereMass mass = sphere_mass(radius[k], density);
-    s.add_sphere(inserted[k], mass.inv_mass, mass.inv_inertia, centre[k]);
+    const size_t i = s.add_sphere(inserted[k], mass.inv_mass, mass.inv_inertia, centre[k]);
+    if (!s.material_class.empty()) s.material_class[i] = 1;
     out.full_radius_m.push_back(radius[k]);
     solid += mass.volume_m3;
     sum_d += 2.0 * radius[k];
@@ -73,10 +83,10 @@ FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model
   out.vci = vci_of_fines(solid, out.void_volume_m3, f.porosity);
   out.fine_mean_diameter_m = count ? sum_d / static_cast<double>(count) : 0.0;
 
-  // The fines' own time step, with their density scale: dt ~ R sqrt(rho / E), so an equivalent
-  // radius R sqrt(scale) at the skeleton's density gives it.
+  // The fines' own time step, with their material and density scale: dt ~ R sqrt(rho / E), so an
+  // equivalent radius R sqrt(scale) at their unscaled density gives it.
   if (count) {
-    const double fine_dt = spec.timestep_factor * critical_time_step(model.law, {rmin * std::sqrt(f.density_scale)}, spec.density_kg_m3);
+    const double fine_dt = spec.timestep_factor * critical_time_step(fine_law, {rmin * std::sqrt(f.density_scale)}, f.density_kg_m3);
     model.dt_s = std::min(model.dt_s, fine_dt);
     // The skin follows the mean diameter of every sphere at full size, as build_model's does.
     double all_d = sum_d;

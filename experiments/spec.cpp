@@ -80,6 +80,11 @@ const KeyRule kRules[] = {
     {"fouling", "insertion_radius_factor", Kind::number, "1.0", 0.3, 1, false, false, "fines inserted at this fraction of their radius, then grown to full size (below 1 reaches VCIs that direct insertion cannot)", FIELD(fouling.insertion_radius_factor)},
     {"fouling", "growth_steps", Kind::integer, "5000", 1, 1e8, false, false, "steps over which inserted fines grow to full size (with insertion_radius_factor < 1)", FIELD(fouling.growth_steps)},
     {"fouling", "density_scale", Kind::number, "1.0", 1, 1e6, false, false, "fines' density x this: mass scaling that lengthens the time step by its square root (opt-in; (D_b/D_f)^2 keeps the fines' inertial number at the ballast's)", FIELD(fouling.density_scale)},
+    {"fouling", "young_pa", Kind::number, "=material.young_pa", 0, inf, true, false, "the fines' own Young's modulus, Pa (a pair of fine and ballast mixes the two as YADE does)", FIELD(fouling.young_pa)},
+    {"fouling", "stiffness_ratio", Kind::number, "=material.stiffness_ratio", 0, inf, true, false, "linear law: the fines' own ks/kn", FIELD(fouling.stiffness_ratio)},
+    {"fouling", "poisson_ratio", Kind::number, "=material.poisson_ratio", 0, 0.5, false, true, "hertz_mindlin law: the fines' own Poisson's ratio", FIELD(fouling.poisson_ratio)},
+    {"fouling", "friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "the fines' own friction angle, degrees (a pair takes the smaller of its two)", FIELD(fouling.friction_deg)},
+    {"fouling", "density_kg_m3", Kind::number, "=sample.density_kg_m3", 0, inf, true, false, "the fines' own grain density, kg/m3 (before density_scale)", FIELD(fouling.density_kg_m3)},
     {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s", FIELD(servo.max_wall_speed_m_s)},
     {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)", FIELD(servo.stress_damping)},
     {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)", FIELD(servo.strain_damping)},
@@ -327,7 +332,39 @@ void check_fouling(const TriaxialSpec& s, const std::string& source) {
   }
 }
 
+// The fines' own material: keys the law does not read are refused when set; keys equal to the
+// ballast's are dropped from the canonical text, so that a spec that gives the fines the ballast's
+// material is the run it was before these keys existed (and takes the single-material path).
+void check_fines_material(const TriaxialSpec& s, const std::string& source, const std::set<std::string>& given,
+                          toml::table& root) {
+  toml::table& fouling = *root["fouling"].as_table();
+  const bool linear = s.contact_law == ContactLawKind::linear;
+  const char* unread = linear ? "poisson_ratio" : "stiffness_ratio";
+  if (given.count(unread))
+    throw SpecError(source + ": key 'fouling." + unread + "': set, but material.law = \"" + s.law + "\" does not read it (it reads " +
+                    contact_law_info(s.contact_law).keys + ")");
+  fouling.erase(unread);
+  const FoulingSpec& f = s.fouling;
+  if (f.young_pa == s.young_pa) fouling.erase("young_pa");
+  if (!linear || f.stiffness_ratio == s.stiffness_ratio) fouling.erase("stiffness_ratio");
+  if (linear || f.poisson_ratio == s.poisson_ratio) fouling.erase("poisson_ratio");
+  if (f.friction_deg == s.friction_deg) fouling.erase("friction_deg");
+  if (f.density_kg_m3 == s.density_kg_m3) fouling.erase("density_kg_m3");
+  if (fines_have_own_contact_material(s) && (s.rolling_stiffness > 0 || s.rolling_friction > 0 || s.compaction_rolling_friction > 0))
+    throw SpecError(source + ": keys 'fouling.young_pa', 'fouling.friction_deg' (the fines' own material) with rolling resistance "
+                    "(material.rolling_*): rolling between two materials is not mixed; give the fines the ballast's material or "
+                    "set rolling_stiffness and rolling_friction to 0");
+}
+
 }  // namespace
+
+bool fines_have_own_contact_material(const TriaxialSpec& s) {
+  const FoulingSpec& f = s.fouling;
+  if (!f.enabled()) return false;
+  const bool linear = s.contact_law == ContactLawKind::linear;
+  return f.young_pa != s.young_pa || f.friction_deg != s.friction_deg ||
+         (linear ? f.stiffness_ratio != s.stiffness_ratio : f.poisson_ratio != s.poisson_ratio);
+}
 
 Override parse_override(const std::string& s) {
   const auto eq = s.find('=');
@@ -341,9 +378,11 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   for (const Override& o : overrides) apply_override(root, o, source);
   const bool bonds_given = root.contains("bonds");
   const bool placement_given = root["sample"]["clump_placement"].node() != nullptr;
-  std::set<std::string> given_material;
+  std::set<std::string> given_material, given_fouling;
   if (const toml::table* m = root["material"].as_table())
     for (auto&& [k, v] : *m) given_material.insert(std::string(k.str()));
+  if (const toml::table* f = root["fouling"].as_table())
+    for (auto&& [k, v] : *f) given_fouling.insert(std::string(k.str()));
   validate(root, source);
 
   TriaxialSpec s;
@@ -402,6 +441,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   }
 
   check_fouling(s, source);
+  check_fines_material(s, source, given_fouling, root);
   // Rate scaling with the cell: the cell's side grows as N^(1/3), so the rate at N that keeps the
   // reference size's wall speed is rate (N0/N)^(1/3). Kept out of the canonical text when off.
   const long rate_reference = static_cast<long>(*root["triaxial"]["rate_reference_particles"].value<double>());

@@ -30,6 +30,12 @@ struct FoulingSpec {
   double insertion_radius_factor = 1;  // inserted at this fraction of their radius, then grown (< 1 reaches high VCI)
   long growth_steps = 5000;            // steps over which inserted fines grow to full size
   double density_scale = 1;            // fines' density x this (opt-in mass scaling, see fouling.hpp)
+  // The fines' own material; by default the ballast's (then kept out of the canonical text).
+  double young_pa = 0;
+  double stiffness_ratio = 0.25;       // linear law
+  double poisson_ratio = 0.25;         // hertz_mindlin law
+  double friction_deg = 0;
+  double density_kg_m3 = 0;            // before density_scale
   bool enabled() const { return vci > 0; }
   double fine_diameter_m(double coarse_diameter_m) const { return coarse_diameter_m / size_ratio; }
 };
@@ -94,6 +100,10 @@ struct Override {
 Override parse_override(const std::string& text);  // throws SpecError on a missing '='
 
 TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& overrides = {});
+// True when the fines of a fouled sample differ from the ballast in a contact parameter (E, the law's
+// ratio, friction): then they are a material class of their own (engine/model.hpp ExtraMaterial).
+bool fines_have_own_contact_material(const TriaxialSpec& spec);
+
 TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
                         const std::vector<Override>& overrides = {});
 

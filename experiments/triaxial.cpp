@@ -269,7 +269,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     res.vci = fines.vci;
     res.dt_s = model.dt_s;
     const double fines_inertial = spec.strain_rate_per_s * fines.fine_mean_diameter_m *
-                                  std::sqrt(spec.density_kg_m3 * spec.fouling.density_scale / spec.confining_pa);
+                                  std::sqrt(spec.fouling.density_kg_m3 * spec.fouling.density_scale / spec.confining_pa);
     res.inertial_number = std::max(res.inertial_number, fines_inertial);
     if (fines_inertial > 1e-3) {
       std::ostringstream w;

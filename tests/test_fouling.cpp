@@ -135,6 +135,62 @@ TEST(Fouling, FouledRunIsBitIdenticalOnEveryThreadCount) {
   }
 }
 
+TEST(Fouling, FinesOfTheirOwnMaterialAreBitIdenticalOnEveryThreadCount) {
+  // Softer, lower-friction fines than the ballast (E 15 MPa, 30 deg): every pair class is in play.
+  const TriaxialSpec spec = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.density_scale", "100"},
+                                                    {"fouling.young_pa", "3e6"}, {"fouling.friction_deg", "15"},
+                                                    {"fouling.stiffness_ratio", "0.4"}, {"triaxial.final_axial_strain", "0.005"}}));
+  const TriaxialResult one = run_triaxial(spec, 4, {}, 1);
+  ASSERT_TRUE(one.ok()) << one.outcome.text();
+  for (int threads : {2, 3}) {
+    const TriaxialResult many = run_triaxial(spec, 4, {}, threads);
+    EXPECT_TRUE(same_curves(one.curve, many.curve)) << threads << " threads";
+  }
+  // And the material matters: the same fines of the ballast's material give another curve.
+  const TriaxialSpec same = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.density_scale", "100"},
+                                                     {"triaxial.final_axial_strain", "0.005"}}));
+  EXPECT_FALSE(same_curves(one.curve, run_triaxial(same, 4).curve));
+}
+
+TEST(Fouling, FinesOfTheirOwnMaterialAreClassOneWithTheirTimeStepAndMass) {
+  // Fines 4 times stiffer and half as dense as the ballast: their own time step is the shorter.
+  Compressed c = compressed(small({{"fouling.vci", "0.1"}, {"fouling.young_pa", "6e7"}, {"fouling.density_kg_m3", "1300"}}));
+  const double skeleton_dt = c.model.dt_s;
+  const size_t n_b = c.state.size();
+  const FoulingResult f = insert_fines(c.spec, 3, c.model, c.state);
+  ASSERT_EQ(c.model.extra_materials.size(), 1u);
+  EXPECT_EQ(c.model.extra_materials[0].law.young_pa, 6e7);
+  EXPECT_NEAR(c.model.extra_materials[0].friction_tan, std::tan(30.0 * kPi / 180.0), 1e-15);  // the ballast's, by default
+  ASSERT_EQ(c.state.material_class.size(), c.state.size());
+  for (size_t i = 0; i < c.state.size(); ++i) EXPECT_EQ(c.state.material_class[i], i < n_b ? 0 : 1) << i;
+  double rmin = INFINITY;
+  for (double r : f.full_radius_m) rmin = std::min(rmin, r);
+  EXPECT_DOUBLE_EQ(c.model.dt_s, std::min(skeleton_dt, c.spec.timestep_factor * rmin * std::sqrt(1300.0 / 6e7)));
+  EXPECT_LT(c.model.dt_s, skeleton_dt);
+  const double r = c.state.radius_m[n_b];
+  EXPECT_NEAR(1.0 / c.state.inv_mass[n_b], 1300.0 * 4.0 / 3.0 * kPi * r * r * r, 1e-12 / c.state.inv_mass[n_b]);
+  // Only a denser fine (no contact parameter changed) stays on the single-material path.
+  Compressed d = compressed(small({{"fouling.vci", "0.1"}, {"fouling.density_kg_m3", "1300"}}));
+  insert_fines(d.spec, 3, d.model, d.state);
+  EXPECT_TRUE(d.model.extra_materials.empty());
+  EXPECT_TRUE(d.state.material_class.empty());
+}
+
+TEST(Fouling, FinesMaterialKeysAreCanonicalOnlyWhenTheyDiffer) {
+  const TriaxialSpec plain = load_spec(kSpec, small({{"fouling.vci", "0.1"}}));
+  EXPECT_FALSE(fines_have_own_contact_material(plain));
+  // The ballast's own values, given: the same run (same canonical text, same key).
+  const TriaxialSpec given = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.young_pa", std::to_string(plain.young_pa)},
+                                                     {"fouling.friction_deg", "30"}, {"fouling.stiffness_ratio", "0.25"},
+                                                     {"fouling.density_kg_m3", std::to_string(plain.density_kg_m3)}}));
+  EXPECT_EQ(given.canonical_toml, plain.canonical_toml);
+  const TriaxialSpec soft = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.young_pa", "3e6"}}));
+  EXPECT_TRUE(fines_have_own_contact_material(soft));
+  EXPECT_NE(soft.canonical_toml.find("young_pa = 3000000"), std::string::npos) << soft.canonical_toml;
+  // A clean sample has no fines: their material is no part of its run.
+  EXPECT_EQ(load_spec(kSpec, small({{"fouling.young_pa", "3e6"}})).canonical_toml, load_spec(kSpec, small()).canonical_toml);
+}
+
 TEST(Fouling, BottomPlacementFillsTheLowestVciOfTheHeight) {
   // The bottom 30 % filled at the fines' porosity 0.65 (0.35 of those voids solid), inserted small.
   Compressed c = compressed(small({{"fouling.vci", "0.3"}, {"fouling.placement", "bottom"}, {"fouling.porosity", "0.65"},
@@ -165,6 +221,15 @@ TEST(Fouling, BadKeysAreRefusedNamingThem) {
                 .find("raise fouling.porosity to at least 0.60"),
             std::string::npos);
   EXPECT_NE(error_of({{"fouling.vci", "0.1"}, {"sample.fine_diameter_m", "0.02"}, {"sample.fine_mass_fraction", "0.2"}}).find("binary mixture"),
+            std::string::npos);
+  // The fines' material: ranges, the key the law does not read, and rolling resistance between two materials.
+  EXPECT_NE(error_of({{"fouling.vci", "0.1"}, {"fouling.young_pa", "-1"}}).find("fouling.young_pa"), std::string::npos);
+  EXPECT_NE(error_of({{"fouling.vci", "0.1"}, {"fouling.friction_deg", "95"}}).find("fouling.friction_deg"), std::string::npos);
+  EXPECT_NE(error_of({{"fouling.vci", "0.1"}, {"fouling.poisson_ratio", "0.3"}}).find("'fouling.poisson_ratio': set, but material.law"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"fouling.vci", "0.1"}, {"fouling.friction_deg", "20"}, {"material.rolling_stiffness", "0.5"},
+                      {"material.rolling_friction", "0.1"}})
+                .find("rolling between two materials"),
             std::string::npos);
 }
 

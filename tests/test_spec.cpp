@@ -184,6 +184,6 @@ TEST(Spec, KeysListingMatchesEveryParser) {
   for (const std::string& k : known_from(error_of("calibration", [&] { load_calibration_table(path); }), "calibration"))
     parsed.insert(k);
   EXPECT_EQ(listed, parsed);
-  EXPECT_EQ(listed.size(), 68u);  // 50 keys of the triaxial spec (8 of [fouling]), 4 of [study], 7 of [heap], 7 of [calibration]
+  EXPECT_EQ(listed.size(), 73u);  // 55 keys of the triaxial spec (13 of [fouling]), 4 of [study], 7 of [heap], 7 of [calibration]
   std::filesystem::remove(path);
 }
