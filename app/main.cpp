@@ -23,6 +23,7 @@
 #include "mpi_dispatch.hpp"
 #include "physics_id.hpp"
 #include "curve_metrics.hpp"
+#include "fabric_report.hpp"
 #include "registry.hpp"
 #include "replication.hpp"
 #include "report.hpp"
@@ -102,12 +103,17 @@ void refuse_relative_density(const TriaxialSpec& spec) {
 // With --db the run is looked up in (and stored into) the run registry; without it a single run
 // always simulates, so that benchmarks and quick checks never read a cached result.
 
+// fabric_step > 0 (`--fabric`): snapshots of the contact network every fabric_step of axial strain
+// (reports/fabric_report.hpp); the run then always simulates, since stored runs keep no contacts.
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
-                const std::string& db_path, int threads_per_run) {
+                const std::string& db_path, int threads_per_run, double fabric_step, bool no_plot) {
   std::vector<Override> overrides;
   for (const std::string& s : sets) overrides.push_back(parse_override(s));
   const TriaxialSpec spec = load_spec(spec_path, overrides);  // throws SpecError before anything runs
   refuse_relative_density(spec);
+  if (fabric_step > spec.final_axial_strain)
+    throw SpecError("--fabric " + std::to_string(fabric_step) + ": expected a strain step up to triaxial.final_axial_strain (" +
+                    std::to_string(spec.final_axial_strain) + ")");
   std::error_code ec;
   const bool out_existed = fs::exists(out_dir);
   fs::create_directories(out_dir, ec);
@@ -122,7 +128,8 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   if (!db_path.empty()) {
     registry = std::make_unique<Registry>(db_path);
     note_stale_runs(*registry);
-    if (auto stored = registry->find_run(key); stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
+    if (auto stored = registry->find_run(key);
+        fabric_step == 0 && stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
       RunFile f = read_run_h5(registry->curve_path(key));
       f.scalars = stored->scalars;  // curve files of older builds carry no /scalars
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
@@ -137,7 +144,8 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
     }
   }
   ProgressFn progress = terminal_progress();
-  TriaxialResult result = run_triaxial(spec, seed, progress, threads);
+  FabricRecorder fabric(fabric_step, FabricOptions{.fine_radius_below_m = fine_radius_threshold_m(spec)});
+  TriaxialResult result = run_triaxial(spec, seed, progress, threads, fabric_step > 0 ? fabric.observer() : ShearObserver{});
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (result.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind
     if (!out_existed) fs::remove(out_dir, ec);
@@ -149,8 +157,18 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   const std::string summary = summary_json(result, metrics, seed);
   fs::remove(dir / "curve.csv", ec);  // a failed rerun must not leave an older run's curve behind
   if (result.ok()) write_curve_csv((dir / "curve.csv").string(), result.curve);
-  RunFile file{spec.canonical_toml, seed, result.outcome, summary, kPhysicsId, result.curve, run_scalars(result, metrics)};
-  write_run_h5((dir / "run.h5").string(), file);
+  RunFile file{spec.canonical_toml, seed, result.outcome, summary, kPhysicsId, result.curve, run_scalars(result, metrics), {}};
+  for (const char* f : {"fabric.csv", "fabric_rose.csv", "force_distribution.csv", "fabric.gp", "anisotropy.svg", "rose.svg", "forces.svg"})
+    fs::remove(dir / f, ec);  // no older run's fabric beside this run
+  std::vector<std::string> fabric_files;
+  if (fabric_step > 0 && result.ok()) {
+    RunFile with_fabric = file;
+    with_fabric.fabric = fabric_columns(fabric.records());
+    write_run_h5((dir / "run.h5").string(), with_fabric);
+    fabric_files = write_fabric_outputs(dir.string(), fabric, !no_plot);
+  } else {
+    write_run_h5((dir / "run.h5").string(), file);
+  }
   write_text_atomically((dir / "summary.json").string(), summary);
   if (registry) {
     const StoredRun run = make_stored_run(spec, seed, kPhysicsId, result, metrics);
@@ -171,6 +189,13 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
                static_cast<double>(result.particles) * (result.compression_steps + result.shear_steps) / result.wall_seconds);
   std::printf("curve: %s\nsummary: %s\nrun: %s\n", (dir / "curve.csv").c_str(), (dir / "summary.json").c_str(),
               (dir / "run.h5").c_str());
+  if (!fabric_files.empty()) {
+    std::fprintf(stderr, "fabric: %zu snapshots; at the last, a %.3f a_n %.3f a_t %.3f: (2/5)(a + a_n + 3/2 a_t) = %.3f, q/p %.3f\n",
+                 fabric.records().size(), fabric.records().back().snapshot.all.a_scalar,
+                 fabric.records().back().snapshot.all.an_scalar, fabric.records().back().snapshot.all.at_scalar,
+                 fabric.records().back().snapshot.all.rb_q_over_p, fabric.records().back().row.q_pa / fabric.records().back().row.p_pa);
+    for (const std::string& f : fabric_files) std::printf("fabric: %s\n", f.c_str());
+  }
   return 0;
 }
 
@@ -718,6 +743,13 @@ int main(int argc, char** argv) {
                   "engine threads (default 0: all cores from " + std::to_string(kThreadedRunParticles) +
                       " particles, else 1; results do not depend on it)")
       ->check(CLI::NonNegativeNumber);
+  double run_fabric = 0;
+  run->add_option("--fabric", run_fabric,
+                  "contact-network snapshots every this much axial strain while shearing (e.g. 0.01): fabric.csv, "
+                  "fabric_rose.csv, force_distribution.csv, /fabric in run.h5, plots; always simulates")
+      ->check(CLI::PositiveNumber);
+  bool run_no_plot = false;
+  run->add_flag("--no-plot", run_no_plot, "with --fabric: skip the plots (no gnuplot needed)");
 
   std::string heap_spec = DEMCAL_DEFAULT_HEAP_SPEC, heap_out = "out/heap";
   uint64_t heap_seed = 1;
@@ -832,7 +864,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadInput;
   }
   try {
-    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db, run_threads);
+    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db, run_threads, run_fabric, run_no_plot);
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*sweep) return sweep_command(swp, command_line(argc, argv));

@@ -102,6 +102,19 @@ void write_run_contents(hid_t file, const RunFile& run, const std::string& path)
   H5Sclose(space);
   H5Gclose(group);
   write_scalars(file, run.scalars, path);
+  if (!run.fabric.empty()) {
+    hid_t fabric = check_id(H5Gcreate2(file, "fabric", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path, "creating /fabric");
+    for (const auto& [name, values] : run.fabric) {
+      const hsize_t m = values.size();
+      hid_t s = H5Screate_simple(1, &m, nullptr);
+      hid_t ds = check_id(H5Dcreate2(fabric, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
+                          "creating a fabric dataset");
+      if (m) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), path, "writing the fabric");
+      H5Dclose(ds);
+      H5Sclose(s);
+    }
+    H5Gclose(fabric);
+  }
 }
 }  // namespace
 
@@ -160,6 +173,28 @@ RunFile read_run_h5(const std::string& path) {
   }
   H5Gclose(group);
   run.scalars = read_scalars(file, path);
+  if (H5Lexists(file, "fabric", H5P_DEFAULT) > 0) {
+    hid_t fabric = check_id(H5Gopen2(file, "fabric", H5P_DEFAULT), path, "opening /fabric");
+    std::vector<std::string> names;
+    H5Literate(fabric, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+                [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+                  static_cast<std::vector<std::string>*>(out)->push_back(name);
+                  return 0;
+                },
+                &names);
+    for (const std::string& name : names) {
+      hid_t ds = check_id(H5Dopen2(fabric, name.c_str(), H5P_DEFAULT), path, "opening a fabric dataset");
+      hid_t space = H5Dget_space(ds);
+      hsize_t m = 0;
+      H5Sget_simple_extent_dims(space, &m, nullptr);
+      std::vector<double> values(m);
+      if (m) check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), path, "reading the fabric");
+      run.fabric.emplace_back(name, std::move(values));
+      H5Sclose(space);
+      H5Dclose(ds);
+    }
+    H5Gclose(fabric);
+  }
   H5Fclose(file);
   return run;
 }

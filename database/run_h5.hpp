@@ -5,6 +5,7 @@
 // Plain columns rather than a compound type so that h5py, h5dump and pandas read them directly.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "run_scalars.hpp"
@@ -20,6 +21,9 @@ struct RunFile {
   std::string physics_id;
   std::vector<CurveRow> curve;
   RunScalars scalars;  // under /scalars, one attribute per run scalar (run_scalars.hpp); NaN when absent
+  // `demcal run --fabric`: under /fabric, one dataset per column of fabric.csv (one value per
+  // snapshot); empty and absent otherwise. Not stored in the run database's copy.
+  std::vector<std::pair<std::string, std::vector<double>>> fabric;
 };
 
 // Writes path.tmp then renames it over path; throws std::runtime_error naming the file.

@@ -97,6 +97,27 @@ inline size_t row_block_begin(size_t particles, int b, int blocks) {
 void build_gather_lists(NeighborList& list, size_t particles, int blocks);
 // Contact forces of particle pairs and walls (without bonds: add_bond_forces is its own stage).
 void compute_forces(const Model& model, State& state, bool with_stats);
+// Every touching contact as the force stage sees the State now (for fabric and stress measures,
+// fabric.hpp): each listed pair that overlaps, with its normal force and the force on j (normal
+// plus the stored tangential spring, capped at the current friction), and each wall contact with
+// its point on the plane. Changes nothing: no spring is advanced (a zero time increment).
+struct PairContact {
+  uint32_t i, j;
+  Vec3 normal;           // unit, from i to j
+  double normal_force_n; // >= 0
+  Vec3 force_on_j_n;     // normal plus tangential; i gets the opposite
+};
+struct WallContactForce {
+  uint32_t i;
+  int wall;                   // 0..5 (Walls)
+  Vec3 point_m;               // on the wall plane
+  Vec3 force_on_particle_n;
+};
+struct ContactList {
+  std::vector<PairContact> pairs;
+  std::vector<WallContactForce> walls;
+};
+ContactList list_contacts(const Model& model, const State& state);
 // Adds the parallel bonds' forces and moments; breaks bonds past their strength (bonds.cpp).
 void add_bond_forces(const Model& model, State& state);
 void control_walls(const Model& model, State& state);

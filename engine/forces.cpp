@@ -248,7 +248,58 @@ void contact_pass(const Law& law, const Model& model, State& s, bool with_stats)
     scatter_pass(law, model, s, with_stats);
 }
 
+template <class Law>
+ContactList contacts_of(const Law& law, const Model& model, const State& s) {
+  // A copy of the pair histories, advanced by a zero increment: the forces of the current
+  // configuration, and the State untouched.
+  State copy_holder;
+  NeighborList& nl = copy_holder.neighbors;
+  nl.row_start = s.neighbors.row_start;
+  nl.partner = s.neighbors.partner;
+  nl.shear_force_n = s.neighbors.shear_force_n;
+  if (model.law.rolling()) nl.rolling_moment_nm = s.neighbors.rolling_moment_nm;
+  Model frozen = model;
+  frozen.dt_s = 0.0;
+  ForceArrays a(frozen, const_cast<State&>(s));  // reads only; the histories are the copies' below
+  a.start = nl.row_start.data(), a.partner = nl.partner.data(), a.shear = nl.shear_force_n.data();
+  a.rolling = model.law.rolling() ? nl.rolling_moment_nm.data() : nullptr;
+  ContactList out;
+  for (size_t i = 0; i < a.n; ++i) {
+    for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
+      PairResult c;
+      if (!pair_contact(law, frozen, a, i, k, c)) continue;
+      const uint32_t j = a.partner[k];
+      const Vec3 d = a.pos[j] - a.pos[i];
+      out.pairs.push_back({static_cast<uint32_t>(i), j, (1.0 / norm(d)) * d, c.normal_force_n, -c.force_on_i});
+    }
+    if (!meets_walls(s, i)) continue;
+    for (int w = 0; w < 6; ++w) {  // one wall at a time: the others moved out of reach
+      Vec3 single{};
+      ForceArrays one = a;
+      for (int other = 0; other < 3; ++other) one.wall_lo[other] = -INFINITY, one.wall_hi[other] = INFINITY;
+      const int axis = w / 2;
+      (w % 2 == 0 ? one.wall_lo[axis] : one.wall_hi[axis]) = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
+      wall_contacts(law, one, i, single, nullptr, false);
+      if (single.x == 0.0 && single.y == 0.0 && single.z == 0.0) continue;
+      Vec3 point = a.pos[i];
+      point[axis] = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
+      out.walls.push_back({static_cast<uint32_t>(i), w, point, single});
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+ContactList list_contacts(const Model& model, const State& s) {
+  switch (model.law.kind) {
+    case ContactLawKind::linear:
+      return contacts_of(LinearContact(model), model, s);
+    case ContactLawKind::hertz_mindlin:
+      return contacts_of(HertzMindlinContact(model), model, s);
+  }
+  return {};
+}
 
 void compute_forces(const Model& model, State& s, bool with_stats) {
   switch (model.law.kind) {

@@ -13,7 +13,9 @@ namespace demcal {
 // History: physics-1, the first pinned hashes (commit 7d66f3b); physics-2, replace-placed clumps
 // start inside walls that hold every sphere (only the clump golden run moved). The contact-law
 // registry kept every hash; the hertz_mindlin run was added with the law (no stored run changed).
-// Threads inside a run (forces.cpp) keep every hash at every thread count.
+// Threads inside a run (forces.cpp) keep every hash at every thread count. The fouled run was pinned
+// when the fines' own material came (its curves checked byte-equal to the build before); the
+// fines_own_material run was added with it.
 inline constexpr const char* kPhysicsId = "physics-2";
 
 struct GoldenHash {
@@ -29,6 +31,8 @@ inline constexpr GoldenHash kGoldenHashes[] = {
     {"rolling_resistance", "188d706ae24266b272df9008f05a61b0"},
     {"heap", "1f05f1490f3d19e49adcbacdc5e6cac3"},
     {"hertz_mindlin", "c04234718f4a8938e96e1ae8b51633fc"},
+    {"fouled", "08cb651822a5c1cf03ddfdaa4f8b222d"},
+    {"fines_own_material", "63045dc1adabc659efd41b5d24527cff"},
 };
 
 }  // namespace demcal

@@ -213,7 +213,8 @@ std::string relative_density_refusal(const TriaxialSpec& spec) {
                        "triaxial.compaction_friction_deg (the one calibrate-density finds) with relative_density = 0";
 }
 
-TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress, int threads_per_run) {
+TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress, int threads_per_run,
+                            const ShearObserver& observer) {
   const auto t_start = Clock::now();
   TriaxialResult res;
   res.particles = static_cast<size_t>(spec.particles);
@@ -298,6 +299,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   res.curve.push_back(measure_row(s, h0, v0));
   res.curve.back().axial_strain = 0.0;  // strains are zero by definition here
   res.curve.back().volumetric_strain = 0.0;
+  if (observer) observer(model, s, res.curve.back());
   double next_row = spec.curve_strain_step;
   bool row_due = false;
   for (;;) {
@@ -306,6 +308,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     if (row_due) {
       res.curve.push_back(measure_row(s, h0, v0));
       row_due = false;
+      if (observer) observer(model, s, res.curve.back());
       while (next_row <= strain) next_row += spec.curve_strain_step;
       const std::string bad = check_state(s);
       if (!bad.empty()) return fail(bad + " during shearing");

@@ -93,8 +93,13 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii);
 // curve cleared and the phase, the likely cause and the keys that control it; never an exception.
 // threads_per_run: OpenMP threads for the engine's stages (Model::threads); the result's bits do
 // not depend on it.
+// Called at every curve row of the shearing phase (its first at zero strain, after compression
+// and any fouling), with the State as it is then: for measurements of the contact network
+// (engine/fabric.hpp). It sees the State only; the run's bits do not depend on it.
+using ShearObserver = std::function<void(const Model&, const State&, const CurveRow&)>;
+
 TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress = {},
-                            int threads_per_run = 1);
+                            int threads_per_run = 1, const ShearObserver& observer = {});
 
 // The loose cloud and State of the test before compression (for tests and benchmarks). Throws
 // SampleError naming the keys to change when the spec cannot give a sample that runs.

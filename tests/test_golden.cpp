@@ -94,6 +94,20 @@ std::string triaxial_hash(int threads) {
   return h.hex();
 }
 
+// A fouled run (fines inserted, grown, relaxed, then sheared), with fines of the ballast's
+// material or, given extra, of their own (a second material class).
+std::string fouled_hash(int threads, std::vector<Override> extra) {
+  std::vector<Override> o{{"sample.particles", "60"}, {"triaxial.final_axial_strain", "0.004"}, {"fouling.vci", "0.1"},
+                          {"fouling.density_scale", "100"}, {"fouling.insertion_radius_factor", "0.8"}, {"fouling.growth_steps", "500"}};
+  o.insert(o.end(), extra.begin(), extra.end());
+  const TriaxialResult r = run_triaxial(load_spec(kBallast, o), 2, {}, threads);
+  EXPECT_TRUE(r.ok() && r.fines > 0 && r.shear_steps > 0) << r.outcome.text();
+  StateHash h;
+  h.add(r.outcome.text()), h.add(r.e0), h.add(r.fines), h.add(r.vci), h.add(r.compression_steps), h.add(r.shear_steps);
+  h.add(r.dt_s), h.add(r.curve);
+  return h.hex();
+}
+
 std::string heap_hash(int threads) {
   HeapOptions o;
   o.release_speed_m_s = 0.5;
@@ -117,6 +131,8 @@ std::map<std::string, std::string> golden_runs(int threads = 1) {
       400, 6, threads);
   h["heap"] = heap_hash(threads);
   h["hertz_mindlin"] = compression_hash(kHertz, {{"sample.particles", "80"}}, 400, 7, threads);
+  h["fouled"] = fouled_hash(threads, {});
+  h["fines_own_material"] = fouled_hash(threads, {{"fouling.young_pa", "3e6"}, {"fouling.friction_deg", "12"}, {"fouling.density_kg_m3", "2000"}});
   return h;
 }
 

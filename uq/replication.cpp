@@ -54,7 +54,7 @@ StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint6
                              const TriaxialResult& result, const CurveMetrics& metrics) {
   StoredRun run = make_stored_run(spec, seed, physics_id, result, metrics);
   write_run_h5(registry.curve_path(run.key),
-               RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, result.curve, run.scalars});
+               RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, result.curve, run.scalars, {}});
   registry.store_run(run);
   return run;
 }
