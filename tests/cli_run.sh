@@ -21,6 +21,23 @@ grep -q "not simulated" "$work/log_d" || fail "second run with --db was simulate
 cmp -s "$work/c/curve.csv" "$work/d/curve.csv" || fail "cached curve differs"
 cmp -s "$work/a/curve.csv" "$work/c/curve.csv" || fail "registered run differs from the plain run"
 
+# --fabric: contact-network snapshots; it always simulates (stored runs keep no contacts) and
+# leaves the run's curve as it is.
+"$demcal" run "${small[@]}" --seed 3 --db "$work/db.sqlite" --fabric 0.01 --out "$work/f" > "$work/log_f" 2>&1 || fail "run --fabric: $(cat "$work/log_f")"
+grep -q "not simulated" "$work/log_f" && fail "--fabric was served a cached run"
+cmp -s "$work/a/curve.csv" "$work/f/curve.csv" || fail "--fabric changed the curve"
+for f in fabric.csv fabric_rose.csv force_distribution.csv fabric.gp anisotropy.svg rose.svg forces.svg; do
+  [ -s "$work/f/$f" ] || fail "--fabric: missing $f"
+done
+rows=$(($(wc -l < "$work/f/fabric.csv") - 1))
+[ "$rows" -eq 3 ] || fail "--fabric 0.01 to strain 0.02: expected 3 snapshots (0, 0.01, 0.02), got $rows"
+head -1 "$work/f/fabric.csv" | grep -q "^axial_strain,q_over_p_walls,q_over_p_love_weber,q_over_p_fabric," || fail "fabric.csv header"
+"$demcal" run "${small[@]}" --fabric 0.05 --out "$work/g" > "$work/log_g" 2>&1
+code=$?
+[ $code -eq 2 ] || fail "--fabric beyond the final strain exits 2, got $code"
+grep -q -- "--fabric" "$work/log_g" || fail "the --fabric refusal does not name the option"
+[ -e "$work/g" ] && fail "a refused --fabric run created its folder"
+
 "$demcal" run "${small[@]}" --set triaxial.max_compression_steps=400 --out "$work/e" > "$work/log_e" 2>&1
 code=$?
 [ $code -eq 3 ] || fail "a failed run exits 3, got $code"

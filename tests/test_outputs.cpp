@@ -1,6 +1,8 @@
 // Curve metrics against known answers, and the run files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <random>
 
@@ -89,6 +91,17 @@ TEST(RunFile, Hdf5RoundTrip) {
   EXPECT_EQ(g.summary_json, f.summary_json);
   ASSERT_EQ(g.curve.size(), 5u);
   for (int c = 0; c < kCurveColumnCount; ++c) EXPECT_EQ(curve_value(g.curve[4], c), curve_value(f.curve[4], c));
+  EXPECT_TRUE(g.fabric.empty());  // no /fabric unless the run took snapshots
+  // With fabric snapshots: /fabric, one dataset per column, read back by name.
+  f.fabric = {{"axial_strain", {0.0, 0.01, 0.02}}, {"a", {0.01, 0.2, 0.31}}};
+  write_run_h5(path, f);
+  g = read_run_h5(path);
+  ASSERT_EQ(g.fabric.size(), 2u);
+  for (const auto& [name, values] : f.fabric) {
+    const auto it = std::find_if(g.fabric.begin(), g.fabric.end(), [&](const auto& c) { return c.first == name; });
+    ASSERT_NE(it, g.fabric.end()) << name;
+    EXPECT_EQ(it->second, values) << name;
+  }
   std::filesystem::remove(path);
 }
 
