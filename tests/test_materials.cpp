@@ -42,15 +42,26 @@ double overlap_of(const State& s) { return s.radius_m[0] + s.radius_m[1] - (s.po
 // Two springs in series: 1/k = 1/k1 + 1/k2, each grain's own half-spring 2 E R (times the ratio for ks).
 double series(double k1, double k2) { return 1.0 / (1.0 / k1 + 1.0 / k2); }
 
+// A class-0 sphere of r1 and a class-1 sphere of r2 at overlap 1e-4, j sliding along +y at
+// `speed` for one force stage (friction 30 degrees against the fines' 10: no slip in one step).
+struct SlidingPair {
+  Model model;
+  State state;
+};
+SlidingPair sliding_pair(ContactLawKind kind, double e0, double e1, double v0, double v1, double r1, double r2, double speed) {
+  SlidingPair p{two_material_model(kind, e0, e1, v0, v1, 10.0), {}};
+  p.state = pair_state(p.model, r1, r2, 1e-4, {0, 1});
+  p.state.friction_tan = std::tan(30.0 * kPi / 180.0);
+  p.state.velocity_m_s[1] = {0, speed, 0};
+  compute_forces(p.model, p.state, true);
+  return p;
+}
+
 }  // namespace
 
 TEST(Materials, LinearPairOfTwoMaterialsIsTwoSpringsInSeries) {
   const double e0 = 15e6, e1 = 3e6, v0 = 0.25, v1 = 0.5, r1 = 0.05, r2 = 0.01, speed = 0.01;
-  Model m = two_material_model(ContactLawKind::linear, e0, e1, v0, v1, 10.0);
-  State s = pair_state(m, r1, r2, 1e-4, {0, 1});
-  s.friction_tan = std::tan(30.0 * kPi / 180.0);
-  s.velocity_m_s[1] = {0, speed, 0};
-  compute_forces(m, s, true);
+  const auto [m, s] = sliding_pair(ContactLawKind::linear, e0, e1, v0, v1, r1, r2, speed);
   const double kn = series(2 * e0 * r1, 2 * e1 * r2), ks = series(2 * e0 * r1 * v0, 2 * e1 * r2 * v1);
   const double fn = kn * overlap_of(s);
   EXPECT_NEAR(s.force_n[1].x, fn, 1e-12 * fn);
@@ -101,11 +112,7 @@ TEST(Materials, WallMeetsAnExtraMaterialSphereAtItsOwnModulus) {
 
 TEST(Materials, HertzMindlinPairOfTwoMaterialsMixesTheModuli) {
   const double e0 = 1e9, e1 = 1e8, nu0 = 0.2, nu1 = 0.35, r1 = 0.05, r2 = 0.01, speed = 0.01;
-  Model m = two_material_model(ContactLawKind::hertz_mindlin, e0, e1, nu0, nu1, 10.0);
-  State s = pair_state(m, r1, r2, 1e-4, {0, 1});
-  s.friction_tan = std::tan(30.0 * kPi / 180.0);
-  s.velocity_m_s[1] = {0, speed, 0};
-  compute_forces(m, s, false);
+  const auto [m, s] = sliding_pair(ContactLawKind::hertz_mindlin, e0, e1, nu0, nu1, r1, r2, speed);
   // Johnson: 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2, and Mindlin's 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2.
   const double es = 1.0 / ((1 - nu0 * nu0) / e0 + (1 - nu1 * nu1) / e1);
   const double gs = 1.0 / ((2 - nu0) / (e0 / (2 * (1 + nu0))) + (2 - nu1) / (e1 / (2 * (1 + nu1))));
