@@ -86,7 +86,7 @@ inline bool meets_walls(const State& s, size_t i) { return s.wall_free.empty() |
 
 // Sphere i against the six walls (frictionless planes, normal force only, from the law's wall
 // function): adds the forces to fi and, when sums is given, to the walls' sums.
-template <class Law>
+template <class Law, bool kClasses>
 inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& fi, ContactSums* sums, bool with_stats) {
   const Vec3 p = a.pos[i];
   const double ri = a.rad[i];
@@ -94,7 +94,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
     const int axis = w / 2;
     const double gap = w % 2 == 0 ? p[axis] - a.wall_lo[axis] : a.wall_hi[axis] - p[axis];
     if (gap >= ri) continue;
-    const WallContact c = a.material && a.material[i] ? law.wall_of(a.material[i], ri, ri - gap) : law.wall(ri, ri - gap);
+    const WallContact c = kClasses && a.material[i] ? law.wall_of(a.material[i], ri, ri - gap) : law.wall(ri, ri - gap);
     fi[axis] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
     if (!sums) continue;
     sums->wall_force[w] += c.force_n;
@@ -105,7 +105,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
 
 // Listed pair k = (i, partner[k]): false when it does not touch (its history is then cleared);
 // else its forces, with its shear spring and rolling moment updated in their slots.
-template <class Law>
+template <class Law, bool kClasses>
 inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& a, size_t i, uint32_t k, PairResult& c) {
   const uint32_t j = a.partner[k];
   const Vec3 d = a.pos[j] - a.pos[i];
@@ -120,7 +120,7 @@ inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& 
     return false;
   }
   const double dist = std::sqrt(dist2);
-  if (!a.material || (a.material[i] | a.material[j]) == 0) {
+  if (!kClasses || (a.material[i] | a.material[j]) == 0) {
     c = law.pair(a.tan_phi, a.dt, ri, a.rad[j], d, dist, a.vel[i], a.vel[j], a.ang[i], a.ang[j], a.shear[k]);
   } else {  // the smaller friction angle of the two materials (YADE's default)
     const int ci = a.material[i], cj = a.material[j];
@@ -133,7 +133,7 @@ inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& 
   return true;
 }
 
-template <class Law>
+template <class Law, bool kClasses>
 void scatter_pass(const Law& law, const Model& model, State& s, bool with_stats) {
   const ForceArrays a(model, s);
   for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
@@ -142,7 +142,7 @@ void scatter_pass(const Law& law, const Model& model, State& s, bool with_stats)
     Vec3 fi{}, ti{};
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
       PairResult c;
-      if (!pair_contact(law, model, a, i, k, c)) continue;
+      if (!pair_contact<Law, kClasses>(law, model, a, i, k, c)) continue;
       const uint32_t j = a.partner[k];
       fi += c.force_on_i;
       ti += c.torque_i;
@@ -151,14 +151,14 @@ void scatter_pass(const Law& law, const Model& model, State& s, bool with_stats)
       if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
       if (with_stats) sums.add_pair(c.normal_force_n, a.shear[k]);
     }
-    if (meets_walls(s, i)) wall_contacts(law, a, i, fi, &sums, with_stats);
+    if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, fi, &sums, with_stats);
     a.force[i] += fi;
     a.torque[i] += ti;
   }
   sums.store(s, with_stats);
 }
 
-template <class Law>
+template <class Law, bool kClasses>
 void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats) {
   NeighborList& nl = s.neighbors;
   // The list may have been built on one thread (a sample is prepared before its run's threads are set).
@@ -185,7 +185,7 @@ void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats
       Vec3 fi{}, ti{};
       for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
         PairResult c;
-        touching[k] = pair_contact(law, model, a, i, k, c);
+        touching[k] = pair_contact<Law, kClasses>(law, model, a, i, k, c);
         if (!touching[k]) continue;
         if (with_stats) pair_fn[k] = c.normal_force_n;
         fi += c.force_on_i;
@@ -200,7 +200,7 @@ void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats
           if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
         }
       }
-      if (meets_walls(s, i)) wall_contacts(law, a, i, fi, nullptr, false);
+      if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, fi, nullptr, false);
       if (i_gathered) {  // its row sum, added after its shares in pass 2 (stored as is: 0 + x is not x for x = -0)
         a.force[i] = fi;
         a.torque[i] = ti;
@@ -235,20 +235,20 @@ void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats
     if (with_stats)
       for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
         if (touching[k]) sums.add_pair(pair_fn[k], a.shear[k]);
-    if (meets_walls(s, i)) wall_contacts(law, a, i, unused, &sums, with_stats);
+    if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, unused, &sums, with_stats);
   }
   sums.store(s, with_stats);
 }
 
-template <class Law>
+template <class Law, bool kClasses>
 void contact_pass(const Law& law, const Model& model, State& s, bool with_stats) {
   if (model.threads > 1)
-    threaded_pass(law, model, s, with_stats);
+    threaded_pass<Law, kClasses>(law, model, s, with_stats);
   else
-    scatter_pass(law, model, s, with_stats);
+    scatter_pass<Law, kClasses>(law, model, s, with_stats);
 }
 
-template <class Law>
+template <class Law, bool kClasses>
 ContactList contacts_of(const Law& law, const Model& model, const State& s) {
   // A copy of the pair histories, advanced by a zero increment: the forces of the current
   // configuration, and the State untouched.
@@ -267,7 +267,7 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
   for (size_t i = 0; i < a.n; ++i) {
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
       PairResult c;
-      if (!pair_contact(law, frozen, a, i, k, c)) continue;
+      if (!pair_contact<Law, kClasses>(law, frozen, a, i, k, c)) continue;
       const uint32_t j = a.partner[k];
       const Vec3 d = a.pos[j] - a.pos[i];
       out.pairs.push_back({static_cast<uint32_t>(i), j, (1.0 / norm(d)) * d, c.normal_force_n, -c.force_on_i});
@@ -279,7 +279,7 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
       for (int other = 0; other < 3; ++other) one.wall_lo[other] = -INFINITY, one.wall_hi[other] = INFINITY;
       const int axis = w / 2;
       (w % 2 == 0 ? one.wall_lo[axis] : one.wall_hi[axis]) = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
-      wall_contacts(law, one, i, single, nullptr, false);
+      wall_contacts<Law, kClasses>(law, one, i, single, nullptr, false);
       if (single.x == 0.0 && single.y == 0.0 && single.z == 0.0) continue;
       Vec3 point = a.pos[i];
       point[axis] = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
@@ -291,12 +291,21 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
 
 }  // namespace
 
+// Spheres of more than one material take the instantiation that reads their classes; one material
+// keeps the loop it had before classes existed (the check per pair cost 15 % at 5000 spheres).
+namespace {
+bool has_classes(const Model& model, const State& s) { return !model.extra_materials.empty() && !s.material_class.empty(); }
+}  // namespace
+
 ContactList list_contacts(const Model& model, const State& s) {
+  const bool classes = has_classes(model, s);
   switch (model.law.kind) {
     case ContactLawKind::linear:
-      return contacts_of(LinearContact(model), model, s);
+      return classes ? contacts_of<LinearContact, true>(LinearContact(model), model, s)
+                     : contacts_of<LinearContact, false>(LinearContact(model), model, s);
     case ContactLawKind::hertz_mindlin:
-      return contacts_of(HertzMindlinContact(model), model, s);
+      return classes ? contacts_of<HertzMindlinContact, true>(HertzMindlinContact(model), model, s)
+                     : contacts_of<HertzMindlinContact, false>(HertzMindlinContact(model), model, s);
   }
   return {};
 }
@@ -304,10 +313,16 @@ ContactList list_contacts(const Model& model, const State& s) {
 void compute_forces(const Model& model, State& s, bool with_stats) {
   switch (model.law.kind) {
     case ContactLawKind::linear:
-      contact_pass(LinearContact(model), model, s, with_stats);
+      if (has_classes(model, s))
+        contact_pass<LinearContact, true>(LinearContact(model), model, s, with_stats);
+      else
+        contact_pass<LinearContact, false>(LinearContact(model), model, s, with_stats);
       break;
     case ContactLawKind::hertz_mindlin:
-      contact_pass(HertzMindlinContact(model), model, s, with_stats);
+      if (has_classes(model, s))
+        contact_pass<HertzMindlinContact, true>(HertzMindlinContact(model), model, s, with_stats);
+      else
+        contact_pass<HertzMindlinContact, false>(HertzMindlinContact(model), model, s, with_stats);
       break;
   }
 }
