@@ -24,6 +24,7 @@
 #include "physics_id.hpp"
 #include "curve_metrics.hpp"
 #include "fabric_report.hpp"
+#include "grain_generator.hpp"
 #include "registry.hpp"
 #include "replication.hpp"
 #include "report.hpp"
@@ -672,6 +673,60 @@ int shape_command(const std::string& name, int orientations) {
   return 0;
 }
 
+// demcal make-grain: an angular multi-sphere grain (engine/grain_generator.hpp) written as a clump
+// template CSV, with its shape against the targets as JSON on stdout.
+struct GrainRequest {
+  std::string out;
+  double length_m = 0.0532, elongation = 0.7, flatness = 0.65, min_radius_fraction = 0.25;
+  int faces = 14, spheres = 30;
+  uint64_t seed = 1;
+};
+
+int make_grain_command(const GrainRequest& g) {
+  if (!(g.length_m > 0)) throw SpecError("--length-m: expected a length > 0");
+  if (!(g.elongation > 0 && g.elongation <= 1)) throw SpecError("--elongation: expected I/L in (0, 1]");
+  if (!(g.flatness > 0 && g.flatness <= 1)) throw SpecError("--flatness: expected S/I in (0, 1]");
+  if (g.faces < 0 || g.faces > 200) throw SpecError("--faces: expected 0 to 200 random faces");
+  if (g.spheres < 1 || g.spheres > 200) throw SpecError("--spheres: expected 1 to 200");
+  if (!(g.min_radius_fraction >= 0 && g.min_radius_fraction < 1)) throw SpecError("--min-radius-fraction: expected [0, 1)");
+  const ConvexPolyhedron poly = ballast_polyhedron(g.length_m, g.elongation, g.flatness, g.faces, g.seed);
+  FilledGrain fill = fill_polyhedron(poly, g.spheres, g.min_radius_fraction);
+  const ClumpMassProperties m = union_mass_properties(fill.grain);
+  const GrainDimensions d = clump_dimensions(fill.grain, m);
+  const ProjectionIndices p = projection_indices(fill.grain, 200);
+  const double rmin = *std::min_element(fill.grain.radius_m.begin(), fill.grain.radius_m.end());
+  const double rmax = *std::max_element(fill.grain.radius_m.begin(), fill.grain.radius_m.end());
+  const std::string command = fmt::format("demcal make-grain {} --length-m {} --elongation {} --flatness {} --faces {} --spheres {} "
+                                          "--min-radius-fraction {} --seed {}",
+                                          g.out, g.length_m, g.elongation, g.flatness, g.faces, g.spheres, g.min_radius_fraction, g.seed);
+  std::ostringstream csv;
+  csv.precision(17);
+  csv << "# An angular multi-sphere grain (engine/grain_generator.hpp), made by:\n# " << command << "\n"
+      << fmt::format("# {} spheres fill {:.3f} of a {}-face polyhedron L {:.4g} m, EI {:.3f}, FI {:.3f}; the clump: EI {:.3f}, FI {:.3f}\n",
+                     fill.grain.radius_m.size(), fill.covered_fraction, 6 + g.faces, g.length_m, g.elongation, g.flatness,
+                     d.elongation(), d.flatness())
+      << "x_m,y_m,z_m,radius_m\n";
+  for (size_t k = 0; k < fill.grain.radius_m.size(); ++k)
+    csv << fill.grain.centre_m[k].x << "," << fill.grain.centre_m[k].y << "," << fill.grain.centre_m[k].z << "," << fill.grain.radius_m[k] << "\n";
+  const fs::path parent = fs::path(g.out).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) fs::create_directories(parent, ec);
+  write_text_atomically(g.out, csv.str());
+  nlohmann::ordered_json j;
+  j["template"] = g.out;
+  j["command"] = command;
+  j["spheres"] = fill.grain.radius_m.size();
+  j["radius_min_m"] = rmin;
+  j["radius_max_m"] = rmax;
+  j["polyhedron"] = {{"faces", 6 + g.faces}, {"long_m", g.length_m}, {"elongation", g.elongation}, {"flatness", g.flatness},
+                     {"volume_m3", fill.polyhedron_volume_m3}};
+  j["clump"] = {{"long_m", d.long_m}, {"intermediate_m", d.intermediate_m}, {"short_m", d.short_m}, {"elongation", d.elongation()},
+                {"flatness", d.flatness()}, {"union_volume_m3", m.volume_m3}, {"covered_fraction", fill.covered_fraction},
+                {"circularity_2d", p.circularity_mean}, {"axis_ratio_2d", p.axis_ratio_mean}};
+  std::printf("%s\n", j.dump(2).c_str());
+  return 0;
+}
+
 // demcal heap: the angle of repose of the spec's grains (experiments/heap.hpp).
 int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
                  bool plot, int threads_per_run) {
@@ -841,6 +896,16 @@ int main(int argc, char** argv) {
   CLI::App* shape = app.add_subcommand("shape", "a clump template's volume, centroid, inertia and 2-D shape indices (JSON)");
   shape->add_option("template", shape_name, "a CSV of x_m, y_m, z_m, radius_m, or a template in experiments/shapes/")->required();
   shape->add_option("--orientations", shape_orientations, "random orientations for the 2-D indices")->capture_default_str();
+  GrainRequest grain;
+  CLI::App* make_grain = app.add_subcommand("make-grain", "an angular multi-sphere grain: a ballast-like polyhedron filled with spheres, as a clump template CSV");
+  make_grain->add_option("out", grain.out, "the template CSV to write")->required();
+  make_grain->add_option("--length-m", grain.length_m, "long dimension L, m")->capture_default_str();
+  make_grain->add_option("--elongation", grain.elongation, "I/L of the polyhedron")->capture_default_str();
+  make_grain->add_option("--flatness", grain.flatness, "S/I of the polyhedron")->capture_default_str();
+  make_grain->add_option("--faces", grain.faces, "random faces besides the six axis ones")->capture_default_str();
+  make_grain->add_option("--spheres", grain.spheres, "spheres in the clump (Ngo: 25 to 40)")->capture_default_str();
+  make_grain->add_option("--min-radius-fraction", grain.min_radius_fraction, "smallest sphere over the largest inscribed one")->capture_default_str();
+  make_grain->add_option("--seed", grain.seed, "seed of the faces")->capture_default_str();
   std::string db_file;
   CLI::App* db = app.add_subcommand("db", "what a run database holds: runs per physics id (stale ones marked), integrity check");
   db->add_option("file", db_file, "the run database (e.g. out/demcal.sqlite)")->required();
@@ -888,6 +953,7 @@ int main(int argc, char** argv) {
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
     if (*shape) return shape_command(shape_name, shape_orientations);
+    if (*make_grain) return make_grain_command(grain);
     if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot, heap_threads);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -44,6 +44,9 @@ expect_bad "--replicates: for --method bayes" calibrate --method least-squares -
 expect_bad "shipped: " shape no_such_shape
 printf "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,0.01\n" > "$work/bad_shape.csv"
 expect_bad "bad_shape.csv:3" shape "$work/bad_shape.csv"
+expect_bad "--elongation" make-grain "$work/g.csv" --elongation 1.5
+expect_bad "--spheres" make-grain "$work/g.csv" --spheres 0
+[ -e "$work/g.csv" ] && fail "a refused make-grain wrote its template"
 expect_bad "--seeds" replicate --seeds 1 --out "$work/o6"
 expect_bad "heap.nothing" heap "$src/experiments/jimenez/clean_ballast.toml" --set heap.nothing=1 --out "$work/o7"
 expect_bad "[bonds]" run "$src/experiments/jimenez/clean_ballast.toml" --set bonds.normal_strength_pa=1e6 --out "$work/o8"
