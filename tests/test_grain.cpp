@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "clump_template.hpp"
 #include "grain_generator.hpp"
 #include "triaxial.hpp"
 
@@ -79,4 +80,17 @@ TEST(Grain, SampleOfAngularGrainsCompresses) {
   EXPECT_EQ(r.particles, 40u);
   EXPECT_GT(r.e0, 0.3);
   EXPECT_LT(r.e0, 2.0);
+}
+
+// The shipped library (experiments/shapes/make_ngo_ballast.sh): six grains of 25 to 40 spheres
+// with the proportions they were made for.
+TEST(Grain, ShippedNgoLibraryHasSixGrainsOfTwentyFiveToFortySpheres) {
+  for (int k = 1; k <= 6; ++k) {
+    const ClumpTemplate t = find_clump_template("ngo_ballast_" + std::to_string(k), DEMCAL_SOURCE_DIR "/experiments/shapes");
+    EXPECT_GE(t.radius_m.size(), 25u) << k;
+    EXPECT_LE(t.radius_m.size(), 40u) << k;
+    const GrainDimensions d = clump_dimensions(t, union_mass_properties(t, 30, 4));
+    EXPECT_NEAR(d.elongation(), 0.7, 0.05) << k;
+    EXPECT_NEAR(d.flatness(), 0.65, 0.07) << k;
+  }
 }
