@@ -5,6 +5,7 @@
 //   demcal_bench threads N STEPS T1,T2,... PAIRS
 //   demcal_bench protocol N STRAIN THREADS
 //   demcal_bench voidfill N SIZE_RATIO SEED
+//   demcal_bench replay DATA_FILE WARMUP STEPS
 //
 // Builds the Jimenez sample at N spheres, compresses it isotropically at zero friction (a dense
 // packing, mean coordination above 4) to sigma3, writes it as a LAMMPS data file, then times
@@ -25,6 +26,12 @@
 // inserted by random sequential addition (fouling's method, 2000 tries each) until one finds no
 // room. Prints one JSON line: the fines' solid fraction of the voids reached, i.e. the most that
 // direct insertion gives (the fouling keys' limit, experiments/spec.cpp).
+//
+// replay: a packing that `dense` wrote (its LAMMPS data file), rebuilt without compressing it
+// again, WARMUP steps with fixed walls and 30 degree friction, then STEPS steps inside callgrind's
+// instrumentation requests: for cache-miss counts per particle-step that do not depend on the
+// machine's noise (valgrind --tool=callgrind --cache-sim=yes --instr-atstart=no; natively the
+// requests do nothing). Prints one JSON line with the native rate.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -32,10 +39,18 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <vector>
 
 #include <xxhash.h>
+
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_START_INSTRUMENTATION
+#define CALLGRIND_STOP_INSTRUMENTATION
+#endif
 
 #include "spec.hpp"
 #include "fouling.hpp"
@@ -233,6 +248,63 @@ int voidfill(long n, double size_ratio, uint64_t seed) {
   return 0;
 }
 
+int replay(const std::string& data_file, long warmup, long steps) {
+  std::FILE* f = std::fopen(data_file.c_str(), "r");
+  if (!f) {
+    std::fprintf(stderr, "%s: cannot read\n", data_file.c_str());
+    return 2;
+  }
+  const TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml", {});
+  char line[512];
+  double box[6] = {0, 0, 0, 0, 0, 0};
+  long atoms = 0;
+  bool in_atoms = false;
+  std::vector<double> radii;
+  std::vector<Vec3> centres;
+  while (std::fgets(line, sizeof line, f)) {
+    long n = 0;
+    double lo = 0, hi = 0, d = 0, rho = 0;
+    Vec3 x;
+    int type = 0;
+    char axis = 0;
+    if (!in_atoms && std::strstr(line, " atoms") && std::sscanf(line, "%ld", &n) == 1) atoms = n;
+    else if (!in_atoms && std::sscanf(line, "%lf %lf %clo", &lo, &hi, &axis) == 3 && axis >= 'x' && axis <= 'z')
+      box[2 * (axis - 'x')] = lo, box[2 * (axis - 'x') + 1] = hi;
+    else if (std::strncmp(line, "Atoms", 5) == 0) in_atoms = true;
+    else if (in_atoms && std::sscanf(line, "%ld %d %lf %lf %lf %lf %lf", &n, &type, &d, &rho, &x.x, &x.y, &x.z) == 7)
+      radii.push_back(0.5 * d), centres.push_back(x);
+  }
+  std::fclose(f);
+  if (atoms == 0 || static_cast<long>(radii.size()) != atoms) {
+    std::fprintf(stderr, "%s: expected %ld atoms of a demcal_bench dense data file, read %zu\n", data_file.c_str(), atoms, radii.size());
+    return 2;
+  }
+  Model model = build_model(spec, radii);
+  State s;
+  for (size_t i = 0; i < radii.size(); ++i) {
+    const SphereMass m = sphere_mass(radii[i], model.density_kg_m3);
+    s.add_sphere(radii[i], m.inv_mass, m.inv_inertia, centres[i]);
+    s.solid_volume_m3 += m.volume_m3;
+  }
+  const double pad = spec.sizes.diameter_m;  // as dense wrote the box
+  for (int w = 0; w < 6; ++w) s.walls.position_m[w] = box[w] + (w % 2 == 0 ? pad : -pad), s.walls.mode[w] = WallMode::fixed;
+  s.friction_tan = std::tan(30.0 * 3.14159265358979323846 / 180.0);
+  build_neighbors(model, s);
+  for (long k = 0; k < warmup; ++k) step(model, s, false);
+  const auto t0 = std::chrono::steady_clock::now();
+  CALLGRIND_START_INSTRUMENTATION;
+  for (long k = 0; k < steps; ++k) step(model, s, false);
+  CALLGRIND_STOP_INSTRUMENTATION;
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  step(model, s, true);
+  std::printf("{\"engine\": \"demcal\", \"mode\": \"replay\", \"particles\": %zu, \"warmup\": %ld, \"steps\": %ld, "
+              "\"pairs_listed\": %zu, \"coordination\": %.3f, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, "
+              "\"state_hash\": \"%016llx\"}\n",
+              s.size(), warmup, steps, s.neighbors.partner.size(), coordination_number(s), seconds,
+              static_cast<double>(s.size()) * steps / seconds, state_hash(s));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -251,8 +323,10 @@ int main(int argc, char** argv) {
   }
   if (mode == "protocol" && argc == 5) return protocol(std::atol(argv[2]), std::atof(argv[3]), std::atoi(argv[4]));
   if (mode == "voidfill" && argc == 5) return voidfill(std::atol(argv[2]), std::atof(argv[3]), std::strtoull(argv[4], nullptr, 10));
+  if (mode == "replay" && argc == 5) return replay(argv[2], std::atol(argv[3]), std::atol(argv[4]));
   std::fprintf(stderr,
                "usage: demcal_bench dense N STEPS DATA_FILE [THREADS]\n       demcal_bench threads N STEPS T1,T2,... PAIRS\n"
-               "       demcal_bench protocol N STRAIN THREADS\n       demcal_bench voidfill N SIZE_RATIO SEED\n");
+               "       demcal_bench protocol N STRAIN THREADS\n       demcal_bench voidfill N SIZE_RATIO SEED\n"
+               "       demcal_bench replay DATA_FILE WARMUP STEPS\n");
   return 2;
 }
