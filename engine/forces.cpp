@@ -252,8 +252,7 @@ template <class Law, bool kClasses>
 ContactList contacts_of(const Law& law, const Model& model, const State& s) {
   // A copy of the pair histories, advanced by a zero increment: the forces of the current
   // configuration, and the State untouched.
-  State copy_holder;
-  NeighborList& nl = copy_holder.neighbors;
+  NeighborList nl;
   nl.row_start = s.neighbors.row_start;
   nl.partner = s.neighbors.partner;
   nl.shear_force_n = s.neighbors.shear_force_n;
