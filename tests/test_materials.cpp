@@ -180,7 +180,11 @@ TEST(Materials, PairsMatchYadesIp2Functors) {
     EXPECT_NEAR(kn, kn_yade, 1e-9 * kn_yade) << line;
     EXPECT_NEAR(ks, ks_yade, 1e-9 * ks_yade) << line;
     EXPECT_NEAR(fn, fn_yade, 1e-9 * fn_yade) << line;
-    EXPECT_NEAR(std::min(s.friction_tan, m.extra_materials[0].friction_tan), tan_yade, 1e-12) << line;
+    // The friction the engine applies: one increment far past the Coulomb cap leaves |Fs| = Fn tan(phi).
+    s.neighbors.shear_force_n.assign(s.neighbors.shear_force_n.size(), Vec3{});
+    s.velocity_m_s[1] = {0, 1e9, 0};
+    compute_forces(m, s, false);
+    EXPECT_NEAR(std::abs(s.force_n[0].y) / fn, tan_yade, 1e-12) << line;
     ++cases;
   }
   EXPECT_GE(cases, 6);
