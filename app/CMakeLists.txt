@@ -3,6 +3,7 @@ add_executable(demcal main.cpp calibrate_bayes.cpp)
 set_target_properties(demcal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(demcal PRIVATE DEMCAL_VERSION="${PROJECT_VERSION}"
   DEMCAL_DEFAULT_SPEC="${PROJECT_SOURCE_DIR}/experiments/jimenez/clean_ballast.toml"
+  DEMCAL_DEFAULT_SHEAR_BOX_SPEC="${PROJECT_SOURCE_DIR}/experiments/ngo/fouling_shear_box.toml"
   DEMCAL_DEFAULT_HEAP_SPEC="${PROJECT_SOURCE_DIR}/experiments/mcdowell/scaled_ballast.toml"
   DEMCAL_DEFAULT_CALIBRATION_SPEC="${PROJECT_SOURCE_DIR}/experiments/jimenez/dense_calibration.toml"
   DEMCAL_SHAPES_DIR="${PROJECT_SOURCE_DIR}/experiments/shapes")

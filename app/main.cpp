@@ -20,6 +20,8 @@
 #include "heap.hpp"
 #include "batch.hpp"
 #include "heap_report.hpp"
+#include "shear_box.hpp"
+#include "shear_box_report.hpp"
 #include "mpi_dispatch.hpp"
 #include "physics_id.hpp"
 #include "curve_metrics.hpp"
@@ -772,6 +774,107 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
   return 0;
 }
 
+
+// demcal shear-box: the direct shear test of the spec's grains (experiments/shear_box.hpp). With
+// --db the run is looked up in and stored into the run registry, keyed by the spec with its
+// [shear_box] table, the seed and the physics id, as a triaxial run is.
+int shear_box_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets,
+                      const std::string& out_dir, const std::string& db_path, bool plot, int threads_per_run) {
+  std::vector<Override> spec_overrides, all;
+  for (const std::string& s : sets) {
+    all.push_back(parse_override(s));
+    if (all.back().key.rfind("shear_box.", 0) != 0) spec_overrides.push_back(all.back());
+  }
+  const TriaxialSpec spec = load_spec(spec_path, spec_overrides);  // throws SpecError before anything runs
+  refuse_relative_density(spec);
+  const ShearBoxOptions options = load_shear_box_options(spec_path, all);
+  std::string command = "demcal shear-box " + spec_path + " --seed " + std::to_string(seed);
+  for (const std::string& s : sets) command += " --set " + s;
+  command += " --out " + out_dir;
+  if (!db_path.empty()) command += " --db " + db_path;
+  std::error_code ec;
+  const bool out_existed = fs::exists(out_dir);
+  fs::create_directories(out_dir, ec);
+  if (ec) throw SpecError(out_dir + ": cannot create the output folder: " + ec.message());
+  const fs::path dir(out_dir);
+  const std::string stored_spec = spec.canonical_toml + shear_box_canonical_toml(options);
+  const std::string key = run_key(stored_spec, seed, kPhysicsId);
+  std::unique_ptr<Registry> registry;
+  if (!db_path.empty()) {
+    registry = std::make_unique<Registry>(db_path);
+    note_stale_runs(*registry);
+    if (auto stored = registry->find_run(key); stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
+      const RunFile f = read_run_h5(registry->curve_path(key));
+      const std::vector<ShearRow> curve = f.shear_box.empty() ? std::vector<ShearRow>{} : shear_rows(f.shear_box);
+      std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
+      write_run_h5((dir / "run.h5").string(), f);
+      write_shear_box_outputs(out_dir, curve, stored->summary_json, options, command, plot);
+      std::fprintf(stderr, "status: %s\n", stored->outcome.text().c_str());
+      std::printf("curve: %s\nsummary: %s\nrun: %s\n", (dir / "shear_curve.csv").c_str(), (dir / "summary.json").c_str(),
+                  (dir / "run.h5").c_str());
+      return stored->outcome.ok() ? 0 : kExitRunFailed;
+    }
+  }
+  const int threads = engine_threads(threads_per_run, spec.particles);
+  std::fprintf(stderr, "demcal %s (%s): direct shear, %ld grains, %.4g x %.4g m box at %.4g Pa, seed %llu, %d engine thread%s, spec %s\n",
+               DEMCAL_VERSION, kPhysicsId, spec.particles, options.length_m, options.width_m, options.normal_stress_pa,
+               static_cast<unsigned long long>(seed), threads, threads == 1 ? "" : "s", spec_path.c_str());
+  ProgressFn progress;
+  if (isatty(fileno(stderr)))
+    progress = [last = std::chrono::steady_clock::time_point{}](const Progress& p) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::milliseconds(250)) return;
+      last = now;
+      if (std::string(p.phase) == "shearing")
+        std::fprintf(stderr, "\r\033[K%-13s step %9ld  shear strain %6.3f %%  tau %9.1f Pa  %.3g steps/s  %4.0f s left", p.phase,
+                     p.step, 100.0 * p.axial_strain, p.q_pa, p.steps_per_s, p.seconds_left);
+      else
+        std::fprintf(stderr, "\r\033[K%-13s step %9ld  top plate %9.1f Pa  unbalanced %.3g  %.3g steps/s", p.phase, p.step,
+                     p.q_pa, p.unbalanced, p.steps_per_s);
+      std::fflush(stderr);
+    };
+  const ShearBoxResult r = run_shear_box(spec, options, seed, progress, threads);
+  if (progress) std::fprintf(stderr, "\r\033[K");
+  if (r.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind
+    if (!out_existed) fs::remove(out_dir, ec);
+    throw SpecError(r.outcome.reason);
+  }
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  const std::string summary = shear_summary_json(r, options, seed, command);
+  RunFile file{stored_spec, seed, r.outcome, summary, kPhysicsId, {}, RunScalars{}, {}, r.ok() ? shear_columns(r.curve) : ShearColumns{}};
+  write_run_h5((dir / "run.h5").string(), file);
+  write_shear_box_outputs(out_dir, r.curve, summary, options, command, plot);
+  if (registry) {
+    StoredRun run;
+    run.key = key;
+    run.spec_toml = stored_spec;
+    run.physics_id = kPhysicsId;
+    run.seed = seed;
+    run.particles = static_cast<long>(r.grains);
+    run.outcome = r.outcome;
+    run.steps = r.consolidation_steps + r.shear_steps;
+    run.wall_seconds = r.wall_seconds;
+    run.summary_json = summary;
+    run.curve_file = "curves/" + key + ".h5";
+    write_run_h5(registry->curve_path(key), file);
+    registry->store_run(run);
+  }
+  if (!r.ok()) {
+    std::fprintf(stderr, "status: %s\nsummary: %s\n", r.outcome.text().c_str(), (dir / "summary.json").c_str());
+    return kExitRunFailed;
+  }
+  const ShearBoxMetrics m = shear_box_metrics(r.curve, options.normal_stress_pa);
+  std::fprintf(stderr,
+               "height %.4g m, e0 %.4f; tau_peak %.4g Pa at shear strain %.4f (phi %.2f deg), residual %.4g Pa (phi %.2f deg), "
+               "max dilation %.3g m, dilation angle %.2f deg; sigma_n within %.2f %%\n%ld steps (%ld consolidation, %ld shearing) in %.1f s\n",
+               r.height_m, r.e0, m.tau_peak_pa, m.shear_strain_at_peak, m.phi_peak_deg, m.tau_residual_pa, m.phi_residual_deg,
+               m.max_dilation_m, m.dilation_angle_deg, 100.0 * m.normal_stress_max_deviation,
+               r.consolidation_steps + r.shear_steps, r.consolidation_steps, r.shear_steps, r.wall_seconds);
+  std::printf("curve: %s\nsummary: %s\nrun: %s\n", (dir / "shear_curve.csv").c_str(), (dir / "summary.json").c_str(),
+              (dir / "run.h5").c_str());
+  if (plot) std::printf("plot: %s\n", (dir / "shear.svg").c_str());
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -819,8 +922,25 @@ int main(int argc, char** argv) {
   int heap_threads = 0;
   heap->add_option("--threads-per-run", heap_threads, "engine threads (default 0: as for run)")->check(CLI::NonNegativeNumber);
 
+
+  std::string sb_spec = DEMCAL_DEFAULT_SHEAR_BOX_SPEC, sb_out = "out/shear-box", sb_db;
+  uint64_t sb_seed = 1;
+  std::vector<std::string> sb_sets;
+  bool sb_no_plot = false;
+  int sb_threads = 0;
+  CLI::App* shear_box = app.add_subcommand(
+      "shear-box", "direct shear test of a spec's grains: a split box under a normal stress (shear_curve.csv, summary.json, run.h5, shear.svg)");
+  shear_box->add_option("spec", sb_spec, "spec file (TOML) with the grains, material and an optional [shear_box] table")->capture_default_str();
+  shear_box->add_option("--seed", sb_seed, "random seed")->capture_default_str();
+  shear_box->add_option("--set", sb_sets, "override a spec or shear_box value, section.key=value (repeatable)");
+  shear_box->add_option("--out", sb_out, "output folder")->capture_default_str();
+  shear_box->add_option("--db", sb_db, "run registry (SQLite): reuse the stored run or store this one");
+  shear_box->add_flag("--no-plot", sb_no_plot, "skip shear.svg (no gnuplot needed)");
+  shear_box->add_option("--threads-per-run", sb_threads, "engine threads (default 0: as for run)")->check(CLI::NonNegativeNumber);
+
   app.add_subcommand("keys", "list every key a spec may hold, every section, with its type, default and range")->callback([] {
-    std::cout << describe_spec_keys() << describe_study_keys() << describe_heap_keys() << describe_calibration_keys()
+    std::cout << describe_spec_keys() << describe_study_keys() << describe_heap_keys() << describe_shear_box_keys()
+              << describe_calibration_keys()
               << "# contact laws\n" << describe_contact_laws();
   });
   app.add_subcommand("fields", "list the run scalars and curve columns every run reports, with units and meanings")->callback([] {
@@ -955,6 +1075,7 @@ int main(int argc, char** argv) {
     if (*shape) return shape_command(shape_name, shape_orientations);
     if (*make_grain) return make_grain_command(grain);
     if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot, heap_threads);
+    if (*shear_box) return shear_box_command(sb_spec, sb_seed, sb_sets, sb_out, sb_db, !sb_no_plot, sb_threads);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitBadInput;

@@ -47,6 +47,51 @@ std::string read_string_attr(hid_t loc, const char* name, const std::string& pat
 }  // namespace
 
 namespace {
+using Columns = std::vector<std::pair<std::string, std::vector<double>>>;
+
+// A group of named columns (/fabric, /shear_box); not written when empty.
+void write_column_group(hid_t file, const char* name, const Columns& columns, const std::string& path) {
+  if (columns.empty()) return;
+  hid_t group = check_id(H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path, "creating a column group");
+  for (const auto& [column, values] : columns) {
+    const hsize_t m = values.size();
+    hid_t s = H5Screate_simple(1, &m, nullptr);
+    hid_t ds = check_id(H5Dcreate2(group, column.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
+                        "creating a column dataset");
+    if (m) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), path, "writing a column");
+    H5Dclose(ds);
+    H5Sclose(s);
+  }
+  H5Gclose(group);
+}
+
+// The columns of a group in name order; none when the group is absent.
+Columns read_column_group(hid_t file, const char* name, const std::string& path) {
+  Columns out;
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) return out;
+  hid_t group = check_id(H5Gopen2(file, name, H5P_DEFAULT), path, "opening a column group");
+  std::vector<std::string> names;
+  H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+             [](hid_t, const char* column, const H5L_info_t*, void* names_out) -> herr_t {
+               static_cast<std::vector<std::string>*>(names_out)->push_back(column);
+               return 0;
+             },
+             &names);
+  for (const std::string& column : names) {
+    hid_t ds = check_id(H5Dopen2(group, column.c_str(), H5P_DEFAULT), path, "opening a column dataset");
+    hid_t space = H5Dget_space(ds);
+    hsize_t m = 0;
+    H5Sget_simple_extent_dims(space, &m, nullptr);
+    std::vector<double> values(m);
+    if (m) check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), path, "reading a column");
+    out.emplace_back(column, std::move(values));
+    H5Sclose(space);
+    H5Dclose(ds);
+  }
+  H5Gclose(group);
+  return out;
+}
+
 void write_scalars(hid_t file, const RunScalars& scalars, const std::string& path) {
   hid_t group = check_id(H5Gcreate2(file, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path, "creating /scalars");
   hid_t space = H5Screate(H5S_SCALAR);
@@ -102,19 +147,8 @@ void write_run_contents(hid_t file, const RunFile& run, const std::string& path)
   H5Sclose(space);
   H5Gclose(group);
   write_scalars(file, run.scalars, path);
-  if (!run.fabric.empty()) {
-    hid_t fabric = check_id(H5Gcreate2(file, "fabric", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path, "creating /fabric");
-    for (const auto& [name, values] : run.fabric) {
-      const hsize_t m = values.size();
-      hid_t s = H5Screate_simple(1, &m, nullptr);
-      hid_t ds = check_id(H5Dcreate2(fabric, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
-                          "creating a fabric dataset");
-      if (m) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), path, "writing the fabric");
-      H5Dclose(ds);
-      H5Sclose(s);
-    }
-    H5Gclose(fabric);
-  }
+  write_column_group(file, "fabric", run.fabric, path);
+  write_column_group(file, "shear_box", run.shear_box, path);
 }
 }  // namespace
 
@@ -173,28 +207,8 @@ RunFile read_run_h5(const std::string& path) {
   }
   H5Gclose(group);
   run.scalars = read_scalars(file, path);
-  if (H5Lexists(file, "fabric", H5P_DEFAULT) > 0) {
-    hid_t fabric = check_id(H5Gopen2(file, "fabric", H5P_DEFAULT), path, "opening /fabric");
-    std::vector<std::string> names;
-    H5Literate(fabric, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-                [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
-                  static_cast<std::vector<std::string>*>(out)->push_back(name);
-                  return 0;
-                },
-                &names);
-    for (const std::string& name : names) {
-      hid_t ds = check_id(H5Dopen2(fabric, name.c_str(), H5P_DEFAULT), path, "opening a fabric dataset");
-      hid_t space = H5Dget_space(ds);
-      hsize_t m = 0;
-      H5Sget_simple_extent_dims(space, &m, nullptr);
-      std::vector<double> values(m);
-      if (m) check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), path, "reading the fabric");
-      run.fabric.emplace_back(name, std::move(values));
-      H5Sclose(space);
-      H5Dclose(ds);
-    }
-    H5Gclose(fabric);
-  }
+  run.fabric = read_column_group(file, "fabric", path);
+  run.shear_box = read_column_group(file, "shear_box", path);
   H5Fclose(file);
   return run;
 }

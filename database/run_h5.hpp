@@ -24,6 +24,9 @@ struct RunFile {
   // `demcal run --fabric`: under /fabric, one dataset per column of fabric.csv (one value per
   // snapshot); empty and absent otherwise. Not stored in the run database's copy.
   std::vector<std::pair<std::string, std::vector<double>>> fabric;
+  // A direct shear test (`demcal shear-box`): under /shear_box, one dataset per column of
+  // shear_curve.csv; its /curve then holds no rows. Empty and absent for a triaxial run.
+  std::vector<std::pair<std::string, std::vector<double>>> shear_box;
 };
 
 // Writes path.tmp then renames it over path; throws std::runtime_error naming the file.

@@ -109,7 +109,7 @@ struct PairContact {
 };
 struct WallContactForce {
   uint32_t i;
-  int wall;                   // 0..5 (Walls)
+  int wall;                   // 0..5 (Walls), or 6 + b for Walls::blocks[b]
   Vec3 point_m;               // on the wall plane
   Vec3 force_on_particle_n;
 };

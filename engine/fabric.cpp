@@ -135,7 +135,7 @@ FabricSnapshot measure_fabric(const Model& model, const State& s, const FabricOp
     const uint32_t b = body_of[w.i];
     // The wall's force on the body at its contact point: compression positive, as the pairs'.
     add_scaled(out.love_weber_pa, outer(w.force_on_particle_n, w.point_m - centre[b]), -1.0 / volume);
-    wall_force[w.wall / 2] += std::abs(w.force_on_particle_n[w.wall / 2]);
+    if (w.wall < 6) wall_force[w.wall / 2] += std::abs(w.force_on_particle_n[w.wall / 2]);
   }
   for (int a = 0; a < 3; ++a) out.wall_stress_pa[a] = 0.5 * wall_force[a] / s.walls.area(2 * a);
   for (int k = 0; k < 3; ++k) out.mean_normal_force_by_kind[k] = out.contacts_by_kind[k] ? kind_force[k] / out.contacts_by_kind[k] : 0.0;

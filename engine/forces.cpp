@@ -46,6 +46,8 @@ struct ForceArrays {
   const uint8_t* material;
   double class_tan[kMaxMaterials];  // tan(phi) per class: class 0 the State's (switched), others fixed
   double wall_lo[3], wall_hi[3];
+  const WallBlock* wall_blocks;  // Walls::blocks; none (count 0) in the triaxial cell
+  int wall_block_count;
 
   ForceArrays(const Model& model, State& s)
       : n(s.size()), dt(model.dt_s), tan_phi(s.friction_tan), eta(s.rolling_friction), force(s.force_n.data()),
@@ -55,7 +57,7 @@ struct ForceArrays {
         // build_neighbors carries a rolling moment per pair when the law has rolling stiffness.
         rolling(model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr),
         material(model.extra_materials.empty() || s.material_class.empty() ? nullptr : s.material_class.data()),
-        class_tan{s.friction_tan} {
+        class_tan{s.friction_tan}, wall_blocks(s.walls.blocks.data()), wall_block_count(static_cast<int>(s.walls.blocks.size())) {
     for (size_t c = 0; c < model.extra_materials.size(); ++c) class_tan[c + 1] = model.extra_materials[c].friction_tan;
     for (int a = 0; a < 3; ++a) wall_lo[a] = s.walls.position_m[2 * a], wall_hi[a] = s.walls.position_m[2 * a + 1];
   }
@@ -64,6 +66,7 @@ struct ForceArrays {
 // Sums over all particles, in particle order.
 struct ContactSums {
   double wall_force[6] = {0, 0, 0, 0, 0, 0}, wall_k[6] = {0, 0, 0, 0, 0, 0};
+  Vec3 block_force[kMaxWallBlocks];
   double sum_contact_force = 0;
   long contacts_pp = 0, contacts_pw = 0;
 
@@ -73,6 +76,7 @@ struct ContactSums {
   }
   void store(State& s, bool with_stats) const {
     for (int k = 0; k < 6; ++k) s.walls.force_n[k] = wall_force[k], s.walls.contact_stiffness[k] = wall_k[k];
+    for (size_t b = 0; b < s.walls.blocks.size(); ++b) s.walls.blocks[b].force_n = block_force[b];
     if (with_stats) {
       s.stats.sum_contact_force_n = sum_contact_force;
       s.stats.contacts_pp = contacts_pp;
@@ -99,6 +103,18 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
     if (!sums) continue;
     sums->wall_force[w] += c.force_n;
     sums->wall_k[w] += c.stiffness_n_m;
+    if (with_stats) sums->sum_contact_force += c.force_n, ++sums->contacts_pw;
+  }
+  if (a.wall_block_count == 0) return;
+  BlockTouch touch[kMaxWallBlocks];
+  const int m = touch_blocks(a.wall_blocks, a.wall_block_count, p, ri, touch);
+  for (int q = 0; q < m; ++q) {
+    const WallContact c = kClasses && a.material[i] ? law.wall_of(a.material[i], ri, touch[q].overlap_m)
+                                                    : law.wall(ri, touch[q].overlap_m);
+    const Vec3 f = c.force_n * touch[q].normal;
+    fi += f;
+    if (!sums) continue;
+    sums->block_force[touch[q].block] -= f;
     if (with_stats) sums->sum_contact_force += c.force_n, ++sums->contacts_pw;
   }
 }
@@ -275,6 +291,7 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
     for (int w = 0; w < 6; ++w) {  // one wall at a time: the others moved out of reach
       Vec3 single{};
       ForceArrays one = a;
+      one.wall_block_count = 0;
       for (int other = 0; other < 3; ++other) one.wall_lo[other] = -INFINITY, one.wall_hi[other] = INFINITY;
       const int axis = w / 2;
       (w % 2 == 0 ? one.wall_lo[axis] : one.wall_hi[axis]) = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
@@ -283,6 +300,14 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
       Vec3 point = a.pos[i];
       point[axis] = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
       out.walls.push_back({static_cast<uint32_t>(i), w, point, single});
+    }
+    if (a.wall_block_count == 0) continue;
+    BlockTouch touch[kMaxWallBlocks];
+    const int m = touch_blocks(a.wall_blocks, a.wall_block_count, a.pos[i], a.rad[i], touch);
+    for (int q = 0; q < m; ++q) {
+      const WallContact c = kClasses && a.material[i] ? law.wall_of(a.material[i], a.rad[i], touch[q].overlap_m)
+                                                      : law.wall(a.rad[i], touch[q].overlap_m);
+      out.walls.push_back({static_cast<uint32_t>(i), 6 + touch[q].block, touch[q].point_m, c.force_n * touch[q].normal});
     }
   }
   return out;

@@ -7,6 +7,7 @@
 
 #include "rigid_rotation.hpp"
 #include "vec3.hpp"
+#include "wall_blocks.hpp"
 
 namespace demcal {
 
@@ -29,11 +30,17 @@ struct Walls {
   // Servo memory:
   std::array<double, 6> stiffness_used{};      // the stiffness the servo divides by (updated every few steps)
   std::array<double, 6> previous_translation{};
+  // Where the cell is not the planes' cuboid (a shear box's split sides are blocks, and its x planes
+  // stand far outside them), the area a wall loads: its stress and servo use it when > 0.
+  std::array<double, 6> loaded_area_m2{};
+  // Rigid cuboid walls besides the planes (wall_blocks.hpp); empty for the triaxial cell.
+  std::vector<WallBlock> blocks;
 
   double length(int axis) const { return position_m[2 * axis + 1] - position_m[2 * axis]; }
   double volume() const { return length(0) * length(1) * length(2); }
-  // Area of wall w: the product of the other two box lengths.
+  // Area of wall w: the product of the other two box lengths, unless loaded_area_m2 says otherwise.
   double area(int w) const {
+    if (loaded_area_m2[w] > 0) return loaded_area_m2[w];
     int a = w / 2;
     return length((a + 1) % 3) * length((a + 2) % 3);
   }

@@ -58,6 +58,10 @@ std::string check_state(const State& s) {
     if (!std::isfinite(w.position_m[k]) || !std::isfinite(w.force_n[k])) return "non-finite wall position or force";
   for (int a = 0; a < 3; ++a)
     if (!(w.length(a) > 0)) return "walls crossed: the cell has collapsed";
+  if (w.blocks.size() > static_cast<size_t>(kMaxWallBlocks)) return "more wall blocks than the force stage handles";
+  for (const WallBlock& b : w.blocks)
+    if (!std::isfinite(b.lo_m.x + b.lo_m.y + b.lo_m.z + b.hi_m.x + b.hi_m.y + b.hi_m.z + b.force_n.x + b.force_n.y + b.force_n.z))
+      return "non-finite wall block position or force";
   for (size_t i = 0; i < s.size(); ++i) {
     const Vec3 p = s.position_m[i], v = s.velocity_m_s[i];
     if (!std::isfinite(p.x + p.y + p.z + v.x + v.y + v.z)) {
@@ -71,6 +75,17 @@ std::string check_state(const State& s) {
       if (p[a] < w.position_m[2 * a] - margin || p[a] > w.position_m[2 * a + 1] + margin) {
         std::ostringstream m;
         m << "particle " << i << " escaped through a wall at step " << s.step;
+        return m.str();
+      }
+    }
+    for (size_t b = 0; b < w.blocks.size() && (s.wall_free.empty() || !s.wall_free[i]); ++b) {
+      // Inside a block by more than its radius on every axis: it went through the block's face.
+      bool deep = true;
+      for (int a = 0; a < 3; ++a)
+        deep = deep && p[a] > w.blocks[b].lo_m[a] + s.radius_m[i] && p[a] < w.blocks[b].hi_m[a] - s.radius_m[i];
+      if (deep) {
+        std::ostringstream m;
+        m << "particle " << i << " went into wall block " << b << " at step " << s.step;
         return m.str();
       }
     }

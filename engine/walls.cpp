@@ -61,6 +61,11 @@ void move_walls(const Model& model, State& s) {
     const double inward = (k % 2 == 0) ? 1.0 : -1.0;
     w.position_m[k] += inward * w.inward_speed_m_s[k] * model.dt_s;
   }
+  for (WallBlock& b : w.blocks) {
+    const Vec3 shift = model.dt_s * b.velocity_m_s;
+    b.lo_m += shift;
+    b.hi_m += shift;
+  }
 }
 
 }  // namespace demcal

@@ -1,8 +1,8 @@
 #include "heap.hpp"
 
-#include <gsl/gsl_fit.h>
+#include "number_table.hpp"
 
-#include <toml++/toml.h>
+#include <gsl/gsl_fit.h>
 
 #include <algorithm>
 #include <chrono>
@@ -15,41 +15,15 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-struct HeapKey {
-  const char* key;
-  double HeapOptions::*field;
-  double lo, hi;  // open interval, except hi when finite (closed)
-  const char* meaning;
+const NumberKey<HeapOptions> kHeapKeys[] = {
+    {"column_aspect_ratio", &HeapOptions::column_aspect_ratio, 0.25, 10, false, "height / width of the settled column"},
+    {"release_speed_m_s", &HeapOptions::release_speed_m_s, 0, INFINITY, false, "outward speed of the released walls, m/s"},
+    {"gravity_m_s2", &HeapOptions::gravity_m_s2, 0, INFINITY, false, "gravitational acceleration, m/s2"},
+    {"column_solid_fraction", &HeapOptions::column_solid_fraction, 0.01, 0.5, false, "solid fraction of the loose column the grains are inserted into"},
+    {"carpet_diameter_factor", &HeapOptions::carpet_diameter_factor, 0.05, 2, false, "floor carpet sphere diameter / mean grain diameter"},
+    {"rest_kinetic_ratio", &HeapOptions::rest_kinetic_ratio, 0, 1, false, "at rest: kinetic energy per grain below ratio * m g d"},
+    {"max_time_s", &HeapOptions::max_time_s, 0, INFINITY, false, "simulated time allowed for each of settling and release, s"},
 };
-const HeapKey kHeapKeys[] = {
-    {"column_aspect_ratio", &HeapOptions::column_aspect_ratio, 0.25, 10, "height / width of the settled column"},
-    {"release_speed_m_s", &HeapOptions::release_speed_m_s, 0, INFINITY, "outward speed of the released walls, m/s"},
-    {"gravity_m_s2", &HeapOptions::gravity_m_s2, 0, INFINITY, "gravitational acceleration, m/s2"},
-    {"column_solid_fraction", &HeapOptions::column_solid_fraction, 0.01, 0.5, "solid fraction of the loose column the grains are inserted into"},
-    {"carpet_diameter_factor", &HeapOptions::carpet_diameter_factor, 0.05, 2, "floor carpet sphere diameter / mean grain diameter"},
-    {"rest_kinetic_ratio", &HeapOptions::rest_kinetic_ratio, 0, 1, "at rest: kinetic energy per grain below ratio * m g d"},
-    {"max_time_s", &HeapOptions::max_time_s, 0, INFINITY, "simulated time allowed for each of settling and release, s"},
-};
-
-std::string known_heap_keys() {
-  std::string out;
-  for (const HeapKey& k : kHeapKeys) out += (out.empty() ? "" : ", ") + std::string(k.key);
-  return out;
-}
-
-void set_heap_key(HeapOptions& o, const std::string& key, double value, const std::string& where) {
-  for (const HeapKey& k : kHeapKeys) {
-    if (key != k.key) continue;
-    if (!(value > k.lo && value <= k.hi)) {
-      std::ostringstream m;
-      m << where << ": expected a number in (" << k.lo << ", " << k.hi << "] (" << k.meaning << "), got " << value;
-      throw SpecError(m.str());
-    }
-    o.*k.field = value;
-    return;
-  }
-  throw SpecError(where + ": unknown key (known in [heap]: " + known_heap_keys() + ")");
-}
 
 using Clock = std::chrono::steady_clock;
 
@@ -65,44 +39,10 @@ double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, d
 
 }  // namespace
 
-std::string describe_heap_keys() {
-  std::ostringstream out;
-  const HeapOptions defaults;
-  for (const HeapKey& k : kHeapKeys) {
-    out << "heap." << k.key << "  a number ";
-    if (std::isfinite(k.hi)) out << "in (" << k.lo << ", " << k.hi << "]";
-    else out << "> " << k.lo;
-    out << "  default " << defaults.*k.field << "  " << k.meaning << "\n";
-  }
-  return out.str();
-}
+std::string describe_heap_keys() { return describe_number_table<HeapOptions>("heap", kHeapKeys); }
 
 HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides) {
-  HeapOptions o;
-  toml::table root;
-  try {
-    root = toml::parse_file(spec_path);
-  } catch (const toml::parse_error& e) {
-    throw SpecError(spec_path + ": " + std::string(e.description()));
-  }
-  if (const toml::node* n = root.get("heap")) {
-    const toml::table* t = n->as_table();
-    if (!t) throw SpecError(spec_path + ": 'heap' must be a table ([heap])");
-    for (auto&& [k, v] : *t) {
-      const std::string where = spec_path + ": key 'heap." + std::string(k.str()) + "'";
-      if (!v.is_number()) throw SpecError(where + ": expected a number");
-      set_heap_key(o, std::string(k.str()), *v.value<double>(), where);
-    }
-  }
-  for (const Override& ov : overrides) {
-    if (ov.key.rfind("heap.", 0) != 0) continue;
-    const std::string where = "--set " + ov.key;
-    char* end = nullptr;
-    const double value = std::strtod(ov.value.c_str(), &end);
-    if (ov.value.empty() || *end != '\0') throw SpecError(where + ": expected a number, got '" + ov.value + "'");
-    set_heap_key(o, ov.key.substr(5), value, where);
-  }
-  return o;
+  return load_number_table<HeapOptions>(spec_path, "heap", kHeapKeys, overrides);
 }
 
 void measure_heap(const std::vector<Vec3>& pos, const std::vector<double>& rad, double axis_x, double axis_y,

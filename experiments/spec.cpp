@@ -99,7 +99,7 @@ const KeyRule kRules[] = {
 };
 
 // Sections that other commands validate (calibration), passed through untouched here.
-const char* kForeignSections[] = {"calibration", "study", "heap"};
+const char* kForeignSections[] = {"calibration", "study", "heap", "shear_box"};
 
 std::string type_name(const toml::node& n) {
   if (n.is_integer()) return "integer";

@@ -74,4 +74,13 @@ expect_bad "sample.initial_solid_fraction" calibrate "$src/experiments/mcdowell/
 [ "$(runs "$work/db3.sqlite")" = 0 ] || fail "a Bayesian calibration stored an unplaceable sample"
 expect_bad "heap.column_solid_fraction" heap "$ballast" --set sample.particles=60 --set heap.column_solid_fraction=0.5 --out "$work/o12"
 [ -n "$(ls -A "$work/o12" 2>/dev/null)" ] && fail "a refused heap wrote outputs"
+# The shear box: a misspelt [shear_box] key, an impossible box, a bad spec key; exit 2, nothing written or stored.
+box="$src/experiments/ngo/fouling_shear_box.toml"
+expect_bad "shear_box.lenght_m" shear-box "$box" --set shear_box.lenght_m=0.06 --out "$work/o15"
+expect_bad "shear_box.final_shear_strain" shear-box "$box" --set shear_box.final_shear_strain=0.9 --out "$work/o15"
+expect_bad "material.frction_deg" shear-box "$box" --set material.frction_deg=10 --out "$work/o15"
+[ -e "$work/o15" ] && fail "an output folder was created for a bad shear-box spec"
+expect_bad "narrower than two of its largest grains" shear-box "$box" --set shear_box.width_m=0.01 --db "$work/db4.sqlite" --out "$work/o16"
+[ -e "$work/o16" ] && fail "a refused shear box left its output folder"
+[ "$(runs "$work/db4.sqlite")" = 0 ] || fail "a refused shear box was stored"
 echo "cli bad input: ok"

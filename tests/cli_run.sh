@@ -57,4 +57,16 @@ for f in report.md critical.json cov_E0.svg mean_q_ult.svg; do [ -s "$work/study
 grep -q '"status": "ok"' "$work/heap/heap.json" || fail "heap status"
 grep -q '"command": "demcal heap ' "$work/heap/heap.json" || fail "heap.json records its command"
 for f in profile.csv spheres.csv heap.svg; do [ -s "$work/heap/$f" ] || fail "heap did not write $f"; done
+# A small shear box, stored, then served from the database with the same outputs.
+box_args=(--set sample.particles=300 --set sample.diameter_m=0.006 --set shear_box.length_m=0.04 --set shear_box.width_m=0.04
+          --set shear_box.final_shear_strain=0.04 --db "$work/box.sqlite")
+"$demcal" shear-box "$src/experiments/ngo/fouling_shear_box.toml" "${box_args[@]}" --out "$work/box1" > "$work/log_b" 2>&1 \
+  || fail "shear-box: $(cat "$work/log_b")"
+for f in shear_curve.csv summary.json run.h5 shear.svg; do [ -s "$work/box1/$f" ] || fail "shear-box did not write $f"; done
+grep -q '"protocol": "shear_box"' "$work/box1/summary.json" || fail "shear-box summary names its protocol"
+grep -q '"command": "demcal shear-box ' "$work/box1/summary.json" || fail "shear-box summary records its command"
+"$demcal" shear-box "$src/experiments/ngo/fouling_shear_box.toml" "${box_args[@]}" --out "$work/box2" > "$work/log_b2" 2>&1 \
+  || fail "shear-box rerun: $(cat "$work/log_b2")"
+grep -q "^cached: " "$work/log_b2" || fail "the shear-box rerun was simulated again"
+cmp -s "$work/box1/shear_curve.csv" "$work/box2/shear_curve.csv" || fail "the stored shear-box curve differs"
 echo "cli run: ok"

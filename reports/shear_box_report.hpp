@@ -1,0 +1,26 @@
+#pragma once
+// Outputs of `demcal shear-box`: shear_curve.csv (one row per curve step, kShearColumns), summary.json
+// (the box, the consolidated sample, peak and residual strength, dilation, timing), run.h5's
+// /shear_box columns, and shear.svg (shear stress and vertical displacement against displacement)
+// drawn by shear.gp with the command that reproduces the run.
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "shear_box.hpp"
+
+namespace demcal {
+
+using ShearColumns = std::vector<std::pair<std::string, std::vector<double>>>;
+// The curve as named columns (run.h5 /shear_box), and back; shear_rows throws naming a missing column.
+ShearColumns shear_columns(const std::vector<ShearRow>& curve);
+std::vector<ShearRow> shear_rows(const ShearColumns& columns);
+
+std::string shear_summary_json(const ShearBoxResult& result, const ShearBoxOptions& options, uint64_t seed,
+                               const std::string& command);
+// Writes shear_curve.csv (when the run has a curve), summary.json and, with plot, shear.gp and shear.svg.
+void write_shear_box_outputs(const std::string& dir, const std::vector<ShearRow>& curve, const std::string& summary_json,
+                             const ShearBoxOptions& options, const std::string& command, bool plot);
+
+}  // namespace demcal
