@@ -40,6 +40,14 @@ struct ClumpMassProperties {
   int shifts = 0;
 };
 
+// Several templates in one sample (a library of grain shapes: Ngo et al.'s six ballast grains):
+// each grain takes one, by index. A single template is a library of one.
+struct ClumpLibrary {
+  std::vector<ClumpTemplate> shapes;
+  std::vector<ClumpMassProperties> properties;  // of each shape's core, as union_mass_properties gives them
+  size_t size() const { return shapes.size(); }
+};
+
 // cells_per_diameter voxels across the smallest sphere's diameter, averaged over `shifts` grids
 // offset by a fixed pseudo-random sequence (so the result is deterministic). Throws
 // std::invalid_argument on an empty template or a radius <= 0. Asperities are left out: these are

@@ -47,9 +47,16 @@ State make_state(const Model& model, const Cloud& cloud);
 // (its union volume) and a random orientation, centred where the sphere was (McDowell & Li's
 // method). Members are spheres in the particle arrays; solid volume is the sum of union volumes.
 // orientations: one per cloud sphere, or null to draw them from orientation_rng.
-State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
-                       const ClumpMassProperties& properties, Rng& orientation_rng,
+State make_clump_state(const Model& model, const Cloud& cloud, const ClumpLibrary& library,
+                       const std::vector<uint32_t>& template_of, Rng& orientation_rng,
                        const std::vector<Quaternion>* orientations = nullptr);
+// template_of: per cloud sphere, its template in the library. With one template:
+inline State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
+                              const ClumpMassProperties& properties, Rng& orientation_rng,
+                              const std::vector<Quaternion>* orientations = nullptr) {
+  return make_clump_state(model, cloud, ClumpLibrary{{shape}, {properties}}, std::vector<uint32_t>(cloud.radius_m.size(), 0),
+                          orientation_rng, orientations);
+}
 
 // Random sequential insertion of grains into a box [0, box]: spheres of the given radii, or (with
 // a template) clumps of those equal-volume radii, each at a uniform random position and
@@ -60,10 +67,12 @@ struct BoxCloud {
   std::vector<double> radius_m;  // equal-volume radius of each grain, in placement order
   std::vector<Vec3> centre_m;    // sphere centre or clump centroid
   std::vector<Quaternion> orientation;
+  std::vector<uint32_t> template_of;  // clumps: each grain's template in the library
   Vec3 box_m;
 };
-BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,
-                          const ClumpMassProperties* properties, Rng& rng);
+// library null: spheres; else grain k of `radii` is a clump of template (*template_of)[k].
+BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpLibrary* library,
+                          const std::vector<uint32_t>* template_of, Rng& rng);
 
 // Random sequential addition into the voids of a State (fines into a compressed skeleton): each
 // sphere of `radii` in turn at a uniform random position in the region (clipped to the walls, the

@@ -194,16 +194,23 @@ double clump_scale(double r, const ClumpTemplate& shape, const ClumpMassProperti
 
 // Clump samples: each sphere of the cloud replaced by a randomly oriented clump of equal volume.
 // Asperities of the template become free spheres bonded to their host member.
-State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTemplate& shape,
-                       const ClumpMassProperties& props, Rng& orientation_rng, const std::vector<Quaternion>* orientations) {
-  const size_t bodies = cloud.radius_m.size(), per = shape.radius_m.size();
-  const std::vector<Vec3> offset = body_offsets(shape, props);
+State make_clump_state(const Model& model, const Cloud& cloud, const ClumpLibrary& library,
+                       const std::vector<uint32_t>& template_of, Rng& orientation_rng,
+                       const std::vector<Quaternion>* orientations) {
+  const size_t bodies = cloud.radius_m.size();
+  std::vector<std::vector<Vec3>> offsets;
+  for (size_t t = 0; t < library.size(); ++t) offsets.push_back(body_offsets(library.shapes[t], library.properties[t]));
   State s;
   Clumps& c = s.clumps;
   c.member_start.push_back(0);
-  std::vector<uint32_t> index_of(per);
-  const double asperity_volume = asperity_volume_m3(shape);
+  std::vector<uint32_t> index_of;
   for (size_t k = 0; k < bodies; ++k) {
+    const ClumpTemplate& shape = library.shapes[template_of[k]];
+    const ClumpMassProperties& props = library.properties[template_of[k]];
+    const std::vector<Vec3>& offset = offsets[template_of[k]];
+    const size_t per = shape.radius_m.size();
+    index_of.resize(per);
+    const double asperity_volume = asperity_volume_m3(shape);
     const double r = cloud.radius_m[k];
     const double volume = 4.0 / 3.0 * kPi * r * r * r;
     const double scale = clump_scale(r, shape, props);
@@ -251,16 +258,26 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpTempla
   return out;
 }
 
-BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpTemplate* shape,
-                          const ClumpMassProperties* props, Rng& rng) {
+BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const ClumpLibrary* library,
+                          const std::vector<uint32_t>* template_of, Rng& rng) {
   if (radii.empty()) throw std::runtime_error("random_box_cloud: no grains");
-  std::vector<Vec3> offset{{0, 0, 0}};
-  std::vector<double> unit_radius{1.0};
-  if (shape) offset = body_offsets(*shape, *props), unit_radius = shape->radius_m;
-  auto scale_of = [&](double r) { return shape ? clump_scale(r, *shape, *props) : r; };
-  const double unit_max = *std::max_element(unit_radius.begin(), unit_radius.end());
+  // Per template (one "template", a unit sphere, for spheres): sphere offsets and radii at scale 1.
+  std::vector<std::vector<Vec3>> offsets{{{0, 0, 0}}};
+  std::vector<std::vector<double>> unit_radii{{1.0}};
+  if (library) {
+    offsets.clear(), unit_radii.clear();
+    for (size_t t = 0; t < library->size(); ++t)
+      offsets.push_back(body_offsets(library->shapes[t], library->properties[t])), unit_radii.push_back(library->shapes[t].radius_m);
+  }
+  auto template_index = [&](size_t k) -> size_t { return library ? (*template_of)[k] : 0; };
+  auto scale_of = [&](size_t k) {
+    return library ? clump_scale(radii[k], library->shapes[template_index(k)], library->properties[template_index(k)]) : radii[k];
+  };
   double rmax = 0;
-  for (double r : radii) rmax = std::max(rmax, scale_of(r) * unit_max);
+  for (size_t k = 0; k < radii.size(); ++k) {
+    const std::vector<double>& unit = unit_radii[template_index(k)];
+    rmax = std::max(rmax, scale_of(k) * *std::max_element(unit.begin(), unit.end()));
+  }
   // Placed spheres in a uniform grid of cells at least a diameter wide: overlaps are looked for in
   // the 27 cells around each new sphere.
   const double cell = 2.0 * rmax;
@@ -278,10 +295,12 @@ BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const Cl
   constexpr int kMaxAttempts = 20000;
   std::vector<std::pair<Vec3, double>> spheres;
   for (size_t k : order) {
-    const double scale = scale_of(radii[k]);
+    const double scale = scale_of(k);
+    const std::vector<Vec3>& offset = offsets[template_index(k)];
+    const std::vector<double>& unit_radius = unit_radii[template_index(k)];
     bool placed = false;
     for (int attempt = 0; attempt < kMaxAttempts && !placed; ++attempt) {
-      const Quaternion q = shape ? random_orientation(rng) : Quaternion{};
+      const Quaternion q = library ? random_orientation(rng) : Quaternion{};
       const Vec3 c{rng.uniform(0, box_m.x), rng.uniform(0, box_m.y), rng.uniform(0, box_m.z)};
       spheres.clear();
       bool fits = true;
@@ -305,6 +324,7 @@ BoxCloud random_box_cloud(const std::vector<double>& radii, Vec3 box_m, const Cl
       out.radius_m.push_back(radii[k]);
       out.centre_m.push_back(c);
       out.orientation.push_back(q);
+      if (library) out.template_of.push_back((*template_of)[k]);
       placed = true;
     }
     if (!placed)

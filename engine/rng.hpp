@@ -15,7 +15,7 @@ inline uint64_t splitmix64(uint64_t& s) {
   return z ^ (z >> 31);
 }
 
-enum class RngStream : uint64_t { sizes = 1, cloud = 2, shuffle = 3, fines = 4 };
+enum class RngStream : uint64_t { sizes = 1, cloud = 2, shuffle = 3, fines = 4, templates = 5 };
 
 class Rng {
  public:

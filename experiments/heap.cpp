@@ -102,10 +102,11 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   const double loose_height = opt.column_aspect_ratio * width * 0.58 / opt.column_solid_fraction;
   const bool clumps = spec.shape == "clump";
   Rng cloud_rng(seed, RngStream::cloud);
+  const std::vector<uint32_t> templates = grain_templates(spec, radii, seed);
   BoxCloud box;
   try {
-    box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clump : nullptr,
-                           clumps ? &spec.clump_properties : nullptr, cloud_rng);
+    box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clumps : nullptr,
+                           clumps ? &templates : nullptr, cloud_rng);
   } catch (const std::runtime_error& e) {
     res.outcome = Outcome::bad_input(spec.source + ": cannot build the column (seed " + std::to_string(seed) + "): " + e.what() +
                                      " (lower heap.column_solid_fraction)");
@@ -125,7 +126,8 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   Model model;
   State s;
   try {
-    s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr);
+    s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr,
+                         clumps ? &box.template_of : nullptr);
   } catch (const SampleError& e) {
     res.outcome = Outcome::bad_input(e.what());
     return res;

@@ -43,7 +43,8 @@ constexpr double inf = INFINITY;
 const KeyRule kRules[] = {
     {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains", FIELD(particles)},
     {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\" or \"clump\"", FIELD(shape)},
-    {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/", nullptr},
+    {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/; several, comma-separated, make a library that each grain draws from (sample.clump_choice)", nullptr},
+    {"sample", "clump_choice", Kind::text, "\"random\"", 0, 0, false, false, "a library of templates: \"random\" gives each grain one at random, \"nearest_size\" the one whose own equal-volume diameter is nearest the grain's (a library made at sieve sizes)", FIELD(clump_choice)},
     {"sample", "clump_placement", Kind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": \"replace\" puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), \"insert\" gives each clump a non-overlapping sphere that bounds it", FIELD(clump_placement)},
     {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m", FIELD(sizes.diameter_m)},
     {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)", FIELD(sizes.spread)},
@@ -378,6 +379,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   for (const Override& o : overrides) apply_override(root, o, source);
   const bool bonds_given = root.contains("bonds");
   const bool placement_given = root["sample"]["clump_placement"].node() != nullptr;
+  const bool choice_given = root["sample"]["clump_choice"].node() != nullptr;
   std::set<std::string> given_material, given_fouling;
   if (const toml::table* m = root["material"].as_table())
     for (auto&& [k, v] : *m) given_material.insert(std::string(k.str()));
@@ -407,14 +409,29 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   if (s.shape == "clump") {
     if (clump_name.empty())
       throw SpecError(source + ": key 'sample.clump_template': expected a template file or name when sample.shape = \"clump\"");
-    const std::filesystem::path p(clump_name), beside = std::filesystem::path(source).parent_path() / p;
-    try {
-      s.clump = find_clump_template(p.is_relative() && std::filesystem::is_regular_file(beside) ? beside.string() : clump_name,
-                                    DEMCAL_SHAPES_DIR);
-    } catch (const SpecError& e) {
-      throw SpecError(source + ": key 'sample.clump_template': " + e.what());
+    std::stringstream names(clump_name);
+    for (std::string name; std::getline(names, name, ',');) {
+      name.erase(0, name.find_first_not_of(" \t"));
+      name.erase(name.find_last_not_of(" \t") + 1);
+      if (name.empty())
+        throw SpecError(source + ": key 'sample.clump_template': an empty name in the list \"" + clump_name + "\"");
+      const std::filesystem::path p(name), beside = std::filesystem::path(source).parent_path() / p;
+      try {
+        s.clumps.shapes.push_back(find_clump_template(
+            p.is_relative() && std::filesystem::is_regular_file(beside) ? beside.string() : name, DEMCAL_SHAPES_DIR));
+      } catch (const SpecError& e) {
+        throw SpecError(source + ": key 'sample.clump_template': " + e.what());
+      }
+      s.clumps.properties.push_back(union_mass_properties(s.clumps.shapes.back()));
     }
-    s.clump_properties = union_mass_properties(s.clump);
+  }
+  if (s.clump_choice != "random" && s.clump_choice != "nearest_size")
+    throw SpecError(source + ": key 'sample.clump_choice': expected \"random\" or \"nearest_size\", got \"" + s.clump_choice + "\"");
+  if (s.clumps.size() <= 1) {
+    if (choice_given)
+      throw SpecError(source + ": key 'sample.clump_choice': set, but sample.clump_template names " +
+                      (s.clumps.size() ? "one template" : "no template") + " (list several, comma-separated)");
+    root["sample"].as_table()->erase("clump_choice");  // one template: the canonical text and run keys it had
   }
   check_contact_law(s, source, given_material, root);
   if (s.sizes.fine_mass_fraction > 0) {
@@ -427,13 +444,15 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
       throw SpecError(source + ": key 'sample.particles': too few grains to hold both fractions at this mass fraction");
   }
 
-  if (asperity_count(s.clump) > 0 && s.shape == "clump" && !contact_law_info(s.contact_law).asperity_bonds)
+  size_t asperity_spheres = 0;
+  for (const ClumpTemplate& t : s.clumps.shapes) asperity_spheres += asperity_count(t);
+  if (asperity_spheres > 0 && !contact_law_info(s.contact_law).asperity_bonds)
     throw SpecError(source + ": key 'material.law': \"" + s.law + "\" does not carry asperity bonds (the clump template has " +
                     "an asperity column); use law = \"linear\" or a template without asperities");
 
   // [bonds] belongs to grains with asperities: elsewhere it is an error to set, and its defaults stay
   // out of the canonical text so that specs without asperities keep their run keys.
-  const bool asperities = s.shape == "clump" && asperity_count(s.clump) > 0;
+  const bool asperities = asperity_spheres > 0;
   if (!asperities) {
     if (bonds_given)
       throw SpecError(source + ": section [bonds]: set, but the grains have no asperities (use a clump template with an asperity column)");
@@ -460,14 +479,13 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   canonical << root;
   s.canonical_toml = canonical.str();
   // The template's geometry is part of the experiment: a changed file is a different run.
-  if (s.shape == "clump") {
+  for (const ClumpTemplate& t : s.clumps.shapes) {
     std::ostringstream g;
     g.precision(17);
     g << "\n# clump template geometry (x_m, y_m, z_m, radius_m" << (asperities ? ", asperity host" : "") << "):";
-    for (size_t k = 0; k < s.clump.radius_m.size(); ++k) {
-      g << " " << s.clump.centre_m[k].x << "," << s.clump.centre_m[k].y << "," << s.clump.centre_m[k].z << ","
-        << s.clump.radius_m[k];
-      if (asperities) g << "," << s.clump.asperity_host[k];
+    for (size_t k = 0; k < t.radius_m.size(); ++k) {
+      g << " " << t.centre_m[k].x << "," << t.centre_m[k].y << "," << t.centre_m[k].z << "," << t.radius_m[k];
+      if (asperities) g << "," << (t.asperity_host.empty() ? -1 : t.asperity_host[k]);
       g << ";";
     }
     s.canonical_toml += g.str() + "\n";

@@ -47,8 +47,12 @@ struct TriaxialSpec {
   // [sample]
   long particles = 0;
   std::string shape = "sphere";      // or "clump"
-  ClumpTemplate clump;               // shape = "clump": the template, read when the spec is loaded
-  ClumpMassProperties clump_properties;  // and its core's mass properties, computed once then
+  // shape = "clump": the templates (one, or a library), read when the spec is loaded, with their
+  // cores' mass properties computed once then; and how a grain picks its template from a library:
+  // "random" (uniformly) or "nearest_size" (the template whose own equal-volume diameter is nearest
+  // the grain's, on a log scale: a library made at sieve sizes).
+  ClumpLibrary clumps;
+  std::string clump_choice = "random";
   std::string clump_placement = "replace";  // or "insert" (see prepare_sample)
   SizeDistribution sizes;
   double density_kg_m3 = 0;

@@ -110,22 +110,52 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
 
 double cloud_inflation(const TriaxialSpec& spec) {
   if (spec.shape != "clump" || spec.clump_placement != "insert") return 1.0;
-  const ClumpMassProperties& props = spec.clump_properties;
-  double reach = 0;
-  for (size_t k = 0; k < spec.clump.radius_m.size(); ++k)
-    reach = std::max(reach, norm(spec.clump.centre_m[k] - props.centroid_m) + spec.clump.radius_m[k]);
-  const double volume = props.volume_m3 + asperity_volume_m3(spec.clump);
-  return reach / std::cbrt(3.0 * volume / (4.0 * 3.14159265358979323846));
+  double inflation = 0;  // the library's widest reach, over the equal-volume radius
+  for (size_t t = 0; t < spec.clumps.size(); ++t) {
+    const ClumpTemplate& shape = spec.clumps.shapes[t];
+    const ClumpMassProperties& props = spec.clumps.properties[t];
+    double reach = 0;
+    for (size_t k = 0; k < shape.radius_m.size(); ++k)
+      reach = std::max(reach, norm(shape.centre_m[k] - props.centroid_m) + shape.radius_m[k]);
+    const double volume = props.volume_m3 + asperity_volume_m3(shape);
+    inflation = std::max(inflation, reach / std::cbrt(3.0 * volume / (4.0 * 3.14159265358979323846)));
+  }
+  return inflation;
+}
+
+std::vector<uint32_t> grain_templates(const TriaxialSpec& spec, const std::vector<double>& grain_radii, uint64_t seed) {
+  std::vector<uint32_t> out(grain_radii.size(), 0);
+  const size_t library = spec.clumps.size();
+  if (library <= 1) return out;
+  if (spec.clump_choice == "random") {
+    Rng rng(seed, RngStream::templates);
+    for (uint32_t& t : out) t = static_cast<uint32_t>(std::min<double>(library - 1, std::floor(rng.uniform() * library)));
+    return out;
+  }
+  std::vector<double> own_diameter(library);  // each template's equal-volume diameter, in its file's units
+  for (size_t t = 0; t < library; ++t)
+    own_diameter[t] = std::cbrt(6.0 * (spec.clumps.properties[t].volume_m3 + asperity_volume_m3(spec.clumps.shapes[t])) /
+                                3.14159265358979323846);
+  for (size_t k = 0; k < grain_radii.size(); ++k) {
+    double best = INFINITY;
+    for (size_t t = 0; t < library; ++t) {
+      const double distance = std::abs(std::log(2.0 * grain_radii[k] / own_diameter[t]));
+      if (distance < best) best = distance, out[k] = static_cast<uint32_t>(t);
+    }
+  }
+  return out;
 }
 
 State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grain_radii, Cloud cloud, double inflation,
-                       uint64_t seed, Model& model, const std::vector<Quaternion>* orientations) {
+                       uint64_t seed, Model& model, const std::vector<Quaternion>* orientations,
+                       const std::vector<uint32_t>* templates) {
   model = build_model(spec, grain_radii);
   if (spec.shape != "clump") return make_state(model, cloud);
   for (double& r : cloud.radius_m) r /= inflation;  // back to the grains' equal-volume radii
   // The time step and skin follow the member spheres, which are smaller than the grains.
   Rng orientation_rng(seed, RngStream::shuffle);
-  State s = make_clump_state(model, cloud, spec.clump, spec.clump_properties, orientation_rng, orientations);
+  const std::vector<uint32_t> chosen = templates ? *templates : grain_templates(spec, cloud.radius_m, seed);
+  State s = make_clump_state(model, cloud, spec.clumps, chosen, orientation_rng, orientations);
   model = build_model(spec, s.radius_m);
   // Asperities are held by their bonds as well as their contacts: a stiffer, lighter oscillator.
   if (s.bonds.size()) {

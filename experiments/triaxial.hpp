@@ -113,8 +113,14 @@ double cloud_inflation(const TriaxialSpec& spec);
 // grains' equal-volume radii in the order they were drawn (the sphere Model is built from them).
 // orientations: the clumps', or null to draw them at random. Throws SampleError when asperity bonds
 // would cut the contacts' time step more than kMaxBondTimeStepRatio times (every protocol).
+// templates: the clumps' (their indices in spec.clumps), or null to choose them by grain_templates.
 State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grain_radii, Cloud cloud, double inflation,
-                       uint64_t seed, Model& model_out, const std::vector<Quaternion>* orientations = nullptr);
+                       uint64_t seed, Model& model_out, const std::vector<Quaternion>* orientations = nullptr,
+                       const std::vector<uint32_t>* templates = nullptr);
+// Which template of spec.clumps each grain of these equal-volume radii takes: the first with one
+// template; from a library by sample.clump_choice ("random": uniformly, from the seed's own
+// stream; "nearest_size": by equal-volume diameter on a log scale).
+std::vector<uint32_t> grain_templates(const TriaxialSpec& spec, const std::vector<double>& grain_radii, uint64_t seed);
 
 // Phase 2 alone: servo all six walls to sigma3 at friction phi_iso until the stability criterion
 // holds. Returns "" on success or the reason it failed. Used by the test and by density targeting.

@@ -11,6 +11,7 @@
 
 #include "calibration.hpp"
 #include "heap.hpp"
+#include "shear_box.hpp"
 
 using namespace demcal;
 
@@ -144,7 +145,8 @@ TEST(Spec, ShippedSpecsAreValid) {
 // accepts: the parser's own list (in its unknown-key message) is compared with the listing.
 TEST(Spec, KeysListingMatchesEveryParser) {
   std::set<std::string> listed;
-  std::istringstream lines(describe_spec_keys() + describe_study_keys() + describe_heap_keys() + describe_calibration_keys());
+  std::istringstream lines(describe_spec_keys() + describe_study_keys() + describe_heap_keys() + describe_shear_box_keys() +
+                           describe_calibration_keys());
   for (std::string line; std::getline(lines, line);) listed.insert(line.substr(0, line.find(' ')));
   auto known_from = [](const std::string& message, const std::string& section) {
     const std::string marker = "known in [" + section + "]: ";
@@ -181,9 +183,12 @@ TEST(Spec, KeysListingMatchesEveryParser) {
   }
   for (const std::string& k : known_from(error_of("study", [&] { load_study_defaults(path); }), "study")) parsed.insert(k);
   for (const std::string& k : known_from(error_of("heap", [&] { load_heap_options(path, {}); }), "heap")) parsed.insert(k);
+  for (const std::string& k : known_from(error_of("shear_box", [&] { load_shear_box_options(path, {}); }), "shear_box"))
+    parsed.insert(k);
   for (const std::string& k : known_from(error_of("calibration", [&] { load_calibration_table(path); }), "calibration"))
     parsed.insert(k);
   EXPECT_EQ(listed, parsed);
-  EXPECT_EQ(listed.size(), 73u);  // 55 keys of the triaxial spec (13 of [fouling]), 4 of [study], 7 of [heap], 7 of [calibration]
+  // 56 keys of the triaxial spec (13 of [fouling]), 4 of [study], 7 of [heap], 7 of [shear_box], 7 of [calibration]
+  EXPECT_EQ(listed.size(), 81u);
   std::filesystem::remove(path);
 }

@@ -5,7 +5,7 @@
 mu = 0.25 about 1.6 +- 0.2, and a contractive response.
 
 Usage: bench/ngo/shear_box_sweeps.py OUT [--spec SPEC] [--seeds 3] [--jobs 2] [--demcal build/demcal]
-       [--mu 0.15,0.25,0.35,0.5] [--young 10e6,20e6,40e6,80e6] [--set section.key=value ...]
+       [--mu 0.15,0.25,0.35,0.5] [--young 10e6,20e6,40e6,80e6] [--compaction-mu MU] [--set section.key=value ...]
 
 Every run is `demcal shear-box SPEC --seed S --set ... --db OUT/runs.sqlite --no-plot --out OUT/<name>`
 (stored: a rerun simulates only what is missing). Writes OUT/sweeps.csv (one row per run) and prints a
@@ -24,6 +24,8 @@ p.add_argument('--jobs', type=int, default=2)
 p.add_argument('--demcal', default=os.path.join(root, 'build', 'demcal'))
 p.add_argument('--mu', default='0.15,0.25,0.35,0.5')
 p.add_argument('--young', default='10e6,20e6,40e6,80e6')
+p.add_argument('--compaction-mu', type=float, default=None,
+               help='compact every sample at this friction coefficient (default: at the shearing one, as the spec does)')
 p.add_argument('--set', action='append', default=[])
 a = p.parse_args()
 os.makedirs(a.out, exist_ok=True)
@@ -48,7 +50,7 @@ def run(job):
     out = os.path.join(a.out, f'{sweep}_{label}_seed{seed}')
     cmd = [a.demcal, 'shear-box', a.spec, '--seed', str(seed), '--no-plot', '--threads-per-run', '1', '--db', db, '--out', out,
            '--set', f'shear_box.normal_stress_pa={sigma}', '--set', f'material.friction_deg={deg(mu):.6f}',
-           '--set', f'triaxial.compaction_friction_deg={deg(mu):.6f}']
+           '--set', f'triaxial.compaction_friction_deg={deg(mu if a.compaction_mu is None else a.compaction_mu):.6f}']
     if e is not None:
         cmd += ['--set', f'material.young_pa={e}']
     for x in a.set:

@@ -1,0 +1,115 @@
+// A library of clump templates in one sample (sample.clump_template = "a, b, ..."): the spec reads
+// every template into the canonical text, one template keeps its old canonical text, each grain
+// takes a template by sample.clump_choice (uniformly at random, or the nearest in size), and the
+// sample's clumps are built from the templates chosen, with the grains' volumes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "shear_box.hpp"
+#include "spec.hpp"
+#include "triaxial.hpp"
+
+using namespace demcal;
+
+namespace {
+const std::string kSpheres = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
+constexpr double kPi = 3.14159265358979323846;
+const std::string kLibrary = "ngo_ballast_1, ngo_ballast_2, ngo_ballast_3, ngo_ballast_4, ngo_ballast_5, ngo_ballast_6";
+
+// Each template's mass properties take a voxel integration: a spec is read once per choice and size.
+const TriaxialSpec& library_spec(const std::string& choice, long particles = 60) {
+  static std::map<std::pair<std::string, long>, TriaxialSpec> read;
+  const auto key = std::make_pair(choice, particles);
+  if (read.count(key)) return read.at(key);
+  std::vector<Override> o = {{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"" + kLibrary + "\""},
+                             {"sample.particles", std::to_string(particles)}, {"sample.diameter_m", "0.033"},
+                             {"sample.diameter_spread", "0.6"}};
+  if (!choice.empty()) o.push_back({"sample.clump_choice", "\"" + choice + "\""});
+  return read.emplace(key, load_spec(kSpheres, o)).first->second;
+}
+
+double own_diameter(const TriaxialSpec& s, size_t t) {
+  return std::cbrt(6.0 * s.clumps.properties[t].volume_m3 / kPi);
+}
+}  // namespace
+
+TEST(ClumpLibrary, TheSpecReadsEveryTemplateAndKeepsOneTemplatesText) {
+  const TriaxialSpec& lib = library_spec("nearest_size");
+  ASSERT_EQ(lib.clumps.size(), 6u);
+  size_t geometry_lines = 0;
+  for (size_t at = 0; (at = lib.canonical_toml.find("# clump template geometry", at)) != std::string::npos; ++at) ++geometry_lines;
+  EXPECT_EQ(geometry_lines, 6u);
+  EXPECT_NE(lib.canonical_toml.find("clump_choice"), std::string::npos);
+  // One template: no clump_choice in the canonical text, which is the text it had before libraries.
+  const TriaxialSpec one = load_spec(kSpheres, {{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"ngo_ballast_3\""}});
+  EXPECT_EQ(one.clumps.size(), 1u);
+  EXPECT_EQ(one.canonical_toml.find("clump_choice"), std::string::npos);
+  // The choice differs: a different experiment.
+  EXPECT_NE(library_spec("random").canonical_toml, lib.canonical_toml);
+}
+
+TEST(ClumpLibrary, BadListsAndChoicesAreRefusedByName) {
+  auto refused = [](const std::vector<Override>& o, const std::string& needle) {
+    try {
+      load_spec(kSpheres, o);
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const SpecError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  refused({{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"ngo_ballast_1,,ngo_ballast_2\""}}, "an empty name");
+  refused({{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"ngo_ballast_1,no_such_grain\""}}, "no_such_grain");
+  refused({{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"ngo_ballast_1\""}, {"sample.clump_choice", "\"random\""}},
+          "sample.clump_choice");
+  refused({{"sample.shape", "\"clump\""}, {"sample.clump_template", "\"ngo_ballast_1,ngo_ballast_2\""},
+           {"sample.clump_choice", "\"largest\""}},
+          "sample.clump_choice");
+}
+
+TEST(ClumpLibrary, GrainsTakeTheNearestTemplateInSizeOrOneAtRandom) {
+  const TriaxialSpec& nearest = library_spec("nearest_size");
+  // A grain at a template's own size takes that template; one between two sizes the nearer (log scale).
+  for (size_t t = 0; t < nearest.clumps.size(); ++t) {
+    const std::vector<uint32_t> pick = grain_templates(nearest, {0.5 * own_diameter(nearest, t) * 1.01}, 1);
+    EXPECT_EQ(pick[0], t);
+  }
+  const double d1 = own_diameter(nearest, 0), d2 = own_diameter(nearest, 1);
+  EXPECT_EQ(grain_templates(nearest, {0.5 * std::sqrt(d1 * d2) * 0.99}, 1)[0], 0u);
+  EXPECT_EQ(grain_templates(nearest, {0.5 * std::sqrt(d1 * d2) * 1.01}, 1)[0], 1u);
+  // At random: every template, each about a sixth of 3000 grains (binomial sd about 20).
+  const TriaxialSpec& random = library_spec("random");
+  const std::vector<double> radii(3000, 0.0165);
+  std::map<uint32_t, int> count;
+  for (uint32_t t : grain_templates(random, radii, 7)) ++count[t];
+  ASSERT_EQ(count.size(), 6u);
+  for (const auto& [t, c] : count) EXPECT_NEAR(c, 500, 100) << "template " << t;
+  EXPECT_EQ(grain_templates(random, radii, 7), grain_templates(random, radii, 7));
+  EXPECT_NE(grain_templates(random, radii, 7), grain_templates(random, radii, 8));
+}
+
+// The sample's clumps have the spheres of the templates chosen for their grains, and the grains' volumes.
+TEST(ClumpLibrary, TheSampleIsBuiltFromTheTemplatesChosen) {
+  const TriaxialSpec& spec = library_spec("nearest_size", 80);
+  Model model;
+  const State s = prepare_sample(spec, 3, model);
+  ASSERT_EQ(s.clumps.size(), 80u);
+  std::map<size_t, int> members_seen;
+  for (size_t k = 0; k < s.clumps.size(); ++k) ++members_seen[s.clumps.member_start[k + 1] - s.clumps.member_start[k]];
+  std::map<size_t, int> templates_used;  // by sphere count, which differs between the six grains
+  std::map<size_t, size_t> spheres_of;
+  for (size_t t = 0; t < spec.clumps.size(); ++t) spheres_of[t] = spec.clumps.shapes[t].radius_m.size();
+  std::set<size_t> counts;
+  for (const auto& [t, n] : spheres_of) counts.insert(n);
+  ASSERT_GE(counts.size(), 3u) << "the library's grains should differ in sphere count";
+  EXPECT_GE(members_seen.size(), 3u) << "a sample over 13-53 mm should use several templates";
+  for (const auto& [n, c] : members_seen) EXPECT_TRUE(counts.count(n)) << n << " spheres is no template's count";
+  // The solid volume is the grains' equal-volume spheres, whatever template each took.
+  Rng size_rng(3, RngStream::sizes);
+  const std::vector<double> radii = sample_radii(spec.sizes, 80, size_rng);
+  double volume = 0;
+  for (double r : radii) volume += 4.0 / 3.0 * kPi * r * r * r;
+  EXPECT_NEAR(s.solid_volume_m3, volume, 1e-12 * volume);
+}
