@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <mutex>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -290,6 +291,25 @@ void check_contact_law(TriaxialSpec& s, const std::string& source, const std::se
                     "\" (only with \"linear\"); set rolling_stiffness and rolling_friction to 0");
 }
 
+// A template's mass properties take a voxel integration (most of a second for 40 spheres), and a
+// calibration or sweep reads its spec again at every point: computed once per geometry and process.
+ClumpMassProperties mass_properties_of(const ClumpTemplate& t) {
+  std::ostringstream key;
+  key.precision(17);
+  for (size_t k = 0; k < t.radius_m.size(); ++k)
+    key << t.centre_m[k].x << ',' << t.centre_m[k].y << ',' << t.centre_m[k].z << ',' << t.radius_m[k] << ','
+        << (t.asperity_host.empty() ? -1 : t.asperity_host[k]) << ';';
+  static std::mutex guard;
+  static std::map<std::string, ClumpMassProperties> known;
+  {
+    const std::lock_guard<std::mutex> lock(guard);
+    if (const auto it = known.find(key.str()); it != known.end()) return it->second;
+  }
+  const ClumpMassProperties p = union_mass_properties(t);
+  const std::lock_guard<std::mutex> lock(guard);
+  return known.emplace(key.str(), p).first->second;
+}
+
 // Direct random insertion jams near a solid fraction of 0.38 in free space and lower in a skeleton's
 // narrow voids; these are the fines' solid fractions in the voids that insertion is allowed to aim
 // for (measured in bench/RESULTS.md, "Fines at a VCI"), at insertion and after growth.
@@ -422,7 +442,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
       } catch (const SpecError& e) {
         throw SpecError(source + ": key 'sample.clump_template': " + e.what());
       }
-      s.clumps.properties.push_back(union_mass_properties(s.clumps.shapes.back()));
+      s.clumps.properties.push_back(mass_properties_of(s.clumps.shapes.back()));
     }
   }
   if (s.clump_choice != "random" && s.clump_choice != "nearest_size")

@@ -31,8 +31,8 @@ a = p.parse_args()
 os.makedirs(a.out, exist_ok=True)
 db = os.path.join(a.out, 'runs.sqlite')
 
-# Student-t 0.975 quantiles for 1..10 degrees of freedom (as gsl_cdf_tdist_Pinv(0.975, df) gives them).
-T975 = [12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281]
+sys.path.insert(0, os.path.join(root, 'bench'))
+from student_t import interval  # noqa: E402
 
 def deg(mu):
     return math.degrees(math.atan(float(mu)))
@@ -73,12 +73,6 @@ with open(os.path.join(a.out, 'sweeps.csv'), 'w', newline='') as f:
     w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
     w.writeheader()
     w.writerows(rows)
-
-def interval(values):
-    m = statistics.mean(values)
-    if len(values) < 2:
-        return m, float('nan')
-    return m, T975[min(len(values) - 2, len(T975) - 1)] * statistics.stdev(values) / math.sqrt(len(values))
 
 def fmt(values, scale=1.0, digits=3):
     m, h = interval([v * scale for v in values])
