@@ -50,22 +50,29 @@ struct RunFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Progress on a terminal only: one line rewritten in place, at most a few times a second.
-ProgressFn terminal_progress() {
+// Progress on a terminal only: one line rewritten in place, at most a few times a second, written
+// by `line` (without its newline); none in CI or under a pipe.
+ProgressFn throttled_progress(std::function<void(const Progress&)> line) {
   if (!isatty(fileno(stderr))) return {};
   auto last = std::make_shared<std::chrono::steady_clock::time_point>();
-  return [last](const Progress& p) {
+  return [last, line](const Progress& p) {
     auto now = std::chrono::steady_clock::now();
     if (now - *last < std::chrono::milliseconds(250)) return;
     *last = now;
-    if (std::string(p.phase) != "shearing")
-      std::fprintf(stderr, "\r\033[K%-11s step %9ld  unbalanced %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced,
-                   p.steps_per_s);
-    else
-      std::fprintf(stderr, "\r\033[K%-11s step %9ld  eps_a %6.3f %%  q %9.1f Pa  %.3g steps/s  %4.0f s left", p.phase,
-                   p.step, 100.0 * p.axial_strain, p.q_pa, p.steps_per_s, p.seconds_left);
+    std::fprintf(stderr, "\r\033[K");
+    line(p);
     std::fflush(stderr);
   };
+}
+
+ProgressFn terminal_progress() {
+  return throttled_progress([](const Progress& p) {
+    if (std::string(p.phase) != "shearing")
+      std::fprintf(stderr, "%-11s step %9ld  unbalanced %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced, p.steps_per_s);
+    else
+      std::fprintf(stderr, "%-11s step %9ld  eps_a %6.3f %%  q %9.1f Pa  %.3g steps/s  %4.0f s left", p.phase, p.step,
+                   100.0 * p.axial_strain, p.q_pa, p.steps_per_s, p.seconds_left);
+  });
 }
 
 // A database may hold runs of other physics: say so once, since none of them will be reused.
@@ -747,16 +754,9 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
   command += " --out " + out_dir;
   std::fprintf(stderr, "demcal %s: heap test, %ld grains, seed %llu, spec %s\n", DEMCAL_VERSION, spec.particles,
                static_cast<unsigned long long>(seed), spec_path.c_str());
-  ProgressFn progress;
-  if (isatty(fileno(stderr)))
-    progress = [last = std::chrono::steady_clock::time_point{}](const Progress& p) mutable {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last < std::chrono::milliseconds(250)) return;
-      last = now;
-      std::fprintf(stderr, "\r\033[K%-9s step %9ld  kinetic energy / rest %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced,
-                   p.steps_per_s);
-      std::fflush(stderr);
-    };
+  const ProgressFn progress = throttled_progress([](const Progress& p) {
+    std::fprintf(stderr, "%-9s step %9ld  kinetic energy / rest %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced, p.steps_per_s);
+  });
   const HeapResult r = run_heap(spec, options, seed, progress, engine_threads(threads_per_run, spec.particles));
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (r.outcome.status == RunStatus::bad_input) throw SpecError(r.outcome.reason);  // nothing written
@@ -819,20 +819,14 @@ int shear_box_command(const std::string& spec_path, uint64_t seed, const std::ve
   std::fprintf(stderr, "demcal %s (%s): direct shear, %ld grains, %.4g x %.4g m box at %.4g Pa, seed %llu, %d engine thread%s, spec %s\n",
                DEMCAL_VERSION, kPhysicsId, spec.particles, options.length_m, options.width_m, options.normal_stress_pa,
                static_cast<unsigned long long>(seed), threads, threads == 1 ? "" : "s", spec_path.c_str());
-  ProgressFn progress;
-  if (isatty(fileno(stderr)))
-    progress = [last = std::chrono::steady_clock::time_point{}](const Progress& p) mutable {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last < std::chrono::milliseconds(250)) return;
-      last = now;
-      if (std::string(p.phase) == "shearing")
-        std::fprintf(stderr, "\r\033[K%-13s step %9ld  shear strain %6.3f %%  tau %9.1f Pa  %.3g steps/s  %4.0f s left", p.phase,
-                     p.step, 100.0 * p.axial_strain, p.q_pa, p.steps_per_s, p.seconds_left);
-      else
-        std::fprintf(stderr, "\r\033[K%-13s step %9ld  top plate %9.1f Pa  unbalanced %.3g  %.3g steps/s", p.phase, p.step,
-                     p.q_pa, p.unbalanced, p.steps_per_s);
-      std::fflush(stderr);
-    };
+  const ProgressFn progress = throttled_progress([](const Progress& p) {
+    if (std::string(p.phase) == "shearing")
+      std::fprintf(stderr, "%-13s step %9ld  shear strain %6.3f %%  tau %9.1f Pa  %.3g steps/s  %4.0f s left", p.phase, p.step,
+                   100.0 * p.axial_strain, p.q_pa, p.steps_per_s, p.seconds_left);
+    else
+      std::fprintf(stderr, "%-13s step %9ld  top plate %9.1f Pa  unbalanced %.3g  %.3g steps/s", p.phase, p.step, p.q_pa,
+                   p.unbalanced, p.steps_per_s);
+  });
   const ShearBoxResult r = run_shear_box(spec, options, seed, progress, threads);
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (r.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind

@@ -3,6 +3,7 @@
 // changed. Units SI throughout. Nothing here knows about files, TOML or databases.
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "model.hpp"
@@ -19,11 +20,17 @@ struct SizeDistribution {
   double fine_diameter_m = 0.0;      // binary mixture: fine fraction, uniform in Df (1 +- fine_spread)
   double fine_spread = 0.0;
   double fine_mass_fraction = 0.0;   // 0 = single fraction
+  // A grading instead of the uniform range: sieve diameters (m, ascending) and the mass fraction
+  // passing each (non-decreasing, 0 at the first, 1 at the last), the mass spread evenly in log D
+  // between sieves (straight lines on a semi-log grading chart). Empty: the uniform range.
+  std::vector<std::pair<double, double>> grading;
 };
 
 // How many of n grains are fine, so that the fine share of the expected mass is fine_mass_fraction.
 size_t fine_count(const SizeDistribution& dist, size_t n);
-// Radii of n grains: fine ones first, each fraction uniform in its diameter range.
+// Radii of n grains: fine ones first, each fraction uniform in its diameter range; or, with a
+// grading, n grains whose sizes follow it by mass (each drawn by mass, kept with probability
+// (D_min / D)^3: grains by number).
 std::vector<double> sample_radii(const SizeDistribution& dist, size_t n, Rng& rng);
 
 // A loose non-overlapping random cloud in a cube sized to the given solid fraction, like YADE's

@@ -26,7 +26,28 @@ size_t fine_count(const SizeDistribution& dist, size_t n) {
   return static_cast<size_t>(std::llround(nf));
 }
 
+namespace {
+std::vector<double> radii_of_grading(const std::vector<std::pair<double, double>>& g, size_t n, Rng& rng) {
+  size_t first = 0;  // the last sieve with nothing passing: no grain is finer
+  while (first + 1 < g.size() && g[first + 1].second <= 0.0) ++first;
+  const double d_min = g[first].first;
+  std::vector<double> r;
+  r.reserve(n);
+  while (r.size() < n) {
+    const double u = rng.uniform();  // the mass fraction passing of the grain drawn by mass
+    size_t k = first;
+    while (k + 2 < g.size() && g[k + 1].second < u) ++k;
+    const double lo = g[k].second, hi = g[k + 1].second;
+    const double t = hi > lo ? (u - lo) / (hi - lo) : 0.0;
+    const double d = g[k].first * std::pow(g[k + 1].first / g[k].first, std::clamp(t, 0.0, 1.0));
+    if (rng.uniform() < std::pow(d_min / d, 3.0)) r.push_back(0.5 * d);
+  }
+  return r;
+}
+}  // namespace
+
 std::vector<double> sample_radii(const SizeDistribution& dist, size_t n, Rng& rng) {
+  if (!dist.grading.empty()) return radii_of_grading(dist.grading, n, rng);
   const size_t nf = fine_count(dist, n);
   std::vector<double> r(n);
   for (size_t i = 0; i < n; ++i) {

@@ -100,34 +100,16 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
   for (double r : radii) mean_d += 2.0 * r / static_cast<double>(n), solid += 4.0 / 3.0 * kPi * r * r * r;
   const double width = std::cbrt(solid / (0.58 * opt.column_aspect_ratio));
   const double loose_height = opt.column_aspect_ratio * width * 0.58 / opt.column_solid_fraction;
-  const bool clumps = spec.shape == "clump";
-  Rng cloud_rng(seed, RngStream::cloud);
-  const std::vector<uint32_t> templates = grain_templates(spec, radii, seed);
-  BoxCloud box;
-  try {
-    box = random_box_cloud(radii, {width, width, loose_height}, clumps ? &spec.clumps : nullptr,
-                           clumps ? &templates : nullptr, cloud_rng);
-  } catch (const std::runtime_error& e) {
-    res.outcome = Outcome::bad_input(spec.source + ": cannot build the column (seed " + std::to_string(seed) + "): " + e.what() +
-                                     " (lower heap.column_solid_fraction)");
-    return res;
-  }
-
   const double carpet_d = opt.carpet_diameter_factor * mean_d;
   // Room for a heap as flat as 20 degrees at a bulk solid fraction of 0.58.
   const double r20 = std::cbrt(3.0 * solid / 0.58 / (kPi * std::tan(20.0 * kPi / 180.0)));
   const double half_domain = std::max(1.3 * r20, width);
   const double centre = half_domain, floor_top = carpet_d;
-  Cloud column;
-  column.radius_m = box.radius_m;
-  for (const Vec3& p : box.centre_m) column.centre_m.push_back({centre - 0.5 * width + p.x, centre - 0.5 * width + p.y, floor_top + p.z});
-  column.side_m = width;
-
   Model model;
   State s;
   try {
-    s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr,
-                         clumps ? &box.template_of : nullptr);
+    s = grains_in_box(spec, radii, {width, width, loose_height}, {centre - 0.5 * width, centre - 0.5 * width, floor_top}, seed,
+                      model, "the column", "lower heap.column_solid_fraction");
   } catch (const SampleError& e) {
     res.outcome = Outcome::bad_input(e.what());
     return res;

@@ -158,27 +158,11 @@ ShearBoxResult run_shear_box(const TriaxialSpec& spec, const ShearBoxOptions& o,
     res.warnings.push_back(w.str());
   }
   const double loose_height = solid / (length * width * spec.initial_solid_fraction);
-  const bool clumps = spec.shape == "clump";
-  Rng cloud_rng(seed, RngStream::cloud);
-  const std::vector<uint32_t> templates = grain_templates(spec, radii, seed);
-  BoxCloud box;
-  try {
-    box = random_box_cloud(radii, {length, width, loose_height}, clumps ? &spec.clumps : nullptr,
-                           clumps ? &templates : nullptr, cloud_rng);
-  } catch (const std::runtime_error& e) {
-    res.outcome = Outcome::bad_input(spec.source + ": cannot build the shear box sample (seed " + std::to_string(seed) +
-                                     "): " + e.what() + " (lower sample.initial_solid_fraction)");
-    return res;
-  }
-  Cloud column;
-  column.radius_m = box.radius_m;
-  column.centre_m = box.centre_m;
-  column.side_m = std::max({length, width, loose_height});
   Model model;
   State s;
   try {
-    s = state_from_cloud(spec, radii, column, 1.0, seed, model, clumps ? &box.orientation : nullptr,
-                         clumps ? &box.template_of : nullptr);
+    s = grains_in_box(spec, radii, {length, width, loose_height}, {}, seed, model, "the shear box sample",
+                      "lower sample.initial_solid_fraction");
   } catch (const SampleError& e) {
     res.outcome = Outcome::bad_input(e.what());
     return res;

@@ -17,7 +17,7 @@ namespace demcal {
 
 namespace {
 
-enum class Kind { number, integer, text };
+enum class Kind { number, integer, text, grading };  // grading: an array of [diameter_m, passing] pairs
 
 struct KeyRule {
   const char* section;
@@ -47,7 +47,8 @@ const KeyRule kRules[] = {
     {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/; several, comma-separated, make a library that each grain draws from (sample.clump_choice)", nullptr},
     {"sample", "clump_choice", Kind::text, "\"random\"", 0, 0, false, false, "a library of templates: \"random\" gives each grain one at random, \"nearest_size\" the one whose own equal-volume diameter is nearest the grain's (a library made at sieve sizes)", FIELD(clump_choice)},
     {"sample", "clump_placement", Kind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": \"replace\" puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), \"insert\" gives each clump a non-overlapping sphere that bounds it", FIELD(clump_placement)},
-    {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m", FIELD(sizes.diameter_m)},
+    {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m; required unless sample.grading is set, which gives it (its D50 by mass)", FIELD(sizes.diameter_m)},
+    {"sample", "grading", Kind::grading, "[]", 0, 0, false, false, "instead of diameter_m +- diameter_spread: sieve diameters (m, ascending) and the mass fraction passing each (0 at the first, 1 at the last), e.g. [[0.0132, 0.0], [0.0265, 0.3], [0.053, 1.0]]; log-linear between sieves", nullptr},
     {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)", FIELD(sizes.spread)},
     {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3", FIELD(density_kg_m3)},
     {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud", FIELD(initial_solid_fraction)},
@@ -125,6 +126,7 @@ std::string render(const toml::node& n) {
 
 std::string range_text(const KeyRule& r) {
   if (r.kind == Kind::text) return "a string";
+  if (r.kind == Kind::grading) return "an array of [diameter_m, mass fraction passing] pairs";
   std::ostringstream s;
   s << (r.kind == Kind::integer ? "an integer" : "a number");
   if (std::isfinite(r.hi)) s << " in " << (r.lo_open ? "(" : "[") << r.lo << ", " << r.hi << (r.hi_open ? ")" : "]");
@@ -200,6 +202,40 @@ void apply_override(toml::table& root, const Override& o, const std::string& sou
   t->insert_or_assign(key, *parsed.get("v"));
 }
 
+// sample.grading: an array of [diameter_m, passing] pairs, diameters ascending and positive, the
+// fraction passing non-decreasing from 0 at the first sieve to 1 at the last; empty is no grading.
+std::vector<std::pair<double, double>> read_grading(const toml::node& value, const std::string& where) {
+  const toml::array* rows = value.as_array();
+  if (!rows) throw SpecError(where + ": expected an array of [diameter_m, passing] pairs, got " + type_name(value));
+  std::vector<std::pair<double, double>> out;
+  for (size_t k = 0; k < rows->size(); ++k) {
+    const toml::array* pair = (*rows)[k].as_array();
+    const std::string at = where + " row " + std::to_string(k + 1);
+    if (!pair || pair->size() != 2 || !(*pair)[0].is_number() || !(*pair)[1].is_number())
+      throw SpecError(at + ": expected [diameter_m, mass fraction passing], two numbers");
+    const double d = *(*pair)[0].value<double>(), passing = *(*pair)[1].value<double>();
+    if (!(d > 0)) throw SpecError(at + ": expected a sieve diameter > 0 m, got " + std::to_string(d));
+    if (!(passing >= 0 && passing <= 1)) throw SpecError(at + ": expected a fraction passing in [0, 1], got " + std::to_string(passing));
+    if (!out.empty() && !(d > out.back().first)) throw SpecError(at + ": expected sieve diameters in ascending order");
+    if (!out.empty() && passing < out.back().second) throw SpecError(at + ": expected the fraction passing not to fall");
+    out.emplace_back(d, passing);
+  }
+  if (out.empty()) return out;
+  if (out.size() < 2 || out.front().second != 0.0 || out.back().second != 1.0)
+    throw SpecError(where + ": expected at least two sieves, 0 passing the first (nothing finer) and 1 passing the last");
+  return out;
+}
+
+// The grading's D50 by mass, log-linear between sieves as sample_radii draws it.
+double grading_d50(const std::vector<std::pair<double, double>>& g) {
+  for (size_t k = 0; k + 1 < g.size(); ++k)
+    if (g[k + 1].second >= 0.5) {
+      const double t = g[k + 1].second > g[k].second ? (0.5 - g[k].second) / (g[k + 1].second - g[k].second) : 0.0;
+      return g[k].first * std::pow(g[k + 1].first / g[k].first, t);
+    }
+  return g.back().first;
+}
+
 // Checks every key of the file against the schema and fills defaults in.
 void validate(toml::table& root, const std::string& source) {
   for (auto&& [k, node] : root) {
@@ -218,6 +254,10 @@ void validate(toml::table& root, const std::string& source) {
       const std::string where = source + ": key '" + section + "." + key + "'";
       if (r->kind == Kind::text) {
         if (!value.is_string()) throw SpecError(where + ": expected a string, got " + type_name(value) + " " + render(value));
+        continue;
+      }
+      if (r->kind == Kind::grading) {
+        read_grading(value, where);
         continue;
       }
       if (!value.is_number())
@@ -400,6 +440,18 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   const bool bonds_given = root.contains("bonds");
   const bool placement_given = root["sample"]["clump_placement"].node() != nullptr;
   const bool choice_given = root["sample"]["clump_choice"].node() != nullptr;
+  // A grading sets the sizes: diameter_m becomes its D50 by mass (for the fines' size ratio and the
+  // reports), and the uniform range's keys may not be set beside it.
+  std::vector<std::pair<double, double>> grading;
+  if (const toml::node* g = root["sample"]["grading"].node()) {
+    grading = read_grading(*g, source + ": key 'sample.grading'");
+    if (!grading.empty()) {
+      for (const char* other : {"diameter_m", "diameter_spread"})
+        if (root["sample"][other].node())
+          throw SpecError(source + ": key 'sample." + other + "': set beside sample.grading, which gives the sizes (set one of them)");
+      root["sample"].as_table()->insert("diameter_m", grading_d50(grading));
+    }
+  }
   std::set<std::string> given_material, given_fouling;
   if (const toml::table* m = root["material"].as_table())
     for (auto&& [k, v] : *m) given_material.insert(std::string(k.str()));
@@ -411,6 +463,15 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   s.source = source;
   for (const KeyRule& r : kRules)
     if (r.set) r.set(s, *root[r.section][r.key].node());
+  s.sizes.grading = grading;
+  if (grading.empty()) {
+    root["sample"].as_table()->erase("grading");  // no grading: the canonical text and run keys it had
+  } else {
+    root["sample"].as_table()->erase("diameter_spread");
+    if (s.sizes.fine_mass_fraction > 0)
+      throw SpecError(source + ": key 'sample.fine_mass_fraction': a binary mixture beside sample.grading (give the whole "
+                      "grading instead)");
+  }
 
   // Checks that involve more than one key.
   if (s.shape != "sphere" && s.shape != "clump")
@@ -592,7 +653,7 @@ std::string spec_key_kind(const std::string& dotted) {
   if (dot == std::string::npos) return "";
   const KeyRule* r = find_rule(dotted.substr(0, dot), dotted.substr(dot + 1));
   if (!r) return "";
-  return r->kind == Kind::number ? "number" : r->kind == Kind::integer ? "integer" : "string";
+  return r->kind == Kind::number ? "number" : r->kind == Kind::integer ? "integer" : r->kind == Kind::grading ? "array" : "string";
 }
 
 std::string describe_contact_laws() {

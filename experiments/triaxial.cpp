@@ -167,6 +167,26 @@ State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grai
   return s;
 }
 
+State grains_in_box(const TriaxialSpec& spec, const std::vector<double>& radii, Vec3 box_m, Vec3 offset_m, uint64_t seed,
+                    Model& model, const std::string& what, const std::string& remedy) {
+  const bool clumps = spec.shape == "clump";
+  Rng cloud_rng(seed, RngStream::cloud);
+  const std::vector<uint32_t> templates = grain_templates(spec, radii, seed);
+  BoxCloud box;
+  try {
+    box = random_box_cloud(radii, box_m, clumps ? &spec.clumps : nullptr, clumps ? &templates : nullptr, cloud_rng);
+  } catch (const std::runtime_error& e) {
+    throw SampleError(spec.source + ": cannot build " + what + " (seed " + std::to_string(seed) + "): " + e.what() + " (" +
+                      remedy + ")");
+  }
+  Cloud cloud;
+  cloud.radius_m = box.radius_m;
+  for (const Vec3& p : box.centre_m) cloud.centre_m.push_back(offset_m + p);
+  cloud.side_m = box_m.x;  // the cube the walls first close on; the caller sets its own
+  return state_from_cloud(spec, radii, std::move(cloud), 1.0, seed, model, clumps ? &box.orientation : nullptr,
+                          clumps ? &box.template_of : nullptr);
+}
+
 State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   Rng size_rng(seed, RngStream::sizes);
   const std::vector<double> radii = sample_radii(spec.sizes, static_cast<size_t>(spec.particles), size_rng);

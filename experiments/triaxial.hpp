@@ -117,6 +117,12 @@ double cloud_inflation(const TriaxialSpec& spec);
 State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grain_radii, Cloud cloud, double inflation,
                        uint64_t seed, Model& model_out, const std::vector<Quaternion>* orientations = nullptr,
                        const std::vector<uint32_t>* templates = nullptr);
+// The spec's grains of these equal-volume radii inserted at random into the box [0, box_m]
+// (random_box_cloud: no overlaps, clumps by their own spheres, each of its grain_templates
+// template), shifted by offset_m, as a State with its Model. Throws SampleError "cannot build
+// <what> ... (<remedy>)" when they do not fit, and as state_from_cloud does.
+State grains_in_box(const TriaxialSpec& spec, const std::vector<double>& radii, Vec3 box_m, Vec3 offset_m, uint64_t seed,
+                    Model& model_out, const std::string& what, const std::string& remedy);
 // Which template of spec.clumps each grain of these equal-volume radii takes: the first with one
 // template; from a library by sample.clump_choice ("random": uniformly, from the seed's own
 // stream; "nearest_size": by equal-volume diameter on a log scale).

@@ -16,21 +16,14 @@
 # Usage: yade -j1 -n -x bench/yade/shear_box.py SPEC SEED OUTDIR [section.key=value ...]
 # Writes OUTDIR/shear_curve.csv (demcal's first columns) and OUTDIR/summary.json. Spheres of one size
 # fraction only.
-import json, math, os, sys, time, tomllib
+import json, math, os, sys, time
 
 spec_path, seed, out_dir = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-with open(spec_path, 'rb') as f:
-    spec = tomllib.load(f)
-for item in sys.argv[4:]:
-    key, value = item.split('=', 1)
-    section, name = key.split('.', 1)
-    spec.setdefault(section, {})[name] = tomllib.loads('v = ' + value)['v']
-
-def get(section, name, default=None):
-    value = spec.get(section, {}).get(name, default)
-    if value is None:
-        raise SystemExit(f'{spec_path}: missing {section}.{name}')
-    return value
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))  # under yade -x, __file__ is yade itself
+from demcal_spec import load  # noqa: E402
+spec, get = load(spec_path, sys.argv[4:])
+if spec.get('sample', {}).get('grading'):
+    raise SystemExit(f'{spec_path}: sample.grading is not supported by this script (diameter_m +- diameter_spread only)')
 
 n = int(get('sample', 'particles'))
 d = float(get('sample', 'diameter_m'))
