@@ -938,7 +938,8 @@ int main(int argc, char** argv) {
               << "# contact laws\n" << describe_contact_laws();
   });
   app.add_subcommand("fields", "list the run scalars and curve columns every run reports, with units and meanings")->callback([] {
-    std::cout << describe_run_outputs();
+    std::cout << describe_run_outputs() << "# shear-box curve columns: shear_curve.csv, run.h5 /shear_box (experiments/shear_box.hpp)\n";
+    for (const char* c : kShearColumns) std::cout << c << "\n";
   });
 
   StudyOptions rep, cov;
