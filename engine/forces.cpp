@@ -17,6 +17,7 @@
 // The golden runs pin every path and thread count to the same hashes (tests/test_golden.cpp).
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "contact_hertz_mindlin.hpp"
 #include "contact_linear.hpp"
@@ -58,6 +59,8 @@ struct ForceArrays {
         rolling(model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr),
         material(model.extra_materials.empty() || s.material_class.empty() ? nullptr : s.material_class.data()),
         class_tan{s.friction_tan}, wall_blocks(s.walls.blocks.data()), wall_block_count(static_cast<int>(s.walls.blocks.size())) {
+    // touch_blocks fills a fixed array of kMaxWallBlocks: more blocks is a protocol's bug, refused here.
+    if (s.walls.blocks.size() > static_cast<size_t>(kMaxWallBlocks)) throw std::logic_error("more wall blocks than kMaxWallBlocks");
     for (size_t c = 0; c < model.extra_materials.size(); ++c) class_tan[c + 1] = model.extra_materials[c].friction_tan;
     for (int a = 0; a < 3; ++a) wall_lo[a] = s.walls.position_m[2 * a], wall_hi[a] = s.walls.position_m[2 * a + 1];
   }
@@ -88,8 +91,14 @@ struct ContactSums {
 // Spheres marked wall-free (a heap's floor carpet, which reaches beyond the side walls) meet none.
 inline bool meets_walls(const State& s, size_t i) { return s.wall_free.empty() || !s.wall_free[i]; }
 
+// The law's wall force on sphere i at this overlap, of its own material.
+template <class Law, bool kClasses>
+inline WallContact wall_force_of(const Law& law, const ForceArrays& a, size_t i, double overlap) {
+  return kClasses && a.material[i] ? law.wall_of(a.material[i], a.rad[i], overlap) : law.wall(a.rad[i], overlap);
+}
+
 // Sphere i against the six walls (frictionless planes, normal force only, from the law's wall
-// function): adds the forces to fi and, when sums is given, to the walls' sums.
+// function) and the wall blocks: adds the forces to fi and, when sums is given, to the walls' sums.
 template <class Law, bool kClasses>
 inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& fi, ContactSums* sums, bool with_stats) {
   const Vec3 p = a.pos[i];
@@ -98,7 +107,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
     const int axis = w / 2;
     const double gap = w % 2 == 0 ? p[axis] - a.wall_lo[axis] : a.wall_hi[axis] - p[axis];
     if (gap >= ri) continue;
-    const WallContact c = kClasses && a.material[i] ? law.wall_of(a.material[i], ri, ri - gap) : law.wall(ri, ri - gap);
+    const WallContact c = wall_force_of<Law, kClasses>(law, a, i, ri - gap);
     fi[axis] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
     if (!sums) continue;
     sums->wall_force[w] += c.force_n;
@@ -109,8 +118,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
   BlockTouch touch[kMaxWallBlocks];
   const int m = touch_blocks(a.wall_blocks, a.wall_block_count, p, ri, touch);
   for (int q = 0; q < m; ++q) {
-    const WallContact c = kClasses && a.material[i] ? law.wall_of(a.material[i], ri, touch[q].overlap_m)
-                                                    : law.wall(ri, touch[q].overlap_m);
+    const WallContact c = wall_force_of<Law, kClasses>(law, a, i, touch[q].overlap_m);
     const Vec3 f = c.force_n * touch[q].normal;
     fi += f;
     if (!sums) continue;
@@ -305,8 +313,7 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
     BlockTouch touch[kMaxWallBlocks];
     const int m = touch_blocks(a.wall_blocks, a.wall_block_count, a.pos[i], a.rad[i], touch);
     for (int q = 0; q < m; ++q) {
-      const WallContact c = kClasses && a.material[i] ? law.wall_of(a.material[i], a.rad[i], touch[q].overlap_m)
-                                                      : law.wall(a.rad[i], touch[q].overlap_m);
+      const WallContact c = wall_force_of<Law, kClasses>(law, a, i, touch[q].overlap_m);
       out.walls.push_back({static_cast<uint32_t>(i), 6 + touch[q].block, touch[q].point_m, c.force_n * touch[q].normal});
     }
   }

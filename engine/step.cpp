@@ -58,7 +58,6 @@ std::string check_state(const State& s) {
     if (!std::isfinite(w.position_m[k]) || !std::isfinite(w.force_n[k])) return "non-finite wall position or force";
   for (int a = 0; a < 3; ++a)
     if (!(w.length(a) > 0)) return "walls crossed: the cell has collapsed";
-  if (w.blocks.size() > static_cast<size_t>(kMaxWallBlocks)) return "more wall blocks than the force stage handles";
   for (const WallBlock& b : w.blocks)
     if (!std::isfinite(b.lo_m.x + b.lo_m.y + b.lo_m.z + b.hi_m.x + b.hi_m.y + b.hi_m.z + b.force_n.x + b.force_n.y + b.force_n.z))
       return "non-finite wall block position or force";
