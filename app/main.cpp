@@ -24,6 +24,8 @@
 #include "shear_box_report.hpp"
 #include "mpi_dispatch.hpp"
 #include "physics_id.hpp"
+#include "prediction.hpp"
+#include "prediction_report.hpp"
 #include "curve_metrics.hpp"
 #include "fabric_report.hpp"
 #include "grain_generator.hpp"
@@ -167,7 +169,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   const std::string summary = summary_json(result, metrics, seed);
   fs::remove(dir / "curve.csv", ec);  // a failed rerun must not leave an older run's curve behind
   if (result.ok()) write_curve_csv((dir / "curve.csv").string(), result.curve);
-  RunFile file{spec.canonical_toml, seed, result.outcome, summary, kPhysicsId, result.curve, run_scalars(result, metrics), {}};
+  RunFile file{spec.canonical_toml, seed, result.outcome, summary, kPhysicsId, result.curve, run_scalars(result, metrics), {}, {}};
   for (const char* f : {"fabric.csv", "fabric_rose.csv", "force_distribution.csv", "fabric.gp", "anisotropy.svg", "rose.svg", "forces.svg"})
     fs::remove(dir / f, ec);  // no older run's fabric beside this run
   std::vector<std::string> fabric_files;
@@ -489,6 +491,24 @@ int report_command(const std::string& dir) {
   return 0;
 }
 
+// A spec that names triaxial.relative_density (calibrate, predict): the overrides that replace it by
+// the compaction friction giving it, found as `demcal calibrate-density` finds it (its default seeds
+// 1 to 3, so that both share their stored compressions). The density search runs at the spec's own
+// parameter values: the packing depends on the compaction friction, hardly on the calibrated ones.
+constexpr uint64_t kDensityFirstSeed = 1;
+constexpr int kDensitySeeds = 3;
+std::vector<Override> density_overrides(const std::string& spec_path, std::vector<Override> overrides, int threads, Registry& registry,
+                                        SweepDensity* found) {
+  SweepDensity d;
+  resolve_relative_density(spec_path, overrides, replica_seeds(kDensityFirstSeed, kDensitySeeds), threads, registry, d);
+  std::fprintf(stderr, "relative density %.3g: e_min %.4f, e_max %.4f, target e %.4f, compaction friction %.3f deg (e reached %.4f)\n",
+               d.relative_density, d.e_min.mean, d.e_max.mean, d.target_void_ratio, d.phi_iso_deg, d.e_reached.mean);
+  overrides.push_back({"triaxial.relative_density", "0"});
+  overrides.push_back({"triaxial.compaction_friction_deg", fmt::format("{:.17g}", d.phi_iso_deg)});
+  if (found) *found = d;
+  return overrides;
+}
+
 struct CalibrateOptions {
   std::string spec_path = DEMCAL_DEFAULT_CALIBRATION_SPEC;
   std::vector<std::string> params, targets, sets;
@@ -527,7 +547,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   problem.seeds = replica_seeds(o.first_seed, seeds);
   if (o.target_replicas != 0 && !(o.target_replicas >= 1)) throw SpecError("--target-replicas: expected a number >= 1");
   problem.target_replicas = o.target_replicas > 0 ? o.target_replicas : (table.target_replicas > 0 ? table.target_replicas : 1);
-  refuse_relative_density(load_spec(o.spec_path, problem.overrides));
+  const double relative_density = load_spec(o.spec_path, problem.overrides).relative_density;
   check_problem(problem);  // everything is validated before the first simulation
   const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
   const long min_evals = 2 + static_cast<long>(problem.parameters.size());  // two, and the uncertainty's Jacobian
@@ -549,6 +569,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
   Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
   note_stale_runs(registry);
+  if (relative_density > 0) problem.overrides = density_overrides(o.spec_path, problem.overrides, o.threads, registry, nullptr);
   if (bayes) return calibrate_bayes(problem, registry, b);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
                DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
@@ -646,6 +667,119 @@ int density_command(const DensityOptions& o) {
                r.compressions, r.reused, r.outcome.text().c_str());
   std::printf("density: %s\n", file.c_str());
   return r.outcome.ok() ? 0 : kExitRunFailed;
+}
+
+// demcal predict: DEM runs at draws of a calibration's posterior on targets it did not see, and the
+// predictive band's coverage of each measured curve (calibrate/prediction.hpp).
+struct PredictOptions {
+  std::string spec_path, posterior;
+  std::vector<std::string> targets, sets;
+  int runs = 10;
+  uint64_t first_seed = 1001;
+  int threads = 0, threads_per_run = 1;
+  std::string db_path, out_dir = "out/predict";
+};
+
+constexpr long kPredictSeedIndex = 1000000;  // as the calibration's own predictive runs
+
+int predict_command(const PredictOptions& o, const std::string& command) {
+  if (o.runs < 2) throw SpecError("--runs: expected at least 2 runs for a band");
+  const PosteriorDraws draws = read_posterior_samples(o.posterior);
+  CalibrationProblem problem;
+  problem.spec_path = o.spec_path;
+  for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
+  for (const std::string& n : draws.names) {
+    if (spec_key_kind(n).empty()) throw SpecError(draws.path + ": column " + n + " is not a spec key (see `demcal keys`)");
+    for (const Override& ov : problem.overrides)
+      if (ov.key == n) throw SpecError("--set " + n + ": the posterior gives this parameter; it cannot also be set");
+    problem.parameters.push_back({n, 0, 0, false});
+  }
+  for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
+  if (problem.targets.empty()) problem.targets = load_calibration_table(o.spec_path).targets;
+  if (problem.targets.empty()) throw SpecError(o.spec_path + ": no target curves (give --target FILE@CONFINING_PA)");
+  const std::vector<std::vector<double>> points = interleaved_picks(draws.chains, o.runs);
+  if (points.size() < 2) throw SpecError(draws.path + ": fewer than 2 posterior draws");
+  // Every run's spec is built before anything is created: a bad key or value is bad input.
+  const double relative_density = load_spec(o.spec_path, problem.overrides).relative_density;
+  for (const std::vector<double>& x : points)
+    for (const LabCurve& t : problem.targets) load_spec(o.spec_path, target_overrides(problem, x, t));
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
+  note_stale_runs(registry);
+  PredictionReport rep;
+  if (relative_density > 0) {
+    SweepDensity d;
+    problem.overrides = density_overrides(o.spec_path, problem.overrides, o.threads, registry, &d);
+    rep.has_density = true;
+    rep.density = {d.relative_density, d.e_min.mean, d.e_max.mean, d.target_void_ratio, d.phi_iso_deg, d.e_reached.mean};
+  }
+  std::fprintf(stderr, "demcal %s predict: %zu draws of %s, %zu targets, database %s\n", DEMCAL_VERSION, points.size(),
+               draws.path.c_str(), problem.targets.size(), registry.path().c_str());
+  DemSimulator sim(problem, o.first_seed, registry, {o.threads, o.threads_per_run}, kPhysicsId, "prediction");
+  if (isatty(fileno(stderr)))
+    sim.set_progress([](size_t done, size_t total, double eta) {
+      std::fprintf(stderr, "\r\033[K  runs %zu of %zu, %.0f s left", done, total, eta);
+      if (done == total) std::fprintf(stderr, "\r\033[K");
+      std::fflush(stderr);
+    });
+  std::vector<RunRequest> requests;
+  for (size_t k = 0; k < points.size(); ++k) requests.push_back({{}, kPredictSeedIndex + static_cast<long>(k), "predict"});
+  const std::vector<RunResult> results = sim.run_at(requests, points);
+  std::vector<DemSimulator::RunCurves> usable;
+  for (size_t k = 0; k < results.size(); ++k) {
+    if (results[k].ok) usable.push_back(sim.curves().at(requests[k].seed_index));
+    rep.draw_status.push_back(results[k].status);
+  }
+  const std::vector<PredictiveBand> bands = predictive_bands(problem, usable);
+  const fs::path dir(o.out_dir);
+  write_text_atomically((dir / "predictive.csv").string(), predictive_csv(problem, bands));
+  nlohmann::ordered_json j;
+  j["posterior"] = draws.path;
+  j["spec"] = o.spec_path;
+  j["physics_id"] = kPhysicsId;
+  j["command"] = command;
+  if (rep.has_density)
+    j["density"] = {{"relative_density", rep.density.relative_density}, {"e_min", rep.density.e_min}, {"e_max", rep.density.e_max},
+                    {"target_void_ratio", rep.density.target_void_ratio}, {"compaction_friction_deg", rep.density.phi_iso_deg},
+                    {"e_reached", rep.density.e_reached}};
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
+  for (size_t k = 0; k < points.size(); ++k) {
+    nlohmann::ordered_json r;
+    for (size_t p = 0; p < draws.names.size(); ++p) r[draws.names[p]] = points[k][p];
+    r["status"] = results[k].status;
+    if (auto it = sim.curves().find(requests[k].seed_index); it != sim.curves().end()) r["seeds"] = it->second.seeds, r["run_keys"] = it->second.keys;
+    runs.push_back(r);
+  }
+  j["runs"] = runs;
+  nlohmann::ordered_json targets = nlohmann::ordered_json::array();
+  for (size_t t = 0; t < bands.size(); ++t) {
+    const LabCurve& lab = problem.targets[t];
+    targets.push_back({{"target", lab.path}, {"confining_pa", lab.confining_pa}, {"runs", bands[t].runs},
+                       {"q_coverage_90", bands[t].q_coverage},
+                       {"ev_coverage_90", std::isfinite(bands[t].ev_coverage) ? nlohmann::ordered_json(bands[t].ev_coverage) : nlohmann::ordered_json()}});
+    rep.bands.push_back({lab.path, lab.confining_pa, lab.axial_strain, lab.q_pa, bands[t].q05, bands[t].q50, bands[t].q95,
+                         lab.volumetric_strain, bands[t].ev05, bands[t].ev50, bands[t].ev95, bands[t].q_coverage,
+                         bands[t].ev_coverage, bands[t].runs});
+  }
+  j["targets"] = targets;
+  j["simulations"] = sim.simulations_run() + sim.simulations_cached();
+  j["simulated_now"] = sim.simulations_run();
+  write_text_atomically((dir / "prediction.json").string(), j.dump(2) + "\n");
+  rep.command = command, rep.spec_path = o.spec_path, rep.physics_id = kPhysicsId, rep.db_path = registry.path();
+  rep.posterior_path = draws.path, rep.parameter_names = draws.names, rep.draws = points;
+  rep.simulated = sim.simulations_run(), rep.cached = sim.simulations_cached();
+  write_prediction_report(o.out_dir, rep);
+  for (const PredictiveBand& b : bands)
+    std::fprintf(stderr, "%s: the 90 %% band of %d runs covers %.0f %% of the lab q points%s\n",
+                 problem.targets[&b - bands.data()].path.c_str(), b.runs, 100 * b.q_coverage,
+                 std::isfinite(b.ev_coverage) ? fmt::format(" and {:.0f} % of its eps_v points", 100 * b.ev_coverage).c_str() : "");
+  std::printf("prediction: %s\nbands: %s\nreport: %s\n", (dir / "prediction.json").c_str(), (dir / "predictive.csv").c_str(),
+              (dir / "report.md").c_str());
+  size_t ok = 0;
+  for (const RunResult& r : results) ok += r.ok;
+  return ok >= 2 ? 0 : kExitRunFailed;
 }
 
 // demcal shape: a clump template's union mass properties and 2-D shape indices as JSON on stdout.
@@ -1006,6 +1140,18 @@ int main(int argc, char** argv) {
   density_cmd->add_option("--set", dens.sets, "override a spec value, section.key=value (repeatable)");
   density_cmd->add_option("--db", dens.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   density_cmd->add_option("--out", dens.out_dir, "output folder")->capture_default_str();
+  PredictOptions pred;
+  CLI::App* predict_cmd = app.add_subcommand("predict", "DEM runs at posterior draws on new targets (another density, other stresses): predictive.csv, prediction.json, report.md");
+  predict_cmd->add_option("spec", pred.spec_path, "spec file (TOML); triaxial.relative_density in it or in --set brings each run to that density")->required();
+  predict_cmd->add_option("--posterior", pred.posterior, "a Bayesian calibration's folder or its posterior_samples.csv")->required();
+  predict_cmd->add_option("--target", pred.targets, "lab curve FILE@CONFINING_PA (repeatable; default: [calibration] targets)");
+  predict_cmd->add_option("--runs", pred.runs, "DEM runs, each at a posterior draw with its own seeds")->capture_default_str();
+  predict_cmd->add_option("--first-seed", pred.first_seed, "seed base, as calibrate's")->capture_default_str();
+  predict_cmd->add_option("--set", pred.sets, "override a spec value, section.key=value (repeatable)");
+  predict_cmd->add_option("--threads", pred.threads, "runs at once (default: the cores over --threads-per-run)");
+  predict_cmd->add_option("--threads-per-run", pred.threads_per_run, "engine threads of each run (results do not depend on it)")->check(CLI::PositiveNumber);
+  predict_cmd->add_option("--db", pred.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
+  predict_cmd->add_option("--out", pred.out_dir, "output folder")->capture_default_str();
   std::string shape_name;
   int shape_orientations = 200;
   CLI::App* shape = app.add_subcommand("shape", "a clump template's volume, centroid, inertia and 2-D shape indices (JSON)");
@@ -1067,6 +1213,7 @@ int main(int argc, char** argv) {
     if (*db) return db_command(db_file);
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
+    if (*predict_cmd) return predict_command(pred, command_line(argc, argv));
     if (*shape) return shape_command(shape_name, shape_orientations);
     if (*make_grain) return make_grain_command(grain);
     if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot, heap_threads);

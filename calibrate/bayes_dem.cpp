@@ -8,11 +8,14 @@
 
 namespace demcal {
 
-DemSimulator::DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, Parallelism parallelism, std::string physics_id)
+DemSimulator::DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, Parallelism parallelism, std::string physics_id,
+                           const std::string& study_kind)
     : problem_(std::move(problem)), first_seed_(first_seed), registry_(registry), parallelism_(parallelism), physics_id_(std::move(physics_id)) {
   // The study holds every run of this problem's Bayesian calibration (named by the whole problem).
-  const std::string id = problem_identity(problem_) + "bayes, first seed " + std::to_string(first_seed_) + "\n";
-  study_id_ = registry_.ensure_study("calibration", problem_.spec_path + " bayes " + content_hash(id), "calibrate --method bayes");
+  const bool prediction = study_kind == "prediction";
+  const std::string id = problem_identity(problem_) + (prediction ? "predict" : "bayes") + ", first seed " + std::to_string(first_seed_) + "\n";
+  study_id_ = registry_.ensure_study(study_kind, problem_.spec_path + (prediction ? " predict " : " bayes ") + content_hash(id),
+                                     prediction ? "predict" : "calibrate --method bayes");
 }
 
 std::vector<double> DemSimulator::physical(const std::vector<double>& u) const {
@@ -42,10 +45,17 @@ BayesProblem bayes_problem(const CalibrationProblem& problem) {
 }
 
 std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& requests) {
+  std::vector<std::vector<double>> points;
+  for (const RunRequest& r : requests) points.push_back(physical(r.unit));
+  return run_at(requests, points);
+}
+
+std::vector<RunResult> DemSimulator::run_at(const std::vector<RunRequest>& requests, const std::vector<std::vector<double>>& points) {
   const size_t nt = problem_.targets.size();
   std::vector<ReplicaTask> tasks;
-  for (const RunRequest& r : requests) {
-    const std::vector<double> x = physical(r.unit);
+  for (size_t k = 0; k < requests.size(); ++k) {
+    const RunRequest& r = requests[k];
+    const std::vector<double>& x = points.at(k);
     for (size_t t = 0; t < nt; ++t) {
       const uint64_t seed = first_seed_ + static_cast<uint64_t>(r.seed_index) * nt + t;
       tasks.push_back({load_spec(problem_.spec_path, target_overrides(problem_, x, problem_.targets[t])), seed,

@@ -22,8 +22,13 @@ BayesProblem bayes_problem(const CalibrationProblem& problem);
 
 class DemSimulator {
  public:
-  DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, Parallelism parallelism, std::string physics_id);
+  // study_kind names the registry study that holds the runs ("calibration"; `demcal predict`: "prediction").
+  DemSimulator(CalibrationProblem problem, uint64_t first_seed, Registry& registry, Parallelism parallelism, std::string physics_id,
+               const std::string& study_kind = "calibration");
   std::vector<RunResult> operator()(const std::vector<RunRequest>& requests);
+  // The same at physical parameter values, one point per request (their unit coordinates unused):
+  // `demcal predict` runs posterior draws read from a CSV, which need not round-trip through the box.
+  std::vector<RunResult> run_at(const std::vector<RunRequest>& requests, const std::vector<std::vector<double>>& points);
 
   struct RunCurves {                            // per target, at the lab strains
     std::vector<std::vector<double>> q_pa, ev;

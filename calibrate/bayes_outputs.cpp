@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "prediction.hpp"
+
 namespace demcal {
 
 namespace {
@@ -56,13 +58,7 @@ SobolTable emulator_sobol(const BayesResult& r, size_t base_size, uint64_t seed,
 }
 
 std::vector<std::vector<double>> predictive_draws(const BayesResult& r, int count) {
-  std::vector<std::vector<double>> all;
-  const size_t per = r.chains.chains.empty() ? 0 : r.chains.chains[0].size();
-  for (size_t i = 0; i < per; ++i)  // interleaved, so that evenly spaced picks visit every chain
-    for (const auto& c : r.chains.chains) all.push_back(c[i]);
-  std::vector<std::vector<double>> out;
-  for (int k = 0; k < count && !all.empty(); ++k) out.push_back(all[static_cast<size_t>((k + 0.5) * all.size() / count)]);
-  return out;
+  return interleaved_picks(r.chains.chains, count);
 }
 
 std::vector<PredictiveBand> predictive_bands(const CalibrationProblem& pr, const std::vector<DemSimulator::RunCurves>& runs) {

@@ -259,7 +259,7 @@ std::string servo_until_stable(const TriaxialSpec& spec, const Model& model, Sta
 std::string relative_density_refusal(const TriaxialSpec& spec) {
   if (!(spec.relative_density > 0)) return "";
   return spec.source + ": key 'triaxial.relative_density': a target relative density is resolved into a compaction friction over "
-                       "a set of seeds, by `demcal sweep` or `demcal calibrate-density`; a single run or another study needs "
+                       "a set of seeds, by `demcal sweep`, `calibrate`, `predict` or `calibrate-density`; a single run, a replication or a cell-size study needs "
                        "triaxial.compaction_friction_deg (the one calibrate-density finds) with relative_density = 0";
 }
 

@@ -69,13 +69,12 @@ std::string corner_script(const std::vector<BayesParameterRow>& ps) {
 }
 }  // namespace
 
-std::vector<std::string> write_bayes_report(const std::string& dir_s, const BayesReport& r) {
+std::vector<std::string> band_plots(const std::string& dir_s, const std::vector<BayesBandPlot>& bands, const std::string& runs_at,
+                                     std::string& script) {
   const fs::path dir(dir_s);
-  std::string script = std::string("# Draws the plots of report.md: run `gnuplot bayes_plots.gp` in this folder.\n") + gnuplot_preamble();
   std::vector<std::string> plots;
-
-  for (size_t t = 0; t < r.bands.size(); ++t) {
-    const BayesBandPlot& b = r.bands[t];
+  for (size_t t = 0; t < bands.size(); ++t) {
+    const BayesBandPlot& b = bands[t];
     if (b.runs == 0) continue;
     const bool ev = !b.ev_lab.empty();
     std::string data = "# axial_strain_pct q_lab_kpa q05 q50 q95 ev_lab_pct ev05 ev50 ev95 (posterior predictive, 90 % band)\n";
@@ -89,15 +88,22 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
       const std::string plot = name + (col == 0 ? "_q" : "_ev");
       script += fmt::format(
           "set output '{0}.svg'\nset xlabel 'axial strain (%)'\nset ylabel '{1}'\nset key bottom right\n"
-          "set title 'target {2} at {3:g} kPa: {4} DEM runs at posterior draws' noenhanced\n"
+          "set title 'target {2} at {3:g} kPa: {4} DEM runs at {10}' noenhanced\n"
           "plot '{5}.dat' using 1:{6}:{7} with filledcurves lc rgb '#c8d4f0' title '90 % predictive band', \\\n"
           "  '' using 1:{8} with lines lw 3 lc rgb '#1040a0' title 'median', \\\n"
           "  '' using 1:{9} with points pt 7 lc rgb '#c02020' title 'lab'\nunset title\n",
           plot, col == 0 ? "q (kPa)" : "volumetric strain (%)", fs::path(b.file).filename().string(), 1e-3 * b.confining_pa,
-          b.runs, name, col == 0 ? 3 : 7, col == 0 ? 5 : 9, col == 0 ? 4 : 8, col == 0 ? 2 : 6);
+          b.runs, name, col == 0 ? 3 : 7, col == 0 ? 5 : 9, col == 0 ? 4 : 8, col == 0 ? 2 : 6, runs_at);
       plots.push_back(plot + ".svg");
     }
   }
+  return plots;
+}
+
+std::vector<std::string> write_bayes_report(const std::string& dir_s, const BayesReport& r) {
+  const fs::path dir(dir_s);
+  std::string script = std::string("# Draws the plots of report.md: run `gnuplot bayes_plots.gp` in this folder.\n") + gnuplot_preamble();
+  std::vector<std::string> plots = band_plots(dir.string(), r.bands, "posterior draws", script);
 
   std::string sob = "# label S1 S1_low S1_high ST ST_low ST_high (prior box)\n";
   for (const BayesSobolRow& s : r.sobol)

@@ -47,6 +47,12 @@ struct BayesReport {
   std::vector<BayesBandPlot> bands;
 };
 
+// Band plots over each lab curve (q, and eps_v when the target has it): predictive_<t>.dat and a
+// gnuplot block per plot appended to script; runs_at says where the runs were ("posterior draws").
+// Targets without runs get none. Returns the SVG names.
+std::vector<std::string> band_plots(const std::string& dir, const std::vector<BayesBandPlot>& bands, const std::string& runs_at,
+                                    std::string& script);
+
 // Writes report.md, the plot data, bayes_plots.gp and the SVGs into dir (posterior_samples.csv must
 // be there already: the corner plot reads it); returns the plots.
 std::vector<std::string> write_bayes_report(const std::string& dir, const BayesReport& report);

@@ -12,6 +12,7 @@
 #include "bayes.hpp"
 #include "emulator.hpp"
 #include "mcmc.hpp"
+#include "prediction.hpp"
 #include "sobol.hpp"
 #include "summaries.hpp"
 
@@ -233,4 +234,34 @@ TEST(Bayes, CurveSummaries) {
   EXPECT_EQ(curve_summaries(eps, q, {}, broken).size(), 3u);  // no eps_v column: q, E50, broken
   EXPECT_EQ(curve_summaries(eps, std::vector<double>(40, -1.0), {}).size(), 2u);
   EXPECT_TRUE(std::isnan(curve_summaries(eps, std::vector<double>(40, -1.0), {})[0]));
+}
+
+TEST(Prediction, DrawsArePickedEvenlyThroughInterleavedChainsAndReadBackFromTheCsv) {
+  // Two chains of four draws: interleaved c1[0], c2[0], c1[1], ...; four picks take every second.
+  std::vector<std::vector<std::vector<double>>> chains(2);
+  for (int c = 0; c < 2; ++c)
+    for (int i = 0; i < 4; ++i) chains[c].push_back({10.0 * (c + 1) + i, -1.0 * i});
+  const auto picks = interleaved_picks(chains, 4);
+  ASSERT_EQ(picks.size(), 4u);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(picks[k][0], 20 + k);
+  EXPECT_EQ(interleaved_picks(chains, 1)[0][0], 12);  // the middle of the eight
+  EXPECT_TRUE(interleaved_picks({}, 3).empty());
+
+  const std::string path = ::testing::TempDir() + "posterior_samples.csv";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs("chain,iteration,material.friction_deg,material.young_pa,log_post,log_lik,emulator_variance_ratio\n", f);
+    for (int c = 0; c < 2; ++c)
+      for (int i = 0; i < 4; ++i) std::fprintf(f, "%d,%d,%.17g,%.17g,0,0,0\n", c + 1, i + 1, chains[c][i][0], chains[c][i][1]);
+    std::fclose(f);
+  }
+  const PosteriorDraws d = read_posterior_samples(path);
+  EXPECT_EQ(d.names, (std::vector<std::string>{"material.friction_deg", "material.young_pa"}));
+  EXPECT_EQ(d.chains, chains);
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs("chain,iteration,material.friction_deg,log_post\n2,1,30,0\n", f);  // chain 2 before chain 1
+    std::fclose(f);
+  }
+  EXPECT_THROW(read_posterior_samples(path), SpecError);
 }

@@ -1,0 +1,71 @@
+#include "prediction.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "numeric_csv.hpp"
+
+namespace fs = std::filesystem;
+
+namespace demcal {
+
+namespace {
+// The header's cells, from the first line that is neither blank nor a comment.
+std::vector<std::string> header_cells(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SpecError(path + ": cannot open the posterior samples (missing or unreadable)");
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto b = line.find_first_not_of(" \t\r");
+    if (b == std::string::npos || line[b] == '#') continue;
+    std::vector<std::string> cells;
+    std::istringstream s(line);
+    for (std::string c; std::getline(s, c, ',');) {
+      const auto cb = c.find_first_not_of(" \t\r"), ce = c.find_last_not_of(" \t\r");
+      cells.push_back(cb == std::string::npos ? "" : c.substr(cb, ce - cb + 1));
+    }
+    return cells;
+  }
+  throw SpecError(path + ": no header row (expected chain,iteration,<parameters>,log_post,...)");
+}
+}  // namespace
+
+PosteriorDraws read_posterior_samples(const std::string& given) {
+  const std::string path = fs::is_directory(given) ? (fs::path(given) / "posterior_samples.csv").string() : given;
+  const std::vector<std::string> header = header_cells(path);
+  const std::string hint = "expected the header of posterior_samples.csv: chain,iteration,<parameters>,log_post,...";
+  if (header.size() < 4 || header[0] != "chain" || header[1] != "iteration")
+    throw SpecError(path + ": " + hint);
+  PosteriorDraws d;
+  d.path = path;
+  for (size_t k = 2; k < header.size() && header[k] != "log_post"; ++k) d.names.push_back(header[k]);
+  if (d.names.empty() || d.names.size() + 2 == header.size()) throw SpecError(path + ": " + hint);
+  std::vector<std::string> required = {"chain"};
+  required.insert(required.end(), d.names.begin(), d.names.end());
+  const NumericCsv t = read_numeric_csv(path, required, {}, "posterior samples", hint);
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const double chain = t.rows[r][0];
+    const std::string where = path + ":" + std::to_string(t.line_numbers[r]);
+    // Chains are written one after the other, numbered from 1.
+    if (chain != static_cast<double>(d.chains.size()) && chain != static_cast<double>(d.chains.size() + 1))
+      throw SpecError(where + ": chain " + std::to_string(chain) + " out of order (expected chains 1, 2, ... one after the other)");
+    if (chain == static_cast<double>(d.chains.size() + 1)) d.chains.emplace_back();
+    d.chains.back().emplace_back(t.rows[r].begin() + 1, t.rows[r].end());
+  }
+  return d;
+}
+
+std::vector<std::vector<double>> interleaved_picks(const std::vector<std::vector<std::vector<double>>>& chains, int count) {
+  std::vector<std::vector<double>> all;
+  size_t longest = 0;
+  for (const auto& c : chains) longest = std::max(longest, c.size());
+  for (size_t i = 0; i < longest; ++i)
+    for (const auto& c : chains)
+      if (i < c.size()) all.push_back(c[i]);
+  std::vector<std::vector<double>> out;
+  for (int k = 0; k < count && !all.empty(); ++k) out.push_back(all[static_cast<size_t>((k + 0.5) * all.size() / count)]);
+  return out;
+}
+
+}  // namespace demcal

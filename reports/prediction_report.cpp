@@ -1,0 +1,58 @@
+#include "prediction_report.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "plotting.hpp"
+#include "run_outputs.hpp"
+
+namespace fs = std::filesystem;
+
+namespace demcal {
+
+std::vector<std::string> write_prediction_report(const std::string& dir_s, const PredictionReport& r) {
+  const fs::path dir(dir_s);
+  std::string script = std::string("# Draws the plots of report.md: run `gnuplot prediction_plots.gp` in this folder.\n") + gnuplot_preamble();
+  const std::vector<std::string> plots = band_plots(dir_s, r.bands, "posterior draws", script);
+  write_text_atomically((dir / "prediction_plots.gp").string(), script);
+  run_gnuplot(dir.string(), "prediction_plots.gp");
+
+  std::string md = "# Prediction from a posterior\n\n";
+  md += fmt::format("Reproduce: `{}`  \nSpec `{}`, physics id `{}`, run database `{}`.  \n", r.command, r.spec_path, r.physics_id, r.db_path);
+  md += "Redraw the plots: `gnuplot prediction_plots.gp` in this folder.\n\n";
+  size_t ok = 0;
+  for (const std::string& s : r.draw_status) ok += s == "ok";
+  md += fmt::format("DEM runs at {} draws of `{}` (evenly spaced through its chains, new seeds), {} of them usable: {} "
+                    "simulations, {} simulated now, the rest from the database. The band is the 5 to 95 % range of the runs "
+                    "at each lab strain: it holds the posterior's parameter uncertainty and the packing noise of one specimen.\n\n",
+                    r.draws.size(), r.posterior_path, ok, r.simulated + r.cached, r.simulated, r.cached);
+  if (r.has_density) {
+    const PredictionDensity& d = r.density;
+    md += fmt::format("Density from the spec's `triaxial.relative_density` = {:.3g} alone: e_min {:.4f} and e_max {:.4f} "
+                      "(compaction at 0 and 90 degrees), target e {:.4f}, compaction friction {:.3f} degrees (e reached "
+                      "{:.4f}), as `demcal calibrate-density` finds it.\n\n",
+                      d.relative_density, d.e_min, d.e_max, d.target_void_ratio, d.phi_iso_deg, d.e_reached);
+  }
+  md += "| target | confining (kPa) | runs | q points inside the 90 % band | eps_v points inside |\n|---|---|---|---|---|\n";
+  for (const BayesBandPlot& b : r.bands)
+    md += fmt::format("| `{}` | {:g} | {} | {:.0f} % | {} |\n", fs::path(b.file).filename().string(), 1e-3 * b.confining_pa, b.runs,
+                      100 * b.q_coverage, b.ev_lab.empty() ? std::string("n/a") : fmt::format("{:.0f} %", 100 * b.ev_coverage));
+  md += "\n## Draws\n\n| run |";
+  for (const std::string& n : r.parameter_names) md += fmt::format(" `{}` |", n);
+  md += " status |\n|---|";
+  for (size_t j = 0; j < r.parameter_names.size(); ++j) md += "---|";
+  md += "---|\n";
+  for (size_t k = 0; k < r.draws.size(); ++k) {
+    md += fmt::format("| {} |", k + 1);
+    for (double x : r.draws[k]) md += fmt::format(" {:.5g} |", x);
+    md += fmt::format(" {} |\n", k < r.draw_status.size() ? r.draw_status[k] : "");
+  }
+  md += "\n## Plots\n\n";
+  for (const std::string& p : plots) md += fmt::format("![{0}]({0})\n", p);
+  write_text_atomically((dir / "report.md").string(), md);
+  return plots;
+}
+
+}  // namespace demcal
