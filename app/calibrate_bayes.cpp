@@ -126,7 +126,7 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
     const LabCurve& lab = problem.targets[t];
     rep.bands.push_back({lab.path, lab.confining_pa, lab.axial_strain, lab.q_pa, bands[t].q05, bands[t].q50, bands[t].q95,
                          lab.volumetric_strain, bands[t].ev05, bands[t].ev50, bands[t].ev95, bands[t].q_coverage,
-                         bands[t].ev_coverage, bands[t].runs});
+                         bands[t].ev_coverage, bands[t].runs, lab.shear_box});
   }
   write_bayes_report(c.out_dir, rep);
   if (res.model_error)

@@ -542,6 +542,9 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (o.params.empty()) problem.parameters = table.parameters;
   for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
   if (o.targets.empty()) problem.targets = table.targets;
+  if (!bayes)
+    for (const LabCurve& t : problem.targets)
+      if (t.shear_box) throw SpecError(t.path + ": a direct shear target; least squares takes triaxial targets only (use --method bayes)");
   const int seeds = o.seeds > 0 ? o.seeds : (table.seeds > 0 ? table.seeds : 3);
   const long budget = o.budget > 0 ? o.budget : (table.budget > 0 ? table.budget : 60);
   problem.seeds = replica_seeds(o.first_seed, seeds);
@@ -702,7 +705,7 @@ int predict_command(const PredictOptions& o, const std::string& command) {
   // Every run's spec is built before anything is created: a bad key or value is bad input.
   const double relative_density = load_spec(o.spec_path, problem.overrides).relative_density;
   for (const std::vector<double>& x : points)
-    for (const LabCurve& t : problem.targets) load_spec(o.spec_path, target_overrides(problem, x, t));
+    for (const LabCurve& t : problem.targets) target_task(problem, x, t, 0, "");
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
@@ -761,7 +764,7 @@ int predict_command(const PredictOptions& o, const std::string& command) {
                        {"ev_coverage_90", std::isfinite(bands[t].ev_coverage) ? nlohmann::ordered_json(bands[t].ev_coverage) : nlohmann::ordered_json()}});
     rep.bands.push_back({lab.path, lab.confining_pa, lab.axial_strain, lab.q_pa, bands[t].q05, bands[t].q50, bands[t].q95,
                          lab.volumetric_strain, bands[t].ev05, bands[t].ev50, bands[t].ev95, bands[t].q_coverage,
-                         bands[t].ev_coverage, bands[t].runs});
+                         bands[t].ev_coverage, bands[t].runs, lab.shear_box});
   }
   j["targets"] = targets;
   j["simulations"] = sim.simulations_run() + sim.simulations_cached();
@@ -969,24 +972,10 @@ int shear_box_command(const std::string& spec_path, uint64_t seed, const std::ve
   }
   for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   const std::string summary = shear_summary_json(r, options, seed, command);
-  RunFile file{stored_spec, seed, r.outcome, summary, kPhysicsId, {}, RunScalars{}, {}, r.ok() ? shear_columns(r.curve) : ShearColumns{}};
-  write_run_h5((dir / "run.h5").string(), file);
+  write_run_h5((dir / "run.h5").string(), RunFile{stored_spec, seed, r.outcome, summary, kPhysicsId, {}, RunScalars{}, {},
+                                                  r.ok() ? shear_columns(r.curve) : ShearColumns{}});
   write_shear_box_outputs(out_dir, r.curve, summary, options, command, plot);
-  if (registry) {
-    StoredRun run;
-    run.key = key;
-    run.spec_toml = stored_spec;
-    run.physics_id = kPhysicsId;
-    run.seed = seed;
-    run.particles = static_cast<long>(r.grains);
-    run.outcome = r.outcome;
-    run.steps = r.consolidation_steps + r.shear_steps;
-    run.wall_seconds = r.wall_seconds;
-    run.summary_json = summary;
-    run.curve_file = "curves/" + key + ".h5";
-    write_run_h5(registry->curve_path(key), file);
-    registry->store_run(run);
-  }
+  if (registry) store_shear_box_run(*registry, spec, options, seed, kPhysicsId, r, command);
   if (!r.ok()) {
     std::fprintf(stderr, "status: %s\nsummary: %s\n", r.outcome.text().c_str(), (dir / "summary.json").c_str());
     return kExitRunFailed;

@@ -4,6 +4,7 @@
 
 #include "replication.hpp"
 #include "run_h5.hpp"
+#include "run_outputs.hpp"
 #include "summaries.hpp"
 
 namespace demcal {
@@ -24,12 +25,17 @@ std::vector<double> DemSimulator::physical(const std::vector<double>& u) const {
   return x;
 }
 
+std::vector<std::string> lab_summary_names(const LabCurve& lab) {
+  return lab.shear_box ? shear_summary_names(!lab.volumetric_strain.empty())
+                       : curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty());
+}
+
 BayesProblem bayes_problem(const CalibrationProblem& problem) {
   BayesProblem b;
   b.dimension = problem.parameters.size();
   for (size_t t = 0; t < problem.targets.size(); ++t) {
     const LabCurve& lab = problem.targets[t];
-    const std::vector<std::string> names = curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty());
+    const std::vector<std::string> names = lab_summary_names(lab);
     const std::vector<double> s = curve_summaries(lab.axial_strain, lab.q_pa, lab.volumetric_strain, lab.broken_bond_fraction);
     for (size_t j = 0; j < names.size(); ++j) {
       b.summary_names.push_back(problem.targets.size() > 1 ? fmt::format("{}@{:g}kPa", names[j], lab.confining_pa / 1e3) : names[j]);
@@ -38,7 +44,8 @@ BayesProblem bayes_problem(const CalibrationProblem& problem) {
       // A broken fraction can be the same (zero) in every replicate: its noise is at least 1 % of the bonds.
       b.noise_floor_variance.push_back(names[j] == "broken_end" ? 1e-4 : 0.0);
       if (!std::isfinite(s[j]))
-        throw SpecError(lab.path + ": the lab curve has no positive peak deviator stress to summarise");
+        throw SpecError(lab.path + (lab.shear_box ? ": the lab curve has no positive peak shear stress to summarise"
+                                                  : ": the lab curve has no positive peak deviator stress to summarise"));
     }
   }
   return b;
@@ -58,8 +65,7 @@ std::vector<RunResult> DemSimulator::run_at(const std::vector<RunRequest>& reque
     const std::vector<double>& x = points.at(k);
     for (size_t t = 0; t < nt; ++t) {
       const uint64_t seed = first_seed_ + static_cast<uint64_t>(r.seed_index) * nt + t;
-      tasks.push_back({load_spec(problem_.spec_path, target_overrides(problem_, x, problem_.targets[t])), seed,
-                       fmt::format("{} {} seed {}", r.round, problem_.targets[t].path, seed)});
+      tasks.push_back(target_task(problem_, x, problem_.targets[t], seed, fmt::format("{} {} seed {}", r.round, problem_.targets[t].path, seed)));
     }
   }
   ReplicationLog log;  // no per-run lines: they would drown the calibration's
@@ -81,14 +87,21 @@ std::vector<RunResult> DemSimulator::run_at(const std::vector<RunRequest>& reque
         res.ok = false;
         res.status = fmt::format("target {}: {}", lab.path, o.run.outcome.text());
         rc.q_pa.push_back({}), rc.ev.push_back({});
-        const size_t count = curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty()).size();
+        const size_t count = lab_summary_names(lab).size();
         res.summaries.insert(res.summaries.end(), count, NAN);
         continue;
       }
-      const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(o.run.key)).curve;
-      const std::vector<double> q = curve_at_strains(curve, col_q, lab.axial_strain);
-      const std::vector<double> ev = curve_at_strains(curve, col_volumetric_strain, lab.axial_strain);
-      const std::vector<double> bb = lab.broken_bond_fraction.empty() ? std::vector<double>{} : curve_at_strains(curve, col_broken_bond_fraction, lab.axial_strain);
+      std::vector<double> q, ev, bb;
+      const RunFile file = read_run_h5(registry_.curve_path(o.run.key));
+      if (lab.shear_box) {  // shear stress and the plate's rise at the lab's displacements
+        const std::vector<ShearRow> rows = shear_rows(file.shear_box);
+        q = shear_at_displacements(rows, &ShearRow::shear_stress_pa, lab.axial_strain);
+        ev = shear_at_displacements(rows, &ShearRow::vertical_displacement_m, lab.axial_strain);
+      } else {
+        q = curve_at_strains(file.curve, col_q, lab.axial_strain);
+        ev = curve_at_strains(file.curve, col_volumetric_strain, lab.axial_strain);
+        if (!lab.broken_bond_fraction.empty()) bb = curve_at_strains(file.curve, col_broken_bond_fraction, lab.axial_strain);
+      }
       const std::vector<double> s = curve_summaries(lab.axial_strain, q, lab.volumetric_strain.empty() ? std::vector<double>{} : ev, bb);
       res.summaries.insert(res.summaries.end(), s.begin(), s.end());
       rc.q_pa.push_back(q), rc.ev.push_back(ev);

@@ -19,6 +19,8 @@ namespace demcal {
 // The summaries of every target (names, blocks, the lab's own values as the observations); SpecError
 // naming the file when a lab curve has no positive peak to summarise.
 BayesProblem bayes_problem(const CalibrationProblem& problem);
+// A target's summary names: a triaxial curve's, or a direct shear curve's.
+std::vector<std::string> lab_summary_names(const LabCurve& lab);
 
 class DemSimulator {
  public:

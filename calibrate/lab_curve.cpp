@@ -2,14 +2,43 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "numeric_csv.hpp"
 
 namespace demcal {
 
+namespace {
+LabCurve read_shear_curve(const std::string& path, double normal_stress_pa) {
+  const NumericCsv t = read_numeric_csv(path, {"shear_displacement_m", "shear_stress_pa"}, {"vertical_displacement_m"}, "lab curve",
+                                        "a direct shear target names the columns shear_displacement_m and shear_stress_pa "
+                                        "(optionally vertical_displacement_m)");
+  LabCurve c;
+  c.path = path;
+  c.shear_box = true;
+  c.confining_pa = normal_stress_pa;
+  const int col_dz = t.index("vertical_displacement_m");
+  for (size_t k = 0; k < t.rows.size(); ++k) {
+    const std::string where = path + ":" + std::to_string(t.line_numbers[k]);
+    const double x = t.rows[k][0];
+    if (!c.axial_strain.empty() && !(x > c.axial_strain.back()))
+      throw SpecError(where + ": shear_displacement_m must increase from row to row (" + fmt::format("{:g}", x) + " after " +
+                      fmt::format("{:g}", c.axial_strain.back()) + ")");
+    if (x < 0) throw SpecError(where + ": shear_displacement_m must be >= 0, got " + fmt::format("{:g}", x));
+    c.axial_strain.push_back(x);
+    c.q_pa.push_back(t.rows[k][1]);
+    if (col_dz >= 0) c.volumetric_strain.push_back(t.rows[k][static_cast<size_t>(col_dz)]);
+  }
+  if (c.axial_strain.size() < 2) throw SpecError(path + ": the lab curve needs at least 2 data rows");
+  return c;
+}
+}  // namespace
+
 LabCurve read_lab_curve(const std::string& path, double confining_pa) {
-  if (!(confining_pa > 0)) throw SpecError(path + ": the confining stress must be > 0 Pa");
+  if (!(confining_pa > 0)) throw SpecError(path + ": the confining (or normal) stress must be > 0 Pa");
+  const std::vector<std::string> header = read_csv_header(path, "lab curve");
+  if (std::find(header.begin(), header.end(), "shear_displacement_m") != header.end()) return read_shear_curve(path, confining_pa);
   const NumericCsv t = read_numeric_csv(path, {"axial_strain", "q_pa"}, {"volumetric_strain", "broken_bond_fraction"}, "lab curve",
                                         "the header must name the columns axial_strain and q_pa (optionally volumetric_strain, broken_bond_fraction)");
   LabCurve c;

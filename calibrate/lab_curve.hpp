@@ -2,6 +2,9 @@
 // A laboratory target curve (DESIGN.md, interface contract): a CSV with a header row naming at
 // least `axial_strain` (fraction) and `q_pa`, optionally `volumetric_strain` (fraction, compression
 // positive) and `broken_bond_fraction`; '#' lines are comments. The confining stress comes from the spec or FILE@CONFINING_PA.
+// A direct shear target (`demcal shear-box`) names `shear_displacement_m` and `shear_stress_pa`
+// instead, optionally `vertical_displacement_m` (dilation positive), and its @ value is the normal
+// stress: the same three series fill the same members, with the meanings below.
 // Every problem raises SpecError naming the file and line: a missing column, a non-numeric cell, a
 // row of the wrong length, strain that does not increase, an empty file.
 #include <string>
@@ -13,7 +16,9 @@ namespace demcal {
 
 struct LabCurve {
   std::string path;
-  double confining_pa = 0;
+  bool shear_box = false;                 // a direct shear target: the three series below are
+                                          // shear_displacement_m, shear_stress_pa, vertical_displacement_m
+  double confining_pa = 0;                // the shear box's normal stress
   std::vector<double> axial_strain;
   std::vector<double> q_pa;
   std::vector<double> volumetric_strain;  // empty when the file has none
@@ -23,7 +28,7 @@ struct LabCurve {
 };
 
 LabCurve read_lab_curve(const std::string& path, double confining_pa);
-// "FILE@CONFINING_PA", e.g. "lab_50kpa.csv@50e3".
+// "FILE@CONFINING_PA", e.g. "lab_50kpa.csv@50e3" (a shear target: FILE@NORMAL_STRESS_PA).
 LabCurve read_lab_target(const std::string& file_at_confining);
 
 }  // namespace demcal

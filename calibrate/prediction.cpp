@@ -1,8 +1,6 @@
 #include "prediction.hpp"
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "numeric_csv.hpp"
 
@@ -10,30 +8,9 @@ namespace fs = std::filesystem;
 
 namespace demcal {
 
-namespace {
-// The header's cells, from the first line that is neither blank nor a comment.
-std::vector<std::string> header_cells(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw SpecError(path + ": cannot open the posterior samples (missing or unreadable)");
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto b = line.find_first_not_of(" \t\r");
-    if (b == std::string::npos || line[b] == '#') continue;
-    std::vector<std::string> cells;
-    std::istringstream s(line);
-    for (std::string c; std::getline(s, c, ',');) {
-      const auto cb = c.find_first_not_of(" \t\r"), ce = c.find_last_not_of(" \t\r");
-      cells.push_back(cb == std::string::npos ? "" : c.substr(cb, ce - cb + 1));
-    }
-    return cells;
-  }
-  throw SpecError(path + ": no header row (expected chain,iteration,<parameters>,log_post,...)");
-}
-}  // namespace
-
 PosteriorDraws read_posterior_samples(const std::string& given) {
   const std::string path = fs::is_directory(given) ? (fs::path(given) / "posterior_samples.csv").string() : given;
-  const std::vector<std::string> header = header_cells(path);
+  const std::vector<std::string> header = read_csv_header(path, "posterior samples");
   const std::string hint = "expected the header of posterior_samples.csv: chain,iteration,<parameters>,log_post,...";
   if (header.size() < 4 || header[0] != "chain" || header[1] != "iteration")
     throw SpecError(path + ": " + hint);

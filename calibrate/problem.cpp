@@ -123,6 +123,27 @@ std::vector<Override> target_overrides(const CalibrationProblem& pr, const std::
   return o;
 }
 
+ReplicaTask target_task(const CalibrationProblem& pr, const std::vector<double>& x, const LabCurve& target, uint64_t seed,
+                        const std::string& label) {
+  if (!target.shear_box) {
+    std::vector<Override> o = target_overrides(pr, x, target);
+    o.erase(std::remove_if(o.begin(), o.end(), [](const Override& v) { return v.key.rfind("shear_box.", 0) == 0; }), o.end());
+    return {load_spec(pr.spec_path, o), seed, label, std::nullopt, ""};
+  }
+  std::vector<Override> spec_overrides, all = pr.overrides;
+  for (size_t i = 0; i < pr.parameters.size(); ++i) all.push_back({pr.parameters[i].name, value_text(x[i])});
+  for (const Override& o : all)
+    if (o.key.rfind("shear_box.", 0) != 0) spec_overrides.push_back(o);
+  all.push_back({"shear_box.normal_stress_pa", value_text(target.confining_pa)});
+  const ShearBoxOptions given = load_shear_box_options(pr.spec_path, all);
+  // One curve step past the last lab displacement, so that every point has a simulated neighbour after it.
+  all.push_back({"shear_box.final_shear_strain", value_text(target.axial_strain.back() / given.length_m + given.curve_shear_strain_step)});
+  ReplicaTask t{load_spec(pr.spec_path, spec_overrides), seed, label, load_shear_box_options(pr.spec_path, all), ""};
+  t.command = "demcal shear-box " + pr.spec_path + " --seed " + std::to_string(seed);
+  for (const Override& o : all) t.command += " --set " + o.key + "=" + o.value;
+  return t;
+}
+
 double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
   if (c.empty()) return NAN;
   if (eps <= c.front().axial_strain) return curve_value(c.front(), column);
@@ -137,6 +158,25 @@ double at_strain(const std::vector<CurveRow>& c, int column, double eps) {
 std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains) {
   std::vector<double> v;
   for (double eps : strains) v.push_back(at_strain(curve, column, eps));
+  return v;
+}
+
+std::vector<double> shear_at_displacements(const std::vector<ShearRow>& c, double ShearRow::*member, const std::vector<double>& xs) {
+  std::vector<double> v;
+  for (double x : xs) {
+    if (c.empty()) {
+      v.push_back(NAN);
+      continue;
+    }
+    size_t k = 1;
+    while (k < c.size() && c[k].shear_displacement_m < x) ++k;
+    if (x <= c.front().shear_displacement_m) v.push_back(c.front().*member);
+    else if (k == c.size()) v.push_back(c.back().*member);
+    else {
+      const double t = (x - c[k - 1].shear_displacement_m) / (c[k].shear_displacement_m - c[k - 1].shear_displacement_m);
+      v.push_back(c[k - 1].*member + t * (c[k].*member - c[k - 1].*member));
+    }
+  }
   return v;
 }
 
@@ -159,7 +199,7 @@ void check_problem(const CalibrationProblem& pr) {
   for (double corner : {0.0, 1.0}) {
     std::vector<double> x;
     for (const Parameter& p : pr.parameters) x.push_back(from_unit(p, corner));
-    for (const LabCurve& t : pr.targets) load_spec(pr.spec_path, target_overrides(pr, x, t));
+    for (const LabCurve& t : pr.targets) target_task(pr, x, t, 0, "");
   }
 }
 
@@ -169,7 +209,7 @@ std::string problem_identity(const CalibrationProblem& pr) {
   for (const Parameter& p : pr.parameters)
     id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
   for (const LabCurve& t : pr.targets) {
-    id += fmt::format("{}@{:.17g}", t.path, t.confining_pa);
+    id += fmt::format("{}{}@{:.17g}", t.shear_box ? "shear box " : "", t.path, t.confining_pa);
     for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
     for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
     if (!t.broken_bond_fraction.empty()) id += " broken";

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "lab_curve.hpp"
+#include "replication.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
 
@@ -49,12 +50,22 @@ struct CalibrationProblem {
   // noise is the replicas' spread / sqrt(target_replicas). 1 for a single lab test.
   double target_replicas = 1;
 };
-// The overrides that make one target's spec at physical parameter values x: --set values, the
-// parameters, the target's confining stress, and shearing a little past its last strain.
+// The overrides that make one triaxial target's spec at physical parameter values x: --set values,
+// the parameters, the target's confining stress, and shearing a little past its last strain.
 std::vector<Override> target_overrides(const CalibrationProblem& problem, const std::vector<double>& x, const LabCurve& target);
+// What one target runs at physical parameter values x, with its seed: the spec at
+// target_overrides, or for a direct shear target the spec without the shear_box.* overrides and the
+// box's options ([shear_box] and those overrides) at the target's normal stress, sheared one curve
+// step past its last displacement, with the `demcal shear-box` command that reproduces the run.
+// SpecError on a bad key or value.
+ReplicaTask target_task(const CalibrationProblem& problem, const std::vector<double>& x, const LabCurve& target, uint64_t seed,
+                        const std::string& label);
 // Linear interpolation of a curve column (kCurveColumns) at each strain; the last value past the end.
 double at_strain(const std::vector<CurveRow>& curve, int column, double eps);
 std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains);
+// The same for a direct shear curve: a ShearRow member at each shear displacement (m).
+std::vector<double> shear_at_displacements(const std::vector<ShearRow>& curve, double ShearRow::*member,
+                                           const std::vector<double>& displacements_m);
 
 // The text that names a problem's study (spec, overrides, parameters, every target point); each
 // method adds what else changes its runs (seeds).

@@ -12,6 +12,13 @@ std::vector<SobolIndices> sobol_indices(const VectorFunction& f, size_t d, size_
                                         const std::vector<std::vector<double>>& marginals, size_t base_size,
                                         uint64_t seed, size_t bootstrap) {
   if (!marginals.empty() && marginals.size() != d) throw std::invalid_argument("sobol_indices: one marginal sample per input");
+  if (d == 1) {
+    // One input carries all the variance: both indices are 1 by definition. (OpenTURNS 1.20's
+    // bootstrap interval is not normalised for a single input: it came out as [0.05, 0.06] around
+    // S1 = 1.01, and scaled with the output's variance; bench/RESULTS.md.)
+    SobolIndices one{{1.0}, {1.0}, {1.0}, {1.0}, {1.0}, {1.0}};
+    return std::vector<SobolIndices>(outputs, one);
+  }
   use_openturns_deterministically();
   OT::RandomGenerator::SetSeed(seed);
   OT::Collection<OT::Distribution> inputs;

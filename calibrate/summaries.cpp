@@ -12,6 +12,12 @@ std::vector<std::string> curve_summary_names(bool with_volumetric_strain, bool w
   return n;
 }
 
+std::vector<std::string> shear_summary_names(bool with_vertical_displacement) {
+  std::vector<std::string> n = {"log_tau_peak", "log_K50"};
+  if (with_vertical_displacement) n.push_back("dz_end");
+  return n;
+}
+
 std::vector<double> curve_summaries(const std::vector<double>& eps, const std::vector<double>& q,
                                     const std::vector<double>& ev, const std::vector<double>& broken) {
   std::vector<double> s(2, NAN);

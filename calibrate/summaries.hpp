@@ -11,6 +11,10 @@
 namespace demcal {
 
 std::vector<std::string> curve_summary_names(bool with_volumetric_strain, bool with_broken_bonds = false);
+// A direct shear curve (shear stress and vertical displacement against shear displacement) has the
+// same three summaries under its own names: log tau_peak, log K50 (the secant shear stiffness at
+// half the peak, Pa/m) and dz_end (the vertical displacement at the last point, m, dilation positive).
+std::vector<std::string> shear_summary_names(bool with_vertical_displacement);
 // NaN entries when the curve has no positive peak. Empty optional columns are left out.
 std::vector<double> curve_summaries(const std::vector<double>& axial_strain, const std::vector<double>& q_pa,
                                     const std::vector<double>& volumetric_strain,

@@ -25,6 +25,15 @@ std::vector<std::string> split(const std::string& line) {
 bool blank(const std::string& line) { return line.find_first_not_of(" \t\r") == std::string::npos; }
 }  // namespace
 
+std::vector<std::string> read_csv_header(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw SpecError(path + ": cannot open the " + what + " (missing or unreadable)");
+  std::string line;
+  while (std::getline(in, line))
+    if (!blank(line) && line[line.find_first_not_of(" \t")] != '#') return split(line);
+  throw SpecError(path + ": the " + what + " is empty (expected a header and data rows)");
+}
+
 int NumericCsv::index(const std::string& column) const {
   const auto it = std::find(columns.begin(), columns.end(), column);
   return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());

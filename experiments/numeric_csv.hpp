@@ -17,6 +17,10 @@ struct NumericCsv {
   int index(const std::string& column) const;  // -1 when the file does not have it
 };
 
+// The header's cells (the first line that is neither blank nor a '#' comment), trimmed; SpecError
+// naming the file when it cannot be opened or has no header. what names the kind of file.
+std::vector<std::string> read_csv_header(const std::string& path, const std::string& what);
+
 // required columns must be in the header, optional ones may be; other columns are ignored and
 // never parsed. what names the kind of file in messages ("lab curve", "clump template");
 // header_hint says what the header must hold.

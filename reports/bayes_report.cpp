@@ -77,23 +77,29 @@ std::vector<std::string> band_plots(const std::string& dir_s, const std::vector<
     const BayesBandPlot& b = bands[t];
     if (b.runs == 0) continue;
     const bool ev = !b.ev_lab.empty();
-    std::string data = "# axial_strain_pct q_lab_kpa q05 q50 q95 ev_lab_pct ev05 ev50 ev95 (posterior predictive, 90 % band)\n";
+    // Strains in per cent; a shear box's displacements in mm.
+    const double xs = b.shear_box ? 1e3 : 100, zs = b.shear_box ? 1e3 : 100;
+    std::string data = b.shear_box ? "# shear_displacement_mm tau_lab_kpa q05 q50 q95 dz_lab_mm dz05 dz50 dz95 (posterior predictive, 90 % band)\n"
+                                   : "# axial_strain_pct q_lab_kpa q05 q50 q95 ev_lab_pct ev05 ev50 ev95 (posterior predictive, 90 % band)\n";
     for (size_t i = 0; i < b.axial_strain.size(); ++i)
-      data += fmt::format("{:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}\n", 100 * b.axial_strain[i], 1e-3 * b.q_lab_pa[i],
-                          1e-3 * b.q05[i], 1e-3 * b.q50[i], 1e-3 * b.q95[i], ev ? 100 * b.ev_lab[i] : NAN, 100 * b.ev05[i],
-                          100 * b.ev50[i], 100 * b.ev95[i]);
+      data += fmt::format("{:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}\n", xs * b.axial_strain[i], 1e-3 * b.q_lab_pa[i],
+                          1e-3 * b.q05[i], 1e-3 * b.q50[i], 1e-3 * b.q95[i], ev ? zs * b.ev_lab[i] : NAN, zs * b.ev05[i],
+                          zs * b.ev50[i], zs * b.ev95[i]);
     const std::string name = fmt::format("predictive_{}", t + 1);
     write_text_atomically((dir / (name + ".dat")).string(), data);
     for (int col = 0; col < (ev ? 2 : 1); ++col) {
       const std::string plot = name + (col == 0 ? "_q" : "_ev");
+      const char* ylabel = b.shear_box ? (col == 0 ? "shear stress (kPa)" : "vertical displacement (mm)")
+                                       : (col == 0 ? "q (kPa)" : "volumetric strain (%)");
       script += fmt::format(
-          "set output '{0}.svg'\nset xlabel 'axial strain (%)'\nset ylabel '{1}'\nset key bottom right\n"
+          "set output '{0}.svg'\nset xlabel '{11}'\nset ylabel '{1}'\nset key bottom right\n"
           "set title 'target {2} at {3:g} kPa: {4} DEM runs at {10}' noenhanced\n"
           "plot '{5}.dat' using 1:{6}:{7} with filledcurves lc rgb '#c8d4f0' title '90 % predictive band', \\\n"
           "  '' using 1:{8} with lines lw 3 lc rgb '#1040a0' title 'median', \\\n"
           "  '' using 1:{9} with points pt 7 lc rgb '#c02020' title 'lab'\nunset title\n",
-          plot, col == 0 ? "q (kPa)" : "volumetric strain (%)", fs::path(b.file).filename().string(), 1e-3 * b.confining_pa,
-          b.runs, name, col == 0 ? 3 : 7, col == 0 ? 5 : 9, col == 0 ? 4 : 8, col == 0 ? 2 : 6, runs_at);
+          plot, ylabel, fs::path(b.file).filename().string(), 1e-3 * b.confining_pa,
+          b.runs, name, col == 0 ? 3 : 7, col == 0 ? 5 : 9, col == 0 ? 4 : 8, col == 0 ? 2 : 6, runs_at,
+          b.shear_box ? "shear displacement (mm)" : "axial strain (%)");
       plots.push_back(plot + ".svg");
     }
   }

@@ -33,6 +33,7 @@ struct BayesBandPlot {
   std::vector<double> ev_lab, ev05, ev50, ev95;  // ev_lab empty: the target has no volumetric strain
   double q_coverage = 0, ev_coverage = 0;
   int runs = 0;
+  bool shear_box = false;  // a direct shear target: shear displacement, shear stress, vertical displacement (m, Pa, m)
 };
 
 struct BayesReport {

@@ -8,17 +8,11 @@
 #include <utility>
 #include <vector>
 
+#include "run_outputs.hpp"  // shear_columns, shear_summary_json
 #include "shear_box.hpp"
 
 namespace demcal {
 
-using ShearColumns = std::vector<std::pair<std::string, std::vector<double>>>;
-// The curve as named columns (run.h5 /shear_box), and back; shear_rows throws naming a missing column.
-ShearColumns shear_columns(const std::vector<ShearRow>& curve);
-std::vector<ShearRow> shear_rows(const ShearColumns& columns);
-
-std::string shear_summary_json(const ShearBoxResult& result, const ShearBoxOptions& options, uint64_t seed,
-                               const std::string& command);
 // Writes shear_curve.csv (when the run has a curve), summary.json and, with plot, shear.gp and shear.svg.
 void write_shear_box_outputs(const std::string& dir, const std::vector<ShearRow>& curve, const std::string& summary_json,
                              const ShearBoxOptions& options, const std::string& command, bool plot);

@@ -16,6 +16,7 @@ add_test(NAME bayes_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bayes_resume.sh $
 add_test(NAME threads_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/threads_identical.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 add_test(NAME batch_mode COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/batch_mode.sh $<TARGET_FILE:demcal>)
 add_test(NAME predict COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/predict.sh $<TARGET_FILE:demcal>)
+add_test(NAME shear_calibration COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shear_calibration.sh $<TARGET_FILE:demcal>)
 add_test(NAME sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 
 # Fuzzing the readers: the libFuzzer target's body, replayed with a fixed number of mutations of the

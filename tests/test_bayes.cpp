@@ -171,6 +171,33 @@ TEST(Sobol, IshigamiIndicesCoverTheAnalyticValues) {
   }
 }
 
+TEST(Sobol, EveryIntervalHoldsItsEstimateAndOneInputHasIndicesOfOne) {
+  // Two outputs, one a thousandth of the other: the indices, and their intervals, do not depend on
+  // the output's scale. (OpenTURNS 1.20's bootstrap intervals for one input scaled with it.)
+  for (size_t d : {1u, 2u, 3u}) {
+    const VectorFunction f = [d](const std::vector<double>& u) {
+      double s = 0;
+      for (size_t j = 0; j < d; ++j) s += (j + 1) * u[j] + 0.1 * std::sin(6 * u[j]);
+      return std::vector<double>{s, 1e-3 * s};
+    };
+    const auto r = sobol_indices(f, d, 2, {}, 4000, 7);
+    for (size_t j = 0; j < d; ++j) {
+      for (size_t k = 0; k < 2; ++k) {
+        EXPECT_LE(r[k].first_low[j], r[k].first[j]) << d << " " << j;
+        EXPECT_GE(r[k].first_high[j], r[k].first[j]) << d << " " << j;
+        EXPECT_LE(r[k].total_low[j], r[k].total[j]) << d << " " << j;
+        EXPECT_GE(r[k].total_high[j], r[k].total[j]) << d << " " << j;
+      }
+      EXPECT_NEAR(r[0].first[j], r[1].first[j], 1e-9);
+      EXPECT_NEAR(r[0].first_high[j] - r[0].first_low[j], r[1].first_high[j] - r[1].first_low[j], 0.02) << d << " " << j;
+    }
+    if (d == 1) {
+      EXPECT_EQ(r[0].first[0], 1.0);
+      EXPECT_EQ(r[0].total[0], 1.0);
+    }
+  }
+}
+
 TEST(Bayes, MaximinDesignIsALatinHypercube) {
   OT::Log::Show(OT::Log::NONE);
   const auto x = maximin_lhs(20, 3, 9);

@@ -54,7 +54,30 @@ StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint6
                              const TriaxialResult& result, const CurveMetrics& metrics) {
   StoredRun run = make_stored_run(spec, seed, physics_id, result, metrics);
   write_run_h5(registry.curve_path(run.key),
-               RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, result.curve, run.scalars, {}});
+               RunFile{run.spec_toml, run.seed, run.outcome, run.summary_json, physics_id, result.curve, run.scalars, {}, {}});
+  registry.store_run(run);
+  return run;
+}
+
+std::string task_run_key(const ReplicaTask& t, const std::string& physics_id) {
+  return run_key(t.shear_box ? t.spec.canonical_toml + shear_box_canonical_toml(*t.shear_box) : t.spec.canonical_toml, t.seed, physics_id);
+}
+
+StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, const ShearBoxOptions& options, uint64_t seed,
+                              const std::string& physics_id, const ShearBoxResult& r, const std::string& command) {
+  StoredRun run;
+  run.spec_toml = spec.canonical_toml + shear_box_canonical_toml(options);
+  run.key = run_key(run.spec_toml, seed, physics_id);
+  run.physics_id = physics_id;
+  run.seed = seed;
+  run.particles = static_cast<long>(r.grains);
+  run.outcome = r.outcome;
+  run.steps = r.consolidation_steps + r.shear_steps;
+  run.wall_seconds = r.wall_seconds;
+  run.summary_json = shear_summary_json(r, options, seed, command);
+  run.curve_file = "curves/" + run.key + ".h5";
+  write_run_h5(registry.curve_path(run.key), RunFile{run.spec_toml, seed, r.outcome, run.summary_json, physics_id, {}, RunScalars{}, {},
+                                                     r.ok() ? shear_columns(r.curve) : ShearColumns{}});
   registry.store_run(run);
   return run;
 }
@@ -63,9 +86,11 @@ namespace {
 struct Finished {
   size_t task;
   TriaxialResult result;
+  std::optional<ShearBoxResult> shear;  // a shear-box task's result (result then unused)
   CurveMetrics metrics;
   std::string error;  // an exception in the worker (out of memory, a bug): the run is not stored
   bool skipped = false;  // the study was stopping when the worker reached it
+  const Outcome& outcome() const { return shear ? shear->outcome : result.outcome; }
 };
 }  // namespace
 
@@ -74,7 +99,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   std::vector<ReplicaOutcome> out(tasks.size());
   std::vector<size_t> todo;
   for (size_t i = 0; i < tasks.size(); ++i) {
-    const std::string key = run_key(tasks[i].spec.canonical_toml, tasks[i].seed, physics_id);
+    const std::string key = task_run_key(tasks[i], physics_id);
     auto stored = find_usable_run(registry, key, physics_id);
     if (stored) {
       out[i] = {*stored, true};
@@ -90,6 +115,7 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   // changes the wall time.
   auto cost = [&](size_t i) {
     const TriaxialSpec& s = tasks[i].spec;
+    if (const auto& b = tasks[i].shear_box) return static_cast<double>(s.particles) * b->final_shear_strain * b->length_m / b->shear_speed_m_s;
     return static_cast<double>(s.particles) * s.final_axial_strain / s.strain_rate_per_s;
   };
   std::stable_sort(todo.begin(), todo.end(), [&](size_t a, size_t b) { return cost(a) > cost(b); });
@@ -102,6 +128,9 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   std::condition_variable cv;
   std::deque<Finished> done_queue;
   if (mpi_workers() > 0) {
+    for (size_t i : todo)
+      if (tasks[i].shear_box)
+        throw SpecError(tasks[i].label + ": shear-box runs are not dispatched to MPI workers yet; run this command without mpirun");
     // Under mpirun: the runs go to the worker ranks; this process only stores them.
     std::vector<WireTask> wire;
     for (size_t i : todo)
@@ -109,21 +138,25 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     mpi = std::make_unique<MpiDispatch>(std::move(wire));
     next_finished = [&] {
       MpiDispatch::Returned r = mpi->next(stopping);
-      Finished f{todo[r.task], std::move(r.result.result), {}, r.skipped ? "" : unusable_result_reason(r.result, physics_id), r.skipped};
+      Finished f{todo[r.task], std::move(r.result.result), std::nullopt, {}, r.skipped ? "" : unusable_result_reason(r.result, physics_id), r.skipped};
       if (f.error.empty() && f.result.ok()) f.metrics = curve_metrics(f.result.curve);
       return f;
     };
   } else {
     // Workers never throw: whatever happens to a run comes to the writer as a Finished.
     pool = start_workers(todo.size(), runs_at_once(parallelism), [&](size_t k) {
-      Finished f{todo[k], {}, {}, {}, false};
+      Finished f{todo[k], {}, std::nullopt, {}, {}, false};
       if (stopping) {
         f.skipped = true;
       } else {
         try {
           const ReplicaTask& t = tasks[todo[k]];
-          f.result = run_triaxial(t.spec, t.seed, {}, parallelism.threads_per_run);
-          if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+          if (t.shear_box) {
+            f.shear = run_shear_box(t.spec, *t.shear_box, t.seed, {}, parallelism.threads_per_run);
+          } else {
+            f.result = run_triaxial(t.spec, t.seed, {}, parallelism.threads_per_run);
+            if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+          }
         } catch (const std::exception& e) {
           f.error = e.what();
         } catch (...) {
@@ -155,8 +188,8 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     Finished f = next_finished();
     if (f.skipped) continue;
     const ReplicaTask& t = tasks[f.task];
-    if (f.result.outcome.status == RunStatus::bad_input) {
-      if (bad_input.empty()) bad_input = t.label + ": " + f.result.outcome.reason;
+    if (f.outcome().status == RunStatus::bad_input) {
+      if (bad_input.empty()) bad_input = t.label + ": " + f.outcome().reason;
       stopping = true;
       continue;
     }
@@ -168,7 +201,8 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
     }
     if (!store_error.empty()) continue;
     try {
-      StoredRun run = store_finished_run(registry, t.spec, t.seed, physics_id, f.result, f.metrics);
+      StoredRun run = f.shear ? store_shear_box_run(registry, t.spec, *t.shear_box, t.seed, physics_id, *f.shear, t.command)
+                              : store_finished_run(registry, t.spec, t.seed, physics_id, f.result, f.metrics);
       registry.add_to_study(study_id, run.key, t.label);
       out[f.task] = {run, false};
       ++stored_now;

@@ -12,6 +12,7 @@
 
 #include "curve_metrics.hpp"
 #include "registry.hpp"
+#include "shear_box.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
 #include "workers.hpp"
@@ -19,10 +20,21 @@
 namespace demcal {
 
 struct ReplicaTask {
+  ReplicaTask() = default;
+  ReplicaTask(TriaxialSpec spec_, uint64_t seed_, std::string label_, std::optional<ShearBoxOptions> shear_box_ = std::nullopt,
+              std::string command_ = "")
+      : spec(std::move(spec_)), seed(seed_), label(std::move(label_)), shear_box(std::move(shear_box_)), command(std::move(command_)) {}
   TriaxialSpec spec;
   uint64_t seed = 0;
   std::string label;  // e.g. "N=1000 seed=3", for logs and study membership
+  // Set: a direct shear test of the spec's grains (`demcal shear-box`) instead of a triaxial one,
+  // stored under the key `demcal shear-box --db` gives it; command is the shear-box command that
+  // reproduces it, recorded in its summary. Not dispatched over MPI or batch mode yet.
+  std::optional<ShearBoxOptions> shear_box;
+  std::string command;
 };
+// The registry key of a task: its spec's canonical text (and its [shear_box] table), seed, physics.
+std::string task_run_key(const ReplicaTask& task, const std::string& physics_id);
 
 struct ReplicaOutcome {
   StoredRun run;
@@ -48,6 +60,10 @@ std::optional<StoredRun> find_usable_run(Registry& registry, const std::string& 
 // into place), then its row. Returns the row.
 StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
                              const TriaxialResult& result, const CurveMetrics& metrics);
+
+// The same for a direct shear run: run.h5 holds its /shear_box columns and summary.json.
+StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, const ShearBoxOptions& options, uint64_t seed,
+                              const std::string& physics_id, const ShearBoxResult& result, const std::string& command);
 
 // The stored form of one finished simulation (also used by `demcal run`).
 StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
