@@ -24,20 +24,30 @@ std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas) {
   return s;
 }
 
-StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
-                          const TriaxialResult& result, const CurveMetrics& m) {
+namespace {
+// A registry row of a finished simulation (triaxial or shear box): key, spec text and what the run did.
+StoredRun stored_row(const std::string& spec_toml, uint64_t seed, const std::string& physics_id, const Outcome& outcome,
+                     long particles, long steps, double wall_seconds, std::string summary) {
   StoredRun r;
-  r.key = run_key(spec.canonical_toml, seed, physics_id);
-  r.spec_toml = spec.canonical_toml;
+  r.key = run_key(spec_toml, seed, physics_id);
+  r.spec_toml = spec_toml;
   r.physics_id = physics_id;
   r.seed = seed;
-  r.particles = static_cast<long>(result.particles);
-  r.outcome = result.outcome;
-  r.steps = result.compression_steps + result.shear_steps;
-  r.wall_seconds = result.wall_seconds;
-  r.scalars = run_scalars(result, m);
-  r.summary_json = summary_json(result, m, seed);
+  r.particles = particles;
+  r.outcome = outcome;
+  r.steps = steps;
+  r.wall_seconds = wall_seconds;
+  r.summary_json = std::move(summary);
   r.curve_file = "curves/" + r.key + ".h5";
+  return r;
+}
+}  // namespace
+
+StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
+                          const TriaxialResult& result, const CurveMetrics& m) {
+  StoredRun r = stored_row(spec.canonical_toml, seed, physics_id, result.outcome, static_cast<long>(result.particles),
+                           result.compression_steps + result.shear_steps, result.wall_seconds, summary_json(result, m, seed));
+  r.scalars = run_scalars(result, m);
   return r;
 }
 
@@ -65,17 +75,9 @@ std::string task_run_key(const ReplicaTask& t, const std::string& physics_id) {
 
 StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, const ShearBoxOptions& options, uint64_t seed,
                               const std::string& physics_id, const ShearBoxResult& r, const std::string& command) {
-  StoredRun run;
-  run.spec_toml = spec.canonical_toml + shear_box_canonical_toml(options);
-  run.key = run_key(run.spec_toml, seed, physics_id);
-  run.physics_id = physics_id;
-  run.seed = seed;
-  run.particles = static_cast<long>(r.grains);
-  run.outcome = r.outcome;
-  run.steps = r.consolidation_steps + r.shear_steps;
-  run.wall_seconds = r.wall_seconds;
-  run.summary_json = shear_summary_json(r, options, seed, command);
-  run.curve_file = "curves/" + run.key + ".h5";
+  StoredRun run = stored_row(spec.canonical_toml + shear_box_canonical_toml(options), seed, physics_id, r.outcome,
+                             static_cast<long>(r.grains), r.consolidation_steps + r.shear_steps, r.wall_seconds,
+                             shear_summary_json(r, options, seed, command));
   write_run_h5(registry.curve_path(run.key), RunFile{run.spec_toml, seed, r.outcome, run.summary_json, physics_id, {}, RunScalars{}, {},
                                                      r.ok() ? shear_columns(r.curve) : ShearColumns{}});
   registry.store_run(run);

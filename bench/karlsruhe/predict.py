@@ -20,6 +20,7 @@ packing's own through the compaction friction (`triaxial.relative_density`, reso
 Usage (from the repository root, after building):
   /usr/bin/python3 bench/karlsruhe/predict.py [--out bench/out/karlsruhe] [--calibrate dense_ID0.8]
       [--stresses 50,200,400] [--predict medium_ID0.5,loose_ID0.2] [--runs 10] [--demcal build/demcal]
+      [--param NAME:LO:HI[:log] ...] [--set section.key=value ...]
 """
 import argparse, csv, json, math, os, subprocess, sys, time
 
@@ -51,6 +52,10 @@ def main():
     ap.add_argument('--runs', type=int, default=10, help='predictive runs per test')
     ap.add_argument('--initial-runs', type=int, default=40)
     ap.add_argument('--rounds', type=int, default=4)
+    ap.add_argument('--param', action='append', default=None,
+                    help='calibrated parameter NAME:LO:HI[:log] (repeatable; default friction [10, 60], E [5e7, 5e9] log, '
+                         'rolling limit [0, 1])')
+    ap.add_argument('--set', action='append', default=[], help='spec override for every run, section.key=value')
     ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'))
     a = ap.parse_args()
     lab = os.path.normpath(a.lab)
@@ -66,10 +71,11 @@ def main():
     dr_cal = sum(float(t['ID0']) for t in cal) / len(cal)
     target = lambda t: f"{os.path.join(lab, t['file'])}@{float(t['confining_pa']):g}"
 
+    params = a.param or ['material.friction_deg:10:60', 'material.young_pa:5e7:5e9:log', 'material.rolling_friction:0:1']
+    sets = [x for s in a.set for x in ('--set', s)]
     cal_dir = os.path.join(a.out, 'calibration_' + a.calibrate)
-    cmd = [a.demcal, 'calibrate', SPEC, '--method', 'bayes',
-           '--param', 'material.friction_deg:10:60', '--param', 'material.young_pa:5e7:5e9:log',
-           '--param', 'material.rolling_friction:0:1', *[x for t in cal for x in ('--target', target(t))],
+    cmd = [a.demcal, 'calibrate', SPEC, '--method', 'bayes', *[x for p in params for x in ('--param', p)], *sets,
+           *[x for t in cal for x in ('--target', target(t))],
            '--set', f'triaxial.relative_density={dr_cal:.4g}', '--initial-runs', str(a.initial_runs), '--rounds', str(a.rounds),
            '--db', db, '--out', cal_dir]
     wall = run(cmd, os.path.join(a.out, 'calibration.log'))
@@ -87,7 +93,7 @@ def main():
     rows = []
     for t in cal + predicted:
         out = os.path.join(a.out, 'predict', t['test'])
-        cmd = [a.demcal, 'predict', SPEC, '--posterior', cal_dir, '--target', target(t), '--runs', str(a.runs),
+        cmd = [a.demcal, 'predict', SPEC, '--posterior', cal_dir, '--target', target(t), '--runs', str(a.runs), *sets,
                '--set', f"triaxial.relative_density={float(t['ID0']):.4g}", '--db', db, '--out', out]
         wall = run(cmd, out + '.log')
         p = json.load(open(os.path.join(out, 'prediction.json')))
