@@ -91,6 +91,7 @@ def main():
     for s in a.predict.split(','):
         predicted += [t for t in tests if series(t) == s]
     rows = []
+    os.makedirs(os.path.join(a.out, 'predict'), exist_ok=True)
     for t in cal + predicted:
         out = os.path.join(a.out, 'predict', t['test'])
         cmd = [a.demcal, 'predict', SPEC, '--posterior', cal_dir, '--target', target(t), '--runs', str(a.runs), *sets,
