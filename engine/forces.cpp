@@ -23,6 +23,7 @@
 #include "contact_linear.hpp"
 #include "contact_rolling.hpp"
 #include "engine.hpp"
+#include "sphere_advance.hpp"
 
 namespace demcal {
 
@@ -31,6 +32,7 @@ namespace {
 // Everything a pass reads and writes, taken from the State once.
 struct ForceArrays {
   size_t n;
+  uint32_t pairs;
   double dt, tan_phi, eta;
   Vec3* force;
   Vec3* torque;
@@ -51,7 +53,7 @@ struct ForceArrays {
   int wall_block_count;
 
   ForceArrays(const Model& model, State& s)
-      : n(s.size()), dt(model.dt_s), tan_phi(s.friction_tan), eta(s.rolling_friction), force(s.force_n.data()),
+      : n(s.size()), pairs(static_cast<uint32_t>(s.neighbors.partner.size())), dt(model.dt_s), tan_phi(s.friction_tan), eta(s.rolling_friction), force(s.force_n.data()),
         torque(s.torque_nm.data()), pos(s.position_m.data()), vel(s.velocity_m_s.data()),
         ang(s.angular_velocity.data()), rad(s.radius_m.data()), start(s.neighbors.row_start.data()),
         partner(s.neighbors.partner.data()), shear(s.neighbors.shear_force_n.data()),
@@ -127,10 +129,28 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
   }
 }
 
+// The partner of pair k + kPrefetchPairs, requested into cache while pair k is computed. Partners
+// ascend along the Morton curve but jump at its block boundaries, and at 50,000 spheres those jumps
+// miss the 1 MB L2; asking for all six of the partner's arrays raised the one-thread rate there by
+// about 10 % and left 1000 spheres unchanged (bench/RESULTS.md). Prefetches change no result.
+constexpr uint32_t kPrefetchPairs = 32;
+inline void prefetch_partner(const ForceArrays& a, uint32_t k) {
+  if (k + kPrefetchPairs >= a.pairs) return;
+  const uint32_t ahead = a.partner[k + kPrefetchPairs];
+  __builtin_prefetch(&a.pos[ahead]);
+  __builtin_prefetch(&a.rad[ahead]);
+  __builtin_prefetch(&a.vel[ahead]);
+  __builtin_prefetch(&a.ang[ahead]);
+  __builtin_prefetch(&a.force[ahead], 1);
+  __builtin_prefetch(&a.torque[ahead], 1);
+}
+
 // Listed pair k = (i, partner[k]): false when it does not touch (its history is then cleared);
 // else its forces, with its shear spring and rolling moment updated in their slots.
+// Forced inline: it is the inner loop's body, and GCC's size limit otherwise makes it a call (with
+// spills) once the one-thread pass also advances the spheres (callgrind: +8 % instructions).
 template <class Law, bool kClasses>
-inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& a, size_t i, uint32_t k, PairResult& c) {
+[[gnu::always_inline]] inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& a, size_t i, uint32_t k, PairResult& c) {
   const uint32_t j = a.partner[k];
   const Vec3 d = a.pos[j] - a.pos[i];
   const double ri = a.rad[i], rr = ri + a.rad[j];
@@ -157,14 +177,20 @@ inline bool pair_contact(const Law& law, const Model& model, const ForceArrays& 
   return true;
 }
 
+// With `advance`, each free sphere is advanced once its row has completed its force (no later row
+// lists it), and the largest squared move is returned; else 0.
 template <class Law, bool kClasses>
-void scatter_pass(const Law& law, const Model& model, State& s, bool with_stats) {
+double scatter_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
   const ForceArrays a(model, s);
-  for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
+  const SphereAdvance advance(model, s);
+  const bool clumped = !s.clump_of.empty();
+  double max_disp2 = 0;
   ContactSums sums;
+  for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
   for (size_t i = 0; i < a.n; ++i) {
     Vec3 fi{}, ti{};
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
+      prefetch_partner(a, k);
       PairResult c;
       if (!pair_contact<Law, kClasses>(law, model, a, i, k, c)) continue;
       const uint32_t j = a.partner[k];
@@ -178,8 +204,10 @@ void scatter_pass(const Law& law, const Model& model, State& s, bool with_stats)
     if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, fi, &sums, with_stats);
     a.force[i] += fi;
     a.torque[i] += ti;
+    if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(max_disp2, advance(i));
   }
   sums.store(s, with_stats);
+  return max_disp2;
 }
 
 template <class Law, bool kClasses>
@@ -208,6 +236,7 @@ void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats
       if (i_gathered) ++next_gathered;
       Vec3 fi{}, ti{};
       for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
+        prefetch_partner(a, k);
         PairResult c;
         touching[k] = pair_contact<Law, kClasses>(law, model, a, i, k, c);
         if (!touching[k]) continue;
@@ -264,12 +293,15 @@ void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats
   sums.store(s, with_stats);
 }
 
+// Returns the largest squared move when it advanced the spheres, else -1.
 template <class Law, bool kClasses>
-void contact_pass(const Law& law, const Model& model, State& s, bool with_stats) {
-  if (model.threads > 1)
+double contact_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
+  if (model.threads > 1) {
     threaded_pass<Law, kClasses>(law, model, s, with_stats);
-  else
-    scatter_pass<Law, kClasses>(law, model, s, with_stats);
+    return -1;
+  }
+  const double max_disp2 = scatter_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres);
+  return advance_spheres ? max_disp2 : -1;
 }
 
 template <class Law, bool kClasses>
@@ -341,21 +373,26 @@ ContactList list_contacts(const Model& model, const State& s) {
   return {};
 }
 
-void compute_forces(const Model& model, State& s, bool with_stats) {
+namespace {
+double force_stage(const Model& model, State& s, bool with_stats, bool advance_spheres) {
+  const bool classes = has_classes(model, s);
   switch (model.law.kind) {
     case ContactLawKind::linear:
-      if (has_classes(model, s))
-        contact_pass<LinearContact, true>(LinearContact(model), model, s, with_stats);
-      else
-        contact_pass<LinearContact, false>(LinearContact(model), model, s, with_stats);
-      break;
+      return classes ? contact_pass<LinearContact, true>(LinearContact(model), model, s, with_stats, advance_spheres)
+                     : contact_pass<LinearContact, false>(LinearContact(model), model, s, with_stats, advance_spheres);
     case ContactLawKind::hertz_mindlin:
-      if (has_classes(model, s))
-        contact_pass<HertzMindlinContact, true>(HertzMindlinContact(model), model, s, with_stats);
-      else
-        contact_pass<HertzMindlinContact, false>(HertzMindlinContact(model), model, s, with_stats);
-      break;
+      return classes
+                 ? contact_pass<HertzMindlinContact, true>(HertzMindlinContact(model), model, s, with_stats, advance_spheres)
+                 : contact_pass<HertzMindlinContact, false>(HertzMindlinContact(model), model, s, with_stats, advance_spheres);
   }
+  throw std::logic_error("unknown contact law");
+}
+}  // namespace
+
+void compute_forces(const Model& model, State& s, bool with_stats) { force_stage(model, s, with_stats, false); }
+
+double compute_forces_and_advance(const Model& model, State& s, bool with_stats) {
+  return force_stage(model, s, with_stats, true);
 }
 
 }  // namespace demcal

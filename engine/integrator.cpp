@@ -8,29 +8,30 @@
 #include <cmath>
 
 #include "engine.hpp"
+#include "sphere_advance.hpp"
 
 namespace demcal {
 
-namespace {
-inline double sign(double x) { return (x > 0) - (x < 0); }
-
-inline void damp(Vec3& acc, Vec3 vel, double lambda, double half_dt) {
-  acc.x *= 1.0 - lambda * sign(acc.x * (vel.x + half_dt * acc.x));
-  acc.y *= 1.0 - lambda * sign(acc.y * (vel.y + half_dt * acc.y));
-  acc.z *= 1.0 - lambda * sign(acc.z * (vel.z + half_dt * acc.z));
-}
-}  // namespace
-
-// The largest of two squared displacements, where NaN counts as infinity: (!(d2 <= max)) catches
-// NaN, so a blow-up is never taken for a small move. step() skips the rebuild for a non-finite
-// value and check_state reports the blow-up. A maximum does not depend on the order it is taken in,
-// so threads may take it in any order.
-inline void take_max(double& max_disp2, double d2) {
-  if (!(d2 <= max_disp2)) max_disp2 = std::isnan(d2) ? INFINITY : d2;
-}
-
 double integrate_particles(const Model& model, State& s) {
   const long n = static_cast<long>(s.size());
+  const SphereAdvance advance(model, s);
+  const bool clumped = !s.clump_of.empty();
+  double max_disp2 = 0;
+  const int threads = model.threads;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    double thread_max = 0;
+#pragma omp for schedule(static) nowait
+    for (long i = 0; i < n; ++i)
+      if (!clumped || s.clump_of[i] < 0) take_max(thread_max, advance(static_cast<size_t>(i)));
+#pragma omp critical(demcal_integrate_max)
+    take_max(max_disp2, thread_max);
+  }
+  take_max(max_disp2, integrate_clumps(model, s));
+  return max_disp2;
+}
+
+double integrate_clumps(const Model& model, State& s) {
   const double dt = model.dt_s, half_dt = 0.5 * dt, lambda = model.damping;
   Vec3* pos = s.position_m.data();
   Vec3* vel = s.velocity_m_s.data();
@@ -38,30 +39,10 @@ double integrate_particles(const Model& model, State& s) {
   const Vec3* force = s.force_n.data();
   const Vec3* torque = s.torque_nm.data();
   const Vec3* at_build = s.neighbors.position_at_build.data();
-  double max_disp2 = 0;
-  const bool clumped = !s.clump_of.empty();
   const Vec3 g = model.gravity_m_s2;
   const bool gravity = g.x != 0.0 || g.y != 0.0 || g.z != 0.0;
   const int threads = model.threads;
-#pragma omp parallel num_threads(threads) if (threads > 1)
-  {
-    double thread_max = 0;
-#pragma omp for schedule(static) nowait
-    for (long i = 0; i < n; ++i) {
-      if (clumped && s.clump_of[i] >= 0) continue;
-      Vec3 a = s.inv_mass[i] * force[i];
-      if (gravity && s.inv_mass[i] != 0.0) a += g;  // a body of zero inverse mass is held in place
-      damp(a, vel[i], lambda, half_dt);
-      vel[i] += dt * a;
-      pos[i] += dt * vel[i];
-      Vec3 alpha = s.inv_inertia[i] * torque[i];
-      damp(alpha, ang[i], lambda, half_dt);
-      ang[i] += dt * alpha;
-      take_max(thread_max, norm2(pos[i] - at_build[i]));
-    }
-#pragma omp critical(demcal_integrate_max)
-    take_max(max_disp2, thread_max);
-  }
+  double max_disp2 = 0;
   Clumps& c = s.clumps;
   const long clumps = static_cast<long>(c.size());
 #pragma omp parallel num_threads(threads) if (threads > 1 && clumps > 1)
@@ -81,9 +62,9 @@ double integrate_particles(const Model& model, State& s) {
       c.velocity_m_s[k] += dt * a;
       c.position_m[k] += dt * c.velocity_m_s[k];
       const Vec3 w = c.rotation[k].angular_velocity_world();
-      t.x *= 1.0 - lambda * sign(t.x * w.x);
-      t.y *= 1.0 - lambda * sign(t.y * w.y);
-      t.z *= 1.0 - lambda * sign(t.z * w.z);
+      t.x *= 1.0 - lambda * damping_sign(t.x * w.x);
+      t.y *= 1.0 - lambda * damping_sign(t.y * w.y);
+      t.z *= 1.0 - lambda * damping_sign(t.z * w.z);
       advance_rotation(c.rotation[k], t, dt);
       const Vec3 w_new = c.rotation[k].angular_velocity_world();
       for (uint32_t m = c.member_start[k]; m < c.member_start[k + 1]; ++m) {

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "engine.hpp"
+#include "sphere_advance.hpp"
 
 namespace demcal {
 
@@ -26,7 +27,10 @@ void step(const Model& model, State& s, bool with_stats) {
   auto t1 = Clock::now();
   t.neighbors += std::chrono::duration<double>(t1 - t0).count();
 
-  compute_forces(model, s, with_stats);
+  // Without bonds nothing changes a sphere's force after the force stage, so on one thread it
+  // advances each sphere as its row completes (one sweep over the arrays instead of two).
+  const double advanced_max_disp2 = s.bonds.size() ? -1.0 : compute_forces_and_advance(model, s, with_stats);
+  if (s.bonds.size()) compute_forces(model, s, with_stats);
   auto t_contacts = Clock::now();
   t.forces += std::chrono::duration<double>(t_contacts - t1).count();
 
@@ -38,7 +42,11 @@ void step(const Model& model, State& s, bool with_stats) {
   auto t3 = Clock::now();
   t.walls += std::chrono::duration<double>(t3 - t2).count();
 
-  const double max_disp2 = integrate_particles(model, s);
+  double max_disp2 = advanced_max_disp2;
+  if (advanced_max_disp2 < 0)
+    max_disp2 = integrate_particles(model, s);
+  else
+    take_max(max_disp2, integrate_clumps(model, s));
   move_walls(model, s);
   s.step += 1;
   s.time_s += model.dt_s;
