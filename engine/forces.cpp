@@ -133,8 +133,10 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
 // ascend along the Morton curve but jump at its block boundaries, and at 50,000 spheres those jumps
 // miss the 1 MB L2; asking for all six of the partner's arrays raised the one-thread rate there by
 // about 10 % and left 1000 spheres unchanged (bench/RESULTS.md). Prefetches change no result.
+// Forced inline: a plain inline function holding only prefetches is judged free of side effects by
+// GCC 12, and its calls are deleted (the binary then had no prefetch instruction at all).
 constexpr uint32_t kPrefetchPairs = 32;
-inline void prefetch_partner(const ForceArrays& a, uint32_t k) {
+[[gnu::always_inline]] inline void prefetch_partner(const ForceArrays& a, uint32_t k) {
   if (k + kPrefetchPairs >= a.pairs) return;
   const uint32_t ahead = a.partner[k + kPrefetchPairs];
   __builtin_prefetch(&a.pos[ahead]);
@@ -186,8 +188,13 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   const bool clumped = !s.clump_of.empty();
   double max_disp2 = 0;
   ContactSums sums;
-  for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
+  // Sphere k's totals are zeroed just before the first row that writes them (row k, or an earlier
+  // row that lists k): partners ascend within a row, so its last partner bounds the row's writes.
+  // A first sweep zeroing them all would bring every line in twice per step at large N.
+  size_t zeroed_end = 0;
   for (size_t i = 0; i < a.n; ++i) {
+    const size_t row_end = a.start[i + 1] > a.start[i] ? std::max<size_t>(i, a.partner[a.start[i + 1] - 1]) + 1 : i + 1;
+    for (; zeroed_end < row_end; ++zeroed_end) a.force[zeroed_end] = Vec3{}, a.torque[zeroed_end] = Vec3{};
     Vec3 fi{}, ti{};
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
       prefetch_partner(a, k);
