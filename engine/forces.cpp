@@ -188,13 +188,8 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   const bool clumped = !s.clump_of.empty();
   double max_disp2 = 0;
   ContactSums sums;
-  // Sphere k's totals are zeroed just before the first row that writes them (row k, or an earlier
-  // row that lists k): partners ascend within a row, so its last partner bounds the row's writes.
-  // A first sweep zeroing them all would bring every line in twice per step at large N.
-  size_t zeroed_end = 0;
+  for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
   for (size_t i = 0; i < a.n; ++i) {
-    const size_t row_end = a.start[i + 1] > a.start[i] ? std::max<size_t>(i, a.partner[a.start[i + 1] - 1]) + 1 : i + 1;
-    for (; zeroed_end < row_end; ++zeroed_end) a.force[zeroed_end] = Vec3{}, a.torque[zeroed_end] = Vec3{};
     Vec3 fi{}, ti{};
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
       prefetch_partner(a, k);
