@@ -113,11 +113,11 @@ inline size_t row_block_begin(size_t particles, int b, int blocks) {
 void build_gather_lists(NeighborList& list, size_t particles, int blocks);
 // Contact forces of particle pairs and walls (without bonds: add_bond_forces is its own stage).
 void compute_forces(const Model& model, State& state, bool with_stats);
-// The same, and on one thread each free sphere (not a clump member) also advanced by its
-// integration step as soon as its force is complete: a half list's row i is the last to add to
-// sphere i, so its data are still in cache. Returns the spheres' largest squared move since the
+// The same, and each free sphere (not a clump member) also advanced by its integration step as
+// soon as its force is complete: a half list's row i is the last to add to sphere i, so its data
+// are still in cache. Returns the spheres' largest squared move since the
 // last list build. Only valid when nothing between the force and integration stages changes the
-// spheres' forces (no bonds). With threads it computes the forces only and returns -1.
+// spheres' forces (no bonds). Threaded, each sphere is advanced once its pair shares are in.
 double compute_forces_and_advance(const Model& model, State& state, bool with_stats);
 // Every touching contact as the force stage sees the State now (for fabric and stress measures,
 // fabric.hpp): each listed pair that overlaps, with its normal force and the force on j (normal

@@ -99,16 +99,18 @@ inline WallContact wall_force_of(const Law& law, const ForceArrays& a, size_t i,
   return kClasses && a.material[i] ? law.wall_of(a.material[i], a.rad[i], overlap) : law.wall(a.rad[i], overlap);
 }
 
-// Sphere i against the six walls (frictionless planes, normal force only, from the law's wall
-// function) and the wall blocks: adds the forces to fi and, when sums is given, to the walls' sums.
+// Sphere i at position p against the six walls (frictionless planes, normal force only, from the
+// law's wall function) and the wall blocks: adds the forces to fi and, when sums is given, to the
+// walls' sums. Returns whether it touches any.
 template <class Law, bool kClasses>
-inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& fi, ContactSums* sums, bool with_stats) {
-  const Vec3 p = a.pos[i];
+inline bool wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3 p, Vec3& fi, ContactSums* sums, bool with_stats) {
   const double ri = a.rad[i];
+  bool touched = false;
   for (int w = 0; w < 6; ++w) {
     const int axis = w / 2;
     const double gap = w % 2 == 0 ? p[axis] - a.wall_lo[axis] : a.wall_hi[axis] - p[axis];
     if (gap >= ri) continue;
+    touched = true;
     const WallContact c = wall_force_of<Law, kClasses>(law, a, i, ri - gap);
     fi[axis] += w % 2 == 0 ? c.force_n : -c.force_n;  // the low wall pushes along +axis, the high one along -axis
     if (!sums) continue;
@@ -116,7 +118,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
     sums->wall_k[w] += c.stiffness_n_m;
     if (with_stats) sums->sum_contact_force += c.force_n, ++sums->contacts_pw;
   }
-  if (a.wall_block_count == 0) return;
+  if (a.wall_block_count == 0) return touched;
   BlockTouch touch[kMaxWallBlocks];
   const int m = touch_blocks(a.wall_blocks, a.wall_block_count, p, ri, touch);
   for (int q = 0; q < m; ++q) {
@@ -127,6 +129,7 @@ inline void wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3& 
     sums->block_force[touch[q].block] -= f;
     if (with_stats) sums->sum_contact_force += c.force_n, ++sums->contacts_pw;
   }
+  return touched || m > 0;
 }
 
 // The partner of pair k + kPrefetchPairs, requested into cache while pair k is computed. Partners
@@ -203,7 +206,7 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
       if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
       if (with_stats) sums.add_pair(c.normal_force_n, a.shear[k]);
     }
-    if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, fi, &sums, with_stats);
+    if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, &sums, with_stats);
     a.force[i] += fi;
     a.torque[i] += ti;
     if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(max_disp2, advance(i));
@@ -212,24 +215,34 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   return max_disp2;
 }
 
+// With advance_spheres, each free sphere is advanced as soon as its force is complete: in pass 1
+// after its row unless it is gathered (no other block's row reads it then), in pass 2 after its
+// shares. Pass 3 then sums the wall forces from the positions the force stage saw, recorded in
+// pass 1 for the spheres that touch a wall. Returns the largest squared move, else 0.
 template <class Law, bool kClasses>
-void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats) {
+double threaded_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
   NeighborList& nl = s.neighbors;
   // The list may have been built on one thread (a sample is prepared before its run's threads are set).
   if (nl.gather_blocks != model.threads || nl.pair_touching.size() != nl.partner.size())
     build_gather_lists(nl, s.size(), model.threads);
   const ForceArrays a(model, s);
+  const SphereAdvance advance(model, s);
+  const bool clumped = !s.clump_of.empty();
   const uint32_t* share_of_pair = nl.share_of_pair.data();
   PairShare* share = nl.pair_share.data();
   uint8_t* touching = nl.pair_touching.data();
   double* pair_fn = nl.pair_normal_force_n.data();
   const int blocks = model.threads;
+  nl.block_wall_touchers.resize(static_cast<size_t>(blocks));
+  std::vector<double> block_max_disp2(static_cast<size_t>(blocks), 0.0);
 
   // Pass 1: row blocks. A block's rows scatter into the block's own particles, except into gathered
   // ones (which rows of earlier blocks list), whose pair shares are buffered instead.
 #pragma omp parallel for schedule(static, 1) num_threads(blocks)
   for (int b = 0; b < blocks; ++b) {
     const size_t first = row_block_begin(a.n, b, blocks), end = row_block_begin(a.n, b + 1, blocks);
+    std::vector<WallToucher>& touchers = nl.block_wall_touchers[static_cast<size_t>(b)];
+    touchers.clear();
     for (size_t i = first; i < end; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
     // The block's gathered particles, walked along with the rows.
     const uint32_t* next_gathered = std::lower_bound(nl.gathered.data(), nl.gathered.data() + nl.gathered.size(), first);
@@ -255,54 +268,76 @@ void threaded_pass(const Law& law, const Model& model, State& s, bool with_stats
           if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
         }
       }
-      if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, fi, nullptr, false);
+      if (meets_walls(s, i) && wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, nullptr, false))
+        touchers.push_back({static_cast<uint32_t>(i), a.pos[i]});
       if (i_gathered) {  // its row sum, added after its shares in pass 2 (stored as is: 0 + x is not x for x = -0)
         a.force[i] = fi;
         a.torque[i] = ti;
       } else {
         a.force[i] += fi;
         a.torque[i] += ti;
+        if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(block_max_disp2[static_cast<size_t>(b)], advance(i));
       }
     }
   }
+  double max_disp2 = 0;
+  for (double d2 : block_max_disp2) take_max(max_disp2, d2);
 
   // Pass 2: each gathered particle adds its buffered shares in slot order, then its row sum.
   const long gathered = static_cast<long>(nl.gathered.size());
-#pragma omp parallel for schedule(static) num_threads(blocks)
-  for (long g = 0; g < gathered; ++g) {
-    const uint32_t j = nl.gathered[g];
-    Vec3 f{}, t{};
-    for (uint32_t m = nl.incoming_start[g]; m < nl.incoming_start[g + 1]; ++m) {
-      const uint32_t k = nl.incoming_pair[m];
-      if (!touching[k]) continue;
-      f -= share[m].force_on_i_n;
-      t += share[m].torque_j_nm;
-      if (a.rolling) t -= a.rolling[k];
+#pragma omp parallel num_threads(blocks)
+  {
+    double thread_max = 0;
+#pragma omp for schedule(static) nowait
+    for (long g = 0; g < gathered; ++g) {
+      const uint32_t j = nl.gathered[g];
+      Vec3 f{}, t{};
+      for (uint32_t m = nl.incoming_start[g]; m < nl.incoming_start[g + 1]; ++m) {
+        const uint32_t k = nl.incoming_pair[m];
+        if (!touching[k]) continue;
+        f -= share[m].force_on_i_n;
+        t += share[m].torque_j_nm;
+        if (a.rolling) t -= a.rolling[k];
+      }
+      a.force[j] = f + a.force[j];
+      a.torque[j] = t + a.torque[j];
+      if (advance_spheres && (!clumped || s.clump_of[j] < 0)) take_max(thread_max, advance(j));
     }
-    a.force[j] = f + a.force[j];
-    a.torque[j] = t + a.torque[j];
+#pragma omp critical(demcal_force_stage_max)
+    take_max(max_disp2, thread_max);
   }
 
-  // Pass 3: the sums, in particle order.
+  // Pass 3: the sums, in particle order (the touchers are in it: blocks in order, rows in order).
   ContactSums sums;
   Vec3 unused{};
-  for (size_t i = 0; i < a.n; ++i) {
-    if (with_stats)
+  auto block = nl.block_wall_touchers.begin();
+  auto toucher = block->begin();
+  auto sum_walls_of = [&](size_t i) {
+    while (block != nl.block_wall_touchers.end() && toucher == block->end())
+      if (++block != nl.block_wall_touchers.end()) toucher = block->begin();
+    if (block == nl.block_wall_touchers.end() || toucher->i != i) return;
+    wall_contacts<Law, kClasses>(law, a, i, toucher->position_m, unused, &sums, with_stats);
+    ++toucher;
+  };
+  if (with_stats) {
+    for (size_t i = 0; i < a.n; ++i) {
       for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
         if (touching[k]) sums.add_pair(pair_fn[k], a.shear[k]);
-    if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, unused, &sums, with_stats);
+      sum_walls_of(i);
+    }
+  } else {
+    for (const std::vector<WallToucher>& in_block : nl.block_wall_touchers)
+      for (const WallToucher& w : in_block) wall_contacts<Law, kClasses>(law, a, w.i, w.position_m, unused, &sums, false);
   }
   sums.store(s, with_stats);
+  return max_disp2;
 }
 
 // Returns the largest squared move when it advanced the spheres, else -1.
 template <class Law, bool kClasses>
 double contact_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
-  if (model.threads > 1) {
-    threaded_pass<Law, kClasses>(law, model, s, with_stats);
-    return -1;
-  }
-  const double max_disp2 = scatter_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres);
+  const double max_disp2 = model.threads > 1 ? threaded_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres)
+                                             : scatter_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres);
   return advance_spheres ? max_disp2 : -1;
 }
 
@@ -337,7 +372,7 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
       for (int other = 0; other < 3; ++other) one.wall_lo[other] = -INFINITY, one.wall_hi[other] = INFINITY;
       const int axis = w / 2;
       (w % 2 == 0 ? one.wall_lo[axis] : one.wall_hi[axis]) = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];
-      wall_contacts<Law, kClasses>(law, one, i, single, nullptr, false);
+      wall_contacts<Law, kClasses>(law, one, i, a.pos[i], single, nullptr, false);
       if (single.x == 0.0 && single.y == 0.0 && single.z == 0.0) continue;
       Vec3 point = a.pos[i];
       point[axis] = w % 2 == 0 ? a.wall_lo[axis] : a.wall_hi[axis];

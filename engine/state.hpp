@@ -53,6 +53,13 @@ struct PairShare {
   Vec3 torque_j_nm;
 };
 
+// A sphere that touches a wall in the threaded force stage, at the position it had there (the
+// stage's serial wall sums come after the spheres have moved; forces.cpp).
+struct WallToucher {
+  uint32_t i;
+  Vec3 position_m;
+};
+
 // Half neighbour list (j > i) in CSR form, with the tangential force history of each pair.
 // History is carried over on rebuilds by matching pairs, so a contact keeps its spring.
 struct NeighborList {
@@ -77,6 +84,7 @@ struct NeighborList {
   std::vector<uint8_t> pair_touching;
   std::vector<double> pair_normal_force_n;
   std::vector<PairShare> pair_share;
+  std::vector<std::vector<WallToucher>> block_wall_touchers;  // per row block, in row order
 };
 
 struct StepStats {

@@ -27,8 +27,8 @@ void step(const Model& model, State& s, bool with_stats) {
   auto t1 = Clock::now();
   t.neighbors += std::chrono::duration<double>(t1 - t0).count();
 
-  // Without bonds nothing changes a sphere's force after the force stage, so on one thread it
-  // advances each sphere as its row completes (one sweep over the arrays instead of two).
+  // Without bonds nothing changes a sphere's force after the force stage, so the stage advances
+  // each sphere as soon as its force is complete (one sweep over the arrays instead of two).
   const double advanced_max_disp2 = s.bonds.size() ? -1.0 : compute_forces_and_advance(model, s, with_stats);
   if (s.bonds.size()) compute_forces(model, s, with_stats);
   auto t_contacts = Clock::now();
