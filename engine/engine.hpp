@@ -167,6 +167,8 @@ Vec3 total_momentum(const State& state);
 Vec3 total_angular_momentum(const State& state);
 
 // Per-stage wall time, for benchmarks and profiling.
+// Without bonds "forces" includes the free spheres' integration (compute_forces_and_advance);
+// "integrate" is then the clumps and the walls' motion.
 struct StageSeconds {
   double neighbors = 0, forces = 0, bonds = 0, walls = 0, integrate = 0;
 };
