@@ -198,7 +198,9 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   std::fprintf(stderr, "%ld steps (%ld compression, %ld shearing) in %.1f s, %.3g particle-steps/s\n",
                result.compression_steps + result.shear_steps, result.compression_steps, result.shear_steps,
                result.wall_seconds,
-               static_cast<double>(result.particles) * (result.compression_steps + result.shear_steps) / result.wall_seconds);
+               // every sphere, fines included, as summary.json counts them
+               static_cast<double>(result.particles + result.fines) * (result.compression_steps + result.shear_steps) /
+                   result.wall_seconds);
   std::printf("curve: %s\nsummary: %s\nrun: %s\n", (dir / "curve.csv").c_str(), (dir / "summary.json").c_str(),
               (dir / "run.h5").c_str());
   if (!fabric_files.empty()) {

@@ -115,9 +115,9 @@ void build_gather_lists(NeighborList& list, size_t particles, int blocks);
 void compute_forces(const Model& model, State& state, bool with_stats);
 // The same, and each free sphere (not a clump member) also advanced by its integration step as
 // soon as its force is complete: a half list's row i is the last to add to sphere i, so its data
-// are still in cache. Returns the spheres' largest squared move since the
-// last list build. Only valid when nothing between the force and integration stages changes the
-// spheres' forces (no bonds). Threaded, each sphere is advanced once its pair shares are in.
+// are still in cache (threaded, a gathered sphere waits for its pair shares). Returns the spheres'
+// largest squared move since the last list build. Only valid when nothing between the force and
+// integration stages changes the spheres' forces (no bonds); integrate_clumps does the clumps.
 double compute_forces_and_advance(const Model& model, State& state, bool with_stats);
 // Every touching contact as the force stage sees the State now (for fabric and stress measures,
 // fabric.hpp): each listed pair that overlaps, with its normal force and the force on j (normal

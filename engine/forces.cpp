@@ -135,7 +135,7 @@ inline bool wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3 p
 // The partner of pair k + kPrefetchPairs, requested into cache while pair k is computed. Partners
 // ascend along the Morton curve but jump at its block boundaries, and at 50,000 spheres those jumps
 // miss the 1 MB L2; asking for all six of the partner's arrays raised the one-thread rate there by
-// about 10 % and left 1000 spheres unchanged (bench/RESULTS.md). Prefetches change no result.
+// about 15 % and left 1000 spheres unchanged (bench/RESULTS.md). Prefetches change no result.
 // Forced inline: a plain inline function holding only prefetches is judged free of side effects by
 // GCC 12, and its calls are deleted (the binary then had no prefetch instruction at all).
 constexpr uint32_t kPrefetchPairs = 32;
@@ -182,8 +182,8 @@ template <class Law, bool kClasses>
   return true;
 }
 
-// With `advance`, each free sphere is advanced once its row has completed its force (no later row
-// lists it), and the largest squared move is returned; else 0.
+// With advance_spheres, each free sphere is advanced once its row has completed its force (no later
+// row lists it), and the largest squared move is returned; else 0.
 template <class Law, bool kClasses>
 double scatter_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
   const ForceArrays a(model, s);
@@ -333,12 +333,11 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
   return max_disp2;
 }
 
-// Returns the largest squared move when it advanced the spheres, else -1.
+// Returns the largest squared move of the spheres it advanced (0 without advance_spheres).
 template <class Law, bool kClasses>
 double contact_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
-  const double max_disp2 = model.threads > 1 ? threaded_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres)
-                                             : scatter_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres);
-  return advance_spheres ? max_disp2 : -1;
+  return model.threads > 1 ? threaded_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres)
+                           : scatter_pass<Law, kClasses>(law, model, s, with_stats, advance_spheres);
 }
 
 template <class Law, bool kClasses>

@@ -29,8 +29,12 @@ void step(const Model& model, State& s, bool with_stats) {
 
   // Without bonds nothing changes a sphere's force after the force stage, so the stage advances
   // each sphere as soon as its force is complete (one sweep over the arrays instead of two).
-  const double advanced_max_disp2 = s.bonds.size() ? -1.0 : compute_forces_and_advance(model, s, with_stats);
-  if (s.bonds.size()) compute_forces(model, s, with_stats);
+  const bool bonded = s.bonds.size() > 0;
+  double max_disp2 = 0;
+  if (bonded)
+    compute_forces(model, s, with_stats);
+  else
+    max_disp2 = compute_forces_and_advance(model, s, with_stats);
   auto t_contacts = Clock::now();
   t.forces += std::chrono::duration<double>(t_contacts - t1).count();
 
@@ -42,8 +46,7 @@ void step(const Model& model, State& s, bool with_stats) {
   auto t3 = Clock::now();
   t.walls += std::chrono::duration<double>(t3 - t2).count();
 
-  double max_disp2 = advanced_max_disp2;
-  if (advanced_max_disp2 < 0)
+  if (bonded)
     max_disp2 = integrate_particles(model, s);
   else
     take_max(max_disp2, integrate_clumps(model, s));
