@@ -10,7 +10,7 @@ measured in the same run (ratios, since these machines are noisy).
 
 Usage (repository root, after building and `scripts/install-deps.sh --bench`):
   /usr/bin/python3 bench/run_bench.py [--out bench/out/bench] [--yade-sizes 1000,5000,20000]
-                                      [--lammps-sizes 1000,5000,20000,50000]
+                                      [--lammps-sizes 1000,5000,20000,50000] [--build build]
 Prints a markdown table and writes OUT/bench.json.
 """
 import argparse, json, os, re, subprocess, sys, time
@@ -18,6 +18,7 @@ import argparse, json, os, re, subprocess, sys, time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPEC = os.path.join(ROOT, 'experiments', 'jimenez', 'clean_ballast.toml')
 ENV = dict(os.environ, OMP_NUM_THREADS='1')
+BUILD = os.path.join(ROOT, 'build')  # --build
 
 
 def sh(cmd, log):
@@ -32,7 +33,7 @@ def sh(cmd, log):
 def shear(n, strain, out):
     d = os.path.join(out, f'shear_demcal_{n}')
     os.makedirs(d, exist_ok=True)
-    sh([os.path.join(ROOT, 'build', 'demcal'), 'run', SPEC, '--seed', '1', '--out', d,
+    sh([os.path.join(BUILD, 'demcal'), 'run', SPEC, '--seed', '1', '--out', d,
         '--set', f'sample.particles={n}', '--set', f'triaxial.final_axial_strain={strain}'], os.path.join(d, 'log.txt'))
     with open(os.path.join(d, 'summary.json')) as f:
         dem = json.load(f)['shear_particle_steps_per_s']
@@ -48,7 +49,7 @@ def shear(n, strain, out):
 def dense(n, out):
     steps = max(1000, int(2e7 / n))
     data = os.path.join(out, f'dense_{n}.data')
-    text = sh([os.path.join(ROOT, 'build', 'demcal_bench'), 'dense', str(n), str(steps), data],
+    text = sh([os.path.join(BUILD, 'demcal_bench'), 'dense', str(n), str(steps), data],
               os.path.join(out, f'dense_demcal_{n}.log'))
     dem = json.loads(text.strip().splitlines()[-1])
     w = dem['walls_m']
@@ -73,12 +74,19 @@ def dense(n, out):
 
 
 def main():
+    global BUILD
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--out', default=os.path.join(ROOT, 'bench', 'out', 'bench'))
     ap.add_argument('--yade-sizes', default='1000,5000,20000')
     ap.add_argument('--lammps-sizes', default='1000,5000,20000,50000')
     ap.add_argument('--shear-strain', type=float, default=0.01)
+    ap.add_argument('--build', default=BUILD, help='the build directory whose demcal and demcal_bench are timed')
     a = ap.parse_args()
+    BUILD = os.path.abspath(a.build)
+    for exe in ('demcal', 'demcal_bench'):
+        if not os.access(os.path.join(BUILD, exe), os.X_OK):
+            sys.exit(f'{os.path.join(BUILD, exe)}: not found or not executable (build first, or pass --build DIR)')
+    print(f'timing {BUILD}/demcal_bench', file=sys.stderr)
     os.makedirs(a.out, exist_ok=True)
     results = {'shear': [], 'dense': []}
     print('| N | demcal shear (p-steps/s) | YADE -j1 shear | demcal / YADE |\n|---|---|---|---|')
