@@ -65,8 +65,11 @@ def main():
     ap.add_argument('--set', action='append', default=[])
     ap.add_argument('--no-run', action='store_true', help='only compare the runs already in --out')
     ap.add_argument('--reference', default=os.path.join(ROOT, '..', 'shared', 'reference', 'yade_jimenez_base'))
+    ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'), help='the demcal binary to compare')
     a = ap.parse_args()
-    demcal = os.path.join(ROOT, 'build', 'demcal')
+    demcal = os.path.abspath(a.demcal)
+    if not a.no_run and not os.access(demcal, os.X_OK):
+        raise SystemExit(f'{demcal}: not found or not executable (build first, or pass --demcal)')
     jobs = []
     for s in range(1, a.seeds + 1):
         d_out, y_out = os.path.join(a.out, 'demcal', f'seed{s}'), os.path.join(a.out, 'yade', f'seed{s}')
