@@ -5,7 +5,7 @@
 //   demcal_bench threads N STEPS T1,T2,... PAIRS
 //   demcal_bench protocol N STRAIN THREADS
 //   demcal_bench voidfill N SIZE_RATIO SEED
-//   demcal_bench replay DATA_FILE WARMUP STEPS
+//   demcal_bench replay DATA_FILE WARMUP STEPS [--resort]
 //
 // Builds the Jimenez sample at N spheres, compresses it isotropically at zero friction (a dense
 // packing, mean coordination above 4) to sigma3, writes it as a LAMMPS data file, then times
@@ -248,7 +248,9 @@ int voidfill(long n, double size_ratio, uint64_t seed) {
   return 0;
 }
 
-int replay(const std::string& data_file, long warmup, long steps) {
+// resort: the spheres re-sorted along the Morton curve on the file's positions (cells one minimum
+// radius wide, as make_state sorts the cloud), to time what a re-sort after compression would buy.
+int replay(const std::string& data_file, long warmup, long steps, bool resort) {
   std::FILE* f = std::fopen(data_file.c_str(), "r");
   if (!f) {
     std::fprintf(stderr, "%s: cannot read\n", data_file.c_str());
@@ -278,6 +280,14 @@ int replay(const std::string& data_file, long warmup, long steps) {
   if (atoms == 0 || static_cast<long>(radii.size()) != atoms) {
     std::fprintf(stderr, "%s: expected %ld atoms of a demcal_bench dense data file, read %zu\n", data_file.c_str(), atoms, radii.size());
     return 2;
+  }
+  if (resort) {
+    const double rmin = *std::min_element(radii.begin(), radii.end());
+    const std::vector<size_t> order = morton_order(centres, Vec3{box[0], box[2], box[4]}, rmin);
+    std::vector<double> r2(radii.size());
+    std::vector<Vec3> c2(centres.size());
+    for (size_t k = 0; k < order.size(); ++k) r2[k] = radii[order[k]], c2[k] = centres[order[k]];
+    radii.swap(r2), centres.swap(c2);
   }
   Model model = build_model(spec, radii);
   State s;
@@ -323,10 +333,11 @@ int main(int argc, char** argv) {
   }
   if (mode == "protocol" && argc == 5) return protocol(std::atol(argv[2]), std::atof(argv[3]), std::atoi(argv[4]));
   if (mode == "voidfill" && argc == 5) return voidfill(std::atol(argv[2]), std::atof(argv[3]), std::strtoull(argv[4], nullptr, 10));
-  if (mode == "replay" && argc == 5) return replay(argv[2], std::atol(argv[3]), std::atol(argv[4]));
+  if (mode == "replay" && (argc == 5 || (argc == 6 && std::string(argv[5]) == "--resort")))
+    return replay(argv[2], std::atol(argv[3]), std::atol(argv[4]), argc == 6);
   std::fprintf(stderr,
                "usage: demcal_bench dense N STEPS DATA_FILE [THREADS]\n       demcal_bench threads N STEPS T1,T2,... PAIRS\n"
                "       demcal_bench protocol N STRAIN THREADS\n       demcal_bench voidfill N SIZE_RATIO SEED\n"
-               "       demcal_bench replay DATA_FILE WARMUP STEPS\n");
+               "       demcal_bench replay DATA_FILE WARMUP STEPS [--resort]\n");
   return 2;
 }
