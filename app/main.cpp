@@ -544,9 +544,6 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (o.params.empty()) problem.parameters = table.parameters;
   for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
   if (o.targets.empty()) problem.targets = table.targets;
-  if (!bayes)
-    for (const LabCurve& t : problem.targets)
-      if (t.shear_box) throw SpecError(t.path + ": a direct shear target; least squares takes triaxial targets only (use --method bayes)");
   const int seeds = o.seeds > 0 ? o.seeds : (table.seeds > 0 ? table.seeds : 3);
   const long budget = o.budget > 0 ? o.budget : (table.budget > 0 ? table.budget : 60);
   problem.seeds = replica_seeds(o.first_seed, seeds);
@@ -623,7 +620,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
     for (size_t t = 0; t < problem.targets.size(); ++t)
       rep.targets.push_back({problem.targets[t].path, problem.targets[t].confining_pa, problem.targets[t].axial_strain,
                              problem.targets[t].q_pa, objective.last_replica_q()[t], problem.targets[t].volumetric_strain,
-                             objective.last_replica_ev()[t]});
+                             objective.last_replica_ev()[t], problem.targets[t].shear_box});
   write_calibration_report(o.out_dir, rep);
   std::printf("best: %s\nevaluations: %s\nreport: %s\n", (dir / "best.json").c_str(), (dir / "evaluations.csv").c_str(),
               (dir / "report.md").c_str());

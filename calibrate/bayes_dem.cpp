@@ -4,7 +4,6 @@
 
 #include "replication.hpp"
 #include "run_h5.hpp"
-#include "run_outputs.hpp"
 #include "summaries.hpp"
 
 namespace demcal {
@@ -91,20 +90,11 @@ std::vector<RunResult> DemSimulator::run_at(const std::vector<RunRequest>& reque
         res.summaries.insert(res.summaries.end(), count, NAN);
         continue;
       }
-      std::vector<double> q, ev, bb;
-      const RunFile file = read_run_h5(registry_.curve_path(o.run.key));
-      if (lab.shear_box) {  // shear stress and the plate's rise at the lab's displacements
-        const std::vector<ShearRow> rows = shear_rows(file.shear_box);
-        q = shear_at_displacements(rows, &ShearRow::shear_stress_pa, lab.axial_strain);
-        ev = shear_at_displacements(rows, &ShearRow::vertical_displacement_m, lab.axial_strain);
-      } else {
-        q = curve_at_strains(file.curve, col_q, lab.axial_strain);
-        ev = curve_at_strains(file.curve, col_volumetric_strain, lab.axial_strain);
-        if (!lab.broken_bond_fraction.empty()) bb = curve_at_strains(file.curve, col_broken_bond_fraction, lab.axial_strain);
-      }
-      const std::vector<double> s = curve_summaries(lab.axial_strain, q, lab.volumetric_strain.empty() ? std::vector<double>{} : ev, bb);
+      const SimulatedSeries sim = simulated_series(read_run_h5(registry_.curve_path(o.run.key)), lab);
+      const std::vector<double> s =
+          curve_summaries(lab.axial_strain, sim.q, lab.volumetric_strain.empty() ? std::vector<double>{} : sim.ev, sim.bb);
       res.summaries.insert(res.summaries.end(), s.begin(), s.end());
-      rc.q_pa.push_back(q), rc.ev.push_back(ev);
+      rc.q_pa.push_back(sim.q), rc.ev.push_back(sim.ev);
     }
     curves_[requests[k].seed_index] = rc;
     results.push_back(std::move(res));

@@ -368,6 +368,12 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
     if (2.0 * halfwidth_unit > kUnidentifiedBoxFraction)
       out.identification.push_back(fmt::format("not identified: the 95 % interval spans {:.0f} % of the box",
                                                std::min(999.0, 200.0 * halfwidth_unit)));
+    else if (const double hw = out.interval_halfwidths.back(); best[i] - hw < par.lower || best[i] + hw > par.upper)
+      // The box, not the data, bounds the estimate: the best fit may lie outside it.
+      out.identification.push_back(fmt::format("not identified: the 95 % interval ({:.5g} to {:.5g}) crosses the box's {} bound, "
+                                               "{:.5g}, so the fit may lie outside the box (widen it)",
+                                               best[i] - hw, best[i] + hw, best[i] - hw < par.lower ? "lower" : "upper",
+                                               best[i] - hw < par.lower ? par.lower : par.upper));
     else if (!(curve_change_rms[i] / step_unit > noise_rms))
       out.identification.push_back(fmt::format(
           "not identified: across the whole box the linearised curve moves by {:.3g} (rms of the normalised "
@@ -433,7 +439,7 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
   for (size_t i = 0; i < pr.parameters.size(); ++i)
     identification[pr.parameters[i].name] = i < u.identification.size() ? u.identification[i] : "not available";
   j["identification"] = identification;
-  j["identification_kind"] = "not identified when the 95 % interval spans more than half the box, or when, linearised across "
+  j["identification_kind"] = "not identified when the 95 % interval spans more than half the box or crosses one of its bounds, or when, linearised across "
                              "the whole box, the fitted curve moves less than the replicas' noise on the mean curve, or when the local "
                              "stage did not converge: the interval then means nothing";
   j["correlation"] = corr;

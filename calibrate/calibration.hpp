@@ -75,7 +75,8 @@ struct ParameterUncertainty {
   std::vector<double> interval_halfwidths;         // 95 %, physical units
   std::vector<std::vector<double>> correlation;    // p x p, of the fit covariance
   // Per parameter: "identified", or "not identified: <why>" when the 95 % interval spans more than
-  // half the box (kUnidentifiedBoxFraction, in the normalised space) or when, linearised across the
+  // half the box (kUnidentifiedBoxFraction, in the normalised space), when it crosses a bound of the
+  // box (the box, not the data, then holds the estimate in), or when, linearised across the
   // whole box, the fitted curve moves less than the replicas' noise on the mean curve (the curve
   // cannot tell that parameter's values apart; the interval there would look tight, since Ceres'
   // pseudo-inverse gives a zero Jacobian column zero variance, and mean nothing).

@@ -56,10 +56,8 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
   Evaluation e;
   e.parameters = x;
   std::vector<ReplicaTask> tasks;
-  for (const LabCurve& t : problem_.targets) {
-    const TriaxialSpec spec = load_spec(problem_.spec_path, target_overrides(problem_, x, t));
-    for (uint64_t seed : problem_.seeds) tasks.push_back({spec, seed, fmt::format("{} seed {}", t.path, seed)});
-  }
+  for (const LabCurve& t : problem_.targets)
+    for (uint64_t seed : problem_.seeds) tasks.push_back(target_task(problem_, x, t, seed, fmt::format("{} seed {}", t.path, seed)));
   ReplicationLog quiet;  // per-run lines would drown the calibration log
   const auto outcomes = run_replicas(tasks, parallelism_, registry_, study_id_, physics_id_, quiet);
   for (const auto& o : outcomes) (o.from_cache ? e.cached : e.simulated) += 1;
@@ -85,14 +83,12 @@ Evaluation Objective::evaluate(const std::vector<double>& x) {
         record(e);
         return e;
       }
-      const std::vector<CurveRow> curve = read_run_h5(registry_.curve_path(run.key)).curve;
-      const std::vector<double> q = curve_at_strains(curve, col_q, lab.axial_strain);
-      const std::vector<double> ev = curve_at_strains(curve, col_volumetric_strain, lab.axial_strain);
-      const std::vector<double> bb = curve_at_strains(curve, col_broken_bond_fraction, lab.axial_strain);
-      for (size_t i = 0; i < q.size(); ++i) q_mean[i] += q[i] / reps, ev_mean[i] += ev[i] / reps, bb_mean[i] += bb[i] / reps;
-      last_replica_q_[t].push_back(q);
-      last_replica_ev_[t].push_back(ev);
-      per_replica[r] += target_misfit(lab, q, ev, bb, &e.replica_residuals[r]);
+      const SimulatedSeries sim = simulated_series(read_run_h5(registry_.curve_path(run.key)), lab);
+      for (size_t i = 0; i < sim.q.size(); ++i) q_mean[i] += sim.q[i] / reps, ev_mean[i] += sim.ev[i] / reps;
+      for (size_t i = 0; i < sim.bb.size(); ++i) bb_mean[i] += sim.bb[i] / reps;
+      last_replica_q_[t].push_back(sim.q);
+      last_replica_ev_[t].push_back(sim.ev);
+      per_replica[r] += target_misfit(lab, sim.q, sim.ev, sim.bb, &e.replica_residuals[r]);
     }
     e.objective += target_misfit(lab, q_mean, ev_mean, bb_mean, &e.residuals);
   }

@@ -1,7 +1,8 @@
 #pragma once
 // The least-squares objective (DESIGN.md, "Calibration"): it sums over targets the mean squared
 // residual of the replica-mean simulated q (and eps_v where the target has it) at the target's
-// strain points, each normalised by its own scale (max |q_lab|, max |eps_v,lab|). Replicas use the
+// strain points, each normalised by its own scale (max |q_lab|, max |eps_v,lab|); for a direct shear
+// target the shear stress and the top plate's rise at its displacements. Replicas use the
 // same seeds at every evaluation (common random numbers), so the objective is a deterministic
 // function of the parameters. Every simulation goes through the run registry: an interrupted
 // calibration, rerun, replays its evaluations from stored runs and simulates only what is missing.

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "run_outputs.hpp"
+
 namespace demcal {
 
 Parameter parse_parameter(const std::string& flag) {
@@ -178,6 +180,20 @@ std::vector<double> shear_at_displacements(const std::vector<ShearRow>& c, doubl
     }
   }
   return v;
+}
+
+SimulatedSeries simulated_series(const RunFile& file, const LabCurve& lab) {
+  SimulatedSeries s;
+  if (lab.shear_box) {
+    const std::vector<ShearRow> rows = shear_rows(file.shear_box);
+    s.q = shear_at_displacements(rows, &ShearRow::shear_stress_pa, lab.axial_strain);
+    s.ev = shear_at_displacements(rows, &ShearRow::vertical_displacement_m, lab.axial_strain);
+    return s;
+  }
+  s.q = curve_at_strains(file.curve, col_q, lab.axial_strain);
+  s.ev = curve_at_strains(file.curve, col_volumetric_strain, lab.axial_strain);
+  if (!lab.broken_bond_fraction.empty()) s.bb = curve_at_strains(file.curve, col_broken_bond_fraction, lab.axial_strain);
+  return s;
 }
 
 void check_problem(const CalibrationProblem& pr) {

@@ -8,6 +8,7 @@
 
 #include "lab_curve.hpp"
 #include "replication.hpp"
+#include "run_h5.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
 
@@ -66,6 +67,14 @@ std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int col
 // The same for a direct shear curve: a ShearRow member at each shear displacement (m).
 std::vector<double> shear_at_displacements(const std::vector<ShearRow>& curve, double ShearRow::*member,
                                            const std::vector<double>& displacements_m);
+
+// What a stored run gives to compare with a target, at the target's points: q, eps_v and (when the
+// target has it) the broken-bond fraction at its axial strains; for a direct shear target the shear
+// stress and the top plate's rise (m) at its displacements, bb empty.
+struct SimulatedSeries {
+  std::vector<double> q, ev, bb;
+};
+SimulatedSeries simulated_series(const RunFile& file, const LabCurve& target);
 
 // The text that names a problem's study (spec, overrides, parameters, every target point); each
 // method adds what else changes its runs (seeds).

@@ -37,33 +37,38 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
       "unset logscale y\n";
   plots.push_back("objective.svg");
 
-  // One plot per target and curve (q, and eps_v where the target has it): lab points, the best
-  // point's replica mean and its replica range.
+  // One plot per target and curve (q, and eps_v where the target has it; a shear box's tau and
+  // rise against displacement, in mm): lab points, the best point's replica mean and its range.
   auto fit_plot = [&](size_t t, const std::string& name, const std::string& ylabel, double scale,
                       const std::vector<double>& lab, const std::vector<std::vector<double>>& replicas) {
     const CalibrationTargetPlot& tp = r.targets[t];
-    std::string data = "# axial_strain_pct lab mean min max (best point, over replicas; " + ylabel + ")\n";
+    const double x_scale = tp.shear_box ? 1e3 : 100;
+    std::string data = std::string(tp.shear_box ? "# shear_displacement_mm" : "# axial_strain_pct") +
+                       " lab mean min max (best point, over replicas; " + ylabel + ")\n";
     for (size_t i = 0; i < tp.axial_strain.size(); ++i) {
       double mean = 0, lo = INFINITY, hi = -INFINITY;
       for (const auto& rep : replicas) mean += rep[i] / replicas.size(), lo = std::min(lo, rep[i]), hi = std::max(hi, rep[i]);
-      data += fmt::format("{:.6g} {:.6g} {:.6g} {:.6g} {:.6g}\n", 100 * tp.axial_strain[i], scale * lab[i], scale * mean,
+      data += fmt::format("{:.6g} {:.6g} {:.6g} {:.6g} {:.6g}\n", x_scale * tp.axial_strain[i], scale * lab[i], scale * mean,
                           scale * lo, scale * hi);
     }
     write_text_atomically((dir / (name + ".dat")).string(), data);
     script += fmt::format(
-        "set output '{0}.svg'\nset xlabel 'axial strain (%)'\nset ylabel '{3}'\nset key bottom right\n"
+        "set output '{0}.svg'\nset xlabel '{4}'\nset ylabel '{3}'\nset key bottom right\n"
         "set title 'target {1} at {2:g} kPa' noenhanced\n"
         "plot '{0}.dat' using 1:4:5 with filledcurves lc rgb '#c8d4f0' title 'replica range', \\\n"
         "  '' using 1:3 with lines lw 3 lc rgb '#1040a0' title 'best fit, replica mean', \\\n"
         "  '' using 1:2 with points pt 7 lc rgb '#c02020' title 'target'\nunset title\n",
-        name, fs::path(tp.file).filename().string(), 1e-3 * tp.confining_pa, ylabel);
+        name, fs::path(tp.file).filename().string(), 1e-3 * tp.confining_pa, ylabel,
+        tp.shear_box ? "shear displacement (mm)" : "axial strain (%)");
     plots.push_back(name + ".svg");
   };
   for (size_t t = 0; t < r.targets.size(); ++t) {
     const CalibrationTargetPlot& tp = r.targets[t];
-    fit_plot(t, fmt::format("fit_{}", t + 1), "q (kPa)", 1e-3, tp.q_lab_pa, tp.q_replicas_pa);
+    fit_plot(t, fmt::format("fit_{}", t + 1), tp.shear_box ? "shear stress (kPa)" : "q (kPa)", 1e-3, tp.q_lab_pa, tp.q_replicas_pa);
     if (!tp.ev_lab.empty() && tp.ev_replicas.size() == tp.q_replicas_pa.size())
-      fit_plot(t, fmt::format("fit_{}_volumetric", t + 1), "volumetric strain (%, compression +)", 100.0, tp.ev_lab, tp.ev_replicas);
+      fit_plot(t, fmt::format("fit_{}_volumetric", t + 1),
+               tp.shear_box ? "vertical displacement (mm)" : "volumetric strain (%, compression +)", tp.shear_box ? 1e3 : 100.0,
+               tp.ev_lab, tp.ev_replicas);
   }
   write_text_atomically((dir / "calibration_plots.gp").string(), script);
   run_gnuplot(dir_s, "calibration_plots.gp");

@@ -14,6 +14,9 @@ struct CalibrationTargetPlot {
   std::vector<std::vector<double>> q_replicas_pa;  // per replica, at the lab strains, best point
   std::vector<double> ev_lab;                      // empty when the target has no volumetric strain
   std::vector<std::vector<double>> ev_replicas;
+  // A direct shear target: axial_strain holds displacements (m), q shear stress (Pa), ev the top
+  // plate's rise (m), and confining_pa the normal stress.
+  bool shear_box = false;
 };
 
 struct CalibrationReport {

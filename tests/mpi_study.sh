@@ -2,7 +2,8 @@
 # Studies over MPI (issue 12): `mpiexec -n 3 demcal cov-study` (rank 0 the scheduler and writer,
 # two workers) gives runs.csv, cov.csv and critical.json byte-identical to the threaded run, with
 # engine threads per run on the workers; a rerun under MPI reuses every stored run; a Bayesian
-# calibration under MPI gives the threaded one's design and posterior.
+# calibration under MPI gives the threaded one's design and posterior, with triaxial and with
+# direct shear targets.
 #   mpi_study.sh DEMCAL MPIEXEC [PREFLAGS...]
 set -u
 demcal="$1" mpiexec="$2"; shift 2
@@ -41,6 +42,26 @@ cal=(calibrate "$(cd "$(dirname "$0")/.." && pwd)/experiments/jimenez/clean_ball
 for f in design.csv posterior_summary.csv posterior_samples.csv sobol.csv predictive.csv; do
   cmp -s "$work/cal_threads/$f" "$work/cal_mpi/$f" || fail "calibration $f differs between the threaded and the MPI run"
 done
+
+# Direct shear targets over MPI: the workers run shear boxes, rank 0 stores them under their
+# shear-box keys; the same design and posterior as the threaded calibration.
+box="$(cd "$(dirname "$0")/.." && pwd)/experiments/ngo/fouling_shear_box.toml"
+tiny=(--set sample.particles=300 --set triaxial.compaction_friction_deg=10)
+"$demcal" shear-box "$box" "${tiny[@]}" --set material.friction_deg=25 --set shear_box.final_shear_strain=0.05 --seed 5 \
+  --out "$work/box" --no-plot >/dev/null 2>&1 || fail "shear target run"
+awk -F, 'NR == 1 { print "shear_displacement_m,shear_stress_pa,vertical_displacement_m"; next } NR > 2 { print $1 "," $3 "," $7 }' \
+  "$work/box/shear_curve.csv" > "$work/box.csv"
+shear=(calibrate "$box" --method bayes --param material.friction_deg:10:40 --target "$work/box.csv@25e3" --replicates 6
+       --initial-runs 4 --rounds 0 --predictive-runs 0 "${tiny[@]}")
+"$demcal" "${shear[@]}" --threads 2 --db "$work/shear_threads.sqlite" --out "$work/shear_threads" >"$work/log_sh_t" 2>&1 ||
+  fail "threaded shear calibration: $(tail -3 "$work/log_sh_t")"
+"$mpiexec" -n 3 "${pre[@]}" "$demcal" "${shear[@]}" --db "$work/shear_mpi.sqlite" --out "$work/shear_mpi" >"$work/log_sh_m" 2>&1 ||
+  fail "MPI shear calibration: $(tail -3 "$work/log_sh_m")"
+for f in design.csv posterior_summary.csv posterior_samples.csv; do
+  cmp -s "$work/shear_threads/$f" "$work/shear_mpi/$f" || fail "shear calibration $f differs between the threaded and the MPI run"
+done
+[ "$(sqlite3 "$work/shear_mpi.sqlite" "SELECT COUNT(*) FROM runs WHERE summary_json LIKE '%\"protocol\": \"shear_box\"%'")" = 10 ] ||
+  fail "the MPI shear calibration did not store 10 shear-box runs: $(sqlite3 "$work/shear_mpi.sqlite" 'SELECT COUNT(*) FROM runs')"
 
 # Bad input under mpirun: a clear error and a non-zero exit, no hang, nothing created.
 timeout 60 "$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --set sample.density_kg_m3=-1 --db "$work/bad.sqlite" \

@@ -3,7 +3,7 @@
 # known friction is calibrated alone, then jointly with a triaxial curve of the same grains. Checks
 # the shear summaries and plots, that the truth is inside the 90 % interval, that every shear run is
 # stored under the key `demcal shear-box --db` gives it (its recorded command, rerun on that
-# database, is served from it), and that least squares refuses a shear target with exit 2.
+# database, is served from it), and that least squares fits the same target with shear-box runs.
 set -u
 demcal="$1"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -53,8 +53,28 @@ head -1 "$work/joint/design.csv" | grep -q 'log_tau_peak@25kPa,log_K50@25kPa,dz_
   fail "joint design.csv: $(head -1 "$work/joint/design.csv")"
 grep -q "simulated now" "$work/log_j" && ! grep -q " 0 simulated now" "$work/log_j" || fail "the joint calibration did not run its triaxial targets"
 
-rm -rf "$work/ls"
-"$demcal" "${args[@]}" --method least-squares --seeds 2 --out "$work/ls" > "$work/log_ls" 2>&1
-[ $? -eq 2 ] && grep -q "box.csv: a direct shear target; least squares takes triaxial targets only" "$work/log_ls" && [ ! -e "$work/ls" ] ||
-  fail "least squares with a shear target: $(cat "$work/log_ls")"
+# Least squares on the same shear target: its runs are shear boxes at the target's stress, stored
+# under shear-box keys, and its fit plots are drawn against displacement.
+shear_runs() { python3 -c "import json, sqlite3, sys; print(sum(json.loads(s).get('protocol') == 'shear_box' for (s,) in sqlite3.connect(sys.argv[1]).execute('SELECT summary_json FROM runs')))" "$work/db.sqlite"; }
+before=$(shear_runs)
+"$demcal" "${args[@]}" --method least-squares --seeds 2 --budget 16 --out "$work/ls" > "$work/log_ls" 2>&1 ||
+  fail "least squares with a shear target: $(tail -3 "$work/log_ls")"
+for f in fit_1.svg fit_1_volumetric.svg best.json evaluations.csv report.md; do [ -s "$work/ls/$f" ] || fail "least squares: missing $f"; done
+grep -q "set xlabel 'shear displacement (mm)'" "$work/ls/calibration_plots.gp" && grep -q "set ylabel 'shear stress (kPa)'" "$work/ls/calibration_plots.gp" ||
+  fail "the least-squares fit plot is not labelled for a shear box"
+[ "$(shear_runs)" -gt "$before" ] || fail "least squares stored no shear-box run ($before before, $(shear_runs) after)"
+python3 - "$work" <<'PY' || fail "least-squares shear results"
+import csv, json, sqlite3, sys
+w = sys.argv[1]
+best = json.load(open(f'{w}/ls/best.json'))
+phi = best['parameters']['material.friction_deg']
+rows = list(csv.DictReader(open(f'{w}/ls/evaluations.csv')))
+objectives = [float(r['objective']) for r in rows]
+assert 10 <= phi <= 40, phi
+assert min(objectives) < objectives[0], objectives    # the search improved on its first point
+# The fit's replica mean at the best point, tau at the target's last displacement, within 25 % of the target's.
+data = [l.split() for l in open(f'{w}/ls/fit_1.dat') if not l.startswith('#')]
+lab, sim = float(data[-1][1]), float(data[-1][2])
+assert abs(sim - lab) < 0.25 * abs(lab), (lab, sim)
+PY
 echo "shear calibration: ok"

@@ -184,6 +184,24 @@ TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
   fs::remove_all(d);
 }
 
+// An estimate the box holds in is not identified: with the friction's lower bound just under the
+// best point, its 95 % interval crosses the bound (the best fit may lie outside the box), while
+// the same problem in the wide box identifies it (the test above).
+TEST(Calibration, AnIntervalCrossingTheBoxIsNotIdentified) {
+  const fs::path d = fresh("bound");
+  Registry reg((d / "db.sqlite").string());
+  const LabCurve target = synthetic_target(25, 30e6, {11, 12});
+  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6});
+  p.parameters[0] = parse_parameter("material.friction_deg:24.9:40");
+  Objective f(p, reg, {2}, "test");
+  const ParameterUncertainty u = parameter_uncertainty(f, p, {25, 30e6});
+  ASSERT_TRUE(u.ok) << u.message;
+  ASSERT_GT(u.interval_halfwidths[0], 0.1);  // else the interval would not reach the bound
+  EXPECT_FALSE(u.identified(0));
+  EXPECT_NE(u.identification[0].find("crosses the box's lower bound, 24.9"), std::string::npos) << u.identification[0];
+  fs::remove_all(d);
+}
+
 // An interval linearised where the local stage stopped short of an optimum is not reported as one.
 TEST(Calibration, AnUnconvergedLocalStageLeavesNothingIdentified) {
   ParameterUncertainty u;

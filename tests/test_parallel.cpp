@@ -2,10 +2,17 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <filesystem>
 
+#include "batch.hpp"
 #include "engine.hpp"
 #include "physics_id.hpp"
+#include "registry.hpp"
+#include "replication.hpp"
+#include "run_h5.hpp"
+#include "run_outputs.hpp"
 #include "run_message.hpp"
+#include "shear_box.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
 
@@ -39,7 +46,7 @@ void expect_same_result(const TriaxialResult& a, const TriaxialResult& b) {
 }  // namespace
 
 TEST(RunMessage, TaskRoundTrips) {
-  const WireTask t{"[sample]\nparticles = 10\n", "some/spec.toml", 0xfedcba9876543210ull, 3};
+  const WireTask t{"[sample]\nparticles = 10\n", "some/spec.toml", 0xfedcba9876543210ull, 3, std::nullopt, ""};
   const WireTask u = decode_task(encode_task(t));
   EXPECT_EQ(u.spec_toml, t.spec_toml);
   EXPECT_EQ(u.spec_source, t.spec_source);
@@ -71,15 +78,97 @@ TEST(RunMessage, ResultRoundTripsBitForBit) {
   EXPECT_EQ(z.error, "worker: out of memory");
 }
 
+// A direct shear run travels as a triaxial one does: the box's options and command with the task,
+// the shear curve bit for bit with the result; a worker runs it to the bits of the local run.
+TEST(RunMessage, ShearBoxTaskAndResultRoundTrip) {
+  const std::string box_spec = DEMCAL_SOURCE_DIR "/experiments/ngo/fouling_shear_box.toml";
+  const std::vector<Override> small = {{"sample.particles", "200"}, {"triaxial.compaction_friction_deg", "10"}};
+  const TriaxialSpec spec = load_spec(box_spec, small);
+  const ShearBoxOptions options = load_shear_box_options(
+      box_spec, {{"shear_box.length_m", "0.04"}, {"shear_box.width_m", "0.04"}, {"shear_box.final_shear_strain", "0.01"}});
+  WireTask t{spec.canonical_toml, spec.source, 9, 2, options, "demcal shear-box x --seed 9"};
+  const WireTask u = decode_task(encode_task(t));
+  ASSERT_TRUE(u.shear_box.has_value());
+  EXPECT_EQ(0, std::memcmp(&*u.shear_box, &options, sizeof options));
+  EXPECT_EQ(u.command, t.command);
+  EXPECT_FALSE(decode_task(encode_task(WireTask{"x", "y", 1, 1, std::nullopt, ""})).shear_box.has_value());
+
+  const ShearBoxResult local = run_shear_box(spec, options, 9);
+  ASSERT_TRUE(local.ok()) << local.outcome.text();
+  ASSERT_GT(local.curve.size(), 2u);
+  const WireResult remote = decode_result(encode_result(run_wire_task(u)));
+  ASSERT_EQ(remote.error, "");
+  ASSERT_TRUE(remote.shear.has_value());
+  const ShearBoxResult& r = *remote.shear;
+  EXPECT_EQ(r.outcome.status, RunStatus::ok);
+  ASSERT_EQ(r.curve.size(), local.curve.size());
+  EXPECT_EQ(0, std::memcmp(r.curve.data(), local.curve.data(), r.curve.size() * sizeof(ShearRow)));
+  EXPECT_EQ(r.grains, local.grains);
+  EXPECT_EQ(r.spheres, local.spheres);
+  EXPECT_EQ(r.height_m, local.height_m);
+  EXPECT_EQ(r.e0, local.e0);
+  EXPECT_EQ(r.split_height_m, local.split_height_m);
+  EXPECT_EQ(r.consolidation_steps, local.consolidation_steps);
+  EXPECT_EQ(r.shear_steps, local.shear_steps);
+  EXPECT_EQ(r.dt_s, local.dt_s);
+  EXPECT_EQ(r.inertial_number, local.inertial_number);
+  EXPECT_EQ(r.warnings, local.warnings);
+  EXPECT_EQ(&remote.outcome(), &remote.shear->outcome);
+
+  WireResult failed;
+  failed.shear.emplace().outcome = Outcome::bad_input("shear_box.length_m: too narrow");
+  failed.shear->warnings = {"w1", ""};
+  const WireResult z = decode_result(encode_result(failed));
+  ASSERT_TRUE(z.shear.has_value());
+  EXPECT_EQ(z.outcome().status, RunStatus::bad_input);
+  EXPECT_EQ(z.outcome().reason, "shear_box.length_m: too narrow");
+  EXPECT_EQ(z.shear->warnings, failed.shear->warnings);
+}
+
+// A batch plan carries a shear-box task as a study makes it: the shard runs the box, and ingest
+// stores it under the key `demcal shear-box --db` gives it, with its command and shear curve.
+TEST(RunMessage, ABatchPlanCarriesShearBoxTasks) {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::temp_directory_path() / ("demcal_plan_shear_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  const std::string box_spec = DEMCAL_SOURCE_DIR "/experiments/ngo/fouling_shear_box.toml";
+  const TriaxialSpec spec = load_spec(box_spec, {{"sample.particles", "200"}, {"triaxial.compaction_friction_deg", "10"}});
+  const ShearBoxOptions options = load_shear_box_options(
+      box_spec, {{"shear_box.length_m", "0.04"}, {"shear_box.width_m", "0.04"}, {"shear_box.final_shear_strain", "0.01"}});
+  const ReplicaTask task{spec, 3, "box seed 3", options, "demcal shear-box " + box_spec + " --seed 3"};
+  {
+    Registry registry((d / "db.sqlite").string());
+    ASSERT_EQ(write_plan((d / "plan").string(), {task}, registry, kPhysicsId, 1), 1u);
+  }
+  EXPECT_EQ(run_plan_shard((d / "plan").string(), 0, 1).ran, 1u);
+  Registry registry((d / "db.sqlite").string());
+  const IngestSummary s = ingest_plan((d / "plan").string(), registry, kPhysicsId);
+  EXPECT_EQ(s.stored, 1u) << s.first_error;
+  const auto run = registry.find_run(task_run_key(task, kPhysicsId));
+  ASSERT_TRUE(run.has_value());
+  EXPECT_NE(run->summary_json.find("\"protocol\": \"shear_box\""), std::string::npos) << run->summary_json;
+  EXPECT_NE(run->summary_json.find(task.command), std::string::npos) << run->summary_json;
+  const ShearBoxResult local = run_shear_box(spec, options, 3);
+  const RunFile file = read_run_h5(registry.curve_path(run->key));
+  const std::vector<ShearRow> stored = shear_rows(file.shear_box);
+  ASSERT_EQ(stored.size(), local.curve.size());
+  EXPECT_EQ(0, std::memcmp(stored.data(), local.curve.data(), stored.size() * sizeof(ShearRow)));
+  EXPECT_EQ(write_plan((d / "plan").string(), {task}, registry, kPhysicsId, 1), 0u);  // stored: nothing left to plan
+  fs::remove_all(d);
+}
+
 TEST(RunMessage, MalformedMessagesAreRefused) {
   std::vector<char> bytes = encode_result(WireResult{});
   EXPECT_THROW(decode_task(bytes), std::runtime_error);  // a result is not a task
   bytes.pop_back();
   EXPECT_THROW(decode_result(bytes), std::runtime_error);  // truncated
-  bytes = encode_task(WireTask{"x", "y", 1, 1});
+  bytes = encode_task(WireTask{"x", "y", 1, 1, std::nullopt, ""});
   bytes.push_back(0);
   EXPECT_THROW(decode_task(bytes), std::runtime_error);  // bytes left over
   EXPECT_THROW(decode_result({}), std::runtime_error);
+  bytes = encode_task(WireTask{"x", "y", 1, 1, std::nullopt, ""});
+  bytes.back() = 2;  // the shear flag is a byte of 0 or 1
+  EXPECT_THROW(decode_task(bytes), std::runtime_error);
 }
 
 // A worker re-reads the spec from its canonical text (a clump template by name, resolved beside
@@ -87,7 +176,7 @@ TEST(RunMessage, MalformedMessagesAreRefused) {
 TEST(RunMessage, WorkerRunEqualsTheLocalRun) {
   const TriaxialSpec spec = small_clumps();
   const TriaxialResult local = run_triaxial(spec, 7);
-  const WireResult remote = run_wire_task({spec.canonical_toml, spec.source, 7, 2});
+  const WireResult remote = run_wire_task({spec.canonical_toml, spec.source, 7, 2, std::nullopt, ""});
   ASSERT_EQ(remote.error, "");
   expect_same_result(local, remote.result);
 }
@@ -95,7 +184,7 @@ TEST(RunMessage, WorkerRunEqualsTheLocalRun) {
 // A result is stored only by a build of the physics that made it (nodes of a cluster may run other builds).
 TEST(RunMessage, ResultsOfOtherPhysicsOrWithErrorsAreUnusable) {
   const TriaxialSpec spec = small_clumps();
-  WireResult r = run_wire_task({spec.canonical_toml, spec.source, 7, 1});
+  WireResult r = run_wire_task({spec.canonical_toml, spec.source, 7, 1, std::nullopt, ""});
   EXPECT_EQ(r.physics_id, kPhysicsId);
   EXPECT_EQ(unusable_result_reason(r, kPhysicsId), "");
   EXPECT_NE(unusable_result_reason(r, "physics-0").find("same demcal build"), std::string::npos);
@@ -107,7 +196,7 @@ TEST(RunMessage, WorkerRefusesASpecItReadsDifferently) {
   const TriaxialSpec spec = small_clumps();
   std::string text = spec.canonical_toml;
   text += "# appended by hand\n";  // parses, but to another canonical text
-  const WireResult r = run_wire_task({text, spec.source, 7, 1});
+  const WireResult r = run_wire_task({text, spec.source, 7, 1, std::nullopt, ""});
   EXPECT_NE(r.error.find("differently"), std::string::npos) << r.error;
 }
 

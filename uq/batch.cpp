@@ -56,9 +56,9 @@ size_t write_plan(const std::string& dir_text, const std::vector<ReplicaTask>& t
   table << "index\trun_key\tseed\tlabel\n";
   size_t n = 0;
   for (const ReplicaTask& t : tasks) {
-    const std::string key = run_key(t.spec.canonical_toml, t.seed, physics_id);
+    const std::string key = task_run_key(t, physics_id);
     if (find_usable_run(registry, key, physics_id)) continue;
-    write_bytes_atomically(task_path(dir, n), encode_task({t.spec.canonical_toml, t.spec.source, t.seed, threads_per_run}));
+    write_bytes_atomically(task_path(dir, n), encode_task(wire_task(t, threads_per_run)));
     table << n << "\t" << key << "\t" << t.seed << "\t" << t.label << "\n";
     ++n;
   }
@@ -111,16 +111,23 @@ IngestSummary ingest_plan(const std::string& dir_text, Registry& registry, const
     const TriaxialSpec spec = parse_spec(task.spec_toml, task.spec_source);
     if (spec.canonical_toml != task.spec_toml)
       throw SpecError(task_path(dir, i).string() + ": its spec " + task.spec_source + " now reads differently (changed since the plan)");
-    if (find_usable_run(registry, run_key(spec.canonical_toml, task.seed, physics_id), physics_id)) {
+    const ReplicaTask as_run{spec, task.seed, "", task.shear_box, task.command};
+    if (find_usable_run(registry, task_run_key(as_run, physics_id), physics_id)) {
       ++s.already_stored;
       continue;
     }
-    if (r.result.outcome.status == RunStatus::bad_input) {  // a sample the spec cannot give: never stored
-      if (s.errors++ == 0) s.first_error = "task " + std::to_string(i) + ": " + r.result.outcome.reason;
+    if (r.outcome().status == RunStatus::bad_input) {  // a sample the spec cannot give: never stored
+      if (s.errors++ == 0) s.first_error = "task " + std::to_string(i) + ": " + r.outcome().reason;
       continue;
     }
-    const CurveMetrics metrics = r.result.ok() ? curve_metrics(r.result.curve) : CurveMetrics{};
-    store_finished_run(registry, spec, task.seed, physics_id, r.result, metrics);
+    if (task.shear_box.has_value() != r.shear.has_value())
+      throw SpecError(result_path(dir, i).string() + ": the result is not of its task's protocol (triaxial or shear box)");
+    if (r.shear) {
+      store_shear_box_run(registry, spec, *task.shear_box, task.seed, physics_id, *r.shear, task.command);
+    } else {
+      const CurveMetrics metrics = r.result.ok() ? curve_metrics(r.result.curve) : CurveMetrics{};
+      store_finished_run(registry, spec, task.seed, physics_id, r.result, metrics);
+    }
     ++s.stored;
   }
   return s;

@@ -73,6 +73,10 @@ std::string task_run_key(const ReplicaTask& t, const std::string& physics_id) {
   return run_key(t.shear_box ? t.spec.canonical_toml + shear_box_canonical_toml(*t.shear_box) : t.spec.canonical_toml, t.seed, physics_id);
 }
 
+WireTask wire_task(const ReplicaTask& t, int threads_per_run) {
+  return {t.spec.canonical_toml, t.spec.source, t.seed, threads_per_run, t.shear_box, t.shear_box ? t.command : ""};
+}
+
 StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, const ShearBoxOptions& options, uint64_t seed,
                               const std::string& physics_id, const ShearBoxResult& r, const std::string& command) {
   StoredRun run = stored_row(spec.canonical_toml + shear_box_canonical_toml(options), seed, physics_id, r.outcome,
@@ -130,18 +134,15 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   std::condition_variable cv;
   std::deque<Finished> done_queue;
   if (mpi_workers() > 0) {
-    for (size_t i : todo)
-      if (tasks[i].shear_box)
-        throw SpecError(tasks[i].label + ": shear-box runs are not dispatched to MPI workers yet; run this command without mpirun");
     // Under mpirun: the runs go to the worker ranks; this process only stores them.
     std::vector<WireTask> wire;
-    for (size_t i : todo)
-      wire.push_back({tasks[i].spec.canonical_toml, tasks[i].spec.source, tasks[i].seed, parallelism.threads_per_run});
+    for (size_t i : todo) wire.push_back(wire_task(tasks[i], parallelism.threads_per_run));
     mpi = std::make_unique<MpiDispatch>(std::move(wire));
     next_finished = [&] {
       MpiDispatch::Returned r = mpi->next(stopping);
-      Finished f{todo[r.task], std::move(r.result.result), std::nullopt, {}, r.skipped ? "" : unusable_result_reason(r.result, physics_id), r.skipped};
-      if (f.error.empty() && f.result.ok()) f.metrics = curve_metrics(f.result.curve);
+      Finished f{todo[r.task], std::move(r.result.result), std::move(r.result.shear), {},
+                 r.skipped ? "" : unusable_result_reason(r.result, physics_id), r.skipped};
+      if (f.error.empty() && !f.shear && f.result.ok()) f.metrics = curve_metrics(f.result.curve);
       return f;
     };
   } else {

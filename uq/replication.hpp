@@ -12,6 +12,7 @@
 
 #include "curve_metrics.hpp"
 #include "registry.hpp"
+#include "run_message.hpp"
 #include "shear_box.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
@@ -29,12 +30,14 @@ struct ReplicaTask {
   std::string label;  // e.g. "N=1000 seed=3", for logs and study membership
   // Set: a direct shear test of the spec's grains (`demcal shear-box`) instead of a triaxial one,
   // stored under the key `demcal shear-box --db` gives it; command is the shear-box command that
-  // reproduces it, recorded in its summary. Not dispatched over MPI or batch mode yet.
+  // reproduces it, recorded in its summary. MPI workers and batch shards run it as they run a triaxial one.
   std::optional<ShearBoxOptions> shear_box;
   std::string command;
 };
 // The registry key of a task: its spec's canonical text (and its [shear_box] table), seed, physics.
 std::string task_run_key(const ReplicaTask& task, const std::string& physics_id);
+// What a worker rank or batch shard is sent for a task.
+WireTask wire_task(const ReplicaTask& task, int threads_per_run);
 
 struct ReplicaOutcome {
   StoredRun run;

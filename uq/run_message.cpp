@@ -22,6 +22,11 @@ class Writer {
     put(static_cast<uint64_t>(s.size()));
     bytes.insert(bytes.end(), s.begin(), s.end());
   }
+  void put(const Outcome& o) { put(static_cast<int32_t>(o.status)), put(o.reason); }
+  void put(const std::vector<std::string>& lines) {
+    put(static_cast<uint64_t>(lines.size()));
+    for (const std::string& s : lines) put(s);
+  }
   std::vector<char> bytes;
 };
 
@@ -44,6 +49,26 @@ class Reader {
     at_ += n;
     return s;
   }
+  bool flag() {
+    const uint8_t b = get<uint8_t>();
+    if (b > 1) throw std::runtime_error("run message: a flag byte of " + std::to_string(b));
+    return b == 1;
+  }
+  Outcome outcome() {
+    const int32_t status = get<int32_t>();
+    if (status < static_cast<int32_t>(RunStatus::ok) || status > static_cast<int32_t>(RunStatus::bad_input))
+      throw std::runtime_error("run message: unknown run status " + std::to_string(status));
+    Outcome o;
+    o.status = static_cast<RunStatus>(status);
+    o.reason = text();
+    return o;
+  }
+  // A count of items of at least `least_bytes` each: more than the message could hold is truncation.
+  uint64_t count(size_t least_bytes) {
+    const uint64_t n = get<uint64_t>();
+    if (n > (bytes_.size() - at_) / least_bytes) throw std::runtime_error("run message: truncated");
+    return n;
+  }
   void finish() const {
     if (at_ != bytes_.size()) throw std::runtime_error("run message: " + std::to_string(bytes_.size() - at_) + " bytes left over");
   }
@@ -56,8 +81,10 @@ class Reader {
   size_t at_ = 0;
 };
 
-constexpr uint32_t kTaskMagic = 0x64637431;    // "dct1"
-constexpr uint32_t kResultMagic = 0x64637231;  // "dcr1"
+// Version 2 carries shear-box tasks and results: a version-1 file (a batch plan of an older build)
+// is refused by its magic rather than misread.
+constexpr uint32_t kTaskMagic = 0x64637432;    // "dct2"
+constexpr uint32_t kResultMagic = 0x64637232;  // "dcr2"
 
 void check_magic(Reader& r, uint32_t magic, const char* what) {
   if (r.get<uint32_t>() != magic) throw std::runtime_error(std::string("run message: not a ") + what);
@@ -69,6 +96,8 @@ std::vector<char> encode_task(const WireTask& t) {
   Writer w;
   w.put(kTaskMagic);
   w.put(t.spec_toml), w.put(t.spec_source), w.put(t.seed), w.put(static_cast<int32_t>(t.threads_per_run));
+  w.put(static_cast<uint8_t>(t.shear_box.has_value()));
+  if (t.shear_box) w.put(*t.shear_box), w.put(t.command);
   return std::move(w.bytes);
 }
 
@@ -77,6 +106,7 @@ WireTask decode_task(const std::vector<char>& bytes) {
   check_magic(r, kTaskMagic, "task");
   WireTask t;
   t.spec_toml = r.text(), t.spec_source = r.text(), t.seed = r.get<uint64_t>(), t.threads_per_run = r.get<int32_t>();
+  if (r.flag()) t.shear_box = r.get<ShearBoxOptions>(), t.command = r.text();
   r.finish();
   return t;
 }
@@ -88,21 +118,44 @@ static_assert(sizeof(TriaxialResult) == sizeof(Outcome) + sizeof(std::vector<Cur
                                             sizeof(std::vector<std::string>),
               "TriaxialResult changed: encode its new member in run_message.cpp");
 
+// Every member of ShearBoxOptions and ShearBoxResult, likewise.
+static_assert(sizeof(ShearBoxOptions) == 7 * sizeof(double), "ShearBoxOptions changed: check run_message.cpp");
+static_assert(sizeof(ShearBoxResult) == sizeof(Outcome) + sizeof(std::vector<ShearRow>) + 2 * sizeof(size_t) + 3 * sizeof(double) +
+                                            2 * sizeof(long) + 3 * sizeof(double) + sizeof(std::vector<std::string>),
+              "ShearBoxResult changed: encode its new member in run_message.cpp");
+
 std::vector<char> encode_result(const WireResult& x) {
   const TriaxialResult& r = x.result;
   Writer w;
   w.put(kResultMagic);
   w.put(x.error), w.put(x.physics_id);
-  w.put(static_cast<int32_t>(r.outcome.status)), w.put(r.outcome.reason);
+  w.put(r.outcome);
   w.put(static_cast<uint64_t>(r.curve.size()));
   for (const CurveRow& row : r.curve) w.put(row);
   w.put(static_cast<uint64_t>(r.particles)), w.put(r.e0), w.put(r.compression_steps), w.put(r.shear_steps),
       w.put(r.shear_neighbor_builds), w.put(r.dt_s), w.put(r.wall_seconds), w.put(r.shear_wall_seconds),
       w.put(r.inertial_number), w.put(static_cast<uint64_t>(r.fines)), w.put(r.vci);
-  w.put(static_cast<uint64_t>(r.warnings.size()));
-  for (const std::string& s : r.warnings) w.put(s);
+  w.put(r.warnings);
+  w.put(static_cast<uint8_t>(x.shear.has_value()));
+  if (const auto& b = x.shear) {
+    w.put(b->outcome);
+    w.put(static_cast<uint64_t>(b->curve.size()));
+    for (const ShearRow& row : b->curve) w.put(row);
+    w.put(static_cast<uint64_t>(b->grains)), w.put(static_cast<uint64_t>(b->spheres)), w.put(b->height_m), w.put(b->e0),
+        w.put(b->split_height_m), w.put(b->consolidation_steps), w.put(b->shear_steps), w.put(b->dt_s), w.put(b->wall_seconds),
+        w.put(b->inertial_number);
+    w.put(b->warnings);
+  }
   return std::move(w.bytes);
 }
+
+namespace {
+std::vector<std::string> read_lines(Reader& rd) {
+  std::vector<std::string> lines(rd.count(sizeof(uint64_t)));
+  for (std::string& s : lines) s = rd.text();
+  return lines;
+}
+}  // namespace
 
 WireResult decode_result(const std::vector<char>& bytes) {
   Reader rd(bytes);
@@ -111,22 +164,24 @@ WireResult decode_result(const std::vector<char>& bytes) {
   TriaxialResult& r = x.result;
   x.error = rd.text();
   x.physics_id = rd.text();
-  const int32_t status = rd.get<int32_t>();
-  if (status < static_cast<int32_t>(RunStatus::ok) || status > static_cast<int32_t>(RunStatus::bad_input))
-    throw std::runtime_error("run message: unknown run status " + std::to_string(status));
-  r.outcome.status = static_cast<RunStatus>(status);
-  r.outcome.reason = rd.text();
-  const uint64_t rows = rd.get<uint64_t>();
-  if (rows > bytes.size() / sizeof(CurveRow)) throw std::runtime_error("run message: truncated");
-  r.curve.resize(rows);
+  r.outcome = rd.outcome();
+  r.curve.resize(rd.count(sizeof(CurveRow)));
   for (CurveRow& row : r.curve) row = rd.get<CurveRow>();
   r.particles = rd.get<uint64_t>(), r.e0 = rd.get<double>(), r.compression_steps = rd.get<long>(),
   r.shear_steps = rd.get<long>(), r.shear_neighbor_builds = rd.get<long>(), r.dt_s = rd.get<double>(),
   r.wall_seconds = rd.get<double>(), r.shear_wall_seconds = rd.get<double>(), r.inertial_number = rd.get<double>();
   r.fines = rd.get<uint64_t>(), r.vci = rd.get<double>();
-  const uint64_t warnings = rd.get<uint64_t>();
-  if (warnings > bytes.size()) throw std::runtime_error("run message: truncated");
-  for (uint64_t k = 0; k < warnings; ++k) r.warnings.push_back(rd.text());
+  r.warnings = read_lines(rd);
+  if (rd.flag()) {
+    ShearBoxResult& b = x.shear.emplace();
+    b.outcome = rd.outcome();
+    b.curve.resize(rd.count(sizeof(ShearRow)));
+    for (ShearRow& row : b.curve) row = rd.get<ShearRow>();
+    b.grains = rd.get<uint64_t>(), b.spheres = rd.get<uint64_t>(), b.height_m = rd.get<double>(), b.e0 = rd.get<double>(),
+    b.split_height_m = rd.get<double>(), b.consolidation_steps = rd.get<long>(), b.shear_steps = rd.get<long>(),
+    b.dt_s = rd.get<double>(), b.wall_seconds = rd.get<double>(), b.inertial_number = rd.get<double>();
+    b.warnings = read_lines(rd);
+  }
   rd.finish();
   return x;
 }
@@ -139,7 +194,8 @@ WireResult run_wire_task(const WireTask& task) {
     if (spec.canonical_toml != task.spec_toml)
       throw std::runtime_error("the worker reads the spec " + task.spec_source +
                                " differently (a clump template file missing or changed on the worker's machine?)");
-    x.result = run_triaxial(spec, task.seed, {}, task.threads_per_run);
+    if (task.shear_box) x.shear = run_shear_box(spec, *task.shear_box, task.seed, {}, task.threads_per_run);
+    else x.result = run_triaxial(spec, task.seed, {}, task.threads_per_run);
   } catch (const std::exception& e) {
     x.error = e.what();
   } catch (...) {
