@@ -43,6 +43,23 @@ void expect_same_result(const TriaxialResult& a, const TriaxialResult& b) {
   EXPECT_EQ(std::memcmp(&a.vci, &b.vci, sizeof a.vci), 0);  // NaN for a clean run: compared as bits
   EXPECT_EQ(a.warnings, b.warnings);
 }
+
+void expect_same_shear_result(const ShearBoxResult& a, const ShearBoxResult& b) {
+  EXPECT_EQ(a.outcome.status, b.outcome.status);
+  EXPECT_EQ(a.outcome.reason, b.outcome.reason);
+  ASSERT_EQ(a.curve.size(), b.curve.size());
+  EXPECT_EQ(0, std::memcmp(a.curve.data(), b.curve.data(), a.curve.size() * sizeof(ShearRow)));
+  EXPECT_EQ(a.grains, b.grains);
+  EXPECT_EQ(a.spheres, b.spheres);
+  EXPECT_EQ(a.height_m, b.height_m);
+  EXPECT_EQ(a.e0, b.e0);
+  EXPECT_EQ(a.split_height_m, b.split_height_m);
+  EXPECT_EQ(a.consolidation_steps, b.consolidation_steps);
+  EXPECT_EQ(a.shear_steps, b.shear_steps);
+  EXPECT_EQ(a.dt_s, b.dt_s);
+  EXPECT_EQ(a.inertial_number, b.inertial_number);
+  EXPECT_EQ(a.warnings, b.warnings);
+}
 }  // namespace
 
 TEST(RunMessage, TaskRoundTrips) {
@@ -99,20 +116,7 @@ TEST(RunMessage, ShearBoxTaskAndResultRoundTrip) {
   const WireResult remote = decode_result(encode_result(run_wire_task(u)));
   ASSERT_EQ(remote.error, "");
   ASSERT_TRUE(remote.shear.has_value());
-  const ShearBoxResult& r = *remote.shear;
-  EXPECT_EQ(r.outcome.status, RunStatus::ok);
-  ASSERT_EQ(r.curve.size(), local.curve.size());
-  EXPECT_EQ(0, std::memcmp(r.curve.data(), local.curve.data(), r.curve.size() * sizeof(ShearRow)));
-  EXPECT_EQ(r.grains, local.grains);
-  EXPECT_EQ(r.spheres, local.spheres);
-  EXPECT_EQ(r.height_m, local.height_m);
-  EXPECT_EQ(r.e0, local.e0);
-  EXPECT_EQ(r.split_height_m, local.split_height_m);
-  EXPECT_EQ(r.consolidation_steps, local.consolidation_steps);
-  EXPECT_EQ(r.shear_steps, local.shear_steps);
-  EXPECT_EQ(r.dt_s, local.dt_s);
-  EXPECT_EQ(r.inertial_number, local.inertial_number);
-  EXPECT_EQ(r.warnings, local.warnings);
+  expect_same_shear_result(local, *remote.shear);
   EXPECT_EQ(&remote.outcome(), &remote.shear->outcome);
 
   WireResult failed;
