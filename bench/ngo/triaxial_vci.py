@@ -16,6 +16,9 @@ Every run (skipped when its fabric.csv exists, so a killed study resumes) is
 VCI 0 is shared by both variants (variant B's friction at VCI 0 is the spec's). Runs go longest
 first. Writes OUT/runs.csv (one row per run) and prints markdown tables: per variant, stress and VCI
 the means with Student-t 95 % intervals over the seeds; the c.8 checks, each with what it compared.
+Plots (OUT/plots.gp, redrawn by `gnuplot plots.gp` in OUT): per variant and stress, the mobilised
+friction angle and the volumetric strain against axial strain at each VCI (Ngo's Figs. 6, 9, 10),
+and a, a_n, a_t against axial strain at 30 kPa (Fig. 13), each the mean over the seeds.
 """
 import argparse, csv, json, math, os, statistics, subprocess, sys, time
 from concurrent.futures import ThreadPoolExecutor
@@ -282,6 +285,59 @@ for variant in variants:
             + ', '.join(f'{mean_of(st30, v, "tilt_deg_at_" + e):.1f}' for v in vs)
             + '; (2/5)(a + a_n + 3/2 a_t) over q/p - 1: ' + ', '.join(f'{mean_of(st30, v, "rb_error_at_" + e):+.3f}' for v in vs))
     print()
+
+
+def mean_series(variant, st, v, name, column):
+    # The mean over the seeds, row by row (every run of a cell has the same strain grid).
+    tables = [read_csv(os.path.join(folder(variant, st, v, s), name)) for s in seeds
+              if ('A' if v == vcis[0] else variant, st, v, s) in rows]
+    if not tables:
+        return []
+    n = min(len(t) for t in tables)
+    return [(tables[0][k]['axial_strain'], statistics.mean(t[k][column] for t in tables)) for k in range(n)]
+
+
+script = "set terminal svg size 640,420 font 'sans,11'\nset key top left\nset grid\n"
+for variant in variants:
+    for st in (stresses if variant == 'A' else b_stresses):
+        for column, ylabel, tag in (('phi_mob_deg', 'mobilised friction angle (deg)', 'phi'),
+                                    ('volumetric_strain', 'volumetric strain (%, compression +)', 'ev')):
+            name = f'{tag}_{variant}_p{st}'
+            lines = []
+            for v in vcis:
+                data = mean_series(variant, st, v, 'curve.csv', column)
+                if not data:
+                    continue
+                scale = 100 if column == 'volumetric_strain' else 1
+                with open(os.path.join(a.out, f'{name}_vci{v}.dat'), 'w') as f:
+                    f.writelines(f'{100 * e:.5g} {scale * y:.6g}\n' for e, y in data)
+                lines.append(f"'{name}_vci{v}.dat' using 1:2 with lines lw 2 title 'VCI {float(v) * 100:g} %'")
+            if lines:
+                script += (f"set output '{name}.svg'\nset xlabel 'axial strain (%)'\nset ylabel '{ylabel}'\n"
+                           f"set title 'variant {variant}, sigma3 {float(st) / 1e3:g} kPa (mean of seeds)'\nplot " + ', '.join(lines) + '\n')
+    st30 = '30e3' if '30e3' in (stresses if variant == 'A' else b_stresses) else None
+    if st30:
+        lines = []
+        for v in vcis:
+            series = {k: mean_series(variant, st30, v, 'fabric.csv', k) for k in ('a', 'a_n', 'a_t')}
+            if not series['a']:
+                continue
+            with open(os.path.join(a.out, f'anisotropy_{variant}_vci{v}.dat'), 'w') as f:
+                f.writelines(f"{100 * e:.5g} {x:.6g} {series['a_n'][k][1]:.6g} {series['a_t'][k][1]:.6g}\n"
+                             for k, (e, x) in enumerate(series['a']))
+            dash = {0: 1, 1: 2, 2: 3}.get(vcis.index(v), 1)
+            lines += [f"'anisotropy_{variant}_vci{v}.dat' using 1:{c} with lines lw 2 dt {dash} lc {lc} title '{label}, VCI {float(v) * 100:g} %'"
+                      for c, lc, label in ((2, 1, 'a'), (3, 2, 'a_n'), (4, 3, 'a_t'))]
+        if lines:
+            script += (f"set output 'anisotropy_{variant}.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'anisotropy (TARGETS.md c.6)'\n"
+                       f"set title 'variant {variant}, sigma3 30 kPa (mean of seeds)'\nset key top right font 'sans,9'\nplot " + ', \\\n  '.join(lines)
+                       + "\nset key top left font 'sans,11'\n")
+with open(os.path.join(a.out, 'plots.gp'), 'w') as f:
+    f.write(script)
+if subprocess.run(['gnuplot', 'plots.gp'], cwd=a.out).returncode != 0:
+    print('gnuplot failed: the plot data and plots.gp are in', a.out, file=sys.stderr)
+print(f'plots: {a.out}/*.svg (redraw: cd {a.out} && gnuplot plots.gp)\n')
+
 inertial = [r['inertial_number'] for r in rows.values()]
 print(f'inertial number over all runs: {min(inertial):.2e} to {max(inertial):.2e}; '
       f'warnings in {sum(1 for r in rows.values() if r["warnings"])} runs; status not ok in '
