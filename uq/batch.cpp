@@ -120,8 +120,10 @@ IngestSummary ingest_plan(const std::string& dir_text, Registry& registry, const
       if (s.errors++ == 0) s.first_error = "task " + std::to_string(i) + ": " + r.outcome().reason;
       continue;
     }
-    if (task.shear_box.has_value() != r.shear.has_value())
-      throw SpecError(result_path(dir, i).string() + ": the result is not of its task's protocol (triaxial or shear box)");
+    if (task.shear_box.has_value() != r.shear.has_value()) {  // a result file from another plan
+      if (s.errors++ == 0) s.first_error = result_path(dir, i).string() + ": the result is not of its task's protocol (triaxial or shear box)";
+      continue;
+    }
     if (r.shear) {
       store_shear_box_run(registry, spec, *task.shear_box, task.seed, physics_id, *r.shear, task.command);
     } else {
