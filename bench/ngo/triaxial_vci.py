@@ -251,7 +251,7 @@ for variant in variants:
         phis = [mean_of(st, v, 'phi_peak_deg') for v in vs]
         print(f'- sigma3 {float(st) / 1e3:g} kPa: phi_peak falls with VCI ({", ".join(f"{x:.2f}" for x in phis)}): '
               f'{strictly(phis, True)}')
-    for v in vs:
+    for v in (vs if len(sts) >= 2 else []):  # the orderings over sigma3 need two stresses
         phis = [mean_of(st, v, 'phi_peak_deg') for st in sts]
         dil = [mean_of(st, v, 'max_dilation_rate') for st in sts]
         pts = [(mean_of(st, v, 'p_end_kpa'), mean_of(st, v, 'q_end_kpa')) for st in sts]
