@@ -251,6 +251,21 @@ for variant in variants:
         phis = [mean_of(st, v, 'phi_peak_deg') for v in vs]
         print(f'- sigma3 {float(st) / 1e3:g} kPa: phi_peak falls with VCI ({", ".join(f"{x:.2f}" for x in phis)}): '
               f'{strictly(phis, True)}')
+    # The fines go into each seed's own skeleton (the same e0), so differences paired by seed
+    # remove the packing's scatter between seeds.
+    for st in sts:
+        for key, label in (('phi_peak_deg', "phi_peak - fresh's (deg)"), ('max_dilation_rate', "max dilation rate - fresh's")):
+            diffs = []
+            for v in vs[1:]:
+                d = [rows[('A' if v == vcis[0] else variant, st, v, s)][key] - rows[('A', st, vcis[0], s)][key] for s in seeds
+                     if ('A', st, vcis[0], s) in rows and ('A' if v == vcis[0] else variant, st, v, s) in rows]
+                diffs.append(f'VCI {v}: {fmt(d)} (' + ', '.join(f'{x:+.2f}' for x in d) + ')')
+            print(f'- sigma3 {float(st) / 1e3:g} kPa, {label}, paired by seed: ' + '; '.join(diffs))
+    if len(sts) >= 2:
+        for v in vs[1:]:
+            d = [rows[('A' if v == vcis[0] else variant, st, v, s)]['phi_peak_deg'] - rows[('A', st, vcis[0], s)]['phi_peak_deg']
+                 for st in sts for s in seeds if ('A', st, vcis[0], s) in rows and ('A' if v == vcis[0] else variant, st, v, s) in rows]
+            print(f'- phi_peak - fresh\'s at VCI {v}, paired by seed, pooled over every sigma3 ({len(d)} pairs): {fmt(d)} deg')
     for v in (vs if len(sts) >= 2 else []):  # the orderings over sigma3 need two stresses
         phis = [mean_of(st, v, 'phi_peak_deg') for st in sts]
         dil = [mean_of(st, v, 'max_dilation_rate') for st in sts]
