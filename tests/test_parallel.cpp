@@ -3,6 +3,8 @@
 
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "batch.hpp"
 #include "engine.hpp"
@@ -173,6 +175,33 @@ TEST(RunMessage, MalformedMessagesAreRefused) {
   bytes = encode_task(WireTask{"x", "y", 1, 1, std::nullopt, ""});
   bytes.back() = 2;  // the shear flag is a byte of 0 or 1
   EXPECT_THROW(decode_task(bytes), std::runtime_error);
+  EXPECT_THROW(decode_task(encode_task(WireTask{"x", "y", 1, 0, std::nullopt, ""})), std::runtime_error);  // 0 threads
+}
+
+// The fuzz corpus's run messages (tests/fuzz/corpus/wire_*, after the byte that picks the reader)
+// must still decode, or the fuzzer would only ever mutate refusals once the format moves on.
+TEST(RunMessage, TheFuzzCorpusMessagesDecode) {
+  int tasks = 0, results = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(DEMCAL_SOURCE_DIR "/tests/fuzz/corpus")) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("wire_", 0) != 0) continue;
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_FALSE(bytes.empty()) << name;
+    EXPECT_EQ(bytes.front(), 'F') << name;
+    bytes.erase(bytes.begin());
+    if (name.rfind("wire_task", 0) == 0) {
+      const WireTask t = decode_task(bytes);
+      EXPECT_EQ(encode_task(t), bytes) << name;
+      ++tasks;
+    } else {
+      const WireResult r = decode_result(bytes);
+      EXPECT_EQ(encode_result(r), bytes) << name;
+      ++results;
+    }
+  }
+  EXPECT_EQ(tasks, 2);
+  EXPECT_EQ(results, 2);
 }
 
 // A worker re-reads the spec from its canonical text (a clump template by name, resolved beside

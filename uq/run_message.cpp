@@ -106,6 +106,7 @@ WireTask decode_task(const std::vector<char>& bytes) {
   check_magic(r, kTaskMagic, "task");
   WireTask t;
   t.spec_toml = r.text(), t.spec_source = r.text(), t.seed = r.get<uint64_t>(), t.threads_per_run = r.get<int32_t>();
+  if (t.threads_per_run < 1) throw std::runtime_error("run message: " + std::to_string(t.threads_per_run) + " threads per run");
   if (r.flag()) t.shear_box = r.get<ShearBoxOptions>(), t.command = r.text();
   r.finish();
   return t;

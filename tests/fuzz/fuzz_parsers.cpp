@@ -1,12 +1,17 @@
-// One fuzz target for every reader a user feeds: the first byte picks the reader, the rest is the
-// file's text. A reader may accept the input or refuse it with SpecError (a clear message naming
-// the file); any other exception, a crash, a hang or a sanitizer report is a bug. Built as a
-// libFuzzer target with clang (DEMCAL_FUZZ=ON, scripts/fuzz.sh) and, with any compiler, linked to
-// fuzz_driver.cpp, which replays the seed corpus and a fixed number of mutations of it (a ctest).
+// One fuzz target for every reader a user feeds: the first byte picks the reader ('A' to 'F', then
+// round again from 'G'), the rest is the file's text. A reader may accept the input or refuse it
+// with SpecError (a clear message naming the file); any other exception, a crash, a hang or a
+// sanitizer report is a bug. The run messages of MPI and batch mode ('F': a plan's task or a
+// worker's result file) refuse with std::runtime_error, and one they accept must encode back to the
+// same bytes. Built as a libFuzzer target with clang (DEMCAL_FUZZ=ON, scripts/fuzz.sh) and, with
+// any compiler, linked to fuzz_driver.cpp, which replays the seed corpus and a fixed number of
+// mutations of it (a ctest).
 #include <unistd.h>
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -15,6 +20,7 @@
 #include "clump_template.hpp"
 #include "heap.hpp"
 #include "lab_curve.hpp"
+#include "run_message.hpp"
 #include "spec.hpp"
 
 namespace {
@@ -37,13 +43,27 @@ void fuzz_spec(std::string text) {
   demcal::parse_spec(text, "<fuzz>", overrides);
 }
 
+// A task or result that decodes must be the message its encoder would write: nothing dropped,
+// nothing invented (the bits a worker computed are the bits stored).
+void fuzz_run_message(const std::string& text) {
+  const std::vector<char> bytes(text.begin(), text.end());
+  try {
+    if (demcal::encode_task(demcal::decode_task(bytes)) != bytes) std::abort();
+  } catch (const std::runtime_error&) {
+  }
+  try {
+    if (demcal::encode_result(demcal::decode_result(bytes)) != bytes) std::abort();
+  } catch (const std::runtime_error&) {
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
   try {
-    switch (data[0] % 5) {
+    switch ((data[0] + 256 - 'A') % 6) {
       case 0:
         fuzz_spec(text);
         break;
@@ -70,6 +90,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 4:  // command-line items: --param, --target, --set
         demcal::parse_parameter(text);
         demcal::parse_override(text);
+        break;
+      case 5:
+        fuzz_run_message(text);
         break;
     }
   } catch (const demcal::SpecError&) {
