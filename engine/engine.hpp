@@ -33,14 +33,15 @@ size_t fine_count(const SizeDistribution& dist, size_t n);
 // (D_min / D)^3: grains by number).
 std::vector<double> sample_radii(const SizeDistribution& dist, size_t n, Rng& rng);
 
-// A loose non-overlapping random cloud in a cube sized to the given solid fraction, like YADE's
-// makeCloud. Throws std::runtime_error when a sphere cannot be placed.
+// A loose non-overlapping random cloud in a box [0, box_m) sized to the given solid fraction, like
+// YADE's makeCloud: a cube, or a square prism height_ratio times as tall as it is wide (a triaxial
+// cell of a cylinder's aspect). Throws std::runtime_error when a sphere cannot be placed.
 struct Cloud {
   std::vector<double> radius_m;
   std::vector<Vec3> centre_m;
-  double side_m = 0;
+  Vec3 box_m;  // the walls first close on this box
 };
-Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng);
+Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng, double height_ratio = 1.0);
 
 // Indices of the centres in the order of a Morton (Z-order) curve over cubic cells of cell_m from
 // origin_m (10 bits per axis): spheres that touch sit near each other in memory.

@@ -64,32 +64,33 @@ double critical_time_step(const ContactLaw& law, const std::vector<double>& radi
 }
 
 namespace {
-// A uniform grid of cubic cells over [0, side)^3, for insertion and for the spatial sort.
-struct CubeGrid {
+// A uniform grid of cubic cells over [0, box), for insertion.
+struct CellGrid {
   double cell = 1;
-  int per_side = 1;
-  int index(Vec3 p) const {
-    auto c = [&](double x) { return std::clamp(static_cast<int>(x / cell), 0, per_side - 1); };
-    return (c(p.z) * per_side + c(p.y)) * per_side + c(p.x);
-  }
+  int dims[3] = {1, 1, 1};
+  int along(double x, int a) const { return std::clamp(static_cast<int>(x / cell), 0, dims[a] - 1); }
+  size_t index(int x, int y, int z) const { return (static_cast<size_t>(z) * dims[1] + y) * dims[0] + x; }
+  size_t cells() const { return static_cast<size_t>(dims[0]) * dims[1] * dims[2]; }
 };
 
-CubeGrid make_grid(double side, double min_cell, size_t n) {
-  CubeGrid g;
+CellGrid make_grid(Vec3 box, double min_cell, size_t n) {
   // At most about 8 cells per sphere: finer grids only add empty cells to scan.
-  int by_size = std::max(1, static_cast<int>(side / min_cell));
-  int by_count = std::max(1, static_cast<int>(std::cbrt(8.0 * static_cast<double>(n))));
-  g.per_side = std::min(by_size, by_count);
-  g.cell = side / g.per_side;
+  const double volume = box.x * box.y * box.z;
+  const double cell = std::max(min_cell, std::cbrt(volume / (8.0 * static_cast<double>(n))));
+  CellGrid g;
+  g.cell = cell;
+  for (int a = 0; a < 3; ++a) g.dims[a] = std::max(1, static_cast<int>(box[a] / cell));
   return g;
 }
 }  // namespace
 
-Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng) {
+Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng, double height_ratio) {
   if (radii.empty()) throw std::runtime_error("random_cloud: no particles");
+  if (!(height_ratio > 0)) throw std::runtime_error("random_cloud: the height ratio must be > 0");
   double solid = 0;
   for (double r : radii) solid += 4.0 / 3.0 * kPi * r * r * r;
-  const double side = std::cbrt(solid / solid_fraction);
+  const double width = std::cbrt(solid / solid_fraction / height_ratio);
+  const Vec3 box{width, width, height_ratio * width};
   const double rmax = *std::max_element(radii.begin(), radii.end());
 
   // Largest first: random sequential insertion jams much later that way.
@@ -97,10 +98,10 @@ Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng) {
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return radii[a] > radii[b]; });
 
-  CubeGrid grid = make_grid(side, 2.0 * rmax, radii.size());
-  std::vector<std::vector<uint32_t>> cells(static_cast<size_t>(grid.per_side) * grid.per_side * grid.per_side);
+  const CellGrid grid = make_grid(box, 2.0 * rmax, radii.size());
+  std::vector<std::vector<uint32_t>> cells(grid.cells());
   Cloud cloud;
-  cloud.side_m = side;
+  cloud.box_m = box;
   cloud.radius_m.reserve(radii.size());
   cloud.centre_m.reserve(radii.size());
   const int reach = static_cast<int>(std::ceil(2.0 * rmax / grid.cell));
@@ -108,23 +109,21 @@ Cloud random_cloud(std::vector<double> radii, double solid_fraction, Rng& rng) {
 
   for (size_t k : order) {
     const double r = radii[k];
-    if (2.0 * r >= side) throw std::runtime_error("random_cloud: a sphere is larger than the cell");
+    if (2.0 * r >= std::min(box.x, box.z)) throw std::runtime_error("random_cloud: a sphere is larger than the cell");
     bool placed = false;
     for (int attempt = 0; attempt < kMaxAttempts && !placed; ++attempt) {
-      Vec3 p{rng.uniform(r, side - r), rng.uniform(r, side - r), rng.uniform(r, side - r)};
-      int cx = std::clamp(static_cast<int>(p.x / grid.cell), 0, grid.per_side - 1);
-      int cy = std::clamp(static_cast<int>(p.y / grid.cell), 0, grid.per_side - 1);
-      int cz = std::clamp(static_cast<int>(p.z / grid.cell), 0, grid.per_side - 1);
+      Vec3 p{rng.uniform(r, box.x - r), rng.uniform(r, box.y - r), rng.uniform(r, box.z - r)};
+      const int cx = grid.along(p.x, 0), cy = grid.along(p.y, 1), cz = grid.along(p.z, 2);
       bool free = true;
-      for (int z = std::max(0, cz - reach); free && z <= std::min(grid.per_side - 1, cz + reach); ++z)
-        for (int y = std::max(0, cy - reach); free && y <= std::min(grid.per_side - 1, cy + reach); ++y)
-          for (int x = std::max(0, cx - reach); free && x <= std::min(grid.per_side - 1, cx + reach); ++x)
-            for (uint32_t o : cells[(static_cast<size_t>(z) * grid.per_side + y) * grid.per_side + x]) {
+      for (int z = std::max(0, cz - reach); free && z <= std::min(grid.dims[2] - 1, cz + reach); ++z)
+        for (int y = std::max(0, cy - reach); free && y <= std::min(grid.dims[1] - 1, cy + reach); ++y)
+          for (int x = std::max(0, cx - reach); free && x <= std::min(grid.dims[0] - 1, cx + reach); ++x)
+            for (uint32_t o : cells[grid.index(x, y, z)]) {
               double rr = r + cloud.radius_m[o];
               if (norm2(cloud.centre_m[o] - p) < rr * rr) { free = false; break; }
             }
       if (free) {
-        cells[grid.index(p)].push_back(static_cast<uint32_t>(cloud.centre_m.size()));
+        cells[grid.index(cx, cy, cz)].push_back(static_cast<uint32_t>(cloud.centre_m.size()));
         cloud.centre_m.push_back(p);
         cloud.radius_m.push_back(r);
         placed = true;
@@ -151,11 +150,11 @@ uint32_t spread_bits(uint32_t v) {
 }  // namespace
 
 namespace {
-// Motion arrays at rest, six fixed walls on the cube's faces, and the first neighbour list: the
+// Motion arrays at rest, six fixed walls on the box's faces, and the first neighbour list: the
 // common end of every sample builder.
-State close_in_cube(const Model& model, State s, double side_m) {
+State close_in_box(const Model& model, State s, Vec3 box_m) {
   for (int w = 0; w < 6; ++w) {
-    s.walls.position_m[w] = (w % 2 == 0) ? 0.0 : side_m;
+    s.walls.position_m[w] = (w % 2 == 0) ? 0.0 : box_m[w / 2];
     s.walls.mode[w] = WallMode::fixed;
   }
   build_neighbors(model, s);
@@ -183,7 +182,8 @@ State make_state(const Model& model, const Cloud& cloud) {
   // touch sit near each other in memory in all three directions, so the force loop's working set
   // stays in cache at any N (a row-by-row cell order puts z-neighbours a whole plane apart).
   const double rmin = *std::min_element(cloud.radius_m.begin(), cloud.radius_m.end());
-  const std::vector<size_t> order = morton_order(cloud.centre_m, Vec3{}, std::max(rmin, cloud.side_m / 1024.0));
+  const double longest = std::max({cloud.box_m.x, cloud.box_m.y, cloud.box_m.z});
+  const std::vector<size_t> order = morton_order(cloud.centre_m, Vec3{}, std::max(rmin, longest / 1024.0));
 
   State s;
   for (size_t k = 0; k < n; ++k) {
@@ -193,7 +193,7 @@ State make_state(const Model& model, const Cloud& cloud) {
     s.add_sphere(r, m.inv_mass, m.inv_inertia, cloud.centre_m[i]);
     s.solid_volume_m3 += m.volume_m3;
   }
-  return close_in_cube(model, std::move(s), cloud.side_m);
+  return close_in_box(model, std::move(s), cloud.box_m);
 }
 
 namespace {
@@ -267,9 +267,9 @@ State make_clump_state(const Model& model, const Cloud& cloud, const ClumpLibrar
     c.member_start.push_back(static_cast<uint32_t>(c.member.size()));
     s.solid_volume_m3 += volume;  // the union's, by construction of the scale
   }
-  State out = close_in_cube(model, std::move(s), cloud.side_m);
+  State out = close_in_box(model, std::move(s), cloud.box_m);
   // A clump reaches beyond the cloud sphere it replaces, so spheres near a face may start outside
-  // the cube (an elongated grain's asperities by more than their diameter): the walls start far
+  // the box (an elongated grain's asperities by more than their diameter): the walls start far
   // enough out to hold every sphere, and the servo closes them.
   for (size_t i = 0; i < out.size(); ++i)
     for (int a = 0; a < 3; ++a) {

@@ -57,6 +57,7 @@ struct TriaxialSpec {
   SizeDistribution sizes;
   double density_kg_m3 = 0;
   double initial_solid_fraction = 0.3;
+  double height_ratio = 1.0;  // the triaxial cell's height over its width as the cloud is made
 
   // [material]
   std::string law = "linear";        // a name of the contact-law registry (contact_law.hpp)

@@ -169,6 +169,9 @@ State state_from_cloud(const TriaxialSpec& spec, const std::vector<double>& grai
 
 State grains_in_box(const TriaxialSpec& spec, const std::vector<double>& radii, Vec3 box_m, Vec3 offset_m, uint64_t seed,
                     Model& model, const std::string& what, const std::string& remedy) {
+  if (spec.height_ratio != 1.0)
+    throw SampleError(spec.source + ": key 'sample.height_ratio': set to " + std::to_string(spec.height_ratio) + ", but " +
+                      what + " is built in its own box (the height ratio shapes the triaxial cell only)");
   const bool clumps = spec.shape == "clump";
   Rng cloud_rng(seed, RngStream::cloud);
   const std::vector<uint32_t> templates = grain_templates(spec, radii, seed);
@@ -182,7 +185,7 @@ State grains_in_box(const TriaxialSpec& spec, const std::vector<double>& radii, 
   Cloud cloud;
   cloud.radius_m = box.radius_m;
   for (const Vec3& p : box.centre_m) cloud.centre_m.push_back(offset_m + p);
-  cloud.side_m = box_m.x;  // the cube the walls first close on; the caller sets its own
+  cloud.box_m = box_m;  // the box the walls first close on; the caller sets its own
   return state_from_cloud(spec, radii, std::move(cloud), 1.0, seed, model, clumps ? &box.orientation : nullptr,
                           clumps ? &box.template_of : nullptr);
 }
@@ -196,7 +199,7 @@ State prepare_sample(const TriaxialSpec& spec, uint64_t seed, Model& model) {
   Rng cloud_rng(seed, RngStream::cloud);
   Cloud cloud;
   try {
-    cloud = random_cloud(bounding, spec.initial_solid_fraction, cloud_rng);
+    cloud = random_cloud(bounding, spec.initial_solid_fraction, cloud_rng, spec.height_ratio);
   } catch (const std::runtime_error& e) {
     std::string why = spec.source + ": cannot build the sample (seed " + std::to_string(seed) + "): " + e.what();
     if (inflation > 1.0)
@@ -304,6 +307,16 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   if (std::string bad = compress_isotropically(spec, model, s, progress); !bad.empty()) return fail(bad);
   res.compression_steps = s.step;
   res.e0 = void_ratio(s);
+  if (spec.height_ratio != 1.0) {
+    // A fast servo compacts a tall cell dynamically and lengthens it (2.2 from 2 at the default 1 m/s).
+    const double ratio = s.walls.length(2) / (0.5 * (s.walls.length(0) + s.walls.length(1)));
+    if (std::abs(ratio / spec.height_ratio - 1.0) > 0.05) {
+      std::ostringstream w;
+      w << "the cell compressed to a height ratio of " << ratio << ", not sample.height_ratio " << spec.height_ratio
+        << ": lower servo.max_wall_speed_m_s (now " << spec.servo.max_wall_speed_m_s << ") for a slower, even compression";
+      res.warnings.push_back(w.str());
+    }
+  }
 
   // ---- fouling: fines into the skeleton's voids, then relaxation to sigma3 ----
   if (spec.fouling.enabled()) {

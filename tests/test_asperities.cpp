@@ -119,7 +119,7 @@ TEST(Asperities, FreeBondedClumpKeepsMomentaAndAsperities) {
   Cloud cloud;
   cloud.radius_m = {0.0055};
   cloud.centre_m = {{0.05, 0.05, 0.05}};
-  cloud.side_m = 0.1;
+  cloud.box_m = {0.1, 0.1, 0.1};
   const ClumpTemplate t = tetra(8);
   Rng rng(5, RngStream::shuffle);
   State s = make_clump_state(m, cloud, t, union_mass_properties(t), rng);
@@ -158,7 +158,7 @@ State held_clump(const Model& m) {
   Cloud cloud;
   cloud.radius_m = {0.02};
   cloud.centre_m = {{0.1, 0.1, 0.1}};
-  cloud.side_m = 0.2;
+  cloud.box_m = {0.2, 0.2, 0.2};
   Rng rng(1, RngStream::shuffle);
   State s = make_clump_state(m, cloud, t, union_mass_properties(t), rng);
   s.clumps.inv_mass[0] = 0.0;

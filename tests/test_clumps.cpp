@@ -19,7 +19,7 @@ State two_clumps(const Model& m, double gap, Vec3 v, Vec3 spin) {
   Cloud cloud;
   cloud.radius_m = {0.05, 0.05};
   cloud.centre_m = {{0.35, 0.5, 0.5}, {0.35 + 0.1 + gap, 0.52, 0.49}};
-  cloud.side_m = 1.0;
+  cloud.box_m = {1.0, 1.0, 1.0};
   const ClumpTemplate t = kumara();
   Rng rng(11, RngStream::shuffle);
   State s = make_clump_state(m, cloud, t, union_mass_properties(t), rng);
@@ -153,7 +153,7 @@ TEST(Clumps, ClumpDroppedOnAWallSettles) {
   Cloud cloud;
   cloud.radius_m = {0.05};
   cloud.centre_m = {{0.5, 0.5, 0.2}};
-  cloud.side_m = 1.0;
+  cloud.box_m = {1.0, 1.0, 1.0};
   const ClumpTemplate t = kumara();
   Rng rng(4, RngStream::shuffle);
   State s = make_clump_state(m, cloud, t, union_mass_properties(t), rng);

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "curve_metrics.hpp"
+#include "shear_box.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
 
@@ -34,6 +35,44 @@ TEST(Protocol, IsotropicCompressionReachesConfiningOnAllWalls) {
   // Random packings of spheres lie between random close (e ~ 0.56) and very loose (e ~ 1.0).
   EXPECT_GT(void_ratio(s), 0.5);
   EXPECT_LT(void_ratio(s), 1.0);
+}
+
+// A 1:2 prism (a 300 x 600 mm cylinder's aspect, Ngo et al.): the cloud fills it, a slow servo
+// keeps the aspect through isotropic compression, a fast one (the default 1 m/s compacts these
+// 0.1 m grains dynamically) is warned of, and a cube's spec keeps its canonical text (its run keys).
+TEST(Protocol, ATallCellKeepsItsAspectUnderASlowCompression) {
+  EXPECT_EQ(small_spec(300, 0.01).canonical_toml.find("height_ratio"), std::string::npos);
+  TriaxialSpec spec = small_spec(300, 0.002, {{"sample.height_ratio", "2"}, {"servo.max_wall_speed_m_s", "0.3"}});
+  EXPECT_NE(spec.canonical_toml.find("height_ratio = 2"), std::string::npos);
+  Model model;
+  State s = prepare_sample(spec, 11, model);
+  EXPECT_DOUBLE_EQ(s.walls.length(2) / s.walls.length(0), 2.0);
+  EXPECT_DOUBLE_EQ(s.walls.length(1), s.walls.length(0));
+  for (size_t i = 0; i < s.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(s.position_m[i][a] - s.radius_m[i], s.walls.position_m[2 * a]);
+      EXPECT_LE(s.position_m[i][a] + s.radius_m[i], s.walls.position_m[2 * a + 1]);
+    }
+  ASSERT_EQ(compress_isotropically(spec, model, s), "");
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(s.walls.stress_pa(k), spec.confining_pa, 0.01 * spec.confining_pa) << "wall " << k;
+  EXPECT_NEAR(s.walls.length(2) / s.walls.length(0), 2.0, 0.1);
+  EXPECT_NEAR(s.walls.length(1) / s.walls.length(0), 1.0, 0.05);
+  auto aspect_warnings = [](const TriaxialResult& r) {
+    int n = 0;
+    for (const std::string& w : r.warnings) n += w.find("sample.height_ratio") != std::string::npos;
+    return n;
+  };
+  const TriaxialResult slow = run_triaxial(spec, 11);
+  ASSERT_EQ(slow.outcome.status, RunStatus::ok) << slow.outcome.reason;
+  EXPECT_EQ(aspect_warnings(slow), 0);
+  const TriaxialResult fast = run_triaxial(small_spec(300, 0.002, {{"sample.height_ratio", "2"}}), 11);
+  ASSERT_EQ(fast.outcome.status, RunStatus::ok) << fast.outcome.reason;
+  EXPECT_EQ(aspect_warnings(fast), 1);
+  // The shear box and the heap build their own boxes: a height ratio there is refused, by name.
+  const TriaxialSpec tall_sand = small_spec(300, 0.01, {{"sample.height_ratio", "2"}, {"sample.diameter_m", "0.004"}});
+  const ShearBoxResult box = run_shear_box(tall_sand, ShearBoxOptions{}, 1);
+  EXPECT_EQ(box.outcome.status, RunStatus::bad_input);
+  EXPECT_NE(box.outcome.reason.find("sample.height_ratio"), std::string::npos) << box.outcome.reason;
 }
 
 TEST(Protocol, ShortTriaxialGivesSensiblePeak) {
