@@ -82,7 +82,10 @@ from yade import pack, utils
 
 r_mean = d / 2
 # Expected solid volume of n radii uniform in r_mean (1 +- spread): E[r^3] = r_mean^3 (1 + spread^2).
-side = (n * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2) / solid_fraction) ** (1.0 / 3.0)
+# sample.height_ratio: a square prism height_ratio times as tall (along the axis) as wide, as demcal's cloud.
+height_ratio = float(get('sample', 'height_ratio', 1.0))
+side = (n * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2) / solid_fraction / height_ratio) ** (1.0 / 3.0)
+box = Vector3(side, height_ratio * side, side)  # YADE's axial direction is y
 if rolling:
     O.materials.append(CohFrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho,
                                    alphaKr=alpha_roll, etaRoll=eta_iso, alphaKtw=0, momentRotationLaw=True, isCohesive=False,
@@ -90,10 +93,10 @@ if rolling:
 else:
     O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho, label='spheres'))
 O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=0, density=0, label='walls'))
-walls = aabbWalls([Vector3(0, 0, 0), Vector3(side, side, side)], thickness=0, material='walls')
+walls = aabbWalls([Vector3(0, 0, 0), box], thickness=0, material='walls')
 wall_ids = O.bodies.append(walls)
 sp = pack.SpherePack()
-placed = sp.makeCloud(Vector3(0, 0, 0), Vector3(side, side, side), rMean=r_mean, rRelFuzz=spread, num=n, seed=seed)
+placed = sp.makeCloud(Vector3(0, 0, 0), box, rMean=r_mean, rRelFuzz=spread, num=n, seed=seed)
 if placed != n:
     raise SystemExit(f'makeCloud placed {placed} of {n} spheres')
 sp.toSimulation(material='spheres')
@@ -180,6 +183,7 @@ if rolling:
             i.phys.maxRollPl = eta_roll * min(O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius)
 lx0, ly0, lz0 = lengths()
 h0, v0 = ly0, lx0 * ly0 * lz0
+compressed_height_ratio = ly0 / (0.5 * (lx0 + lz0))
 triax.stressMask = 5
 triax.goal1 = triax.goal3 = -sigma3
 triax.goal2 = -rate
@@ -221,8 +225,10 @@ with open(os.path.join(out_dir, 'curve.csv'), 'w') as f:
         f.write(','.join(repr(float(x)) for x in r) + '\n')
 with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
     json.dump({'engine': 'yade ' + version, 'particles': n, 'seed': seed, 'e0': e0, 'dt_s': O.dt,
+               'height_ratio': height_ratio, 'compressed_height_ratio': compressed_height_ratio,
                'compression_steps': compression_steps, 'shear_steps': shear_steps,
                'compression_seconds': compression_seconds, 'shear_seconds': shear_seconds,
                'shear_particle_steps_per_s': n * shear_steps / shear_seconds}, f, indent=2)
-print(f'yade seed {seed}: e0 {e0:.4f}, {compression_steps} + {shear_steps} steps, '
+print(f'yade seed {seed}: e0 {e0:.4f}, height ratio {compressed_height_ratio:.4f} after compression, '
+      f'{compression_steps} + {shear_steps} steps, '
       f'shear {n * shear_steps / shear_seconds:.3g} particle-steps/s')
