@@ -1,8 +1,10 @@
 // Angular multi-sphere grains (engine/grain_generator.hpp): the polyhedron's dimensions, every
 // sphere inside it, coverage against the sphere count, the clump's proportions against the
 // targets, determinism, and a sample of such grains that compresses.
+#include <gsl/gsl_rng.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -41,6 +43,59 @@ TEST(Grain, FillKeepsEverySphereInsideAndCoversMoreWithMoreSpheres) {
     EXPECT_NEAR(m.volume_m3, f.covered_fraction * f.polyhedron_volume_m3, 0.05 * m.volume_m3) << spheres << " spheres";
   }
   EXPECT_GT(last, 0.85);  // 40 spheres
+}
+
+// The union's volume, centroid and principal moments (a shifted-grid quadrature) against plain
+// Monte Carlo over the bounding box, 10^6 points from GSL's generator: within four of the two
+// methods' combined standard errors.
+TEST(Grain, UnionVolumeAndInertiaAgreeWithMonteCarlo) {
+  const FilledGrain f = fill_polyhedron(ballast_polyhedron(0.05, 0.7, 0.65, 14, 4), 30);
+  const ClumpTemplate& t = f.grain;
+  const ClumpMassProperties m = union_mass_properties(t);
+  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  for (size_t k = 0; k < t.radius_m.size(); ++k)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], t.centre_m[k][a] - t.radius_m[k]);
+      hi[a] = std::max(hi[a], t.centre_m[k][a] + t.radius_m[k]);
+    }
+  const Vec3 span = hi - lo;
+  const double box = span.x * span.y * span.z;
+  gsl_rng* rng = gsl_rng_alloc(gsl_rng_mt19937);
+  gsl_rng_set(rng, 2026);
+  constexpr long kPoints = 1000000;
+  std::vector<Vec3> inside;
+  for (long i = 0; i < kPoints; ++i) {
+    const Vec3 p{lo.x + span.x * gsl_rng_uniform(rng), lo.y + span.y * gsl_rng_uniform(rng), lo.z + span.z * gsl_rng_uniform(rng)};
+    for (size_t k = 0; k < t.radius_m.size(); ++k)
+      if (norm2(p - t.centre_m[k]) <= t.radius_m[k] * t.radius_m[k]) {
+        inside.push_back(p);
+        break;
+      }
+  }
+  gsl_rng_free(rng);
+  const double hit = static_cast<double>(inside.size()) / kPoints;
+  const double volume = hit * box, volume_se = box * std::sqrt(hit * (1 - hit) / kPoints);
+  EXPECT_LE(std::abs(m.volume_m3 - volume), 4 * std::hypot(volume_se, m.volume_error_m3));
+  Vec3 centroid{};
+  for (const Vec3& p : inside) centroid = centroid + p;
+  centroid = (1.0 / static_cast<double>(inside.size())) * centroid;
+  EXPECT_LT(norm(centroid - m.centroid_m), 1e-3 * span.x);
+  // The moment about each principal axis of the quadrature, from the Monte Carlo points: the mean
+  // of (|r|^2 - (r.e)^2) 1_inside over the box, times its volume; its standard error likewise.
+  for (int a = 0; a < 3; ++a) {
+    const Vec3 e = m.principal_axes[a];
+    double sum = 0, sum2 = 0;
+    for (const Vec3& p : inside) {
+      const Vec3 r = p - m.centroid_m;
+      const double g = norm2(r) - dot(r, e) * dot(r, e);
+      sum += g, sum2 += g * g;
+    }
+    const double mean = sum / kPoints, var = sum2 / kPoints - mean * mean;
+    const double moment = box * mean, moment_se = box * std::sqrt(var / kPoints);
+    EXPECT_LE(std::abs(m.principal_inertia_m5[a] - moment), 4 * std::hypot(moment_se, m.inertia_error_m5[a]))
+        << "axis " << a << ": quadrature " << m.principal_inertia_m5[a] << ", Monte Carlo " << moment << " +- " << moment_se;
+    EXPECT_LT(moment_se, 0.01 * moment);  // the test can tell a 4 % error
+  }
 }
 
 TEST(Grain, ClumpFollowsTheTargetProportions) {
