@@ -308,12 +308,15 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   res.compression_steps = s.step;
   res.e0 = void_ratio(s);
   if (spec.height_ratio != 1.0) {
-    // A fast servo compacts a tall cell dynamically and lengthens it (2.2 from 2 at the default 1 m/s).
+    // The walls close a tall cell unevenly: a fast servo compacts it dynamically and lengthens it
+    // (2.2 from 2 at the default 1 m/s, in YADE too); a slow one can shorten it (1.88 at 0.1 m/s
+    // on Ngo's grains, bench/RESULTS.md).
     const double ratio = s.walls.length(2) / (0.5 * (s.walls.length(0) + s.walls.length(1)));
     if (std::abs(ratio / spec.height_ratio - 1.0) > 0.05) {
       std::ostringstream w;
       w << "the cell compressed to a height ratio of " << ratio << ", not sample.height_ratio " << spec.height_ratio
-        << ": lower servo.max_wall_speed_m_s (now " << spec.servo.max_wall_speed_m_s << ") for a slower, even compression";
+        << ": the servo's speed changes it (servo.max_wall_speed_m_s, now " << spec.servo.max_wall_speed_m_s
+        << "; faster lengthens the cell), or set sample.height_ratio to compensate";
       res.warnings.push_back(w.str());
     }
   }
