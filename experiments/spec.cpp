@@ -52,7 +52,7 @@ const KeyRule kRules[] = {
     {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)", FIELD(sizes.spread)},
     {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3", FIELD(density_kg_m3)},
     {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud", FIELD(initial_solid_fraction)},
-    {"sample", "height_ratio", Kind::number, "1.0", 0.25, 4, false, false, "triaxial cell: height over width of the square prism the cloud fills (1: a cube; 2: the aspect of a 300 x 600 mm cylinder); isotropic compression keeps it within a few per cent", FIELD(height_ratio)},
+    {"sample", "height_ratio", Kind::number, "1.0", 0.25, 4, false, false, "triaxial cell: height over width of the square prism the cloud fills (1: a cube; 2: the aspect of a 300 x 600 mm cylinder); isotropic compression moves it by up to about 10 %, with the servo's speed, and a run warns beyond 5 %", FIELD(height_ratio)},
     {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m", FIELD(sizes.fine_diameter_m)},
     {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)", FIELD(sizes.fine_spread)},
     {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, false, "mass fraction of the fine grains (0: the coarse grains alone; 1: the fine ones alone)", FIELD(sizes.fine_mass_fraction)},
