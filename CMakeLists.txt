@@ -15,7 +15,18 @@ option(DEMCAL_NATIVE "Tune for the build machine (-march=native); off keeps bina
 
 # Every library from Debian packages; nothing vendored.
 find_package(Eigen3 REQUIRED NO_MODULE)
+# The system BLAS (libblas.so.3, Debian's alternative; OpenBLAS, which install-deps.sh installs),
+# not ATLAS. Debian's Ceres was built against ATLAS: its link interface names ATLAS's libf77blas
+# and libatlas, and its FindSuiteSparse's FindBLAS prefers ATLAS. Linked directly, ATLAS came
+# before libblas.so.3 in symbol lookup, so OpenTURNS' and LAPACK's dgemm_ and friends were ATLAS's,
+# whose sums follow the operands' alignment: a kriging fit of the same data gave other
+# hyperparameters when the heap moved, and a calibration rerun on stored runs another posterior
+# (tests/test_bayes.cpp, Emulator.AFitDoesNotDepend...). Ceres needs only the BLAS interface.
+set(BLA_VENDOR Generic)
 find_package(Ceres REQUIRED)
+get_target_property(_ceres_links Ceres::ceres INTERFACE_LINK_LIBRARIES)
+list(FILTER _ceres_links EXCLUDE REGEX "/lib(f77blas|atlas)\\.so$")
+set_target_properties(Ceres::ceres PROPERTIES INTERFACE_LINK_LIBRARIES "${_ceres_links}")
 find_package(NLopt REQUIRED)
 find_package(GSL REQUIRED)
 find_package(SQLite3 REQUIRED)

@@ -11,6 +11,7 @@
 #include "bayes.hpp"
 #include "bayes_dem.hpp"
 #include "bayes_outputs.hpp"
+#include "openturns_setup.hpp"
 #include "bayes_report.hpp"
 #include "physics_id.hpp"
 #include "run_outputs.hpp"
@@ -48,6 +49,7 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   DemSimulator sim(problem, c.first_seed, registry, c.parallelism, kPhysicsId);
   const BayesProblem bp = bayes_problem(problem);
 
+  if (const std::string w = blas_reproducibility_warning(); !w.empty()) std::fprintf(stderr, "%s\n", w.c_str());
   const bool tty = isatty(fileno(stderr));
   const auto start = std::chrono::steady_clock::now();
   auto log = [&](const std::string& m) {
@@ -92,6 +94,7 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
 
   BayesReport rep;
   rep.command = c.command, rep.spec_path = problem.spec_path, rep.physics_id = kPhysicsId, rep.db_path = registry.path();
+  rep.blas = blas_library();
   rep.stop_reason = res.stop_reason;
   const auto pp = physical_posterior(problem, res);
   for (size_t j = 0; j < pp.size(); ++j) {

@@ -131,6 +131,7 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
 
   std::string md = "# Bayesian calibration (calibrate-emulate-sample)\n\n";
   md += fmt::format("Reproduce: `{}`  \nSpec `{}`, physics id `{}`, run database `{}`.  \n", r.command, r.spec_path, r.physics_id, r.db_path);
+  if (!r.blas.empty()) md += fmt::format("Emulators fitted with the BLAS in `{}`.  \n", r.blas);
   md += "Redraw the plots: `gnuplot bayes_plots.gp` in this folder.\n\n";
   md += "Method: Gaussian-process emulators (OpenTURNS kriging, Matérn 5/2, linear trend) of each curve summary, with the\n"
         "packing noise measured from replicate runs as their nugget and in the likelihood; MCMC on the emulated posterior\n"

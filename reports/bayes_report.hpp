@@ -38,6 +38,7 @@ struct BayesBandPlot {
 
 struct BayesReport {
   std::string command, spec_path, physics_id, db_path, stop_reason;
+  std::string blas;  // the library file of the BLAS the emulators were fitted with
   std::vector<BayesParameterRow> parameters;
   std::vector<BayesSummaryRow> summaries;
   long dem_runs = 0, simulations = 0, predictive_simulations = 0, failed_runs = 0;

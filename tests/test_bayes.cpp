@@ -7,11 +7,16 @@
 #include <openturns/OT.hxx>
 
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include "bayes.hpp"
 #include "emulator.hpp"
 #include "mcmc.hpp"
+#include "openturns_setup.hpp"
 #include "prediction.hpp"
 #include "sobol.hpp"
 #include "summaries.hpp"
@@ -88,6 +93,34 @@ TEST(Emulator, FittedPredictionsAgreeWithOpenTurnsKriging) {
   int outside = 0;
   for (double z : gp.leave_one_out_z()) outside += std::abs(z) > 3;
   EXPECT_LE(outside, 1);
+}
+
+TEST(Emulator, AFitDoesNotDependOnWhereTheHeapPutsItsBuffers) {
+  // The same data must give the same hyperparameters bit for bit wherever the allocator puts the
+  // buffers. Through ATLAS's BLAS (which Debian's Ceres used to link first) this fit's
+  // hyperparameters took one of two values as the heap moved, so a calibration rerun on stored runs
+  // gave another posterior. Most data sets do not show it; this one, from a real calibration, does.
+  std::ifstream in(std::string(DEMCAL_SOURCE_DIR) + "/tests/data/kriging_alignment.txt");
+  ASSERT_TRUE(in) << "tests/data/kriging_alignment.txt";
+  std::vector<std::vector<double>> x;
+  std::vector<double> y, nv;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::vector<double> v;
+    for (std::string t; fields >> t;) v.push_back(std::strtod(t.c_str(), nullptr));
+    ASSERT_EQ(v.size(), 5u) << line;
+    x.push_back({v[0], v[1], v[2]}), y.push_back(v[3]), nv.push_back(v[4]);
+  }
+  ASSERT_EQ(x.size(), 51u);
+  const GaussianProcessFit first = GaussianProcess::fit(x, y, nv).hyperparameters();
+  std::vector<std::vector<char>> shifts;  // kept alive, so that each fit's buffers lie elsewhere
+  for (size_t k = 0; k < 12; ++k) {
+    shifts.emplace_back(8 * (k * 37 % 101 + 1));
+    const GaussianProcessFit again = GaussianProcess::fit(x, y, nv).hyperparameters();
+    ASSERT_EQ(again.amplitude, first.amplitude) << "fit " << k + 2 << "; BLAS from " << blas_library();
+    for (size_t j = 0; j < 3; ++j) ASSERT_EQ(again.scales[j], first.scales[j]) << "fit " << k + 2 << "; BLAS from " << blas_library();
+  }
 }
 
 TEST(Emulator, BadDataIsRefused) {
