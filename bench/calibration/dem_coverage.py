@@ -15,6 +15,7 @@ calibration (about 55 runs and 3 target runs; 1540 runs for 30 truths, 18 minute
 
 Usage (from the repository root, after building):
   /usr/bin/python3 bench/calibration/dem_coverage.py [--truths 30] [--particles 500] [--out bench/out/dem_coverage]
+      [--demcal build/demcal]
 """
 import argparse, csv, math, os, random, subprocess, sys
 
@@ -33,6 +34,7 @@ def main():
     ap.add_argument('--out', default='bench/out/dem_coverage')
     ap.add_argument('--first', type=int, default=0, help='first truth index (to extend a study)')
     ap.add_argument('--specimens', type=int, default=3, help='runs averaged into each target')
+    ap.add_argument('--demcal', default='./build/demcal', help='the demcal binary')
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     db = os.path.join(a.out, 'demcal.sqlite')
@@ -49,7 +51,7 @@ def main():
             seeds = [7000 + a.specimens * k + i for i in range(a.specimens)]
             curves = []
             for seed in seeds:
-                run = ['./build/demcal', 'run', SPEC] + sets + ['--set', f'{BOX[0][0]}={x[0]:.10g}', '--set', f'{BOX[1][0]}={x[1]:.10g}',
+                run = [a.demcal, 'run', SPEC] + sets + ['--set', f'{BOX[0][0]}={x[0]:.10g}', '--set', f'{BOX[1][0]}={x[1]:.10g}',
                                                               '--set', 'triaxial.final_axial_strain=0.055', '--seed', str(seed),
                                                               '--db', db, '--out', os.path.join(tdir, f'target_{seed}')]
                 done = subprocess.run(run, capture_output=True, text=True)
@@ -70,7 +72,7 @@ def main():
                     if eps > 0.05:
                         break
                     f.write(f"{eps:.6g},{mean(i, 'q_pa'):.6g},{mean(i, 'volumetric_strain'):.6g}\n")
-        cal = ['./build/demcal', 'calibrate', SPEC] + sets + ['--method', 'bayes', '--predictive-runs', '0', '--target', f'{target}@50e3',
+        cal = [a.demcal, 'calibrate', SPEC] + sets + ['--method', 'bayes', '--predictive-runs', '0', '--target', f'{target}@50e3',
                                                             '--target-replicas', str(a.specimens), '--db', db, '--out', os.path.join(tdir, 'bayes')]
         for name, lo, hi, log in BOX:
             cal += ['--param', f'{name}:{lo:g}:{hi:g}' + (':log' if log else '')]

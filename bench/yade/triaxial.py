@@ -181,6 +181,22 @@ if rolling:
     for i in O.interactions:
         if i.isReal and isinstance(i.phys, CohFrictPhys):
             i.phys.maxRollPl = eta_roll * min(O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius)
+def fabric():
+    # <n n> over sphere-sphere contacts, as demcal's fabric.csv, in demcal's axes (axial z): YADE's
+    # axial is y, so (x, y, z) here is (x, z, y) there.
+    f = [[0.0] * 3 for _ in range(3)]
+    c = 0
+    for i in O.interactions:
+        if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids:
+            nv = i.geom.normal
+            m = [nv[0], nv[2], nv[1]]
+            for a in range(3):
+                for b in range(3):
+                    f[a][b] += m[a] * m[b]
+            c += 1
+    return [[x / max(c, 1) for x in r] for r in f]
+
+fabric0 = fabric()
 lx0, ly0, lz0 = lengths()
 h0, v0 = ly0, lx0 * ly0 * lz0
 compressed_height_ratio = ly0 / (0.5 * (lx0 + lz0))
@@ -226,6 +242,7 @@ with open(os.path.join(out_dir, 'curve.csv'), 'w') as f:
 with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
     json.dump({'engine': 'yade ' + version, 'particles': n, 'seed': seed, 'e0': e0, 'dt_s': O.dt,
                'height_ratio': height_ratio, 'compressed_height_ratio': compressed_height_ratio,
+               'fabric_start_of_shear': fabric0,
                'compression_steps': compression_steps, 'shear_steps': shear_steps,
                'compression_seconds': compression_seconds, 'shear_seconds': shear_seconds,
                'shear_particle_steps_per_s': n * shear_steps / shear_seconds}, f, indent=2)
