@@ -85,6 +85,9 @@ Anisotropy second_order_anisotropy(const std::vector<FabricContact>& contacts, i
   r.fabric_spread = p.hi - p.lo;
   r.major_tilt_deg = std::acos(std::min(1.0, std::abs(principal(r.a).major[axis]))) * 180.0 / kPi;
   r.rb_q_over_p = 0.4 * (r.a_scalar + r.an_scalar + 1.5 * r.at_scalar);
+  double sum_ft = 0, sum_fn = 0;
+  for (const FabricContact& c : contacts) sum_ft += std::sqrt(norm2(c.tangential_force_n)), sum_fn += c.normal_force_n;
+  r.ft_over_fn = sum_fn > 0 ? sum_ft / sum_fn : 0.0;
   return r;
 }
 

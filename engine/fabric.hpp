@@ -38,6 +38,7 @@ struct Anisotropy {
   double fabric_spread = 0;        // phi_1 - phi_3, the raw deviatoric fabric
   double major_tilt_deg = 0;       // a_ij's major principal direction from the loading axis
   double rb_q_over_p = 0;          // (2/5)(a + a_n + (3/2) a_t)
+  double ft_over_fn = 0;           // sum |f_t| / sum f_n: how much friction the network carries
 };
 // loading_axis: 0 x, 1 y, 2 z (the triaxial test's axial direction is z).
 Anisotropy second_order_anisotropy(const std::vector<FabricContact>& contacts, int loading_axis = 2);

@@ -62,6 +62,7 @@ const Column kColumns[] = {
     {"a_coarse", [](const FabricRecord& r) { return r.snapshot.coarse.a_scalar; }},
     {"a_n_coarse", [](const FabricRecord& r) { return r.snapshot.coarse.an_scalar; }},
     {"a_t_coarse", [](const FabricRecord& r) { return r.snapshot.coarse.at_scalar; }},
+    {"ft_over_fn", [](const FabricRecord& r) { return r.snapshot.all.ft_over_fn; }},
 };
 
 std::string number(double v) {

@@ -123,6 +123,15 @@ TEST(Fabric, RecoversPrescribedAnisotropiesAtOneHundredThousandContacts) {
   EXPECT_LT(std::abs(iso.at_scalar), 1e-12);  // no tangential force at all
 }
 
+TEST(Fabric, FrictionCarriedIsTheSumOfTangentialOverTheSumOfNormalForces) {
+  // Two contacts: f_n 3 N with |f_t| 1.2 N in its plane, and f_n 1 N with none: 1.2 / 4.
+  std::vector<FabricContact> c(2);
+  c[0].normal = {0, 0, 1}, c[0].normal_force_n = 3.0, c[0].tangential_force_n = {0.72, 0.96, 0};
+  c[1].normal = {1, 0, 0}, c[1].normal_force_n = 1.0, c[1].tangential_force_n = {0, 0, 0};
+  EXPECT_DOUBLE_EQ(second_order_anisotropy(c).ft_over_fn, 1.2 / 4.0);
+  EXPECT_EQ(second_order_anisotropy({}).ft_over_fn, 0.0);
+}
+
 TEST(Fabric, IsotropicallyCompressedSampleIsNearlyIsotropic) {
   const TriaxialSpec spec = load_spec(kSpec, {{"sample.particles", "3000"}});
   Model model;

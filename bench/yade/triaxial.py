@@ -196,7 +196,17 @@ def fabric():
             c += 1
     return [[x / max(c, 1) for x in r] for r in f]
 
+def ft_over_fn():
+    # sum |f_t| / sum f_n over sphere-sphere contacts, as fabric.csv's ft_over_fn.
+    ft = fn = 0.0
+    for i in O.interactions:
+        if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids:
+            ft += i.phys.shearForce.norm()
+            fn += i.phys.normalForce.norm()
+    return ft / fn if fn > 0 else 0.0
+
 fabric0 = fabric()
+ft_over_fn0 = ft_over_fn()
 lx0, ly0, lz0 = lengths()
 h0, v0 = ly0, lx0 * ly0 * lz0
 compressed_height_ratio = ly0 / (0.5 * (lx0 + lz0))
@@ -242,7 +252,7 @@ with open(os.path.join(out_dir, 'curve.csv'), 'w') as f:
 with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
     json.dump({'engine': 'yade ' + version, 'particles': n, 'seed': seed, 'e0': e0, 'dt_s': O.dt,
                'height_ratio': height_ratio, 'compressed_height_ratio': compressed_height_ratio,
-               'fabric_start_of_shear': fabric0,
+               'fabric_start_of_shear': fabric0, 'ft_over_fn_start_of_shear': ft_over_fn0,
                'compression_steps': compression_steps, 'shear_steps': shear_steps,
                'compression_seconds': compression_seconds, 'shear_seconds': shear_seconds,
                'shear_particle_steps_per_s': n * shear_steps / shear_seconds}, f, indent=2)
