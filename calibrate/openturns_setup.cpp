@@ -4,7 +4,6 @@
 #include <openturns/OT.hxx>
 #include <openturns/TBB.hxx>  // not in OT.hxx
 
-#include <climits>
 #include <cstdlib>
 #include <mutex>
 

@@ -66,11 +66,14 @@ Anisotropy second_order_anisotropy(const std::vector<FabricContact>& contacts, i
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) r.a[i][j] = 7.5 * (r.fabric[i][j] - (i == j ? 1.0 / 3.0 : 0.0));
   Tensor3 fn{}, ft{};
+  double sum_ft = 0, sum_fn = 0;
   for (const FabricContact& c : contacts) {
     const double w = inv_n / (1.0 + quadratic_form(r.a, c.normal));
     add_scaled(fn, outer(c.normal, c.normal), w * c.normal_force_n);
     add_scaled(ft, outer(c.tangential_force_n, c.normal), w);
+    sum_ft += std::sqrt(norm2(c.tangential_force_n)), sum_fn += c.normal_force_n;
   }
+  r.ft_over_fn = sum_fn > 0 ? sum_ft / sum_fn : 0.0;
   r.f0_n = fn[0][0] + fn[1][1] + fn[2][2];
   if (r.f0_n > 0)
     for (int i = 0; i < 3; ++i)
@@ -85,9 +88,6 @@ Anisotropy second_order_anisotropy(const std::vector<FabricContact>& contacts, i
   r.fabric_spread = p.hi - p.lo;
   r.major_tilt_deg = std::acos(std::min(1.0, std::abs(principal(r.a).major[axis]))) * 180.0 / kPi;
   r.rb_q_over_p = 0.4 * (r.a_scalar + r.an_scalar + 1.5 * r.at_scalar);
-  double sum_ft = 0, sum_fn = 0;
-  for (const FabricContact& c : contacts) sum_ft += std::sqrt(norm2(c.tangential_force_n)), sum_fn += c.normal_force_n;
-  r.ft_over_fn = sum_fn > 0 ? sum_ft / sum_fn : 0.0;
   return r;
 }
 

@@ -153,13 +153,13 @@ def void_ratio():
     lx, ly, lz = lengths()
     return (lx * ly * lz - solid) / solid
 
+def sphere_contacts():
+    # The real sphere-sphere interactions (wall contacts are not counted, as in demcal).
+    return [i for i in O.interactions if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids]
+
 def coordination():
-    # 2 x sphere-sphere contacts / N, as demcal's curve.csv (wall contacts not counted).
-    c = 0
-    for i in O.interactions:
-        if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids:
-            c += 1
-    return 2.0 * c / n
+    # 2 x sphere-sphere contacts / N, as demcal's curve.csv.
+    return 2.0 * len(sphere_contacts()) / n
 
 t0 = time.time()
 while True:
@@ -185,24 +185,20 @@ def fabric():
     # <n n> over sphere-sphere contacts, as demcal's fabric.csv, in demcal's axes (axial z): YADE's
     # axial is y, so (x, y, z) here is (x, z, y) there.
     f = [[0.0] * 3 for _ in range(3)]
-    c = 0
-    for i in O.interactions:
-        if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids:
-            nv = i.geom.normal
-            m = [nv[0], nv[2], nv[1]]
-            for a in range(3):
-                for b in range(3):
-                    f[a][b] += m[a] * m[b]
-            c += 1
-    return [[x / max(c, 1) for x in r] for r in f]
+    contacts = sphere_contacts()
+    for i in contacts:
+        nv = i.geom.normal
+        m = [nv[0], nv[2], nv[1]]
+        for a in range(3):
+            for b in range(3):
+                f[a][b] += m[a] * m[b]
+    return [[x / max(len(contacts), 1) for x in r] for r in f]
 
 def ft_over_fn():
     # sum |f_t| / sum f_n over sphere-sphere contacts, as fabric.csv's ft_over_fn.
-    ft = fn = 0.0
-    for i in O.interactions:
-        if i.isReal and i.id1 not in wall_ids and i.id2 not in wall_ids:
-            ft += i.phys.shearForce.norm()
-            fn += i.phys.normalForce.norm()
+    contacts = sphere_contacts()
+    ft = sum(i.phys.shearForce.norm() for i in contacts)
+    fn = sum(i.phys.normalForce.norm() for i in contacts)
     return ft / fn if fn > 0 else 0.0
 
 fabric0 = fabric()
