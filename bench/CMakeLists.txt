@@ -14,3 +14,9 @@ add_executable(demcal_bayes_determinism bayes/determinism.cpp)
 set_target_properties(demcal_bayes_determinism PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(demcal_bayes_determinism PRIVATE demcal_calibrate OT)
 demcal_flags(demcal_bayes_determinism)
+
+# Packings swapped between demcal and YADE: is an engine difference made compacting or shearing?
+add_executable(demcal_packing_swap packing_swap.cpp)
+set_target_properties(demcal_packing_swap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_link_libraries(demcal_packing_swap PRIVATE demcal_experiments)
+demcal_flags(demcal_packing_swap)

@@ -266,6 +266,61 @@ std::string relative_density_refusal(const TriaxialSpec& spec) {
                        "triaxial.compaction_friction_deg (the one calibrate-density finds) with relative_density = 0";
 }
 
+std::string shear_triaxially(const TriaxialSpec& spec, const Model& model, State& s, TriaxialResult& res,
+                             const ProgressFn& progress, const ShearObserver& observer) {
+  s.friction_tan = tan_deg(spec.friction_deg);  // existing springs are capped at the next step
+  s.rolling_friction = spec.rolling_friction;
+  const double h0 = s.walls.length(2), v0 = s.walls.volume();
+  for (int k = 0; k < 4; ++k) {
+    s.walls.mode[k] = WallMode::stress_servo;
+    s.walls.target_stress_pa[k] = spec.confining_pa;
+  }
+  s.walls.mode[4] = s.walls.mode[5] = WallMode::strain_rate;
+  s.walls.axial_strain_rate_per_s = spec.strain_rate_per_s;
+
+  const double final_true_strain = -std::log(1.0 - spec.final_axial_strain);
+  const long expected_steps = static_cast<long>(final_true_strain / spec.strain_rate_per_s / model.dt_s);
+  const long max_shear_steps = 2 * expected_steps + 100000;
+  const long shear_start = s.step;
+  const long builds_start = s.neighbors.builds;
+  const auto t_phase = Clock::now();
+  res.curve.push_back(measure_row(s, h0, v0));
+  res.curve.back().axial_strain = 0.0;  // strains are zero by definition here
+  res.curve.back().volumetric_strain = 0.0;
+  if (observer) observer(model, s, res.curve.back());
+  double next_row = spec.curve_strain_step;
+  bool row_due = false;
+  for (;;) {
+    step(model, s, row_due);
+    const double strain = (h0 - s.walls.length(2)) / h0;
+    if (row_due) {
+      res.curve.push_back(measure_row(s, h0, v0));
+      row_due = false;
+      if (observer) observer(model, s, res.curve.back());
+      while (next_row <= strain) next_row += spec.curve_strain_step;
+      const std::string bad = check_state(s);
+      if (!bad.empty()) return bad + " during shearing";
+      if (!std::isfinite(res.curve.back().q_pa)) return "non-finite stress during shearing";
+      if (strain >= spec.final_axial_strain) break;
+    } else if (strain >= next_row || strain >= spec.final_axial_strain) {
+      row_due = true;  // the next step measures, with contact statistics
+    }
+    const long done = s.step - shear_start;
+    if (done > max_shear_steps) return "shearing did not reach the final axial strain";
+    if (progress && done % 2000 == 0) {
+      const double el = since(t_phase);
+      const double rate = done / std::max(el, 1e-9);
+      const CurveRow& last = res.curve.back();
+      progress({"shearing", s.step, strain, last.q_pa, 0.0, rate,
+                std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9)});
+    }
+  }
+  res.shear_steps = s.step - shear_start;
+  res.shear_neighbor_builds = s.neighbors.builds - builds_start;
+  res.shear_wall_seconds = since(t_phase);
+  return {};
+}
+
 TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const ProgressFn& progress, int threads_per_run,
                             const ShearObserver& observer) {
   const auto t_start = Clock::now();
@@ -349,53 +404,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   }
 
   // ---- shearing ----
-  s.friction_tan = tan_deg(spec.friction_deg);  // existing springs are capped at the next step
-  s.rolling_friction = spec.rolling_friction;
-  const double h0 = s.walls.length(2), v0 = s.walls.volume();
-  for (int k = 0; k < 4; ++k) s.walls.mode[k] = WallMode::stress_servo;
-  s.walls.mode[4] = s.walls.mode[5] = WallMode::strain_rate;
-  s.walls.axial_strain_rate_per_s = spec.strain_rate_per_s;
-
-  const double final_true_strain = -std::log(1.0 - spec.final_axial_strain);
-  const long expected_steps = static_cast<long>(final_true_strain / spec.strain_rate_per_s / model.dt_s);
-  const long max_shear_steps = 2 * expected_steps + 100000;
-  const long shear_start = s.step;
-  const long builds_start = s.neighbors.builds;
-  const auto t_phase = Clock::now();
-  res.curve.push_back(measure_row(s, h0, v0));
-  res.curve.back().axial_strain = 0.0;  // strains are zero by definition here
-  res.curve.back().volumetric_strain = 0.0;
-  if (observer) observer(model, s, res.curve.back());
-  double next_row = spec.curve_strain_step;
-  bool row_due = false;
-  for (;;) {
-    step(model, s, row_due);
-    const double strain = (h0 - s.walls.length(2)) / h0;
-    if (row_due) {
-      res.curve.push_back(measure_row(s, h0, v0));
-      row_due = false;
-      if (observer) observer(model, s, res.curve.back());
-      while (next_row <= strain) next_row += spec.curve_strain_step;
-      const std::string bad = check_state(s);
-      if (!bad.empty()) return fail(bad + " during shearing");
-      if (!std::isfinite(res.curve.back().q_pa)) return fail("non-finite stress during shearing");
-      if (strain >= spec.final_axial_strain) break;
-    } else if (strain >= next_row || strain >= spec.final_axial_strain) {
-      row_due = true;  // the next step measures, with contact statistics
-    }
-    const long done = s.step - shear_start;
-    if (done > max_shear_steps) return fail("shearing did not reach the final axial strain");
-    if (progress && done % 2000 == 0) {
-      const double el = since(t_phase);
-      const double rate = done / std::max(el, 1e-9);
-      const CurveRow& last = res.curve.back();
-      progress({"shearing", s.step, strain, last.q_pa, 0.0, rate,
-                std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9)});
-    }
-  }
-  res.shear_steps = s.step - shear_start;
-  res.shear_neighbor_builds = s.neighbors.builds - builds_start;
-  res.shear_wall_seconds = since(t_phase);
+  if (std::string bad = shear_triaxially(spec, model, s, res, progress, observer); !bad.empty()) return fail(bad);
   res.wall_seconds = since(t_start);
   return res;
 }

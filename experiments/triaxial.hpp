@@ -135,6 +135,10 @@ std::string compress_isotropically(const TriaxialSpec& spec, const Model& model,
 // The loop of phase 2 at the State's friction: all six walls servo to sigma3 until every wall is
 // within stress_tolerance and the unbalanced ratio below the criterion, or until max_steps (the
 // State's step count). "" on success, else why not, naming `phase`.
+// The drained shear of a compressed sample: the lateral walls held at sigma3, the axial ones at the
+// spec's strain rate to its final strain; appends the curve to res. Returns why it failed, or "".
+std::string shear_triaxially(const TriaxialSpec& spec, const Model& model, State& state, TriaxialResult& res,
+                             const ProgressFn& progress = {}, const ShearObserver& observer = {});
 std::string servo_until_stable(const TriaxialSpec& spec, const Model& model, State& state, long max_steps, const char* phase,
                                const ProgressFn& progress = {});
 

@@ -17,7 +17,13 @@ import json, math, os, sys, time
 spec_path, seed, out_dir = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))  # under yade -x, __file__ is yade itself
 from demcal_spec import load  # noqa: E402
-spec, get = load(spec_path, sys.argv[4:])
+# packing_out=PATH writes the packing after compression; packing_in=PATH shears a packing written so
+# (or by bench/packing_swap.cpp) instead of making one: demcal's axes, positions and radii only.
+# cloud_out=PATH writes the loose cloud before compression; cloud_in=PATH compresses such a cloud
+# (or demcal's, bench/packing_swap.cpp) instead of makeCloud's.
+swap_keys = ('packing_out=', 'packing_in=', 'cloud_out=', 'cloud_in=')
+extra = dict(a.split('=', 1) for a in sys.argv[4:] if a.startswith(swap_keys))
+spec, get = load(spec_path, [a for a in sys.argv[4:] if not a.startswith(swap_keys)])
 if spec.get('sample', {}).get('grading'):
     raise SystemExit(f'{spec_path}: sample.grading is not supported by this script (diameter_m +- diameter_spread only)')
 
@@ -93,13 +99,36 @@ if rolling:
 else:
     O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho, label='spheres'))
 O.materials.append(FrictMat(young=young, poisson=ratio, frictionAngle=0, density=0, label='walls'))
-walls = aabbWalls([Vector3(0, 0, 0), box], thickness=0, material='walls')
-wall_ids = O.bodies.append(walls)
-sp = pack.SpherePack()
-placed = sp.makeCloud(Vector3(0, 0, 0), box, rMean=r_mean, rRelFuzz=spread, num=n, seed=seed)
-if placed != n:
-    raise SystemExit(f'makeCloud placed {placed} of {n} spheres')
-sp.toSimulation(material='spheres')
+def read_packing(path):
+    # demcal's axes (axial z) to YADE's (axial y): (x, y, z) there is (x, z, y) here.
+    with open(path) as f:
+        head = f.readline().split()
+        if head[:2] != ['#', 'walls'] or len(head) != 8:
+            raise SystemExit(f"{path}: line 1: expected '# walls x0 x1 y0 y1 z0 z1'")
+        w = [float(x) for x in head[2:]]
+        f.readline()
+        rows = [[float(x) for x in l.split(',')] for l in f if l.strip()]
+    return (Vector3(w[0], w[4], w[2]), Vector3(w[1], w[5], w[3]),
+            [(Vector3(x, z, y), r) for x, y, z, r in rows])
+
+loaded = extra.get('packing_in', extra.get('cloud_in'))
+if loaded:
+    if shape != 'sphere':
+        raise SystemExit('packing_in, cloud_in: spheres only')
+    lo, hi, placed_spheres = read_packing(loaded)
+    walls = aabbWalls([lo, hi], thickness=0, material='walls')
+    wall_ids = O.bodies.append(walls)
+    for c, r in placed_spheres:
+        O.bodies.append(utils.sphere(c, r, material='spheres'))
+    n = len(placed_spheres)
+else:
+    walls = aabbWalls([Vector3(0, 0, 0), box], thickness=0, material='walls')
+    wall_ids = O.bodies.append(walls)
+    sp = pack.SpherePack()
+    placed = sp.makeCloud(Vector3(0, 0, 0), box, rMean=r_mean, rRelFuzz=spread, num=n, seed=seed)
+    if placed != n:
+        raise SystemExit(f'makeCloud placed {placed} of {n} spheres')
+    sp.toSimulation(material='spheres')
 if clump_rows:
     # YADE's own replacement: a randomly oriented clump of the sphere's volume, mass and inertia from a
     # voxel grid (discretization) so that overlaps count once, as demcal's union volume.
@@ -161,8 +190,21 @@ def coordination():
     # 2 x sphere-sphere contacts / N, as demcal's curve.csv.
     return 2.0 * len(sphere_contacts()) / n
 
+def write_packing(path):
+    # The walls and spheres in demcal's axes, as read_packing reads them.
+    with open(path, 'w') as f:
+        p = [O.bodies[i].state.pos for i in wall_ids]
+        f.write('# walls ' + ' '.join(repr(float(x)) for x in
+                                      (p[0][0], p[1][0], p[4][2], p[5][2], p[2][1], p[3][1])) + '\n')
+        f.write('x_m,y_m,z_m,radius_m\n')
+        for b in O.bodies:
+            if isinstance(b.shape, Sphere):
+                f.write(','.join(repr(float(x)) for x in (b.state.pos[0], b.state.pos[2], b.state.pos[1], b.shape.radius)) + '\n')
+
+if 'cloud_out' in extra:
+    write_packing(extra['cloud_out'])
 t0 = time.time()
-while True:
+while 'packing_in' not in extra:
     O.run(check_every, True)
     unbalanced = utils.unbalancedForce()
     if all(abs(wall_stress(k) - sigma3) <= tolerance * sigma3 for k in range(6)) and unbalanced < criterion:
@@ -172,6 +214,8 @@ while True:
 compression_steps = O.iter
 compression_seconds = time.time() - t0
 e0 = void_ratio()
+if 'packing_out' in extra:
+    write_packing(extra['packing_out'])
 
 utils.setContactFriction(math.radians(phi_shr))
 O.materials[0].frictionAngle = math.radians(phi_shr)
