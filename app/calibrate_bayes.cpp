@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -14,6 +15,7 @@
 #include "openturns_setup.hpp"
 #include "bayes_report.hpp"
 #include "physics_id.hpp"
+#include "summaries.hpp"
 #include "run_outputs.hpp"
 
 namespace fs = std::filesystem;
@@ -45,9 +47,27 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
 }
 
 int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
-  const BayesOptions o = bayes_options(problem, c);
+  BayesOptions o = bayes_options(problem, c);
   DemSimulator sim(problem, c.first_seed, registry, c.parallelism, kPhysicsId);
   const BayesProblem bp = bayes_problem(problem);
+  // A target of several specimens is their mean curve: what such a mean gives is measured on the
+  // replicates' curves (summaries.hpp, mean_curve_offset).
+  const int specimens = static_cast<int>(std::lround(problem.target_replicas));
+  o.mean_curve_offset = [&](const std::vector<DesignPoint>& replicates) {
+    std::vector<double> out;
+    for (size_t t = 0; t < problem.targets.size(); ++t) {
+      const LabCurve& lab = problem.targets[t];
+      std::vector<std::vector<double>> q;
+      for (const DesignPoint& d : replicates) q.push_back(sim.curves().at(d.request.seed_index).q_pa.at(t));
+      if (specimens > static_cast<int>(q.size()))
+        throw SpecError(fmt::format("--target-replicas {}: a target that is the mean curve of {} specimens needs at least as many usable "
+                                    "replicate runs to measure what such a mean does, and {} of {} are (raise --replicates)",
+                                    problem.target_replicas, specimens, q.size(), o.replicates));
+      const std::vector<double> off = mean_curve_offset(lab.axial_strain, q, specimens, lab_summary_names(lab).size(), c.first_seed + t);
+      out.insert(out.end(), off.begin(), off.end());
+    }
+    return out;
+  };
 
   if (const std::string w = blas_reproducibility_warning(); !w.empty()) std::fprintf(stderr, "%s\n", w.c_str());
   const bool tty = isatty(fileno(stderr));
@@ -105,9 +125,21 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
       std::fprintf(stderr, "note: %s %s\n", p.name.c_str(), res.posterior[j].identification.c_str());
   }
   const auto at_map = res.likelihood.at(res.map);
-  for (size_t k = 0; k < bp.observed.size(); ++k)
-    rep.summaries.push_back({bp.summary_names[k], bp.observed[k], at_map.mean[k], std::sqrt(at_map.variance[k]),
+  for (size_t k = 0; k < bp.observed.size(); ++k) {
+    const double offset = res.mean_curve_offset.empty() ? 0.0 : res.mean_curve_offset[k];
+    rep.summaries.push_back({bp.summary_names[k], bp.observed[k], at_map.mean[k] + offset, std::sqrt(at_map.variance[k]),
                              std::sqrt(res.noise_covariance[k][k])});
+  }
+  if (!res.mean_curve_offset.empty()) {
+    std::string offsets;
+    for (size_t k = 0; k < bp.observed.size(); ++k)
+      if (res.mean_curve_offset[k] != 0) offsets += fmt::format("{}{} {:+.4f}", offsets.empty() ? "" : ", ", bp.summary_names[k], res.mean_curve_offset[k]);
+    rep.summaries_note = fmt::format(
+        "Each lab curve is the mean curve of {} specimens, which peaks lower than its specimens do. The emulators model one run, "
+        "so the emulated values are one run's plus what a mean curve of {} runs adds, measured on 1000 random {}-run subsets of the "
+        "replicates: {}.",
+        specimens, specimens, specimens, offsets.empty() ? "nothing" : offsets);
+  }
   rep.dem_runs = res.runs, rep.simulations = design_simulations;
   rep.predictive_simulations = sim.simulations_run() + sim.simulations_cached() - design_simulations;
   for (const DesignPoint& d : res.design) rep.failed_runs += !d.result.ok;

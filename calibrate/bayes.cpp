@@ -473,6 +473,17 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   const int n0 = o.initial_runs ? o.initial_runs : static_cast<int>(10 * d);
   run(maximin_lhs(n0, d, o.seed), "initial");
 
+  // A mean-curve target is compared with what a mean curve of as many runs gives (the emulators
+  // model one run's summaries).
+  std::vector<double> observed = pr.observed;
+  if (o.mean_curve_offset && o.target_replicas > 1) {
+    std::vector<DesignPoint> usable_replicates;
+    for (size_t i = 0; i < static_cast<size_t>(o.replicates); ++i)
+      if (usable(res.design[i].result)) usable_replicates.push_back(res.design[i]);
+    res.mean_curve_offset = o.mean_curve_offset(usable_replicates);
+    if (res.mean_curve_offset.size() != p) throw std::runtime_error("mean_curve_offset: one offset per summary expected");
+    for (size_t j = 0; j < p; ++j) observed[j] -= res.mean_curve_offset[j];
+  }
   Eigen::MatrixXd like_noise = noise.scale / o.target_replicas;
   std::vector<double> block_dof = noise.block_dof;
   if (o.ignore_noise) like_noise = Eigen::MatrixXd::Identity(p, p) * 1e-12, block_dof.assign(block_dof.size(), 0.0);
@@ -481,7 +492,7 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
 
   Posterior post;
   for (int round = 0;; ++round) {
-    res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, pr.observed);
+    res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, observed);
     res.likelihood.set_emulator_variance(o.emulator_variance_in_likelihood);
     post = sample_posterior(res.likelihood, res.design, d, o.chains, o.seed * 7919 + round);
     res.quantile_history.push_back(quantiles_of(post.chains, d));

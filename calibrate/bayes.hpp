@@ -36,13 +36,20 @@
 
 namespace demcal {
 
+struct DesignPoint;
+
 struct BayesOptions {
   int replicates = 20;         // runs at the box centre: the packing noise
   int initial_runs = 0;        // maximin LHS size; 0: 10 per parameter
   int batch_runs = 5;          // per adaptive round
   int max_rounds = 3;          // adaptive rounds at most
   long max_runs = 0;           // simulator runs at most, replicates included (0: only the rounds limit)
-  double target_replicas = 1;  // the observed summaries are the mean of this many specimens
+  double target_replicas = 1;  // the observed curve is the mean curve of this many specimens
+  // Per summary, what a mean curve of target_replicas runs gives less what one run gives
+  // (mean_curve_offset), from the usable replicate runs; the likelihood compares the observed with
+  // the emulated mean plus it. Unset: zero, the
+  // observed summaries are taken as the mean of the specimens' own (the analytic stand-ins).
+  std::function<std::vector<double>(const std::vector<DesignPoint>& replicates)> mean_curve_offset;
   // How the noise covariance's own uncertainty enters the likelihood (step 1 above).
   enum class NoiseModel { student_t, inflated_normal };
   NoiseModel noise_model = NoiseModel::inflated_normal;
@@ -126,6 +133,7 @@ struct BayesResult {
   std::vector<double> inflation;                 // per summary: likelihood scale over the sample covariance S
   std::vector<double> dof;                       // per summary: its block's Student-t degrees of freedom (0: normal)
   int replicates_ok = 0;
+  std::vector<double> mean_curve_offset;         // per summary (BayesOptions::mean_curve_offset), or empty
   EmulatedLikelihood likelihood;
   ChainResult chains;                            // normalised space
   std::vector<double> map;                       // normalised space

@@ -1,5 +1,9 @@
 #include "summaries.hpp"
 
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
 #include <algorithm>
 #include <cmath>
 
@@ -38,6 +42,35 @@ std::vector<double> curve_summaries(const std::vector<double>& eps, const std::v
     e0 = eps[i], q0 = q[i];
   }
   return s;
+}
+
+std::vector<double> mean_curve_offset(const std::vector<double>& eps, const std::vector<std::vector<double>>& q_curves, int n,
+                                      size_t summary_count, uint64_t seed, int subsets) {
+  std::vector<double> offset(summary_count, 0.0);
+  if (n <= 1) return offset;
+  const size_t k = q_curves.size();
+  if (static_cast<size_t>(n) > k)
+    throw std::invalid_argument("mean_curve_offset: a mean of " + std::to_string(n) + " curves from " + std::to_string(k) + " runs");
+  double own[2] = {0, 0};
+  for (const auto& q : q_curves) {
+    const std::vector<double> s = curve_summaries(eps, q, {});
+    own[0] += s[0] / static_cast<double>(k), own[1] += s[1] / static_cast<double>(k);
+  }
+  std::mt19937_64 rng(seed);  // its sequence is fixed by the standard; the draw below avoids the library's distributions
+  std::vector<size_t> pick(k);
+  std::vector<double> mean(eps.size());
+  double sum[2] = {0, 0};
+  for (int r = 0; r < subsets; ++r) {
+    std::iota(pick.begin(), pick.end(), size_t{0});
+    for (int i = 0; i < n; ++i) std::swap(pick[i], pick[i + rng() % (k - i)]);  // partial Fisher-Yates
+    std::fill(mean.begin(), mean.end(), 0.0);
+    for (int i = 0; i < n; ++i)
+      for (size_t j = 0; j < eps.size(); ++j) mean[j] += q_curves[pick[i]][j] / n;
+    const std::vector<double> s = curve_summaries(eps, mean, {});
+    sum[0] += s[0], sum[1] += s[1];
+  }
+  for (int c = 0; c < 2 && c < static_cast<int>(summary_count); ++c) offset[c] = sum[c] / subsets - own[c];
+  return offset;
 }
 
 }  // namespace demcal

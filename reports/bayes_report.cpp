@@ -165,7 +165,9 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
                         "points{} of `{}`.\n",
                         b.runs, 100 * b.q_coverage, b.ev_lab.empty() ? "" : fmt::format(" and {:.0f} % of its eps_v points", 100 * b.ev_coverage),
                         fs::path(b.file).filename().string());
-  md += "\n## Summaries matched\n\n| summary | lab | emulated at MAP +- emulator sd | packing noise sd (one run) |\n|---|---|---|---|\n";
+  md += "\n## Summaries matched\n\n";
+  if (!r.summaries_note.empty()) md += r.summaries_note + "\n\n";
+  md += "| summary | lab | emulated at MAP +- emulator sd | packing noise sd (one run) |\n|---|---|---|---|\n";
   for (const BayesSummaryRow& s : r.summaries)
     md += fmt::format("| {} | {} | {} +- {} | {} |\n", s.name, g(s.observed), g(s.emulated_at_map), g(s.emulator_sd), g(s.noise_sd));
   md += "\n## Sensitivity (Sobol indices on the emulator means, 95 % bootstrap intervals)\n\n"

@@ -296,6 +296,27 @@ TEST(Bayes, CurveSummaries) {
   EXPECT_TRUE(std::isnan(curve_summaries(eps, std::vector<double>(40, -1.0), {})[0]));
 }
 
+TEST(Bayes, AMeanCurvePeaksLowerThanItsRuns) {
+  // Two runs that peak at 2 at different strains: their mean curve [0, 1, 1] peaks at 1, so a
+  // mean-curve target's log q_peak is log 1 - log 2 below the runs' own. E50: the runs have 2 and 2/3
+  // (half the peak at strain 0.5 and 1.5), the mean curve 1 (0.5 at strain 0.5).
+  const std::vector<double> eps = {0, 1, 2};
+  const std::vector<std::vector<double>> runs = {{0, 2, 0}, {0, 0, 2}};
+  const auto off = mean_curve_offset(eps, runs, 2, 3, 7);
+  ASSERT_EQ(off.size(), 3u);
+  EXPECT_NEAR(off[0], -std::log(2.0), 1e-12);
+  EXPECT_NEAR(off[1], std::log(1.0) - 0.5 * (std::log(2.0) + std::log(2.0 / 3.0)), 1e-12);
+  EXPECT_EQ(off[2], 0.0);  // the end value of a mean curve is the mean of the ends
+  // One specimen, or runs that are all alike: nothing to correct.
+  EXPECT_EQ(mean_curve_offset(eps, runs, 1, 3, 7), std::vector<double>(3, 0.0));
+  const std::vector<std::vector<double>> alike(5, std::vector<double>{0, 1.5, 1});
+  for (double v : mean_curve_offset(eps, alike, 3, 2, 7)) EXPECT_NEAR(v, 0.0, 1e-12);  // rounding of 1000 summed logs
+  // Random 3-subsets of 5 different runs: a mean never peaks above its highest run, and here below the mean peak.
+  const std::vector<std::vector<double>> five = {{0, 2, 1}, {0, 1, 2}, {0, 1.8, 1.2}, {0, 1.1, 1.9}, {0, 1.5, 1.5}};
+  EXPECT_LT(mean_curve_offset(eps, five, 3, 2, 7)[0], 0.0);
+  EXPECT_THROW(mean_curve_offset(eps, runs, 3, 3, 7), std::invalid_argument);  // a mean of 3 from 2 runs
+}
+
 TEST(Prediction, DrawsArePickedEvenlyThroughInterleavedChainsAndReadBackFromTheCsv) {
   // Two chains of four draws: interleaved c1[0], c2[0], c1[1], ...; four picks take every second.
   std::vector<std::vector<std::vector<double>>> chains(2);
