@@ -1102,7 +1102,7 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable; default: [calibration] parameters)");
   calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA (repeatable; default: [calibration] targets)");
   calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else 3)");
-  calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target is the mean of, for the packing-noise interval (default: [calibration] target_replicas, else 1)");
+  calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target curve is the mean curve of: it sets the target's noise and, with --method bayes, what such a mean does to its peak (default: [calibration] target_replicas, else 1)");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
   calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else 60)");
   calibrate_cmd->add_option("--threads", cal.threads, "runs at once (default: the cores over --threads-per-run)");
