@@ -53,6 +53,10 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   // A target of several specimens is their mean curve: what such a mean gives is measured on the
   // replicates' curves (summaries.hpp, mean_curve_offset).
   const int specimens = static_cast<int>(std::lround(problem.target_replicas));
+  if (specimens > o.replicates)
+    throw SpecError(fmt::format("--target-replicas {}: a target that is the mean curve of {} specimens needs at least as many "
+                                "replicate runs to measure what such a mean does, and --replicates is {}",
+                                problem.target_replicas, specimens, o.replicates));
   o.mean_curve_offset = [&](const std::vector<DesignPoint>& replicates) {
     std::vector<double> out;
     for (size_t t = 0; t < problem.targets.size(); ++t) {

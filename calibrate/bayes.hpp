@@ -47,8 +47,8 @@ struct BayesOptions {
   double target_replicas = 1;  // the observed curve is the mean curve of this many specimens
   // Per summary, what a mean curve of target_replicas runs gives less what one run gives
   // (mean_curve_offset), from the usable replicate runs; the likelihood compares the observed with
-  // the emulated mean plus it. Unset: zero, the
-  // observed summaries are taken as the mean of the specimens' own (the analytic stand-ins).
+  // the emulated mean plus it. Unset: zero, the observed summaries are taken as the mean of the
+  // specimens' own (the analytic stand-ins).
   std::function<std::vector<double>(const std::vector<DesignPoint>& replicates)> mean_curve_offset;
   // How the noise covariance's own uncertainty enters the likelihood (step 1 above).
   enum class NoiseModel { student_t, inflated_normal };
