@@ -18,5 +18,5 @@ demcal_flags(demcal_bayes_determinism)
 # Packings swapped between demcal and YADE: is an engine difference made compacting or shearing?
 add_executable(demcal_packing_swap packing_swap.cpp)
 set_target_properties(demcal_packing_swap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(demcal_packing_swap PRIVATE demcal_experiments)
+target_link_libraries(demcal_packing_swap PRIVATE demcal_uq)
 demcal_flags(demcal_packing_swap)

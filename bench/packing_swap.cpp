@@ -15,12 +15,14 @@
 // Only positions and radii cross: velocities start at zero and contacts start without shear force,
 // in both engines, so a packing sheared where it was made is the control.
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "run_outputs.hpp"
 #include "triaxial.hpp"
 
 using namespace demcal;
@@ -71,19 +73,6 @@ Cloud read_packing(const std::string& path) {
   return c;
 }
 
-void write_curve(const TriaxialResult& res, const std::string& dir) {
-  std::string cmd = "mkdir -p '" + dir + "'";
-  if (std::system(cmd.c_str()) != 0) throw std::runtime_error(dir + ": cannot create");
-  std::ofstream f(dir + "/curve.csv");
-  f.precision(17);
-  for (int c = 0; c < kCurveColumnCount; ++c) f << (c ? "," : "") << kCurveColumns[c];
-  f << '\n';
-  for (const CurveRow& r : res.curve) {
-    for (int c = 0; c < kCurveColumnCount; ++c) f << (c ? "," : "") << curve_value(r, c);
-    f << '\n';
-  }
-}
-
 int usage() {
   std::cerr << "usage: demcal_packing_swap compact SPEC SEED PACKING.csv [section.key=value ...]\n"
                "       demcal_packing_swap shear SPEC PACKING.csv OUTDIR [section.key=value ...]\n"
@@ -118,7 +107,8 @@ int main(int argc, char** argv) {
       TriaxialResult res;
       res.e0 = void_ratio(s);
       if (std::string bad = shear_triaxially(spec, model, s, res); !bad.empty()) throw std::runtime_error(bad);
-      write_curve(res, argv[4]);
+      std::filesystem::create_directories(argv[4]);
+      write_curve_csv(std::string(argv[4]) + "/curve.csv", res.curve);
       double q_peak = 0;
       for (const CurveRow& r : res.curve) q_peak = std::max(q_peak, r.q_pa);
       std::printf("sheared: e0 %.4f, q_peak %.1f kPa, %ld steps\n", res.e0, q_peak / 1e3, res.shear_steps);
