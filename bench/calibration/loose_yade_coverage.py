@@ -74,10 +74,11 @@ def main():
     for base, post in rows:
         fr = post["material.friction_deg"]
         e = post["material.young_pa"]
-        mark = lambda p, v: "" if float(post[p]["q05"]) <= TRUTH[p] <= float(post[p]["q95"]) else " (miss)"
-        print(f"| {base + 1}-{base + 6} | {float(fr['q05']):.1f}, {float(fr['q50']):.1f}, {float(fr['q95']):.1f}"
-              f"{mark('material.friction_deg', 0)} | {float(e['q05']) / 1e6:.1f}, {float(e['q50']) / 1e6:.1f}, "
-              f"{float(e['q95']) / 1e6:.1f}{mark('material.young_pa', 0)} |")
+        def mark(p):
+            return "" if float(post[p]["q05"]) <= TRUTH[p] <= float(post[p]["q95"]) else " (miss)"
+        print(f"| {base + 1}-{base + 6} | {float(fr['q05']):.2f}, {float(fr['q50']):.2f}, {float(fr['q95']):.2f}"
+              f"{mark('material.friction_deg')} | {float(e['q05']) / 1e6:.1f}, {float(e['q50']) / 1e6:.1f}, "
+              f"{float(e['q95']) / 1e6:.1f}{mark('material.young_pa')} |")
     for p in TRUTH:
         print(f"{p}: {covered[p]} of {len(rows)} nominal 90 % intervals cover the truth; "
               f"median below the truth in {below[p]} of {len(rows)}")
