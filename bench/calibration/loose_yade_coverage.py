@@ -58,30 +58,27 @@ def main():
         post = calibrate(target, os.path.join(out, f"cal_{base + 1}"))
         rows.append((base, post))
 
-    covered = {p: 0 for p in TRUTH}
-    below = {p: 0 for p in TRUTH}
+    # One verdict per target and parameter, used by the CSV, the table and the counts.
+    verdicts = [(base, post, {p: float(post[p]["q05"]) <= truth <= float(post[p]["q95"]) for p, truth in TRUTH.items()})
+                for base, post in rows]
     with open(os.path.join(out, "coverage.csv"), "w") as f:
         f.write("seeds,parameter,truth,q05,q50,q95,covered\n")
-        for base, post in rows:
+        for base, post, inside in verdicts:
             for p, truth in TRUTH.items():
-                q05, q50, q95 = (float(post[p][k]) for k in ("q05", "q50", "q95"))
-                inside = q05 <= truth <= q95
-                covered[p] += inside
-                below[p] += q50 < truth
-                f.write(f"{base + 1}-{base + 6},{p},{truth},{q05},{q50},{q95},{int(inside)}\n")
+                f.write(f"{base + 1}-{base + 6},{p},{truth},{post[p]['q05']},{post[p]['q50']},{post[p]['q95']},{int(inside[p])}\n")
     print("| target (YADE seeds) | friction q05, q50, q95 (deg) | E q05, q50, q95 (MPa) |")
     print("|---|---|---|")
-    for base, post in rows:
-        fr = post["material.friction_deg"]
-        e = post["material.young_pa"]
-        def mark(p):
-            return "" if float(post[p]["q05"]) <= TRUTH[p] <= float(post[p]["q95"]) else " (miss)"
+    for base, post, inside in verdicts:
+        fr, e = post["material.friction_deg"], post["material.young_pa"]
+        miss = {p: "" if inside[p] else " (miss)" for p in TRUTH}
         print(f"| {base + 1}-{base + 6} | {float(fr['q05']):.2f}, {float(fr['q50']):.2f}, {float(fr['q95']):.2f}"
-              f"{mark('material.friction_deg')} | {float(e['q05']) / 1e6:.1f}, {float(e['q50']) / 1e6:.1f}, "
-              f"{float(e['q95']) / 1e6:.1f}{mark('material.young_pa')} |")
-    for p in TRUTH:
-        print(f"{p}: {covered[p]} of {len(rows)} nominal 90 % intervals cover the truth; "
-              f"median below the truth in {below[p]} of {len(rows)}")
+              f"{miss['material.friction_deg']} | {float(e['q05']) / 1e6:.1f}, {float(e['q50']) / 1e6:.1f}, "
+              f"{float(e['q95']) / 1e6:.1f}{miss['material.young_pa']} |")
+    for p, truth in TRUTH.items():
+        covered = sum(inside[p] for _, _, inside in verdicts)
+        below = sum(float(post[p]["q50"]) < truth for _, post, _ in verdicts)
+        print(f"{p}: {covered} of {len(rows)} nominal 90 % intervals cover the truth; "
+              f"median below the truth in {below} of {len(rows)}")
     return 0
 
 
