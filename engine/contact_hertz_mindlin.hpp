@@ -48,7 +48,7 @@ inline PairResult hertz_mindlin_pair_force(const HertzMindlinModuli& m, double t
   const double fn = (4.0 / 3.0) * m.effective_young_pa * contact_radius_m * overlap;
   const double ks = 8.0 * m.effective_shear_pa * contact_radius_m;
   update_shear_force(shear, ks, fn, tan_phi, dt, n, ri, rj, vi, vj, wi, wj);
-  return pair_result(n, fn, shear, overlap, ri, rj);
+  return pair_result(n, fn, ks, shear, overlap, ri, rj);
 }
 
 inline WallContact hertz_mindlin_wall_force(const HertzMindlinModuli& m, double r, double overlap) {
@@ -60,7 +60,7 @@ inline WallContact hertz_mindlin_wall_force(const HertzMindlinModuli& m, double 
 // material (class 0), pair_between() and wall_of() for classes given (Model::extra_materials), with
 // each class pair's moduli computed once.
 struct HertzMindlinContact {
-  explicit HertzMindlinContact(const Model& model) : moduli(hertz_mindlin_moduli(model.law)) {
+  explicit HertzMindlinContact(const Model& model) : moduli(hertz_mindlin_moduli(model.law)), alpha(model.law.rolling_stiffness) {
     const ContactLaw* laws[kMaxMaterials] = {&model.law};
     const int classes = 1 + static_cast<int>(model.extra_materials.size());
     for (int c = 1; c < classes; ++c) laws[c] = &model.extra_materials[c - 1].law;
@@ -76,9 +76,15 @@ struct HertzMindlinContact {
                           Vec3 vj, Vec3 wi, Vec3 wj, Vec3& shear) const {
     return hertz_mindlin_pair_force(between[ci][cj], tan_phi, dt, ri, rj, d, dist, vi, vj, wi, wj, shear);
   }
+  // The relative rolling spring kr = alpha ks R1 R2 (contact_rolling.hpp), with the pair's no-slip
+  // ks = 8 G* sqrt(R* d) at its current overlap: the spring stiffens with the contact, as ks does.
+  double relative_rolling_stiffness(double ri, double rj, const PairResult& c) const {
+    return alpha * c.shear_stiffness_n_m * ri * rj;
+  }
   WallContact wall(double r, double overlap) const { return hertz_mindlin_wall_force(moduli, r, overlap); }
   WallContact wall_of(int c, double r, double overlap) const { return hertz_mindlin_wall_force(between[c][c], r, overlap); }
   HertzMindlinModuli moduli;
+  double alpha;  // the relative convention's rolling_stiffness
   HertzMindlinModuli between[kMaxMaterials][kMaxMaterials] = {};
 };
 

@@ -1,9 +1,19 @@
 #pragma once
-// The contact-law registry (LAMMPS GRANULAR's gran_sub_mod_register.cpp is the model): a law is one
-// header with its pair and wall functions (contact_<name>.hpp) plus one row of kContactLaws
-// (contact_laws.cpp) naming it, saying what it supports and how it estimates the critical time step.
-// The force stage (forces.cpp) runs one instantiation of its loop per law; walls are partners of
-// the same law (a virtual sphere of the particle's radius and material, as YADE's Ig2_Box_Sphere).
+// The contact-law registry (LAMMPS GRANULAR's gran_sub_mod_register.cpp is the model). A law is:
+// 1. one header, contact_<name>.hpp, with its pair and wall functions and a struct the force stage
+//    instantiates its loops with (LinearContact, HertzMindlinContact are the examples), built from
+//    the Model and providing
+//      PairResult pair(tan_phi, dt, ri, rj, d, dist, vi, vj, wi, wj, shear&)   two class-0 spheres
+//      PairResult pair_between(ci, cj, ...)                                    spheres of classes ci, cj
+//      WallContact wall(r, overlap), wall_of(c, r, overlap)                    a sphere against a wall
+//      double relative_rolling_stiffness(ri, rj, const PairResult&)            kr = alpha ks R1 R2
+//    where the PairResult carries the pair's forces, torques and its ks at this contact;
+// 2. one row of kContactLaws (contact_laws.cpp): its name in a spec, the keys it reads, what it
+//    supports and how it estimates the critical time step;
+// 3. one case in with_contact_law (forces.cpp), the only place the force stage names the laws.
+// Walls are partners of the same law (a virtual sphere of the particle's radius and material, as
+// YADE's Ig2_Box_Sphere). Rolling resistance is a sub-model every law carries (contact_rolling.hpp):
+// the force stage updates it after the law's pair force, from the law's ks.
 #include <span>
 #include <string>
 #include <string_view>
@@ -13,16 +23,31 @@ namespace demcal {
 
 enum class ContactLawKind { linear, hertz_mindlin };
 
+// How the rolling spring and its limit are set (contact_rolling.hpp). Either goes with either law.
+//   relative: kr = rolling_stiffness * ks * R1 R2, ks the law's tangential stiffness at the contact
+//     (linear: ratio kn; hertz_mindlin: 8 G* a, so kr grows with the overlap), limit eta Fn min(R1, R2);
+//     particle pairs only (YADE's CohFrictMat alphaKr / etaRoll).
+//   yade_mindlin: kr = rolling_stiffness_nm_per_rad, a constant, limit eta |Fn| (R1 + R2)/2, and the
+//     walls' contacts turn it too with R the sphere's (YADE's Ip2_FrictMat_FrictMat_MindlinPhys krot,
+//     eta, with Law2_ScGeom_MindlinPhys_Mindlin includeMoment and ktwist 0).
+enum class RollingConvention { relative, yade_mindlin };
+
 // The parameters every law reads from; each law uses its own subset (ContactLawInfo::keys).
 struct ContactLaw {
   ContactLawKind kind = ContactLawKind::linear;
   double young_pa = 15e6;
   double stiffness_ratio = 0.25;  // linear: ks/kn, YADE's FrictMat "poisson"
   double poisson_ratio = 0.25;    // hertz_mindlin: Poisson's ratio nu of the grains (and walls)
-  // Rolling resistance between particles (contact_rolling.hpp): kr = rolling_stiffness * ks * R1 R2,
-  // on when > 0. Its plastic limit (rolling_friction) lives in State, since the protocol switches it.
-  double rolling_stiffness = 0;
-  bool rolling() const { return rolling_stiffness > 0; }
+  // Rolling resistance (contact_rolling.hpp), on when the convention's stiffness is > 0. Its plastic
+  // limit eta (rolling_friction) lives in State, since the protocol switches it like friction.
+  RollingConvention rolling_convention = RollingConvention::relative;
+  double rolling_stiffness = 0;             // relative: alpha, kr = alpha ks R1 R2
+  double rolling_stiffness_nm_per_rad = 0;  // yade_mindlin: kr itself
+  bool rolling() const {
+    return rolling_convention == RollingConvention::relative ? rolling_stiffness > 0 : rolling_stiffness_nm_per_rad > 0;
+  }
+  // Whether the six walls' contacts carry a rolling moment too (one per sphere and wall, in State).
+  bool rolling_at_walls() const { return rolling() && rolling_convention == RollingConvention::yade_mindlin; }
 };
 
 struct ContactLawInfo {

@@ -29,7 +29,7 @@ const ContactLawInfo kContactLaws[] = {
      true, true, "PWaveTimeStep R sqrt(rho/E)", linear_time_step},
     {ContactLawKind::hertz_mindlin, "hertz_mindlin", "young_pa, poisson_ratio",
      "Hertz normal force (4/3) E* sqrt(R*) d^1.5, no-slip Mindlin ks = 8 G* sqrt(R* d), Coulomb cap (YADE MindlinPhys + Mindlin)",
-     false, false, "Rayleigh time step pi R sqrt(rho/G)/(0.1631 nu + 0.8766)", hertz_mindlin_time_step},
+     true, false, "Rayleigh time step pi R sqrt(rho/G)/(0.1631 nu + 0.8766)", hertz_mindlin_time_step},
 };
 }  // namespace
 

@@ -1,6 +1,7 @@
 // Force stage: particle-particle contacts over the Verlet list, then particle-wall contacts. The
-// loops are written once and instantiated per contact law (contact_law.hpp); the switch at the
-// bottom is the only place that names the laws.
+// loops are written once and instantiated per contact law (contact_law.hpp); with_contact_law at
+// the bottom is the only place that names the laws. Rolling resistance (contact_rolling.hpp) is a
+// sub-model of every law: its moment is updated after the law's pair force, from the law's ks.
 //
 // Bit-identical for every thread count (Model::threads). One thread walks the rows and scatters:
 // pair k of row i adds its force to i's row sum and subtracts it from force[j] at once, then the
@@ -18,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include "contact_hertz_mindlin.hpp"
 #include "contact_linear.hpp"
@@ -44,6 +46,9 @@ struct ForceArrays {
   const uint32_t* partner;
   Vec3* shear;
   Vec3* rolling;  // null without rolling resistance
+  bool rolling_constant;       // yade_mindlin: kr is rolling_kr for every pair; relative: the law's
+  double rolling_kr;
+  Vec3* wall_rolling;          // six per sphere (State::wall_rolling_moment_nm); null unless rolling_at_walls
   // Per sphere its material class, null with one material (Model::extra_materials empty); then
   // every pair takes the single-material path, bit for bit what it was before classes existed.
   const uint8_t* material;
@@ -59,6 +64,9 @@ struct ForceArrays {
         partner(s.neighbors.partner.data()), shear(s.neighbors.shear_force_n.data()),
         // build_neighbors carries a rolling moment per pair when the law has rolling stiffness.
         rolling(model.law.rolling() ? s.neighbors.rolling_moment_nm.data() : nullptr),
+        rolling_constant(model.law.rolling_convention == RollingConvention::yade_mindlin),
+        rolling_kr(model.law.rolling_stiffness_nm_per_rad),
+        wall_rolling(model.law.rolling_at_walls() ? s.wall_rolling_moment_nm.data() : nullptr),
         material(model.extra_materials.empty() || s.material_class.empty() ? nullptr : s.material_class.data()),
         class_tan{s.friction_tan}, wall_blocks(s.walls.blocks.data()), wall_block_count(static_cast<int>(s.walls.blocks.size())) {
     // touch_blocks fills a fixed array of kMaxWallBlocks: more blocks is a protocol's bug, refused here.
@@ -176,10 +184,38 @@ template <class Law, bool kClasses>
     c = law.pair_between(ci, cj, std::min(a.class_tan[ci], a.class_tan[cj]), a.dt, ri, a.rad[j], d, dist, a.vel[i],
                          a.vel[j], a.ang[i], a.ang[j], a.shear[k]);
   }
-  if (a.rolling)
-    update_rolling_moment(model.law, a.eta, a.dt, ri, a.rad[j], (1.0 / dist) * d, c.normal_force_n, a.ang[i], a.ang[j],
-                          a.rolling[k]);
+  if (a.rolling) {
+    const double rj = a.rad[j];
+    const double kr = a.rolling_constant ? a.rolling_kr : law.relative_rolling_stiffness(ri, rj, c);
+    update_rolling_moment(kr, a.eta * c.normal_force_n * rolling_limit_lever_m(model.law, ri, rj), a.dt, (1.0 / dist) * d,
+                          a.ang[i], a.ang[j], a.rolling[k]);
+  }
   return true;
+}
+
+// YADE's Mindlin convention turns the rolling moment at the six walls' contacts too (a wall is the
+// pair's other body, at rest, and the lever the sphere's radius): updates sphere i's six slots (a
+// wall it does not touch clears its slot) and returns their sum, the torque on i. Wall blocks carry
+// none (the shear box refuses the convention).
+template <class Law, bool kClasses>
+inline Vec3 wall_rolling_moments(const Law& law, const ForceArrays& a, size_t i) {
+  const double ri = a.rad[i];
+  Vec3* slot = a.wall_rolling + 6 * i;
+  Vec3 total{};
+  for (int w = 0; w < 6; ++w) {
+    const int axis = w / 2;
+    const double gap = w % 2 == 0 ? a.pos[i][axis] - a.wall_lo[axis] : a.wall_hi[axis] - a.pos[i][axis];
+    if (gap >= ri) {
+      slot[w] = Vec3{};
+      continue;
+    }
+    Vec3 n{};  // from the sphere to the wall
+    n[axis] = w % 2 == 0 ? -1.0 : 1.0;
+    const WallContact c = wall_force_of<Law, kClasses>(law, a, i, ri - gap);
+    update_rolling_moment(a.rolling_kr, a.eta * c.force_n * ri, a.dt, n, a.ang[i], Vec3{}, slot[w]);
+    total += slot[w];
+  }
+  return total;
 }
 
 // With advance_spheres, each free sphere is advanced once its row has completed its force (no later
@@ -206,7 +242,10 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
       if (a.rolling) ti += a.rolling[k], a.torque[j] -= a.rolling[k];
       if (with_stats) sums.add_pair(c.normal_force_n, a.shear[k]);
     }
-    if (meets_walls(s, i)) wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, &sums, with_stats);
+    if (meets_walls(s, i)) {
+      wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, &sums, with_stats);
+      if (a.wall_rolling) ti += wall_rolling_moments<Law, kClasses>(law, a, i);
+    }
     a.force[i] += fi;
     a.torque[i] += ti;
     if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(max_disp2, advance(i));
@@ -270,6 +309,7 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
       }
       if (meets_walls(s, i) && wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, nullptr, false))
         touchers.push_back({static_cast<uint32_t>(i), a.pos[i]});
+      if (a.wall_rolling && meets_walls(s, i)) ti += wall_rolling_moments<Law, kClasses>(law, a, i);
       if (i_gathered) {  // its row sum, added after its shares in pass 2 (stored as is: 0 + x is not x for x = -0)
         a.force[i] = fi;
         a.torque[i] = ti;
@@ -354,6 +394,7 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
   ForceArrays a(frozen, const_cast<State&>(s));  // reads only; the histories are the copies' below
   a.start = nl.row_start.data(), a.partner = nl.partner.data(), a.shear = nl.shear_force_n.data();
   a.rolling = model.law.rolling() ? nl.rolling_moment_nm.data() : nullptr;
+  a.wall_rolling = nullptr;  // the list holds forces; the walls' moments are not among them
   ContactList out;
   for (size_t i = 0; i < a.n; ++i) {
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
@@ -392,38 +433,46 @@ ContactList contacts_of(const Law& law, const Model& model, const State& s) {
 
 // Spheres of more than one material take the instantiation that reads their classes; one material
 // keeps the loop it had before classes existed (the check per pair cost 15 % at 5000 spheres).
+// The one place that names the laws: calls body(law, classes) with the Model's law object and
+// classes a std::bool_constant.
 namespace {
 bool has_classes(const Model& model, const State& s) { return !model.extra_materials.empty() && !s.material_class.empty(); }
-}  // namespace
 
-ContactList list_contacts(const Model& model, const State& s) {
+template <class Body>
+auto with_contact_law(const Model& model, const State& s, Body&& body) {
   const bool classes = has_classes(model, s);
   switch (model.law.kind) {
-    case ContactLawKind::linear:
-      return classes ? contacts_of<LinearContact, true>(LinearContact(model), model, s)
-                     : contacts_of<LinearContact, false>(LinearContact(model), model, s);
-    case ContactLawKind::hertz_mindlin:
-      return classes ? contacts_of<HertzMindlinContact, true>(HertzMindlinContact(model), model, s)
-                     : contacts_of<HertzMindlinContact, false>(HertzMindlinContact(model), model, s);
-  }
-  return {};
-}
-
-namespace {
-double force_stage(const Model& model, State& s, bool with_stats, bool advance_spheres) {
-  const bool classes = has_classes(model, s);
-  switch (model.law.kind) {
-    case ContactLawKind::linear:
-      return classes ? contact_pass<LinearContact, true>(LinearContact(model), model, s, with_stats, advance_spheres)
-                     : contact_pass<LinearContact, false>(LinearContact(model), model, s, with_stats, advance_spheres);
-    case ContactLawKind::hertz_mindlin:
-      return classes
-                 ? contact_pass<HertzMindlinContact, true>(HertzMindlinContact(model), model, s, with_stats, advance_spheres)
-                 : contact_pass<HertzMindlinContact, false>(HertzMindlinContact(model), model, s, with_stats, advance_spheres);
+    case ContactLawKind::linear: {
+      const LinearContact law(model);
+      return classes ? body(law, std::true_type{}) : body(law, std::false_type{});
+    }
+    case ContactLawKind::hertz_mindlin: {
+      const HertzMindlinContact law(model);
+      return classes ? body(law, std::true_type{}) : body(law, std::false_type{});
+    }
   }
   throw std::logic_error("unknown contact law");
 }
+
+// The walls' rolling moments have one slot per sphere and wall, kept as spheres are added.
+void size_wall_rolling(const Model& model, State& s) {
+  if (model.law.rolling_at_walls() && s.wall_rolling_moment_nm.size() != 6 * s.size())
+    s.wall_rolling_moment_nm.resize(6 * s.size());
+}
+
+double force_stage(const Model& model, State& s, bool with_stats, bool advance_spheres) {
+  size_wall_rolling(model, s);
+  return with_contact_law(model, s, [&](const auto& law, auto classes) {
+    return contact_pass<std::decay_t<decltype(law)>, decltype(classes)::value>(law, model, s, with_stats, advance_spheres);
+  });
+}
 }  // namespace
+
+ContactList list_contacts(const Model& model, const State& s) {
+  return with_contact_law(model, s, [&](const auto& law, auto classes) {
+    return contacts_of<std::decay_t<decltype(law)>, decltype(classes)::value>(law, model, s);
+  });
+}
 
 void compute_forces(const Model& model, State& s, bool with_stats) { force_stage(model, s, with_stats, false); }
 

@@ -15,7 +15,8 @@ namespace demcal {
 // registry kept every hash; the hertz_mindlin run was added with the law (no stored run changed).
 // Threads inside a run (forces.cpp) keep every hash at every thread count. The fouled run was pinned
 // when the fines' own material came (its curves checked byte-equal to the build before); the
-// fines_own_material run was added with it.
+// fines_own_material run was added with it. Rolling resistance as a sub-model of both laws kept every
+// hash; the hertz_mindlin_rolling and hertz_mindlin_yade_rolling runs were added with it.
 inline constexpr const char* kPhysicsId = "physics-2";
 
 struct GoldenHash {
@@ -33,6 +34,8 @@ inline constexpr GoldenHash kGoldenHashes[] = {
     {"hertz_mindlin", "c04234718f4a8938e96e1ae8b51633fc"},
     {"fouled", "08cb651822a5c1cf03ddfdaa4f8b222d"},
     {"fines_own_material", "63045dc1adabc659efd41b5d24527cff"},
+    {"hertz_mindlin_rolling", "3e99eb41ac70fa96da04986105ef1ff0"},
+    {"hertz_mindlin_yade_rolling", "389bcbd3e124d88e45595c5a763123a5"},
 };
 
 }  // namespace demcal

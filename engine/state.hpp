@@ -165,6 +165,9 @@ struct State {
   std::vector<int32_t> clump_of;       // per sphere: its clump, or -1; empty when there are no clumps
   std::vector<char> wall_free;         // per sphere: 1 = meets no wall (a heap's carpet); empty: all meet walls
   std::vector<uint8_t> material_class; // per sphere: 0 = Model::law, c = Model::extra_materials[c - 1]; empty: all 0
+  // Six per sphere (6 i + w): the rolling moment on i at wall w's contact, when the law turns one
+  // there (ContactLaw::rolling_at_walls; sized by the force stage); empty otherwise.
+  std::vector<Vec3> wall_rolling_moment_nm;
   Clumps clumps;
   Bonds bonds;
 
@@ -191,6 +194,7 @@ struct State {
     if (!clump_of.empty()) clump_of.push_back(-1);
     if (!wall_free.empty()) wall_free.push_back(0);
     if (!material_class.empty()) material_class.push_back(0);
+    if (!wall_rolling_moment_nm.empty()) wall_rolling_moment_nm.resize(6 * size());
     return i;
   }
   // Every per-sphere array to n entries (new ones zero).
@@ -201,6 +205,7 @@ struct State {
     if (!clump_of.empty()) clump_of.resize(n, -1);
     if (!wall_free.empty()) wall_free.resize(n, 0);
     if (!material_class.empty()) material_class.resize(n, 0);
+    if (!wall_rolling_moment_nm.empty()) wall_rolling_moment_nm.resize(6 * n);
   }
 };
 

@@ -136,6 +136,13 @@ ShearBoxResult run_shear_box(const TriaxialSpec& spec, const ShearBoxOptions& o,
     res.outcome = Outcome::bad_input(why);
     return res;
   }
+  if (spec.rolling == RollingConvention::yade_mindlin && spec.rolling_stiffness_nm_per_rad > 0) {
+    // That convention turns a moment at every wall's contact, and the box's split sides are blocks.
+    res.outcome = Outcome::bad_input(spec.source + ": key 'material.rolling_convention': \"yade_mindlin\" turns rolling moments "
+                                     "at the walls, which the shear box's blocks do not carry; use rolling_convention = "
+                                     "\"relative\" (particle pairs only) in the shear box");
+    return res;
+  }
 
   // ---- the loose column: grains at random, no overlaps, in the box's footprint ----
   const size_t n = static_cast<size_t>(spec.particles);

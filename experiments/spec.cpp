@@ -62,8 +62,10 @@ const KeyRule kRules[] = {
     {"material", "poisson_ratio", Kind::number, "0.25", 0, 0.5, false, true, "hertz_mindlin law: Poisson's ratio nu of grains and walls", FIELD(poisson_ratio)},
     {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees", FIELD(friction_deg)},
     {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient", FIELD(damping)},
-    {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance", FIELD(rolling_stiffness)},
-    {"material", "rolling_friction", Kind::number, "0.0", 0, 2, false, false, "rolling moment limit eta * Fn * min(R1, R2) (YADE etaRoll); 0 = no rolling resistance", FIELD(rolling_friction)},
+    {"material", "rolling_convention", Kind::text, "\"relative\"", 0, 0, false, false, "rolling resistance, with either law: \"relative\" (kr = rolling_stiffness * ks * R1 R2 with the law's own ks at the contact, limit rolling_friction * Fn * min(R1, R2), particle pairs only: YADE's CohFrictMat) or \"yade_mindlin\" (kr = rolling_stiffness_nm_per_rad, limit rolling_friction * Fn * (R1 + R2)/2, walls included: YADE's MindlinPhys krot, eta with includeMoment)", FIELD(rolling_convention)},
+    {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling_convention \"relative\": rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance", FIELD(rolling_stiffness)},
+    {"material", "rolling_stiffness_nm_per_rad", Kind::number, "0.0", 0, inf, false, false, "rolling_convention \"yade_mindlin\": the rolling spring kr itself, N m/rad (YADE krot); 0 = no rolling resistance", FIELD(rolling_stiffness_nm_per_rad)},
+    {"material", "rolling_friction", Kind::number, "0.0", 0, 2, false, false, "rolling moment limit eta: |M| <= eta * Fn * min(R1, R2) (relative; YADE etaRoll) or eta * Fn * (R1 + R2)/2 (yade_mindlin; YADE eta); 0 = no rolling resistance", FIELD(rolling_friction)},
     {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa", FIELD(confining_pa)},
     {"triaxial", "compaction_friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees", FIELD(compaction_friction_deg)},
     {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression", FIELD(compaction_rolling_friction)},
@@ -308,6 +310,11 @@ std::string text(const toml::table& root, const char* section, const char* key) 
   return *root[section][key].value<std::string>();
 }
 
+// Any rolling key set above zero (the spring or either limit).
+bool rolling_requested(const TriaxialSpec& s) {
+  return s.rolling_stiffness > 0 || s.rolling_stiffness_nm_per_rad > 0 || s.rolling_friction > 0 || s.compaction_rolling_friction > 0;
+}
+
 // material.law names a row of the contact-law registry; keys another law reads are refused when
 // set and kept out of the canonical text, so that linear specs keep their run keys.
 // given_material: the [material] keys the spec set itself (before defaults were filled in).
@@ -327,9 +334,34 @@ void check_contact_law(TriaxialSpec& s, const std::string& source, const std::se
                         "\" does not read it (it reads " + law->keys + ")");
       material.erase(key);
     }
-  if (!law->rolling_resistance && (s.rolling_stiffness > 0 || s.rolling_friction > 0 || s.compaction_rolling_friction > 0))
+  if (!law->rolling_resistance && rolling_requested(s))
     throw SpecError(source + ": keys 'material.rolling_*': rolling resistance is not offered with material.law = \"" + s.law +
-                    "\" (only with \"linear\"); set rolling_stiffness and rolling_friction to 0");
+                    "\"; set rolling_stiffness and rolling_friction to 0");
+}
+
+// Each convention reads its own stiffness key; the other one is refused when set. A spec without
+// rolling_convention or rolling_stiffness_nm_per_rad keeps the canonical text (and run keys) it had
+// before the second convention existed.
+void check_rolling(TriaxialSpec& s, const std::string& source, const std::set<std::string>& given_material, toml::table& root) {
+  toml::table& material = *root["material"].as_table();
+  if (s.rolling_convention == "relative") {
+    s.rolling = RollingConvention::relative;
+    if (given_material.count("rolling_stiffness_nm_per_rad"))
+      throw SpecError(source + ": key 'material.rolling_stiffness_nm_per_rad': set, but material.rolling_convention is "
+                      "\"relative\", which reads rolling_stiffness (kr = rolling_stiffness * ks * R1 R2); set rolling_convention = "
+                      "\"yade_mindlin\" for a constant kr");
+    material.erase("rolling_convention");
+    material.erase("rolling_stiffness_nm_per_rad");
+  } else if (s.rolling_convention == "yade_mindlin") {
+    s.rolling = RollingConvention::yade_mindlin;
+    if (given_material.count("rolling_stiffness"))
+      throw SpecError(source + ": key 'material.rolling_stiffness': set, but material.rolling_convention is \"yade_mindlin\", "
+                      "which reads rolling_stiffness_nm_per_rad (kr in N m/rad)");
+    material.erase("rolling_stiffness");
+  } else {
+    throw SpecError(source + ": key 'material.rolling_convention': expected \"relative\" or \"yade_mindlin\", got \"" +
+                    s.rolling_convention + "\"");
+  }
 }
 
 // A template's mass properties take a voxel integration (most of a second for 40 spheres), and a
@@ -412,7 +444,7 @@ void check_fines_material(const TriaxialSpec& s, const std::string& source, cons
   if (linear || f.poisson_ratio == s.poisson_ratio) fouling.erase("poisson_ratio");
   if (f.friction_deg == s.friction_deg) fouling.erase("friction_deg");
   if (f.density_kg_m3 == s.density_kg_m3) fouling.erase("density_kg_m3");
-  if (fines_have_own_contact_material(s) && (s.rolling_stiffness > 0 || s.rolling_friction > 0 || s.compaction_rolling_friction > 0))
+  if (fines_have_own_contact_material(s) && rolling_requested(s))
     throw SpecError(source + ": keys 'fouling.young_pa', 'fouling.friction_deg' (the fines' own material) with rolling resistance "
                     "(material.rolling_*): rolling between two materials is not mixed; give the fines the ballast's material or "
                     "set rolling_stiffness and rolling_friction to 0");
@@ -516,6 +548,7 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
     root["sample"].as_table()->erase("clump_choice");  // one template: the canonical text and run keys it had
   }
   check_contact_law(s, source, given_material, root);
+  check_rolling(s, source, given_material, root);
   if (s.sizes.fine_mass_fraction > 0) {
     if (!(s.sizes.fine_diameter_m > 0))
       throw SpecError(source + ": key 'sample.fine_diameter_m': expected a diameter > 0 when sample.fine_mass_fraction > 0");

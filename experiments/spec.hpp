@@ -67,8 +67,11 @@ struct TriaxialSpec {
   double poisson_ratio = 0.25;       // hertz_mindlin law
   double friction_deg = 0;
   double damping = 0.2;
-  double rolling_stiffness = 0;       // kr = value * ks * R1 R2
-  double rolling_friction = 0;        // |M_roll| <= value * Fn * min(R1, R2)
+  std::string rolling_convention = "relative";  // "relative" or "yade_mindlin" (contact_law.hpp)
+  RollingConvention rolling = RollingConvention::relative;  // the same, resolved
+  double rolling_stiffness = 0;       // relative: kr = value * ks * R1 R2
+  double rolling_stiffness_nm_per_rad = 0;  // yade_mindlin: kr
+  double rolling_friction = 0;        // |M_roll| <= value * Fn * lever (min(R1, R2), or (R1 + R2)/2)
 
   // [triaxial]
   double confining_pa = 0;

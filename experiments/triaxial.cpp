@@ -87,6 +87,23 @@ void refuse_stiff_bonds(const TriaxialSpec& spec, double contact_dt, double dt) 
   throw SampleError(m.str());
 }
 
+// A constant rolling spring (rolling_convention "yade_mindlin") is not scaled to the contacts, so it
+// can be stiffer than the time step allows: refused when one spring on the smallest sphere would
+// turn it through more than a radian per step (omega dt > 1; leapfrog is unstable past 2).
+void refuse_stiff_rolling_spring(const TriaxialSpec& spec, const Model& m, const std::vector<double>& radii) {
+  if (!m.law.rolling_at_walls()) return;
+  const double r = *std::min_element(radii.begin(), radii.end());
+  const double inertia = 1.0 / sphere_mass(r, spec.density_kg_m3).inv_inertia;
+  const double kr = m.law.rolling_stiffness_nm_per_rad;
+  if (std::sqrt(inertia / kr) >= m.dt_s) return;
+  std::ostringstream msg;
+  msg.precision(3);
+  msg << spec.source << ": key 'material.rolling_stiffness_nm_per_rad' = " << kr << ": a rolling spring that stiff turns the "
+      << "smallest sphere (radius " << r << " m, inertia " << inertia << " kg m2) through more than a radian per time step ("
+      << m.dt_s << " s); set it at most " << inertia / (m.dt_s * m.dt_s) << " N m/rad, or lower numerics.timestep_factor";
+  throw SampleError(msg.str());
+}
+
 }  // namespace
 
 Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
@@ -95,12 +112,17 @@ Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
   m.law.young_pa = spec.young_pa;
   m.law.stiffness_ratio = spec.stiffness_ratio;
   m.law.poisson_ratio = spec.poisson_ratio;
-  m.law.rolling_stiffness = spec.rolling_friction > 0 || spec.compaction_rolling_friction > 0 ? spec.rolling_stiffness : 0.0;
+  // A spring whose limit is 0 in both phases carries no moment: the law then has no rolling at all.
+  const bool rolling_limit = spec.rolling_friction > 0 || spec.compaction_rolling_friction > 0;
+  m.law.rolling_convention = spec.rolling;
+  m.law.rolling_stiffness = rolling_limit ? spec.rolling_stiffness : 0.0;
+  m.law.rolling_stiffness_nm_per_rad = rolling_limit ? spec.rolling_stiffness_nm_per_rad : 0.0;
   m.density_kg_m3 = spec.density_kg_m3;
   m.damping = spec.damping;
   m.servo = spec.servo;
   m.bond = spec.bonds;
   m.dt_s = spec.timestep_factor * critical_time_step(m.law, radii, spec.density_kg_m3);
+  refuse_stiff_rolling_spring(spec, m, radii);
   double mean_d = 0;
   for (double r : radii) mean_d += 2.0 * r;
   mean_d /= static_cast<double>(radii.size());

@@ -62,6 +62,7 @@ void add_state(StateHash& h, const State& s) {
   h.add(s.position_m), h.add(s.velocity_m_s), h.add(s.angular_velocity), h.add(s.force_n), h.add(s.torque_nm);
   h.add(s.walls.position_m), h.add(s.walls.inward_speed_m_s), h.add(s.walls.force_n), h.add(s.walls.stiffness_used);
   h.add(s.neighbors.partner), h.add(s.neighbors.shear_force_n), h.add(s.neighbors.rolling_moment_nm);
+  if (!s.wall_rolling_moment_nm.empty()) h.add(s.wall_rolling_moment_nm);  // only runs that carry them
   h.add(s.clumps.position_m), h.add(s.clumps.velocity_m_s);
   for (const RigidRotation& r : s.clumps.rotation) h.add(r);
   h.add(s.bonds.rest_distance_m), h.add(s.bonds.broken);
@@ -131,6 +132,11 @@ std::map<std::string, std::string> golden_runs(int threads = 1) {
       400, 6, threads);
   h["heap"] = heap_hash(threads);
   h["hertz_mindlin"] = compression_hash(kHertz, {{"sample.particles", "80"}}, 400, 7, threads);
+  h["hertz_mindlin_rolling"] = compression_hash(
+      kHertz, {{"sample.particles", "80"}, {"material.rolling_stiffness", "0.4"}, {"material.rolling_friction", "0.3"}}, 400, 8, threads);
+  h["hertz_mindlin_yade_rolling"] = compression_hash(
+      kHertz, {{"sample.particles", "80"}, {"material.rolling_convention", "\"yade_mindlin\""},
+               {"material.rolling_stiffness_nm_per_rad", "2000"}, {"material.rolling_friction", "0.3"}}, 400, 8, threads);
   h["fouled"] = fouled_hash(threads, {});
   h["fines_own_material"] = fouled_hash(threads, {{"fouling.young_pa", "3e6"}, {"fouling.friction_deg", "12"}, {"fouling.density_kg_m3", "2000"}});
   return h;

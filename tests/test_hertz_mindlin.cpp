@@ -154,8 +154,25 @@ TEST(HertzMindlin, SpecSelectsTheLawAndRefusesKeysItDoesNotRead) {
             std::string::npos);
   EXPECT_NE(spec_error(kLinear, {{"material.poisson_ratio", "0.3"}}).find("material.poisson_ratio"), std::string::npos);
   EXPECT_NE(spec_error(kHertz, {{"material.stiffness_ratio", "0.3"}}).find("does not read it"), std::string::npos);
-  EXPECT_NE(spec_error(kHertz, {{"material.rolling_friction", "0.1"}, {"material.rolling_stiffness", "0.5"}})
-                .find("rolling resistance is not offered"),
+  // Rolling resistance in either convention; each convention refuses the other's stiffness key, and
+  // a spec without them keeps its canonical text.
+  const TriaxialSpec relative = load_spec(kHertz, {{"material.rolling_friction", "0.1"}, {"material.rolling_stiffness", "0.5"}});
+  EXPECT_EQ(relative.rolling, RollingConvention::relative);
+  EXPECT_EQ(relative.canonical_toml.find("rolling_convention"), std::string::npos);
+  EXPECT_EQ(relative.canonical_toml.find("rolling_stiffness_nm_per_rad"), std::string::npos);
+  EXPECT_EQ(spec.canonical_toml.find("rolling_convention"), std::string::npos);
+  const TriaxialSpec yade = load_spec(kHertz, {{"material.rolling_friction", "0.1"}, {"material.rolling_convention", "\"yade_mindlin\""},
+                                               {"material.rolling_stiffness_nm_per_rad", "3000"}});
+  EXPECT_EQ(yade.rolling, RollingConvention::yade_mindlin);
+  EXPECT_EQ(yade.rolling_stiffness_nm_per_rad, 3000);
+  EXPECT_NE(yade.canonical_toml.find("yade_mindlin"), std::string::npos);
+  EXPECT_EQ(yade.canonical_toml.find("rolling_stiffness ="), std::string::npos);
+  EXPECT_NE(spec_error(kHertz, {{"material.rolling_stiffness_nm_per_rad", "3000"}}).find("rolling_convention is \"relative\""),
+            std::string::npos);
+  EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade_mindlin\""}, {"material.rolling_stiffness", "0.5"}})
+                .find("reads rolling_stiffness_nm_per_rad"),
+            std::string::npos);
+  EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade\""}}).find("expected \"relative\" or \"yade_mindlin\""),
             std::string::npos);
   EXPECT_NE(spec_error(kHertz, {{"material.poisson_ratio", "0.5"}}).find("[0, 0.5)"), std::string::npos);
 }

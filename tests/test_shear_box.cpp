@@ -202,4 +202,11 @@ TEST(ShearBox, RefusesBadKeysAndImpossibleBoxes) {
   EXPECT_EQ(r.outcome.status, RunStatus::bad_input);
   EXPECT_NE(r.outcome.reason.find("shear_box.length_m"), std::string::npos) << r.outcome.reason;
   EXPECT_EQ(r.consolidation_steps, 0);
+  // YADE's Mindlin rolling convention turns moments at walls, which the box's blocks do not carry.
+  const TriaxialSpec rolling = load_spec(kBoxSpec, {{"material.rolling_convention", "\"yade_mindlin\""},
+                                                    {"material.rolling_stiffness_nm_per_rad", "1e-3"},
+                                                    {"material.rolling_friction", "0.3"}});
+  const ShearBoxResult refused = run_shear_box(rolling, load_shear_box_options(kBoxSpec, {}), 1);
+  EXPECT_EQ(refused.outcome.status, RunStatus::bad_input);
+  EXPECT_NE(refused.outcome.reason.find("material.rolling_convention"), std::string::npos) << refused.outcome.reason;
 }

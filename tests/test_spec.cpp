@@ -188,7 +188,7 @@ TEST(Spec, KeysListingMatchesEveryParser) {
   for (const std::string& k : known_from(error_of("calibration", [&] { load_calibration_table(path); }), "calibration"))
     parsed.insert(k);
   EXPECT_EQ(listed, parsed);
-  // 58 keys of the triaxial spec (13 of [fouling]), 4 of [study], 7 of [heap], 7 of [shear_box], 7 of [calibration]
-  EXPECT_EQ(listed.size(), 83u);
+  // 60 keys of the triaxial spec (13 of [fouling]), 4 of [study], 7 of [heap], 7 of [shear_box], 7 of [calibration]
+  EXPECT_EQ(listed.size(), 85u);
   std::filesystem::remove(path);
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Runs the same triaxial spec in demcal and in YADE over several seeds and prints the means and
-95 % Student-t intervals of e0, q_peak, E0, q_ult and E50 side by side, with the YADE reference
+95 % Student-t intervals of e0, q_peak, E0, q_ult, E50 and the end volumetric strain side by side, with the YADE reference
 runs of ../shared/reference/yade_jimenez_base/ as a third column when they are there.
 
 Every quantity is computed from the curves by the same code here (E0 and q_ult: least-squares fit
@@ -23,7 +23,10 @@ def read_curve(path):
     with open(path) as f:
         rows = list(csv.DictReader(f))
     col = lambda *names: np.array([float(r[next(n for n in names if n in r)]) for r in rows])
-    return {'eps': col('axial_strain'), 'q': col('q_pa', 'q'), 'e': col('void_ratio')}
+    out = {'eps': col('axial_strain'), 'q': col('q_pa', 'q'), 'e': col('void_ratio')}
+    if rows and 'volumetric_strain' in rows[0]:
+        out['ev'] = col('volumetric_strain')
+    return out
 
 
 def metrics(curve):
@@ -37,6 +40,7 @@ def metrics(curve):
     model = lambda x, e0, qu: x / (1 / e0 + x / qu)
     (e0, qu), _ = optimize.curve_fit(model, eps, q, p0=(2 * q[k] / max(eps[k], 1e-3) * 5, q[k]), maxfev=20000)
     out['E0'], out['q_ult'] = e0, qu
+    out['ev_end'] = curve['ev'][-1] if 'ev' in curve else float('nan')  # compression positive, demcal's sign
     return out
 
 
@@ -94,7 +98,8 @@ def main():
     names = list(table)
     units = {'e0': ('e0', 1, '{:.4f} +- {:.4f}'), 'q_peak': ('q_peak (kPa)', 1e-3, '{:.1f} +- {:.1f}'),
              'E0': ('E0 (MPa)', 1e-6, '{:.2f} +- {:.2f}'), 'q_ult': ('q_ult (kPa)', 1e-3, '{:.1f} +- {:.1f}'),
-             'E50': ('E50 (MPa)', 1e-6, '{:.2f} +- {:.2f}')}
+             'E50': ('E50 (MPa)', 1e-6, '{:.2f} +- {:.2f}'),
+             'ev_end': ('end eps_v (%)', 100, '{:.2f} +- {:.2f}')}
     print('| quantity | ' + ' | '.join(f'{n} (n={len(table[n])})' for n in names) + ' | demcal vs YADE: Welch p |')
     print('|---' * (len(names) + 2) + '|')
     for key, (label, scale, fmt) in units.items():

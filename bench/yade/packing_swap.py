@@ -66,13 +66,14 @@ def main():
         for by, by_name in (('demcal', 'demcal'), ('yade', 'YADE')):
             cases.append((f'{made_name} {what}, {verb} in {by_name}', f'{made}_in_{by}_{{}}'))
     print(f'{len(seeds)} seeds, spec {a.spec} {" ".join(a.set)}; mean +- 95 % t halfwidth')
-    print(f'| {what}, then | e0 | q_peak (kPa) | E50 (MPa) | q_ult (kPa) |')
-    print('|---|---|---|---|---|')
+    print(f'| {what}, then | e0 | q_peak (kPa) | E50 (MPa) | q_ult (kPa) | end eps_v (%) |')
+    print('|---|---|---|---|---|---|')
     for name, pattern in cases:
         m = [metrics(read_curve(o(pattern.format(s), 'curve.csv'))) for s in seeds]
         cell = lambda k, scale, fmt: fmt.format(*[x * scale for x in interval([r[k] for r in m])[:2]])
         print(f'| {name} | {cell("e0", 1, "{:.3f} +- {:.3f}")} | {cell("q_peak", 1e-3, "{:.1f} +- {:.1f}")} | '
-              f'{cell("E50", 1e-6, "{:.2f} +- {:.2f}")} | {cell("q_ult", 1e-3, "{:.1f} +- {:.1f}")} |')
+              f'{cell("E50", 1e-6, "{:.2f} +- {:.2f}")} | {cell("q_ult", 1e-3, "{:.1f} +- {:.1f}")} | '
+              f'{cell("ev_end", 100, "{:.2f} +- {:.2f}")} |')
 
 
 if __name__ == '__main__':

@@ -65,13 +65,28 @@ eta_roll = float(get('material', 'rolling_friction', 0.0))
 sigma3 = float(get('triaxial', 'confining_pa'))
 phi_iso = float(get('triaxial', 'compaction_friction_deg', phi_shr))
 eta_iso = float(get('triaxial', 'compaction_rolling_friction', eta_roll))
-# Rolling resistance: CohFrictMat without cohesion and the bending moment of
-# Law2_ScGeom6D_CohFrictPhys_CohesionMoment (kr = alphaKr ks R1 R2, |M| <= etaRoll Fn min R), as
-# demcal's contact_rolling.hpp; alphaKtw = 0: no twisting spring (YADE's default is 2, unbounded).
-# Walls stay FrictMat: no moment against them, as in demcal.
-rolling = alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0)
-if rolling and mindlin:
-    raise SystemExit(f'{spec_path}: rolling resistance with hertz_mindlin is refused by demcal too')
+# Rolling resistance, demcal's contact_rolling.hpp in its two conventions:
+# - "relative" with the linear law: CohFrictMat without cohesion and the bending moment of
+#   Law2_ScGeom6D_CohFrictPhys_CohesionMoment (kr = alphaKr ks R1 R2, |M| <= etaRoll Fn min R);
+#   alphaKtw = 0: no twisting spring (YADE's default is 2, unbounded). Walls stay FrictMat: no
+#   moment against them, as in demcal.
+# - "yade_mindlin" with hertz_mindlin: Ip2_FrictMat_FrictMat_MindlinPhys(krot, ktwist=0, eta) and
+#   Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=True): kr = krot, |M| <= eta |Fn| (R1 + R2)/2, and
+#   the walls' contacts carry it too (lever R), as demcal's convention does.
+# YADE has no counterpart of the other two pairings (a relative spring for MindlinPhys, a constant
+# one for CohFrictPhys), so they are refused.
+convention = get('material', 'rolling_convention', 'relative')
+krot = float(get('material', 'rolling_stiffness_nm_per_rad', 0.0))
+if mindlin:
+    if alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0):
+        raise SystemExit(f'{spec_path}: rolling_convention "relative" with hertz_mindlin has no YADE counterpart '
+                         '(MindlinPhys krot is a constant): use rolling_convention = "yade_mindlin"')
+    rolling = convention == 'yade_mindlin' and krot > 0 and (eta_roll > 0 or eta_iso > 0)
+else:
+    if convention == 'yade_mindlin' and krot > 0 and (eta_roll > 0 or eta_iso > 0):
+        raise SystemExit(f'{spec_path}: rolling_convention "yade_mindlin" with the linear law has no YADE counterpart '
+                         '(CohFrictPhys kr = alphaKr ks R1 R2): use rolling_convention = "relative"')
+    rolling = alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0)
 rate = float(get('triaxial', 'strain_rate_per_s'))
 final_strain = float(get('triaxial', 'final_axial_strain'))
 criterion = float(get('triaxial', 'stability_criterion', 0.001))
@@ -92,7 +107,7 @@ r_mean = d / 2
 height_ratio = float(get('sample', 'height_ratio', 1.0))
 side = (n * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2) / solid_fraction / height_ratio) ** (1.0 / 3.0)
 box = Vector3(side, height_ratio * side, side)  # YADE's axial direction is y
-if rolling:
+if rolling and not mindlin:
     O.materials.append(CohFrictMat(young=young, poisson=ratio, frictionAngle=math.radians(phi_iso), density=rho,
                                    alphaKr=alpha_roll, etaRoll=eta_iso, alphaKtw=0, momentRotationLaw=True, isCohesive=False,
                                    label='spheres'))
@@ -145,9 +160,12 @@ O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
     # Hertz-Mindlin: MindlinPhys without viscous damping or adhesion, demcal's contact_hertz_mindlin.hpp.
+    # YADE's moment has no limit when eta is 0 (maxBendPl = 0 means elastic), where demcal's limit is
+    # then 0: a phase without a rolling limit gets krot = 0 instead.
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_MindlinPhys()],
-                    [Law2_ScGeom_MindlinPhys_Mindlin()]) if mindlin else
+                    [Ip2_FrictMat_FrictMat_MindlinPhys(krot=krot if rolling and eta_iso > 0 else 0.0, ktwist=0.0,
+                                                       eta=eta_iso, label='mindlin_ip2')],
+                    [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=rolling)]) if mindlin else
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom6D(), Ig2_Box_Sphere_ScGeom6D()] if rolling else
                     [Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
                     [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(), Ip2_FrictMat_FrictMat_FrictPhys()] if rolling else
@@ -219,7 +237,21 @@ if 'packing_out' in extra:
 
 utils.setContactFriction(math.radians(phi_shr))
 O.materials[0].frictionAngle = math.radians(phi_shr)
-if rolling:
+if rolling and mindlin:
+    # The limit switches like friction: the functor's eta and krot for new contacts, maxBendPl and kr
+    # for existing ones (lever (R1 + R2)/2 between spheres, R against a wall, as Ip2 sets it).
+    kr_shear = krot if eta_roll > 0 else 0.0
+    mindlin_ip2.eta, mindlin_ip2.krot = eta_roll, kr_shear
+    def radius(b):
+        return O.bodies[b].shape.radius if isinstance(O.bodies[b].shape, Sphere) else None
+    for i in O.interactions:
+        if i.isReal:
+            radii = [r for r in (radius(i.id1), radius(i.id2)) if r is not None]
+            i.phys.kr = kr_shear
+            i.phys.maxBendPl = eta_roll * sum(radii) / len(radii)
+            if kr_shear == 0:
+                i.phys.momentBend = Vector3(0, 0, 0)
+elif rolling:
     # The rolling limit switches like friction: the material for new contacts, maxRollPl for existing ones.
     O.materials[0].etaRoll = eta_roll
     for i in O.interactions:
