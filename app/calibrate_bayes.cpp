@@ -118,6 +118,7 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
 
   BayesReport rep;
   rep.command = c.command, rep.spec_path = problem.spec_path, rep.physics_id = kPhysicsId, rep.db_path = registry.path();
+  rep.target_states_md = c.target_states_md;
   rep.blas = blas_library();
   rep.stop_reason = res.stop_reason;
   const auto pp = physical_posterior(problem, res);

@@ -16,6 +16,7 @@ struct BayesCommandOptions {
   uint64_t first_seed = 1001;
   Parallelism parallelism;
   std::string out_dir, command;
+  std::string target_states_md;  // report.md's section on targets run at their own state, or empty
 };
 
 // The method's options from the command's, checked against the problem (SpecError naming the flag).

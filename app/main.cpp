@@ -511,6 +511,15 @@ std::vector<Override> density_overrides(const std::string& spec_path, std::vecto
   return overrides;
 }
 
+// Targets that carry their own state (FILE@P@e0=E, [calibration] void_ratio): each gets the
+// compaction friction that reaches it, over calibrate-density's default seeds (so that both share
+// their stored compressions), before any run. A state out of the spec's reach is bad input.
+void log_line(const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); }
+std::string resolve_states(CalibrationProblem& problem, int threads, Registry& registry) {
+  return target_states_markdown(
+      resolve_target_states(problem, replica_seeds(kDensityFirstSeed, kDensitySeeds), threads, registry, kPhysicsId, log_line));
+}
+
 struct CalibrateOptions {
   std::string spec_path = DEMCAL_DEFAULT_CALIBRATION_SPEC;
   std::vector<std::string> params, targets, sets;
@@ -572,6 +581,8 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   Registry registry(o.db_path.empty() ? default_db(o.out_dir) : o.db_path);
   note_stale_runs(registry);
   if (relative_density > 0) problem.overrides = density_overrides(o.spec_path, problem.overrides, o.threads, registry, nullptr);
+  const std::string states_md = resolve_states(problem, o.threads, registry);
+  b.target_states_md = states_md;
   if (bayes) return calibrate_bayes(problem, registry, b);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
                DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
@@ -599,6 +610,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   objective.evaluate(best.parameters);
   CalibrationReport rep;
   rep.command = command, rep.spec_path = o.spec_path, rep.physics_id = kPhysicsId;
+  rep.target_states_md = states_md;
   rep.db_path = registry.path(), rep.status = result.status;
   for (const Parameter& p : problem.parameters) rep.parameter_names.push_back(p.name);
   rep.best = best.parameters;
@@ -717,6 +729,7 @@ int predict_command(const PredictOptions& o, const std::string& command) {
     rep.has_density = true;
     rep.density = {d.relative_density, d.e_min.mean, d.e_max.mean, d.target_void_ratio, d.phi_iso_deg, d.e_reached.mean};
   }
+  rep.target_states_md = resolve_states(problem, o.threads, registry);
   std::fprintf(stderr, "demcal %s predict: %zu draws of %s, %zu targets, database %s\n", DEMCAL_VERSION, points.size(),
                draws.path.c_str(), problem.targets.size(), registry.path().c_str());
   DemSimulator sim(problem, o.first_seed, registry, {o.threads, o.threads_per_run}, kPhysicsId, "prediction");
@@ -1100,7 +1113,7 @@ int main(int argc, char** argv) {
   CLI::App* calibrate_cmd = app.add_subcommand("calibrate", "tune spec parameters to lab curves: best.json, evaluations.csv");
   calibrate_cmd->add_option("spec", cal.spec_path, "spec file (TOML)")->capture_default_str();
   calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable; default: [calibration] parameters)");
-  calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA (repeatable; default: [calibration] targets)");
+  calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA[@e0=E or @relative_density=DR] (repeatable; default: [calibration] targets); a state brings that target's runs to it by their compaction friction, found before any run");
   calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else 3)");
   calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target curve is the mean curve of: it sets the target's noise and, with --method bayes, what such a mean does to its peak (default: [calibration] target_replicas, else 1)");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
@@ -1132,7 +1145,7 @@ int main(int argc, char** argv) {
   CLI::App* predict_cmd = app.add_subcommand("predict", "DEM runs at posterior draws on new targets (another density, other stresses): predictive.csv, prediction.json, report.md");
   predict_cmd->add_option("spec", pred.spec_path, "spec file (TOML); triaxial.relative_density in it or in --set brings each run to that density")->required();
   predict_cmd->add_option("--posterior", pred.posterior, "a Bayesian calibration's folder or its posterior_samples.csv")->required();
-  predict_cmd->add_option("--target", pred.targets, "lab curve FILE@CONFINING_PA (repeatable; default: [calibration] targets)");
+  predict_cmd->add_option("--target", pred.targets, "lab curve FILE@CONFINING_PA[@e0=E or @relative_density=DR] (repeatable; default: [calibration] targets); a state brings that target's runs to it");
   predict_cmd->add_option("--runs", pred.runs, "DEM runs, each at a posterior draw with its own seeds")->capture_default_str();
   predict_cmd->add_option("--first-seed", pred.first_seed, "seed base, as calibrate's")->capture_default_str();
   predict_cmd->add_option("--set", pred.sets, "override a spec value, section.key=value (repeatable)");

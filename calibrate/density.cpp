@@ -1,5 +1,9 @@
 #include "density.hpp"
 
+#include <filesystem>
+
+#include "problem.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <fmt/format.h>
@@ -154,6 +158,71 @@ std::string density_json(const DensityResult& r) {
   j["compressions_from_database"] = r.reused;
   j["status"] = r.outcome.text();
   return j.dump(2) + "\n";
+}
+
+std::vector<TargetState> resolve_target_states(CalibrationProblem& pr, const std::vector<uint64_t>& seeds, int threads,
+                                               Registry& registry, const std::string& physics_id,
+                                               void (*log)(const std::string&)) {
+  std::vector<TargetState> out;
+  for (LabCurve& t : pr.targets) {
+    if (!t.has_state()) continue;
+    const std::string name = fmt::format("target {}@{:g}", t.path, t.confining_pa);
+    for (const Parameter& p : pr.parameters)
+      if (p.name == "triaxial.compaction_friction_deg")
+        throw SpecError(name + ": its own state sets the compaction friction, so triaxial.compaction_friction_deg cannot be "
+                        "calibrated beside it (drop the parameter or the target's e0 / relative_density)");
+    std::vector<Override> o = pr.overrides;
+    o.push_back({"triaxial.confining_pa", fmt::format("{:.17g}", t.confining_pa)});
+    const TriaxialSpec spec = load_spec(pr.spec_path, o);
+    if (spec.relative_density > 0)
+      throw SpecError(name + ": the target gives its own state, and the spec sets triaxial.relative_density too (drop one)");
+    TargetState st;
+    st.file = t.path;
+    st.confining_pa = t.confining_pa;
+    st.by_relative_density = t.relative_density >= 0;
+    st.requested = st.by_relative_density ? t.relative_density : t.void_ratio;
+    st.density = target_density(spec, {t.void_ratio, t.relative_density}, seeds, threads, 0.1, &registry, physics_id);
+    const DensityResult& d = st.density;
+    const bool in_range = d.target_void_ratio >= d.e_min.mean && d.target_void_ratio <= d.e_max.mean;
+    if (std::isfinite(d.e_min.mean) && std::isfinite(d.e_max.mean) && !in_range)
+      throw SpecError(fmt::format(
+          "{}: {} = {:g} (void ratio {:.4f}) is outside what this spec reaches at sigma3 = {:g} Pa: e from {:.4f} (e_min, "
+          "compaction friction 0) to {:.4f} (e_max, 90 degrees, compaction rolling friction {:g}), over {} seeds. A looser "
+          "state needs more resistance while compacting (triaxial.compaction_rolling_friction, with rolling stiffness) or "
+          "other grains (sample.shape = \"clump\"); a denser one, a lower sample.initial_solid_fraction or friction",
+          name, st.by_relative_density ? "relative_density" : "e0", st.requested, d.target_void_ratio, t.confining_pa,
+          d.e_min.mean, d.e_max.mean, spec.compaction_rolling_friction, seeds.size()));
+    if (!d.outcome.ok()) throw std::runtime_error(name + ": finding the compaction friction for its state: " + d.outcome.text());
+    t.resolved_compaction_friction_deg = d.phi_iso_deg;
+    if (log)
+      log(fmt::format("{}: {} {:g}: e_min {:.4f}, e_max {:.4f}, target e {:.4f}, compaction friction {:.3f} deg (e reached {:.4f}; "
+                      "{} compressions, {} from the database)",
+                      name, st.by_relative_density ? "relative density" : "void ratio", st.requested, d.e_min.mean, d.e_max.mean,
+                      d.target_void_ratio, d.phi_iso_deg, d.e_reached.mean, d.compressions, d.reused));
+    out.push_back(std::move(st));
+  }
+  return out;
+}
+
+std::string target_states_markdown(const std::vector<TargetState>& states) {
+  if (states.empty()) return "";
+  std::string md =
+      "## Each test at its own state\n\n"
+      "Each of these targets' runs was compacted at the friction that brings the packing to the test's own state at the "
+      "start of shearing, found before any run (the mean void ratio after isotropic compression over the seeds below, "
+      "solved by Brent's method; e_min and e_max are the packings at compaction friction 0 and 90 degrees):\n\n"
+      "| target | sigma3 (kPa) | matched | lab value | e_min | e_max | void ratio aimed at | compaction friction (deg) | e reached |\n"
+      "|---|---|---|---|---|---|---|---|---|\n";
+  for (const TargetState& s : states) {
+    const DensityResult& d = s.density;
+    md += fmt::format("| `{}` | {:g} | {} | {:g} | {:.4f} | {:.4f} | {:.4f} | {:.2f} | {:.4f} +- {:.4f} |\n",
+                      std::filesystem::path(s.file).filename().string(), 1e-3 * s.confining_pa,
+                      s.by_relative_density ? "relative density" : "void ratio", s.requested, d.e_min.mean, d.e_max.mean,
+                      d.target_void_ratio, d.phi_iso_deg, d.e_reached.mean, d.e_reached.halfwidth95);
+  }
+  md += fmt::format("\nSeeds of the search: {} per evaluation; each run's own void ratio at the start of shearing is in its curve "
+                    "(the first row's void_ratio).\n\n", states.front().density.e_reached.n);
+  return md;
 }
 
 }  // namespace demcal

@@ -42,4 +42,27 @@ DensityResult target_density(const TriaxialSpec& spec, const DensityTarget& targ
 
 std::string density_json(const DensityResult& r);
 
+// A target that carries its own state (LabCurve::void_ratio or relative_density), as resolved.
+struct TargetState {
+  std::string file;
+  double confining_pa = 0;
+  bool by_relative_density = false;  // matched through Dr = (e_max - e)/(e_max - e_min), else e directly
+  double requested = 0;              // the lab's e0 or Dr
+  DensityResult density;             // e_min, e_max, the void ratio aimed at, the friction found, e reached
+};
+
+// Each target with its own state gets the compaction friction that reaches it at its own confining
+// stress (target_density over `seeds`, at the spec's own values with the problem's --set overrides:
+// the packing depends on the compaction friction, hardly on the calibrated parameters), stored in
+// the target's resolved_compaction_friction_deg, before any run. SpecError when a state lies
+// outside the range [e_min, e_max] the spec reaches at that stress (naming the target and the
+// range), when the friction that would reach it is itself calibrated, or the spec sets
+// triaxial.relative_density too; std::runtime_error when a compression fails.
+struct CalibrationProblem;
+std::vector<TargetState> resolve_target_states(CalibrationProblem& problem, const std::vector<uint64_t>& seeds, int threads,
+                                               Registry& registry, const std::string& physics_id,
+                                               void (*log)(const std::string&) = nullptr);
+// The report's section on them: which was matched, the range, the friction found, e reached.
+std::string target_states_markdown(const std::vector<TargetState>& states);
+
 }  // namespace demcal

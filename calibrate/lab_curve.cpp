@@ -65,15 +65,42 @@ LabCurve read_lab_curve(const std::string& path, double confining_pa) {
   return c;
 }
 
-LabCurve read_lab_target(const std::string& s) {
-  const auto at = s.rfind('@');
-  if (at == std::string::npos || at == 0 || at + 1 == s.size())
-    throw SpecError("--target " + s + ": expected FILE@CONFINING_PA, e.g. lab_50kpa.csv@50e3");
+void set_target_state(LabCurve& c, const std::string& state, const std::string& where) {
+  const auto eq = state.find('=');
+  const std::string name = state.substr(0, eq);
+  const std::string usage = where + ": expected e0=VOID_RATIO or relative_density=FRACTION, got \"" + state + "\"";
+  if (eq == std::string::npos || (name != "e0" && name != "relative_density")) throw SpecError(usage);
   char* end = nullptr;
-  const std::string p = s.substr(at + 1);
+  const std::string text = state.substr(eq + 1);
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') throw SpecError(usage);
+  if (name == "e0") {
+    if (!(v > 0 && v < 5)) throw SpecError(where + ": e0 is a void ratio in (0, 5), got " + text);
+    c.void_ratio = v;
+  } else {
+    if (!(v >= 0 && v <= 1)) throw SpecError(where + ": relative_density is a fraction in [0, 1], got " + text);
+    c.relative_density = v;
+  }
+  if (c.shear_box) throw SpecError(where + ": a direct shear target's own state is not supported (triaxial targets only)");
+}
+
+LabCurve read_lab_target(const std::string& s) {
+  // FILE@CONFINING_PA[@STATE]: the state is the last part when it names one.
+  std::string head = s, state;
+  if (const auto at = s.rfind('@'); at != std::string::npos && s.find('=', at) != std::string::npos) {
+    head = s.substr(0, at);
+    state = s.substr(at + 1);
+  }
+  const auto at = head.rfind('@');
+  if (at == std::string::npos || at == 0 || at + 1 == head.size())
+    throw SpecError("--target " + s + ": expected FILE@CONFINING_PA[@e0=E or @relative_density=DR], e.g. lab_50kpa.csv@50e3@e0=0.62");
+  char* end = nullptr;
+  const std::string p = head.substr(at + 1);
   const double pa = std::strtod(p.c_str(), &end);
   if (*end != '\0' || !(pa > 0)) throw SpecError("--target " + s + ": the confining stress after '@' must be a number > 0 (Pa)");
-  return read_lab_curve(s.substr(0, at), pa);
+  LabCurve c = read_lab_curve(head.substr(0, at), pa);
+  if (!state.empty()) set_target_state(c, state, "--target " + s);
+  return c;
 }
 
 }  // namespace demcal

@@ -37,7 +37,7 @@ namespace {
 const TableKeyDoc kCalibrationKeys[] = {
     {"parameters", "array of tables", "none (then --param)",
      "{ name = \"section.key\", lower = L, upper = U, scale = \"linear\" or \"log\" } per tuned spec key"},
-    {"targets", "array of tables", "none (then --target)", "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve"},
+    {"targets", "array of tables", "none (then --target)", "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve, and optionally the test's own state at the start of shearing, void_ratio = E or relative_density = DR (each target's runs are compacted to it)"},
     {"method", "\"bayes\" or \"least-squares\"", "\"bayes\"", "how to calibrate (--method wins)"},
     {"seeds", "an integer >= 1", "3", "least squares: replicas per evaluation (the same seeds every time)"},
     {"replicates", "an integer >= 1", "20", "bayes: runs at the box centre that measure the packing noise"},
@@ -80,8 +80,21 @@ CalibrationTable load_calibration_table(const std::string& spec_path) {
           auto file = (*e)["file"].value<std::string>();
           auto pa = (*e)["confining_pa"].value<double>();
           if (!file || !pa) throw SpecError(where + ": each target needs file and confining_pa");
+          for (auto&& [tk, tv] : *e)
+            if (tk != "file" && tk != "confining_pa" && tk != "void_ratio" && tk != "relative_density")
+              throw SpecError(where + ": unknown target key '" + std::string(tk.str()) +
+                              "' (known: file, confining_pa, void_ratio, relative_density)");
           const std::filesystem::path f(*file);
-          c.targets.push_back(read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa));
+          LabCurve target = read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa);
+          const toml::node* e0 = e->get("void_ratio");
+          const toml::node* dr = e->get("relative_density");
+          if (e0 && dr) throw SpecError(where + ": a target gives void_ratio or relative_density, not both");
+          if (e0 || dr) {
+            const auto v = (e0 ? e0 : dr)->value<double>();
+            if (!v) throw SpecError(where + ": " + (e0 ? "void_ratio" : "relative_density") + " must be a number");
+            set_target_state(target, fmt::format("{}={:.17g}", e0 ? "e0" : "relative_density", *v), where);
+          }
+          c.targets.push_back(std::move(target));
         }
       }
     } else if (key == "target_replicas") {
@@ -120,6 +133,9 @@ std::vector<Override> target_overrides(const CalibrationProblem& pr, const std::
   std::vector<Override> o = pr.overrides;
   for (size_t i = 0; i < pr.parameters.size(); ++i) o.push_back({pr.parameters[i].name, value_text(x[i])});
   o.push_back({"triaxial.confining_pa", value_text(target.confining_pa)});
+  // A target with its own state is compacted at the friction that reaches it (resolved before any run).
+  if (!std::isnan(target.resolved_compaction_friction_deg))
+    o.push_back({"triaxial.compaction_friction_deg", value_text(target.resolved_compaction_friction_deg)});
   // Shear a little past the last lab point, so that every point has a simulated neighbour after it.
   o.push_back({"triaxial.final_axial_strain", value_text(std::min(0.6, target.axial_strain.back() + 0.005))});
   return o;
@@ -226,6 +242,8 @@ std::string problem_identity(const CalibrationProblem& pr) {
     id += fmt::format("{}:{:.17g}:{:.17g}:{}\n", p.name, p.lower, p.upper, p.log_scale ? "log" : "linear");
   for (const LabCurve& t : pr.targets) {
     id += fmt::format("{}{}@{:.17g}", t.shear_box ? "shear box " : "", t.path, t.confining_pa);
+    if (t.void_ratio >= 0) id += fmt::format("@e0={:.17g}", t.void_ratio);
+    if (t.relative_density >= 0) id += fmt::format("@relative_density={:.17g}", t.relative_density);
     for (size_t i = 0; i < t.axial_strain.size(); ++i) id += fmt::format(" {:.17g},{:.17g}", t.axial_strain[i], t.q_pa[i]);
     for (double v : t.volumetric_strain) id += fmt::format(" {:.17g}", v);
     if (!t.broken_bond_fraction.empty()) id += " broken";

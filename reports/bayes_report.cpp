@@ -165,7 +165,7 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
                         "points{} of `{}`.\n",
                         b.runs, 100 * b.q_coverage, b.ev_lab.empty() ? "" : fmt::format(" and {:.0f} % of its eps_v points", 100 * b.ev_coverage),
                         fs::path(b.file).filename().string());
-  md += "\n## Summaries matched\n\n";
+  md += "\n" + r.target_states_md + "## Summaries matched\n\n";
   if (!r.summaries_note.empty()) md += r.summaries_note + "\n\n";
   md += "| summary | lab | emulated at MAP +- emulator sd | packing noise sd (one run) |\n|---|---|---|---|\n";
   for (const BayesSummaryRow& s : r.summaries)

@@ -38,6 +38,7 @@ struct BayesBandPlot {
 
 struct BayesReport {
   std::string command, spec_path, physics_id, db_path, stop_reason;
+  std::string target_states_md;  // the section on targets run at their own state, or empty
   std::string blas;  // the library file of the BLAS the emulators were fitted with
   std::vector<BayesParameterRow> parameters;
   std::vector<BayesSummaryRow> summaries;

@@ -112,8 +112,9 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
       "least-squares solution (J^T J)^-1 J^T, with variance 1/{} + 1/{:g} (replicas, and the specimens or runs "
       "the target is the mean of).\n\n"
       "The interval is t(0.975, replicas - 1) x sqrt(fit^2 + packing^2). It says nothing about model error: "
-      "if the model cannot reproduce the target at any parameters, the residual at the optimum shows it.\n\n## Plots\n\n",
+      "if the model cannot reproduce the target at any parameters, the residual at the optimum shows it.\n\n",
       g(r.objective), g(r.objective_replica_sd), r.uncertainty_note, r.replicas, r.replicas, r.target_replicas);
+  md += r.target_states_md + "## Plots\n\n";
   for (const std::string& p : plots) md += fmt::format("![{}]({})\n\n", p, p);
   md += "Tables: `evaluations.csv` (every evaluation), `best.json`.\n";
   write_text_atomically((dir / "report.md").string(), md);

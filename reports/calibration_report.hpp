@@ -21,6 +21,7 @@ struct CalibrationTargetPlot {
 
 struct CalibrationReport {
   std::string command, spec_path, physics_id, db_path, status;
+  std::string target_states_md;  // the section on targets run at their own state, or empty
   std::vector<std::string> parameter_names;
   std::vector<double> best, standard_errors;       // fit kind; NaN: not available
   std::vector<double> packing_standard_errors, interval_halfwidths;  // packing kind; 95 % interval

@@ -39,7 +39,7 @@ std::vector<std::string> write_prediction_report(const std::string& dir_s, const
   for (const BayesBandPlot& b : r.bands)
     md += fmt::format("| `{}` | {:g} | {} | {:.0f} % | {} |\n", fs::path(b.file).filename().string(), 1e-3 * b.confining_pa, b.runs,
                       100 * b.q_coverage, b.ev_lab.empty() ? std::string("n/a") : fmt::format("{:.0f} %", 100 * b.ev_coverage));
-  md += "\n## Draws\n\n| run |";
+  md += "\n" + r.target_states_md + "## Draws\n\n| run |";
   for (const std::string& n : r.parameter_names) md += fmt::format(" `{}` |", n);
   md += " status |\n|---|";
   for (size_t j = 0; j < r.parameter_names.size(); ++j) md += "---|";

@@ -15,6 +15,7 @@ struct PredictionDensity {  // the spec's triaxial.relative_density, resolved
 
 struct PredictionReport {
   std::string command, spec_path, physics_id, db_path, posterior_path;
+  std::string target_states_md;  // the section on targets run at their own state, or empty
   std::vector<std::string> parameter_names;
   std::vector<std::vector<double>> draws;   // per run, physical values
   std::vector<std::string> draw_status;     // per run: "ok" or why it failed

@@ -25,6 +25,10 @@ expect_bad "lab.csv:3" calibrate --param material.friction_deg:15:40 --target "$
 expect_bad "missing_lab.csv" calibrate --param material.friction_deg:15:40 --target "$work/missing_lab.csv@50e3" --out "$work/o5"
 printf 'axial_strain,q_pa\n0,0\n0.01,1000\n' > "$work/good_lab.csv"
 expect_bad "material.frction_deg" calibrate --param material.frction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o5"
+# A target's own state: malformed, or out of the spec's reach (refused before any calibration run, with the range).
+expect_bad "expected e0=VOID_RATIO or relative_density=FRACTION" calibrate --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3@e1=0.6" --out "$work/state_out"
+expect_bad "outside what this spec reaches at sigma3 = 50000 Pa: e from" calibrate --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3@e0=2.5" --set sample.particles=60 --out "$work/state_out"
+grep -q "evaluation 1 of" "$work/err" && fail "a calibration run started for an unreachable state"
 # The Bayesian method's options: checked before any folder, database or run.
 expect_bad "--method" calibrate --method magic --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
 expect_bad "replicates" calibrate --method bayes --replicates 3 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
