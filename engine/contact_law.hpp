@@ -8,8 +8,10 @@
 //      WallContact wall(r, overlap), wall_of(c, r, overlap)                    a sphere against a wall
 //      double relative_rolling_stiffness(ri, rj, const PairResult&)            kr = alpha ks R1 R2
 //    where the PairResult carries the pair's forces, torques and its ks at this contact;
-// 2. one row of kContactLaws (contact_laws.cpp): its name in a spec, the keys it reads, what it
-//    supports and how it estimates the critical time step;
+// 2. one row of kContactLaws (contact_laws.cpp): its name in a spec, its parameters (each declared
+//    once: the [material] key, the ContactLaw member it fills, range, default and meaning, from
+//    which the spec's rules, `demcal keys`, the model and the fines' own material are made), what
+//    it supports and how it estimates the critical time step;
 // 3. one case in with_contact_law (forces.cpp), the only place the force stage names the laws.
 // Walls are partners of the same law (a virtual sphere of the particle's radius and material, as
 // YADE's Ig2_Box_Sphere). Rolling resistance is a sub-model every law carries (contact_rolling.hpp):
@@ -50,10 +52,21 @@ struct ContactLaw {
   bool rolling_at_walls() const { return rolling() && rolling_convention == RollingConvention::yade_mindlin; }
 };
 
+// One parameter of a law: read from material.<key> (and, for the fines' own material, from
+// fouling.<key>, defaulting to the ballast's) into member.
+struct ContactLawParameter {
+  const char* key;
+  double ContactLaw::*member;
+  const char* fallback;  // default as TOML text; nullptr: required
+  double lo, hi;         // physical range
+  bool lo_open, hi_open; // exclusive bounds
+  const char* meaning;   // with units
+};
+
 struct ContactLawInfo {
   ContactLawKind kind;
   const char* name;              // material.law in a spec
-  const char* keys;              // the [material] keys it reads besides friction and damping, ", "-separated
+  std::span<const ContactLawParameter> parameters;  // what it reads besides friction, damping and rolling
   const char* summary;           // one line for `demcal keys` and messages
   bool rolling_resistance;       // may be combined with material.rolling_*
   bool asperity_bonds;           // may carry parallel bonds (their time step assumes this law)
@@ -66,8 +79,16 @@ std::span<const ContactLawInfo> contact_laws();
 const ContactLawInfo& contact_law_info(ContactLawKind kind);
 // Null when no law has that name.
 const ContactLawInfo* find_contact_law(std::string_view name);
-// The [material] keys a law reads (its keys, split).
+// The [material] keys a law reads, and the same as one ", "-separated text for messages.
 std::vector<std::string> contact_law_keys(const ContactLawInfo& law);
+std::string contact_law_keys_text(const ContactLawInfo& law);
+// Every law parameter key once, in registry order, with the meaning of each law that reads it
+// ("linear: ...; hertz_mindlin: ..."): what the spec's [material] and [fouling] rules are made of.
+struct SharedLawParameter {
+  ContactLawParameter row;  // the first law's row (range, default and member agree across laws)
+  std::string meaning;
+};
+std::vector<SharedLawParameter> shared_law_parameters();
 // "\"linear\", \"hertz_mindlin\"": for messages.
 std::string contact_law_names();
 

@@ -23,11 +23,21 @@ double hertz_mindlin_time_step(const ContactLaw& law, double r, double rho) {
   return rayleigh_time_step_s(r, rho, law.young_pa, law.poisson_ratio);
 }
 
+constexpr double kInf = INFINITY;
+const ContactLawParameter kLinearParameters[] = {
+    {"young_pa", &ContactLaw::young_pa, nullptr, 0, kInf, true, false, "Young's modulus E, Pa: kn = 2 E R1 R2/(R1+R2)"},
+    {"stiffness_ratio", &ContactLaw::stiffness_ratio, "0.25", 0, kInf, true, false, "ks/kn (YADE's FrictMat \"poisson\")"},
+};
+const ContactLawParameter kHertzMindlinParameters[] = {
+    {"young_pa", &ContactLaw::young_pa, nullptr, 0, kInf, true, false, "Young's modulus E, Pa: E* = E/(2(1-nu^2))"},
+    {"poisson_ratio", &ContactLaw::poisson_ratio, "0.25", 0, 0.5, false, true, "Poisson's ratio nu of grains and walls"},
+};
+
 const ContactLawInfo kContactLaws[] = {
-    {ContactLawKind::linear, "linear", "young_pa, stiffness_ratio",
+    {ContactLawKind::linear, "linear", kLinearParameters,
      "linear spring, Coulomb friction: kn = 2 E R1 R2/(R1+R2), ks = stiffness_ratio kn (YADE FrictPhys + CundallStrack)",
      true, true, "PWaveTimeStep R sqrt(rho/E)", linear_time_step},
-    {ContactLawKind::hertz_mindlin, "hertz_mindlin", "young_pa, poisson_ratio",
+    {ContactLawKind::hertz_mindlin, "hertz_mindlin", kHertzMindlinParameters,
      "Hertz normal force (4/3) E* sqrt(R*) d^1.5, no-slip Mindlin ks = 8 G* sqrt(R* d), Coulomb cap (YADE MindlinPhys + Mindlin)",
      true, false, "Rayleigh time step pi R sqrt(rho/G)/(0.1631 nu + 0.8766)", hertz_mindlin_time_step},
 };
@@ -49,12 +59,25 @@ const ContactLawInfo* find_contact_law(std::string_view name) {
 
 std::vector<std::string> contact_law_keys(const ContactLawInfo& law) {
   std::vector<std::string> out;
-  const std::string_view keys = law.keys;
-  for (size_t start = 0; start < keys.size();) {
-    const size_t end = std::min(keys.find(", ", start), keys.size());
-    out.emplace_back(keys.substr(start, end - start));
-    start = end + 2;
-  }
+  for (const ContactLawParameter& p : law.parameters) out.emplace_back(p.key);
+  return out;
+}
+
+std::string contact_law_keys_text(const ContactLawInfo& law) {
+  std::string out;
+  for (const ContactLawParameter& p : law.parameters) out += (out.empty() ? "" : ", ") + std::string(p.key);
+  return out;
+}
+
+std::vector<SharedLawParameter> shared_law_parameters() {
+  std::vector<SharedLawParameter> out;
+  for (const ContactLawInfo& l : kContactLaws)
+    for (const ContactLawParameter& p : l.parameters) {
+      auto same = std::find_if(out.begin(), out.end(), [&](const SharedLawParameter& s) { return std::string_view(s.row.key) == p.key; });
+      const std::string meaning = std::string(l.name) + ": " + p.meaning;
+      if (same == out.end()) out.push_back({p, meaning});
+      else same->meaning += "; " + meaning;
+    }
   return out;
 }
 

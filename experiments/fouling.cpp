@@ -63,9 +63,7 @@ FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model
   // Fines of their own material are class 1 (engine/model.hpp); otherwise the single-material path.
   ContactLaw fine_law = model.law;
   if (fines_have_own_contact_material(spec) && count) {
-    fine_law.young_pa = f.young_pa;
-    fine_law.stiffness_ratio = f.stiffness_ratio;
-    fine_law.poisson_ratio = f.poisson_ratio;
+    for (const ContactLawParameter& p : contact_law_info(model.law.kind).parameters) fine_law.*p.member = f.material.*p.member;
     model.extra_materials = {ExtraMaterial{fine_law, std::tan(f.friction_deg * kPi / 180.0)}};
     s.material_class.assign(s.size(), 0);
   }

@@ -5,6 +5,7 @@
 #include "clump_template.hpp"
 
 #include <cmath>
+#include <deque>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -28,6 +29,10 @@ struct KeyRule {
   bool lo_open, hi_open; // exclusive bounds
   const char* meaning;
   void (*set)(TriaxialSpec& spec, const toml::node& value);  // where it goes; null when read specially
+  // A contact-law parameter (contact_law.hpp's registry): the ContactLaw member it fills, in
+  // TriaxialSpec::material or, for [fouling], the fines' own FoulingSpec::material.
+  double ContactLaw::*law_member = nullptr;
+  bool fines = false;
 };
 
 void assign(double& field, const toml::node& v) { field = *v.value<double>(); }
@@ -57,9 +62,6 @@ const KeyRule kRules[] = {
     {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)", FIELD(sizes.fine_spread)},
     {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, false, "mass fraction of the fine grains (0: the coarse grains alone; 1: the fine ones alone)", FIELD(sizes.fine_mass_fraction)},
     {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\" or \"hertz_mindlin\" (`demcal keys` lists each law)", FIELD(law)},
-    {"material", "young_pa", Kind::number, nullptr, 0, inf, true, false, "Young's modulus E: linear kn = 2 E R1 R2/(R1+R2); hertz_mindlin E* = E/(2(1-nu^2)), Pa", FIELD(young_pa)},
-    {"material", "stiffness_ratio", Kind::number, "0.25", 0, inf, true, false, "linear law: ks/kn", FIELD(stiffness_ratio)},
-    {"material", "poisson_ratio", Kind::number, "0.25", 0, 0.5, false, true, "hertz_mindlin law: Poisson's ratio nu of grains and walls", FIELD(poisson_ratio)},
     {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees", FIELD(friction_deg)},
     {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient", FIELD(damping)},
     {"material", "rolling_convention", Kind::text, "\"relative\"", 0, 0, false, false, "rolling resistance, with either law: \"relative\" (kr = rolling_stiffness * ks * R1 R2 with the law's own ks at the contact, limit rolling_friction * Fn * min(R1, R2), particle pairs only: YADE's CohFrictMat) or \"yade_mindlin\" (kr = rolling_stiffness_nm_per_rad, limit rolling_friction * Fn * (R1 + R2)/2, walls included: YADE's MindlinPhys krot, eta with includeMoment)", FIELD(rolling_convention)},
@@ -86,9 +88,6 @@ const KeyRule kRules[] = {
     {"fouling", "insertion_radius_factor", Kind::number, "1.0", 0.3, 1, false, false, "fines inserted at this fraction of their radius, then grown to full size (below 1 reaches VCIs that direct insertion cannot)", FIELD(fouling.insertion_radius_factor)},
     {"fouling", "growth_steps", Kind::integer, "5000", 1, 1e8, false, false, "steps over which inserted fines grow to full size (with insertion_radius_factor < 1)", FIELD(fouling.growth_steps)},
     {"fouling", "density_scale", Kind::number, "1.0", 1, 1e6, false, false, "fines' density x this: mass scaling that lengthens the time step by its square root (opt-in; (D_b/D_f)^2 keeps the fines' inertial number at the ballast's)", FIELD(fouling.density_scale)},
-    {"fouling", "young_pa", Kind::number, "=material.young_pa", 0, inf, true, false, "the fines' own Young's modulus, Pa (a pair of fine and ballast mixes the two as YADE does)", FIELD(fouling.young_pa)},
-    {"fouling", "stiffness_ratio", Kind::number, "=material.stiffness_ratio", 0, inf, true, false, "linear law: the fines' own ks/kn", FIELD(fouling.stiffness_ratio)},
-    {"fouling", "poisson_ratio", Kind::number, "=material.poisson_ratio", 0, 0.5, false, true, "hertz_mindlin law: the fines' own Poisson's ratio", FIELD(fouling.poisson_ratio)},
     {"fouling", "friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "the fines' own friction angle, degrees (a pair takes the smaller of its two)", FIELD(fouling.friction_deg)},
     {"fouling", "density_kg_m3", Kind::number, "=sample.density_kg_m3", 0, inf, true, false, "the fines' own grain density, kg/m3 (before density_scale)", FIELD(fouling.density_kg_m3)},
     {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s", FIELD(servo.max_wall_speed_m_s)},
@@ -103,6 +102,33 @@ const KeyRule kRules[] = {
     {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * the law's critical estimate (linear: PWaveTimeStep; hertz_mindlin: Rayleigh time step)", FIELD(timestep_factor)},
     {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter", FIELD(verlet_skin_factor)},
 };
+
+// kRules with the contact laws' parameters (declared once, in contact_laws.cpp) after material.law,
+// and the fines' own values of them after fouling.density_scale (defaulting to the ballast's).
+const std::vector<KeyRule>& rules() {
+  static const std::vector<KeyRule> all = [] {
+    static std::deque<std::string> text;  // the rows' generated defaults and meanings, at stable addresses
+    auto keep = [](std::string t) { return text.emplace_back(std::move(t)).c_str(); };
+    std::vector<KeyRule> out;
+    for (const KeyRule& r : kRules) {
+      out.push_back(r);
+      const std::string at = std::string(r.section) + "." + r.key;
+      if (at != "material.law" && at != "fouling.density_scale") continue;
+      const bool fines = at == "fouling.density_scale";
+      for (const SharedLawParameter& p : shared_law_parameters()) {
+        const ContactLawParameter& q = p.row;
+        KeyRule row{fines ? "fouling" : "material", q.key, Kind::number, fines ? keep(std::string("=material.") + q.key) : q.fallback,
+                    q.lo, q.hi, q.lo_open, q.hi_open, fines ? keep("the fines' own value (" + p.meaning + ")") : keep(p.meaning),
+                    nullptr};
+        row.law_member = q.member;
+        row.fines = fines;
+        out.push_back(row);
+      }
+    }
+    return out;
+  }();
+  return all;
+}
 
 // Sections that other commands validate (calibration), passed through untouched here.
 const char* kForeignSections[] = {"calibration", "study", "heap", "shear_box"};
@@ -138,20 +164,20 @@ std::string range_text(const KeyRule& r) {
 }
 
 const KeyRule* find_rule(const std::string& section, const std::string& key) {
-  for (const KeyRule& r : kRules)
+  for (const KeyRule& r : rules())
     if (section == r.section && key == r.key) return &r;
   return nullptr;
 }
 
 std::string known_keys(const std::string& section) {
   std::string out;
-  for (const KeyRule& r : kRules)
+  for (const KeyRule& r : rules())
     if (section == r.section) out += (out.empty() ? "" : ", ") + std::string(r.key);
   return out;
 }
 
 bool is_known_section(const std::string& section) {
-  for (const KeyRule& r : kRules)
+  for (const KeyRule& r : rules())
     if (section == r.section) return true;
   return false;
 }
@@ -162,7 +188,7 @@ std::string known_sections() {
   auto add = [&](const std::string& s) {
     if (out.find("[" + s + "]") == std::string::npos) out += (out.empty() ? "[" : ", [") + s + "]";
   };
-  for (const KeyRule& r : kRules) add(r.section);
+  for (const KeyRule& r : rules()) add(r.section);
   for (const char* f : kForeignSections) add(f);
   return out;
 }
@@ -274,7 +300,7 @@ void validate(toml::table& root, const std::string& source) {
         throw SpecError(where + ": expected " + range_text(*r) + " (" + r->meaning + "), got " + render(value));
     }
   }
-  for (const KeyRule& r : kRules) {
+  for (const KeyRule& r : rules()) {
     toml::table* t = root[r.section].as_table();
     if (t && t->contains(r.key)) continue;
     if (!r.fallback)
@@ -290,13 +316,13 @@ void validate(toml::table& root, const std::string& source) {
     }
   }
   // Numbers are stored as floats, so that 30 and 30.0 give the same canonical text (and run key).
-  for (const KeyRule& r : kRules) {
+  for (const KeyRule& r : rules()) {
     if (r.kind != Kind::number) continue;
     toml::table* t = root[r.section].as_table();
     if (t && t->contains(r.key) && (*t)[r.key].is_integer()) t->insert_or_assign(r.key, *(*t)[r.key].value<double>());
   }
   // Defaults that copy another key, once every plain key is in place.
-  for (const KeyRule& r : kRules) {
+  for (const KeyRule& r : rules()) {
     if (!r.fallback || r.fallback[0] != '=') continue;
     toml::table* t = root[r.section].as_table();
     if (t->contains(r.key)) continue;
@@ -331,7 +357,7 @@ void check_contact_law(TriaxialSpec& s, const std::string& source, const std::se
       if (std::find(reads.begin(), reads.end(), key) != reads.end()) continue;
       if (given_material.count(key))
         throw SpecError(source + ": key 'material." + key + "': set, but material.law = \"" + s.law +
-                        "\" does not read it (it reads " + law->keys + ")");
+                        "\" does not read it (it reads " + contact_law_keys_text(*law) + ")");
       material.erase(key);
     }
   if (!law->rolling_resistance && rolling_requested(s))
@@ -432,16 +458,18 @@ void check_fouling(const TriaxialSpec& s, const std::string& source) {
 void check_fines_material(const TriaxialSpec& s, const std::string& source, const std::set<std::string>& given,
                           toml::table& root) {
   toml::table& fouling = *root["fouling"].as_table();
-  const bool linear = s.contact_law == ContactLawKind::linear;
-  const char* unread = linear ? "poisson_ratio" : "stiffness_ratio";
-  if (given.count(unread))
-    throw SpecError(source + ": key 'fouling." + unread + "': set, but material.law = \"" + s.law + "\" does not read it (it reads " +
-                    contact_law_info(s.contact_law).keys + ")");
-  fouling.erase(unread);
+  const ContactLawInfo& law = contact_law_info(s.contact_law);
+  const std::vector<std::string> reads = contact_law_keys(law);
+  for (const SharedLawParameter& p : shared_law_parameters()) {
+    if (std::find(reads.begin(), reads.end(), p.row.key) != reads.end()) continue;
+    if (given.count(p.row.key))
+      throw SpecError(source + ": key 'fouling." + p.row.key + "': set, but material.law = \"" + s.law + "\" does not read it (it reads " +
+                      contact_law_keys_text(law) + ")");
+    fouling.erase(p.row.key);
+  }
   const FoulingSpec& f = s.fouling;
-  if (f.young_pa == s.young_pa) fouling.erase("young_pa");
-  if (!linear || f.stiffness_ratio == s.stiffness_ratio) fouling.erase("stiffness_ratio");
-  if (linear || f.poisson_ratio == s.poisson_ratio) fouling.erase("poisson_ratio");
+  for (const ContactLawParameter& p : law.parameters)
+    if (f.material.*p.member == s.material.*p.member) fouling.erase(p.key);
   if (f.friction_deg == s.friction_deg) fouling.erase("friction_deg");
   if (f.density_kg_m3 == s.density_kg_m3) fouling.erase("density_kg_m3");
   if (fines_have_own_contact_material(s) && rolling_requested(s))
@@ -455,9 +483,10 @@ void check_fines_material(const TriaxialSpec& s, const std::string& source, cons
 bool fines_have_own_contact_material(const TriaxialSpec& s) {
   const FoulingSpec& f = s.fouling;
   if (!f.enabled()) return false;
-  const bool linear = s.contact_law == ContactLawKind::linear;
-  return f.young_pa != s.young_pa || f.friction_deg != s.friction_deg ||
-         (linear ? f.stiffness_ratio != s.stiffness_ratio : f.poisson_ratio != s.poisson_ratio);
+  if (f.friction_deg != s.friction_deg) return true;
+  for (const ContactLawParameter& p : contact_law_info(s.contact_law).parameters)
+    if (f.material.*p.member != s.material.*p.member) return true;
+  return false;
 }
 
 Override parse_override(const std::string& s) {
@@ -494,8 +523,13 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
 
   TriaxialSpec s;
   s.source = source;
-  for (const KeyRule& r : kRules)
+  for (const KeyRule& r : rules()) {
     if (r.set) r.set(s, *root[r.section][r.key].node());
+    if (!r.law_member) continue;
+    // A named reference: GCC 12 drops the store through (c ? a : b).*member.
+    ContactLaw& law = r.fines ? s.fouling.material : s.material;
+    law.*r.law_member = *root[r.section][r.key].value<double>();
+  }
   s.sizes.grading = grading;
   if (grading.empty()) {
     root["sample"].as_table()->erase("grading");  // no grading: the canonical text and run keys it had
@@ -576,6 +610,10 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
 
   check_fouling(s, source);
   check_fines_material(s, source, given_fouling, root);
+  if (s.fouling.enabled() && s.rolling == RollingConvention::yade_mindlin && s.rolling_stiffness_nm_per_rad > 0)
+    throw SpecError(source + ": keys 'fouling.vci', 'material.rolling_convention': the constant rolling spring of \"yade_mindlin\" "
+                    "is set for the ballast's grains and would be far too stiff for fines fouling.size_ratio times smaller; "
+                    "use rolling_convention = \"relative\", whose kr follows each contact");
   // Rate scaling with the cell: the cell's side grows as N^(1/3), so the rate at N that keeps the
   // reference size's wall speed is rate (N0/N)^(1/3). Kept out of the canonical text when off.
   const long rate_reference = static_cast<long>(*root["triaxial"]["rate_reference_particles"].value<double>());
@@ -695,7 +733,7 @@ std::string spec_key_kind(const std::string& dotted) {
 std::string describe_contact_laws() {
   std::ostringstream s;
   for (const ContactLawInfo& l : contact_laws())
-    s << "material.law = \"" << l.name << "\"  reads " << l.keys << "; dt = numerics.timestep_factor x " << l.time_step_name
+    s << "material.law = \"" << l.name << "\"  reads " << contact_law_keys_text(l) << "; dt = numerics.timestep_factor x " << l.time_step_name
       << (l.rolling_resistance ? "" : "; no rolling resistance") << (l.asperity_bonds ? "" : "; no asperity bonds") << "  "
       << l.summary << "\n";
   return s.str();
@@ -703,7 +741,7 @@ std::string describe_contact_laws() {
 
 std::string describe_spec_keys() {
   std::ostringstream s;
-  for (const KeyRule& r : kRules)
+  for (const KeyRule& r : rules())
     s << r.section << "." << r.key << "  " << range_text(r) << "  "
       << (!r.fallback ? std::string("required")
                       : r.fallback[0] == '=' ? std::string("default: the value of ") + (r.fallback + 1)

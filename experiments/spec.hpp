@@ -30,10 +30,9 @@ struct FoulingSpec {
   double insertion_radius_factor = 1;  // inserted at this fraction of their radius, then grown (< 1 reaches high VCI)
   long growth_steps = 5000;            // steps over which inserted fines grow to full size
   double density_scale = 1;            // fines' density x this (opt-in mass scaling, see fouling.hpp)
-  // The fines' own material; by default the ballast's (then kept out of the canonical text).
-  double young_pa = 0;
-  double stiffness_ratio = 0.25;       // linear law
-  double poisson_ratio = 0.25;         // hertz_mindlin law
+  // The fines' own material; by default the ballast's (then kept out of the canonical text): the
+  // contact law's parameters (ContactLawInfo::parameters fill them), friction and density.
+  ContactLaw material;
   double friction_deg = 0;
   double density_kg_m3 = 0;            // before density_scale
   bool enabled() const { return vci > 0; }
@@ -62,9 +61,9 @@ struct TriaxialSpec {
   // [material]
   std::string law = "linear";        // a name of the contact-law registry (contact_law.hpp)
   ContactLawKind contact_law = ContactLawKind::linear;
-  double young_pa = 0;
-  double stiffness_ratio = 0.25;     // linear law
-  double poisson_ratio = 0.25;       // hertz_mindlin law
+  // The contact law's parameters as ContactLawInfo::parameters declare them (young_pa, and
+  // stiffness_ratio or poisson_ratio); the law's kind and rolling resistance are the Model's.
+  ContactLaw material;
   double friction_deg = 0;
   double damping = 0.2;
   std::string rolling_convention = "relative";  // "relative" or "yade_mindlin" (contact_law.hpp)

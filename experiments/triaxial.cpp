@@ -79,7 +79,7 @@ void refuse_stiff_bonds(const TriaxialSpec& spec, double contact_dt, double dt) 
   m.precision(3);
   m << spec.source << ": the asperity bonds (bonds.normal_stiffness_pa_m = " << spec.bonds.normal_stiffness_pa_m
     << ", bonds.shear_stiffness_pa_m = " << spec.bonds.shear_stiffness_pa_m << " Pa/m) are so much stiffer than the contacts "
-    << "(material.young_pa = " << spec.young_pa << " Pa at these grain sizes) that they cut the time step " << ratio
+    << "(material.young_pa = " << spec.material.young_pa << " Pa at these grain sizes) that they cut the time step " << ratio
     << " times, to " << dt << " s: a triaxial test's shearing alone would take " << shear_steps << " steps. Lower the bond "
     << "stiffnesses (by about " << ratio * ratio / (kMaxBondTimeStepRatio * kMaxBondTimeStepRatio)
     << " times keeps the time step within " << kMaxBondTimeStepRatio << " times the contacts'), or raise "
@@ -109,9 +109,7 @@ void refuse_stiff_rolling_spring(const TriaxialSpec& spec, const Model& m, const
 Model build_model(const TriaxialSpec& spec, const std::vector<double>& radii) {
   Model m;
   m.law.kind = spec.contact_law;
-  m.law.young_pa = spec.young_pa;
-  m.law.stiffness_ratio = spec.stiffness_ratio;
-  m.law.poisson_ratio = spec.poisson_ratio;
+  for (const ContactLawParameter& p : contact_law_info(spec.contact_law).parameters) m.law.*p.member = spec.material.*p.member;
   // A spring whose limit is 0 in both phases carries no moment: the law then has no rolling at all.
   const bool rolling_limit = spec.rolling_friction > 0 || spec.compaction_rolling_friction > 0;
   m.law.rolling_convention = spec.rolling;

@@ -19,6 +19,15 @@ inline Model plain_model(double young = 1e7, double ratio = 0.25, double damping
   return m;
 }
 
+// The Hertz-Mindlin law at Young's modulus young and Poisson's ratio nu, dt 1e-6 s.
+inline Model hertz_model(double young = 1e9, double nu = 0.25) {
+  Model m = plain_model(young);
+  m.law.kind = ContactLawKind::hertz_mindlin;
+  m.law.poisson_ratio = nu;
+  m.dt_s = 1e-6;
+  return m;
+}
+
 // Particles in the given order (no spatial sort), walls fixed at [lo, hi] on every axis.
 inline State manual_state(const Model& m, const std::vector<double>& radii, const std::vector<Vec3>& pos, double lo,
                           double hi) {

@@ -342,8 +342,8 @@ TEST(Calibration, HertzMindlinParametersAreOrdinaryKeys) {
   EXPECT_NO_THROW(check_problem(p));
   const std::vector<Override> o = target_overrides(p, {1e9, 0.3}, target);
   const TriaxialSpec spec = load_spec(hertz, o);
-  EXPECT_EQ(spec.poisson_ratio, 0.3);
-  EXPECT_EQ(spec.young_pa, 1e9);
+  EXPECT_EQ(spec.material.poisson_ratio, 0.3);
+  EXPECT_EQ(spec.material.young_pa, 1e9);
   p.parameters[1] = parse_parameter("material.stiffness_ratio:0.1:0.4");
   EXPECT_THROW(check_problem(p), SpecError);
   p.parameters[1] = parse_parameter("material.poisson_ratio:0.1:0.6");  // beyond [0, 0.5)

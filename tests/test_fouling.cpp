@@ -180,7 +180,7 @@ TEST(Fouling, FinesMaterialKeysAreCanonicalOnlyWhenTheyDiffer) {
   const TriaxialSpec plain = load_spec(kSpec, small({{"fouling.vci", "0.1"}}));
   EXPECT_FALSE(fines_have_own_contact_material(plain));
   // The ballast's own values, given: the same run (same canonical text, same key).
-  const TriaxialSpec given = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.young_pa", std::to_string(plain.young_pa)},
+  const TriaxialSpec given = load_spec(kSpec, small({{"fouling.vci", "0.1"}, {"fouling.young_pa", std::to_string(plain.material.young_pa)},
                                                      {"fouling.friction_deg", "30"}, {"fouling.stiffness_ratio", "0.25"},
                                                      {"fouling.density_kg_m3", std::to_string(plain.density_kg_m3)}}));
   EXPECT_EQ(given.canonical_toml, plain.canonical_toml);

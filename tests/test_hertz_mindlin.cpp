@@ -14,14 +14,6 @@ using namespace demcal::testing;
 
 namespace {
 
-Model hertz_model(double young = 1e9, double nu = 0.25) {
-  Model m = plain_model(young);
-  m.law.kind = ContactLawKind::hertz_mindlin;
-  m.law.poisson_ratio = nu;
-  m.dt_s = 1e-6;
-  return m;
-}
-
 // E* and G* for two grains of one material, written from Johnson's Contact Mechanics (not from the code).
 double e_star(double e, double nu) { return 1.0 / (2.0 * (1.0 - nu * nu) / e); }
 double g_star(double e, double nu) {
@@ -146,7 +138,7 @@ std::string spec_error(const std::string& path, std::vector<Override> o) {
 TEST(HertzMindlin, SpecSelectsTheLawAndRefusesKeysItDoesNotRead) {
   const TriaxialSpec spec = load_spec(kHertz);
   EXPECT_EQ(spec.contact_law, ContactLawKind::hertz_mindlin);
-  EXPECT_EQ(spec.poisson_ratio, 0.25);
+  EXPECT_EQ(spec.material.poisson_ratio, 0.25);
   EXPECT_EQ(spec.canonical_toml.find("stiffness_ratio"), std::string::npos);
   // Linear specs keep their canonical text (and run keys): no poisson_ratio in it.
   EXPECT_EQ(load_spec(kLinear).canonical_toml.find("poisson_ratio"), std::string::npos);
@@ -173,6 +165,10 @@ TEST(HertzMindlin, SpecSelectsTheLawAndRefusesKeysItDoesNotRead) {
                 .find("reads rolling_stiffness_nm_per_rad"),
             std::string::npos);
   EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade\""}}).find("expected \"relative\" or \"yade_mindlin\""),
+            std::string::npos);
+  EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade_mindlin\""}, {"material.rolling_stiffness_nm_per_rad", "3000"},
+                                {"material.rolling_friction", "0.3"}, {"fouling.vci", "0.1"}})
+                .find("far too stiff for fines"),
             std::string::npos);
   EXPECT_NE(spec_error(kHertz, {{"material.poisson_ratio", "0.5"}}).find("[0, 0.5)"), std::string::npos);
 }

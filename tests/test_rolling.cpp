@@ -16,14 +16,6 @@ using namespace demcal;
 using namespace demcal::testing;
 
 namespace {
-Model hertz_model(double young = 1e9, double nu = 0.25) {
-  Model m = plain_model(young);
-  m.law.kind = ContactLawKind::hertz_mindlin;
-  m.law.poisson_ratio = nu;
-  m.dt_s = 1e-6;
-  return m;
-}
-
 // Two spheres of radii ri, rj touching along x with the given overlap, neither moving.
 State pair_state(const Model& m, double ri, double rj, double overlap) {
   return manual_state(m, {ri, rj}, {{0.3, 0.5, 0.5}, {0.3 + ri + rj - overlap, 0.5, 0.5}}, 0, 1);

@@ -51,8 +51,8 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 TEST(Spec, GoodSpecParsesWithDefaults) {
   TriaxialSpec s = parse_spec(kGood, "good.toml");
   EXPECT_EQ(s.particles, 100);
-  EXPECT_DOUBLE_EQ(s.young_pa, 15e6);
-  EXPECT_DOUBLE_EQ(s.stiffness_ratio, 0.25);
+  EXPECT_DOUBLE_EQ(s.material.young_pa, 15e6);
+  EXPECT_DOUBLE_EQ(s.material.stiffness_ratio, 0.25);
   EXPECT_DOUBLE_EQ(s.compaction_friction_deg, 30.0);  // defaults to the shearing friction
   EXPECT_DOUBLE_EQ(s.servo.stress_damping, 0.25);
   EXPECT_HAS(s.canonical_toml, "stability_criterion");
