@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "problem.hpp"
+#include "run_outputs.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -216,7 +217,7 @@ std::string target_states_markdown(const std::vector<TargetState>& states) {
   for (const TargetState& s : states) {
     const DensityResult& d = s.density;
     md += fmt::format("| `{}` | {:g} | {} | {:g} | {:.4f} | {:.4f} | {:.4f} | {:.2f} | {:.4f} +- {:.4f} |\n",
-                      std::filesystem::path(s.file).filename().string(), 1e-3 * s.confining_pa,
+                      lab_file_label(s.file), 1e-3 * s.confining_pa,
                       s.by_relative_density ? "relative density" : "void ratio", s.requested, d.e_min.mean, d.e_max.mean,
                       d.target_void_ratio, d.phi_iso_deg, d.e_reached.mean, d.e_reached.halfwidth95);
   }

@@ -97,7 +97,7 @@ std::vector<std::string> band_plots(const std::string& dir_s, const std::vector<
           "plot '{5}.dat' using 1:{6}:{7} with filledcurves lc rgb '#c8d4f0' title '90 % predictive band', \\\n"
           "  '' using 1:{8} with lines lw 3 lc rgb '#1040a0' title 'median', \\\n"
           "  '' using 1:{9} with points pt 7 lc rgb '#c02020' title 'lab'\nunset title\n",
-          plot, ylabel, fs::path(b.file).filename().string(), 1e-3 * b.confining_pa,
+          plot, ylabel, lab_file_label(b.file), 1e-3 * b.confining_pa,
           b.runs, name, col == 0 ? 3 : 7, col == 0 ? 5 : 9, col == 0 ? 4 : 8, col == 0 ? 2 : 6, runs_at,
           b.shear_box ? "shear displacement (mm)" : "axial strain (%)");
       plots.push_back(plot + ".svg");
@@ -164,7 +164,7 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
       md += fmt::format("- Posterior predictive ({} DEM runs at posterior draws, new seeds): the 90 % band covers {:.0f} % of the lab q "
                         "points{} of `{}`.\n",
                         b.runs, 100 * b.q_coverage, b.ev_lab.empty() ? "" : fmt::format(" and {:.0f} % of its eps_v points", 100 * b.ev_coverage),
-                        fs::path(b.file).filename().string());
+                        lab_file_label(b.file));
   md += "\n" + r.target_states_md + "## Summaries matched\n\n";
   if (!r.summaries_note.empty()) md += r.summaries_note + "\n\n";
   md += "| summary | lab | emulated at MAP +- emulator sd | packing noise sd (one run) |\n|---|---|---|---|\n";

@@ -58,7 +58,7 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
         "plot '{0}.dat' using 1:4:5 with filledcurves lc rgb '#c8d4f0' title 'replica range', \\\n"
         "  '' using 1:3 with lines lw 3 lc rgb '#1040a0' title 'best fit, replica mean', \\\n"
         "  '' using 1:2 with points pt 7 lc rgb '#c02020' title 'target'\nunset title\n",
-        name, fs::path(tp.file).filename().string(), 1e-3 * tp.confining_pa, ylabel,
+        name, lab_file_label(tp.file), 1e-3 * tp.confining_pa, ylabel,
         tp.shear_box ? "shear displacement (mm)" : "axial strain (%)");
     plots.push_back(name + ".svg");
   };

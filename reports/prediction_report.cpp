@@ -37,7 +37,7 @@ std::vector<std::string> write_prediction_report(const std::string& dir_s, const
   }
   md += "| target | confining (kPa) | runs | q points inside the 90 % band | eps_v points inside |\n|---|---|---|---|---|\n";
   for (const BayesBandPlot& b : r.bands)
-    md += fmt::format("| `{}` | {:g} | {} | {:.0f} % | {} |\n", fs::path(b.file).filename().string(), 1e-3 * b.confining_pa, b.runs,
+    md += fmt::format("| `{}` | {:g} | {} | {:.0f} % | {} |\n", lab_file_label(b.file), 1e-3 * b.confining_pa, b.runs,
                       100 * b.q_coverage, b.ev_lab.empty() ? std::string("n/a") : fmt::format("{:.0f} %", 100 * b.ev_coverage));
   md += "\n" + r.target_states_md + "## Draws\n\n| run |";
   for (const std::string& n : r.parameter_names) md += fmt::format(" `{}` |", n);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -153,6 +154,12 @@ std::string shear_summary_json(const ShearBoxResult& r, const ShearBoxOptions& o
   j["command"] = command;
   j["status"] = r.outcome.text();
   return j.dump(2) + "\n";
+}
+
+std::string lab_file_label(const std::string& path) {
+  const std::filesystem::path p(path);
+  const std::string folder = p.parent_path().filename().string();
+  return folder.empty() || folder == "." ? p.filename().string() : folder + "/" + p.filename().string();
 }
 
 }  // namespace demcal

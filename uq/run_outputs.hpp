@@ -28,5 +28,8 @@ std::string shear_summary_json(const ShearBoxResult& result, const ShearBoxOptio
 std::string describe_run_outputs();
 // Writes to path.tmp, then renames: a reader never sees half a file.
 void write_text_atomically(const std::string& path, const std::string& text);
+// A lab file as a report names it: its folder and name ("dense_ID0.8/sigma3_050kPa.csv"), since
+// series of one material often share file names across folders.
+std::string lab_file_label(const std::string& path);
 
 }  // namespace demcal
