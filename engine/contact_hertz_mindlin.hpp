@@ -40,6 +40,12 @@ inline HertzMindlinModuli hertz_mindlin_mixed_moduli(const ContactLaw& a, const 
   return {1.0 / ((1.0 - na * na) / a.young_pa + (1.0 - nb * nb) / b.young_pa), 1.0 / ((2.0 - na) / ga + (2.0 - nb) / gb)};
 }
 
+// The no-slip Mindlin tangential stiffness ks = 8 G* a, a = sqrt(R* d), at centre distance dist.
+inline double hertz_mindlin_shear_stiffness(const HertzMindlinModuli& m, double ri, double rj, double dist) {
+  const double overlap = ri + rj - dist;
+  return 8.0 * m.effective_shear_pa * std::sqrt(ri * rj / (ri + rj) * overlap);
+}
+
 inline PairResult hertz_mindlin_pair_force(const HertzMindlinModuli& m, double tan_phi, double dt, double ri, double rj,
                                            Vec3 d, double dist, Vec3 vi, Vec3 vj, Vec3 wi, Vec3 wj, Vec3& shear) {
   const Vec3 n = (1.0 / dist) * d;  // from i to j
@@ -48,7 +54,7 @@ inline PairResult hertz_mindlin_pair_force(const HertzMindlinModuli& m, double t
   const double fn = (4.0 / 3.0) * m.effective_young_pa * contact_radius_m * overlap;
   const double ks = 8.0 * m.effective_shear_pa * contact_radius_m;
   update_shear_force(shear, ks, fn, tan_phi, dt, n, ri, rj, vi, vj, wi, wj);
-  return pair_result(n, fn, ks, shear, overlap, ri, rj);
+  return pair_result(n, fn, shear, overlap, ri, rj);
 }
 
 inline WallContact hertz_mindlin_wall_force(const HertzMindlinModuli& m, double r, double overlap) {
@@ -76,10 +82,12 @@ struct HertzMindlinContact {
                           Vec3 vj, Vec3 wi, Vec3 wj, Vec3& shear) const {
     return hertz_mindlin_pair_force(between[ci][cj], tan_phi, dt, ri, rj, d, dist, vi, vj, wi, wj, shear);
   }
-  // The relative rolling spring kr = alpha ks R1 R2 (contact_rolling.hpp), with the pair's no-slip
-  // ks = 8 G* sqrt(R* d) at its current overlap: the spring stiffens with the contact, as ks does.
-  double relative_rolling_stiffness(double ri, double rj, const PairResult& c) const {
-    return alpha * c.shear_stiffness_n_m * ri * rj;
+  // The relative rolling spring kr = alpha ks R1 R2 (contact_rolling.hpp) of two class-0 spheres at
+  // centre distance dist, with the pair's no-slip ks = 8 G* sqrt(R* d): the spring stiffens with the
+  // contact, as ks does. (Worked out again here rather than carried out of pair(), which would cost
+  // every contact of every law a stored value.)
+  double relative_rolling_stiffness(double ri, double rj, double dist) const {
+    return alpha * hertz_mindlin_shear_stiffness(moduli, ri, rj, dist) * ri * rj;
   }
   WallContact wall(double r, double overlap) const { return hertz_mindlin_wall_force(moduli, r, overlap); }
   WallContact wall_of(int c, double r, double overlap) const { return hertz_mindlin_wall_force(between[c][c], r, overlap); }

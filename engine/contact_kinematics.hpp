@@ -38,17 +38,15 @@ struct PairResult {
   Vec3 torque_i;
   Vec3 torque_j;
   double normal_force_n;
-  double shear_stiffness_n_m;  // the law's ks at this contact (rolling resistance scales with it)
 };
 
-inline PairResult pair_result(Vec3 n, double fn, double ks, Vec3 shear, double overlap, double ri, double rj) {
+inline PairResult pair_result(Vec3 n, double fn, Vec3 shear, double overlap, double ri, double rj) {
   PairResult r;
   r.force_on_i = -fn * n - shear;
   // Lever arms from each centre to the contact point, (R - overlap/2) along the normal.
   r.torque_i = (ri - 0.5 * overlap) * cross(n, r.force_on_i);
   r.torque_j = (rj - 0.5 * overlap) * cross(n, r.force_on_i);
   r.normal_force_n = fn;
-  r.shear_stiffness_n_m = ks;
   return r;
 }
 

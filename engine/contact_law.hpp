@@ -6,8 +6,8 @@
 //      PairResult pair(tan_phi, dt, ri, rj, d, dist, vi, vj, wi, wj, shear&)   two class-0 spheres
 //      PairResult pair_between(ci, cj, ...)                                    spheres of classes ci, cj
 //      WallContact wall(r, overlap), wall_of(c, r, overlap)                    a sphere against a wall
-//      double relative_rolling_stiffness(ri, rj, const PairResult&)            kr = alpha ks R1 R2
-//    where the PairResult carries the pair's forces, torques and its ks at this contact;
+//      double relative_rolling_stiffness(ri, rj, dist)                        kr = alpha ks R1 R2
+//    where the PairResult carries the pair's forces and torques, and ks is the law's at distance dist;
 // 2. one row of kContactLaws (contact_laws.cpp): its name in a spec, its parameters (each declared
 //    once: the [material] key, the ContactLaw member it fills, range, default and meaning, from
 //    which the spec's rules, `demcal keys`, the model and the fines' own material are made), what

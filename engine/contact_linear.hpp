@@ -37,7 +37,7 @@ inline PairResult linear_pair_force_with(double kn, double ks, double tan_phi, d
   const double overlap = ri + rj - dist;
   const double fn = kn * overlap;
   update_shear_force(shear, ks, fn, tan_phi, dt, n, ri, rj, vi, vj, wi, wj);
-  return pair_result(n, fn, ks, shear, overlap, ri, rj);
+  return pair_result(n, fn, shear, overlap, ri, rj);
 }
 
 // Two spheres of one material.
@@ -73,7 +73,7 @@ struct LinearContact {
   }
   // The relative rolling spring kr = alpha ks R1 R2 of two class-0 spheres, with ks = ratio kn
   // (contact_rolling.hpp), multiplied in this order since rolling resistance came to the engine.
-  double relative_rolling_stiffness(double ri, double rj, const PairResult&) const {
+  double relative_rolling_stiffness(double ri, double rj, double) const {
     return law.rolling_stiffness * law.stiffness_ratio * pair_normal_stiffness(law, ri, rj) * ri * rj;
   }
   WallContact wall(double r, double overlap) const { return linear_wall_force(law, r, overlap); }

@@ -186,7 +186,7 @@ template <class Law, bool kClasses>
   }
   if (a.rolling) {
     const double rj = a.rad[j];
-    const double kr = a.rolling_constant ? a.rolling_kr : law.relative_rolling_stiffness(ri, rj, c);
+    const double kr = a.rolling_constant ? a.rolling_kr : law.relative_rolling_stiffness(ri, rj, dist);
     update_rolling_moment(kr, a.eta * c.normal_force_n * rolling_limit_lever_m(model.law, ri, rj), a.dt, (1.0 / dist) * d,
                           a.ang[i], a.ang[j], a.rolling[k]);
   }
@@ -225,6 +225,7 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   const ForceArrays a(model, s);
   const SphereAdvance advance(model, s);
   const bool clumped = !s.clump_of.empty();
+  const bool walls_roll = a.wall_rolling != nullptr;  // a local, so that the row loop keeps it in a register
   double max_disp2 = 0;
   ContactSums sums;
   for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
@@ -244,7 +245,7 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
     }
     if (meets_walls(s, i)) {
       wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, &sums, with_stats);
-      if (a.wall_rolling) ti += wall_rolling_moments<Law, kClasses>(law, a, i);
+      if (walls_roll) ti += wall_rolling_moments<Law, kClasses>(law, a, i);
     }
     a.force[i] += fi;
     a.torque[i] += ti;
@@ -267,6 +268,7 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
   const ForceArrays a(model, s);
   const SphereAdvance advance(model, s);
   const bool clumped = !s.clump_of.empty();
+  const bool walls_roll = a.wall_rolling != nullptr;
   const uint32_t* share_of_pair = nl.share_of_pair.data();
   PairShare* share = nl.pair_share.data();
   uint8_t* touching = nl.pair_touching.data();
@@ -309,7 +311,7 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
       }
       if (meets_walls(s, i) && wall_contacts<Law, kClasses>(law, a, i, a.pos[i], fi, nullptr, false))
         touchers.push_back({static_cast<uint32_t>(i), a.pos[i]});
-      if (a.wall_rolling && meets_walls(s, i)) ti += wall_rolling_moments<Law, kClasses>(law, a, i);
+      if (walls_roll && meets_walls(s, i)) ti += wall_rolling_moments<Law, kClasses>(law, a, i);
       if (i_gathered) {  // its row sum, added after its shares in pass 2 (stored as is: 0 + x is not x for x = -0)
         a.force[i] = fi;
         a.torque[i] = ti;

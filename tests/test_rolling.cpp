@@ -81,7 +81,7 @@ TEST(Rolling, LinearRelativeSpringIsAlphaKsR1R2) {
   s.rolling_friction = 0.5;
   const Vec3 moment = moment_after(m, s, {0, 1, 0}, {0, -1, 0}, 10);
   EXPECT_NEAR(moment.y, -156.25 * 2e-4, 1e-12);
-  EXPECT_EQ(LinearContact(m).relative_rolling_stiffness(0.05, 0.05, PairResult{}), 156.25);
+  EXPECT_EQ(LinearContact(m).relative_rolling_stiffness(0.05, 0.05, 0.1 - 1e-4), 156.25);
 }
 
 // Hertz-Mindlin's relative spring follows its ks = 8 G* sqrt(R* d), so kr grows with the overlap:
