@@ -21,7 +21,7 @@ Usage (from the repository root, after building):
       [--set section.key=value ...] [--demcal build/demcal]
 Writes OUT/gate.md (the table and the gate) and OUT/gate.json; a rerun reuses the stored runs.
 """
-import argparse, csv, json, math, os, subprocess, sys, time
+import argparse, csv, json, math, os, sqlite3, subprocess, sys, time
 
 import numpy as np
 
@@ -121,29 +121,38 @@ def main():
         lab_e50.append({'series': series, 'sigma3': sigma3, 'e50': e50(eps, q_lab)})
         model_e50.append({'series': series, 'sigma3': sigma3, 'e50': e50(eps, q50)})
         rows.append({'test': t['test'], 'series': series, 'sigma3_kpa': sigma3 / 1e3, 'e0': float(t['e0']),
-                     'q_peak_lab_kpa': q_lab.max() / 1e3, 'q_peak_model_kpa': q50.max() / 1e3,
-                     'q_peak_error': q50.max() / q_lab.max() - 1, 'ev_end_lab': ev_lab[-1], 'ev_end_model': ev50[-1],
+                     'q_peak_lab_kpa': float(q_lab.max()) / 1e3, 'q_peak_model_kpa': float(q50.max()) / 1e3,
+                     'q_peak_error': float(q50.max() / q_lab.max() - 1), 'ev_end_lab': float(ev_lab[-1]),
+                     'ev_end_model': float(ev50[-1]),
                      'q_inside': float(np.mean((q_lab >= q05) & (q_lab <= q95))),
                      'ev_inside': float(np.mean((ev_lab >= ev05) & (ev_lab <= ev95)))})
-    q_ok = sum(abs(r['q_peak_error']) <= 0.10 for r in rows)
-    ev_ok = sum(abs(r['ev_end_model'] - r['ev_end_lab']) <= 0.015 for r in rows)
+    q_ok = int(sum(abs(r['q_peak_error']) <= 0.10 for r in rows))
+    ev_ok = int(sum(abs(r['ev_end_model'] - r['ev_end_lab']) <= 0.015 for r in rows))
     loose = [r for r in rows if r['series'].startswith('loose')]
-    loose_sign = sum((r['ev_end_model'] > 0) == (r['ev_end_lab'] > 0) for r in loose)
+    loose_sign = int(sum((r['ev_end_model'] > 0) == (r['ev_end_lab'] > 0) for r in loose))
     n_lab, n_model = stress_exponent(lab_e50), stress_exponent(model_e50)
     gate = {
         'q_peak_within_10pct': [q_ok, len(rows)], 'ev_end_within_1.5pct': [ev_ok, len(rows)],
         'loose_ev_sign_right': [loose_sign, len(loose)], 'band_q_points': inside_q / points_q,
         'band_ev_points': inside_ev / points_ev, 'e50_exponent_lab': n_lab, 'e50_exponent_model': n_model,
         'model_error_in_calibration': 'model error' in cal_report.lower(),
+        'band_q_points_n': points_q, 'band_ev_points_n': points_ev,
         'calibration_seconds': cal_s, 'prediction_seconds': pred_s,
     }
+    # The cost, from the database (a rerun reuses every stored run, so its own wall time says nothing).
+    with sqlite3.connect(db) as con:
+        runs, run_s = con.execute('SELECT COUNT(*), SUM(wall_seconds) FROM runs').fetchone()
+        compressions = con.execute("SELECT SUM(simulated) FROM evaluations WHERE stage = 'density'").fetchone()[0] or 0
+    gate['dem_runs'], gate['dem_run_seconds_summed'], gate['compressions'] = runs, run_s, compressions
     passed = (q_ok >= 15 and ev_ok >= 15 and loose_sign == len(loose) and gate['band_q_points'] >= 0.7 and
               gate['band_ev_points'] >= 0.7 and abs(n_lab - n_model) <= 0.15)
     gate['passed'] = passed
 
     md = ['# Karlsruhe fine sand: calibrate on 6 tests, predict 19 at their own state', '',
           f'Spec `{os.path.relpath(a.spec, ROOT)}` {" ".join(a.set)}; parameters {", ".join(params)}; calibration tests '
-          f'{", ".join(chosen)}. Calibration {cal_s / 60:.1f} min, prediction {pred_s / 60:.1f} min on this machine.', '',
+          f'{", ".join(chosen)}. Cost: {runs} DEM runs (calibration and prediction, one core each; their wall times sum to '
+          f'{run_s / 60:.0f} min) and {compressions} isotropic compressions to find the tests\' states; '
+          f'this call took {(cal_s + pred_s) / 60:.1f} min (stored runs are reused).', '',
           '| test | series | sigma3 (kPa) | e0 | q_peak lab (kPa) | q_peak model (kPa) | error | end eps_v lab (%) | '
           'end eps_v model (%) | q points in band | eps_v points in band |', '|---' * 11 + '|']
     for r in rows:
