@@ -21,21 +21,13 @@ Usage (from the repository root, after building):
       [--set section.key=value ...] [--demcal build/demcal]
 Writes OUT/gate.md (the table and the gate) and OUT/gate.json; a rerun reuses the stored runs.
 """
-import argparse, csv, json, math, os, sqlite3, subprocess, sys, time
+import argparse, csv, json, math, os, sqlite3, sys
 
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def run(cmd, log):
-    print('$ ' + ' '.join(cmd), flush=True)
-    t0 = time.time()
-    with open(log, 'w') as f:
-        r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT)
-    if r.returncode != 0:
-        sys.exit(f'failed ({r.returncode}), see {log}:\n' + open(log).read()[-2000:])
-    return time.time() - t0
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from predict import run  # noqa: E402  (a command with its log, timed; exits on failure)
 
 
 def e50(eps, q):
