@@ -40,17 +40,14 @@ inline HertzMindlinModuli hertz_mindlin_mixed_moduli(const ContactLaw& a, const 
   return {1.0 / ((1.0 - na * na) / a.young_pa + (1.0 - nb * nb) / b.young_pa), 1.0 / ((2.0 - na) / ga + (2.0 - nb) / gb)};
 }
 
-// The no-slip Mindlin tangential stiffness ks = 8 G* a, a = sqrt(R* d), at centre distance dist.
-inline double hertz_mindlin_shear_stiffness(const HertzMindlinModuli& m, double ri, double rj, double dist) {
-  const double overlap = ri + rj - dist;
-  return 8.0 * m.effective_shear_pa * std::sqrt(ri * rj / (ri + rj) * overlap);
-}
+// The radius of the contact area, a = sqrt(R* d), R* = R1 R2 / (R1 + R2), d the overlap.
+inline double hertz_contact_radius_m(double ri, double rj, double overlap) { return std::sqrt(ri * rj / (ri + rj) * overlap); }
 
 inline PairResult hertz_mindlin_pair_force(const HertzMindlinModuli& m, double tan_phi, double dt, double ri, double rj,
                                            Vec3 d, double dist, Vec3 vi, Vec3 vj, Vec3 wi, Vec3 wj, Vec3& shear) {
   const Vec3 n = (1.0 / dist) * d;  // from i to j
   const double overlap = ri + rj - dist;
-  const double contact_radius_m = std::sqrt(ri * rj / (ri + rj) * overlap);  // a = sqrt(R* d)
+  const double contact_radius_m = hertz_contact_radius_m(ri, rj, overlap);
   const double fn = (4.0 / 3.0) * m.effective_young_pa * contact_radius_m * overlap;
   const double ks = 8.0 * m.effective_shear_pa * contact_radius_m;
   update_shear_force(shear, ks, fn, tan_phi, dt, n, ri, rj, vi, vj, wi, wj);
@@ -87,7 +84,7 @@ struct HertzMindlinContact {
   // contact, as ks does. (Worked out again here rather than carried out of pair(), which would cost
   // every contact of every law a stored value.)
   double relative_rolling_stiffness(double ri, double rj, double dist) const {
-    return alpha * hertz_mindlin_shear_stiffness(moduli, ri, rj, dist) * ri * rj;
+    return alpha * (8.0 * moduli.effective_shear_pa * hertz_contact_radius_m(ri, rj, ri + rj - dist)) * ri * rj;
   }
   WallContact wall(double r, double overlap) const { return hertz_mindlin_wall_force(moduli, r, overlap); }
   WallContact wall_of(int c, double r, double overlap) const { return hertz_mindlin_wall_force(between[c][c], r, overlap); }

@@ -75,8 +75,16 @@ std::vector<SharedLawParameter> shared_law_parameters() {
     for (const ContactLawParameter& p : l.parameters) {
       auto same = std::find_if(out.begin(), out.end(), [&](const SharedLawParameter& s) { return std::string_view(s.row.key) == p.key; });
       const std::string meaning = std::string(l.name) + ": " + p.meaning;
-      if (same == out.end()) out.push_back({p, meaning});
-      else same->meaning += "; " + meaning;
+      if (same == out.end()) {
+        out.push_back({p, meaning});
+        continue;
+      }
+      // One spec key fills one member with one range and default, whichever law reads it.
+      const ContactLawParameter& q = same->row;
+      if (q.member != p.member || q.lo != p.lo || q.hi != p.hi || q.lo_open != p.lo_open || q.hi_open != p.hi_open ||
+          (q.fallback == nullptr) != (p.fallback == nullptr) || (q.fallback && std::string_view(q.fallback) != p.fallback))
+        throw std::logic_error(std::string("contact law parameter ") + p.key + ": the laws' rows disagree");
+      same->meaning += "; " + meaning;
     }
   return out;
 }

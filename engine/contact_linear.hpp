@@ -72,7 +72,7 @@ struct LinearContact {
                                   ri, rj, d, dist, vi, vj, wi, wj, shear);
   }
   // The relative rolling spring kr = alpha ks R1 R2 of two class-0 spheres, with ks = ratio kn
-  // (contact_rolling.hpp), multiplied in this order since rolling resistance came to the engine.
+  // (contact_rolling.hpp), multiplied as (alpha ratio) kn R1 R2: the order stored runs were made in.
   double relative_rolling_stiffness(double ri, double rj, double) const {
     return law.rolling_stiffness * law.stiffness_ratio * pair_normal_stiffness(law, ri, rj) * ri * rj;
   }
