@@ -37,19 +37,21 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   o.target_replicas = problem.target_replicas;
   o.seed = c.first_seed;
   if (c.predictive_runs < 0) throw SpecError("--predictive-runs: expected 0 or more");
-  const BayesProblem bp = bayes_problem(problem);  // checks the lab curves
+  const BayesProblem bp = bayes_problem(problem, c.emulate_conditions);  // checks the lab curves
   size_t per_block = 0;
   for (int b : bp.summary_block)
     per_block = std::max<size_t>(per_block, std::count(bp.summary_block.begin(), bp.summary_block.end(), b));
   std::string error;
-  if (!o.IsValid(problem.parameters.size(), per_block, &error)) throw SpecError("calibrate --method bayes: " + error);
+  if (!o.IsValid(problem.parameters.size(), per_block, &error, bp.block_conditions.size(),
+                 bp.has_conditions() ? bp.block_conditions.front().size() : 0))
+    throw SpecError("calibrate --method bayes: " + error);
   return o;
 }
 
 int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
   BayesOptions o = bayes_options(problem, c);
   DemSimulator sim(problem, c.first_seed, registry, c.parallelism, kPhysicsId);
-  const BayesProblem bp = bayes_problem(problem);
+  const BayesProblem bp = bayes_problem(problem, c.emulate_conditions);
   // A target of several specimens is their mean curve: what such a mean gives is measured on the
   // replicates' curves (summaries.hpp, mean_curve_offset).
   const int specimens = static_cast<int>(std::lround(problem.target_replicas));
@@ -80,9 +82,12 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::fprintf(stderr, "[%5.0f s] %s\n", s, m.c_str());
   };
-  std::fprintf(stderr, "demcal bayes: %zu parameters, %zu targets (%zu summaries), %d replicates, %d initial runs, up to %d rounds of %d\n",
-               problem.parameters.size(), problem.targets.size(), bp.observed.size(), o.replicates,
-               o.initial_runs ? o.initial_runs : static_cast<int>(10 * problem.parameters.size()), o.max_rounds, o.batch_runs);
+  const size_t condition_inputs = bp.has_conditions() ? bp.block_conditions.front().size() : 0;
+  const int initial_runs = o.initial_design_runs(problem.parameters.size() + condition_inputs);
+  std::fprintf(stderr, "demcal bayes: %zu parameters, %zu targets (%zu summaries)%s, %d replicates, %d initial runs, up to %d rounds of %d\n",
+               problem.parameters.size(), problem.targets.size(), bp.observed.size(),
+               bp.has_conditions() ? fmt::format(", {} conditions as emulator inputs (one target per run)", condition_inputs).c_str() : "",
+               o.replicates, initial_runs, o.max_rounds, o.batch_runs);
   if (tty)
     sim.set_progress([&](size_t done, size_t total, double eta) {
       std::fprintf(stderr, "\r\033[K  runs %zu of %zu, %.0f s left", done, total, eta);
@@ -149,7 +154,8 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   rep.predictive_simulations = sim.simulations_run() + sim.simulations_cached() - design_simulations;
   for (const DesignPoint& d : res.design) rep.failed_runs += !d.result.ok;
   rep.replicates = o.replicates, rep.replicates_ok = res.replicates_ok;
-  rep.initial_runs = o.initial_runs ? o.initial_runs : static_cast<int>(10 * problem.parameters.size());
+  rep.initial_runs = initial_runs;
+  if (bp.has_conditions()) rep.conditions_md = target_conditions_markdown(target_conditions(problem), problem.targets.size());
   rep.adaptive_rounds = res.adaptive_rounds;
   rep.chains = static_cast<int>(res.chains.chains.size());
   rep.draws_per_chain = res.chains.chains.empty() ? 0 : static_cast<int>(res.chains.chains[0].size());

@@ -12,7 +12,8 @@ namespace demcal {
 
 struct BayesCommandOptions {
   int replicates = 20, initial_runs = 0, rounds = 3, batch_runs = 5, predictive_runs = 10;
-  long max_runs = 0;  // requests (each runs every target); 0: the rounds limit only
+  long max_runs = 0;  // requests (each runs every target, or one with conditions); 0: the rounds limit only
+  bool emulate_conditions = false;  // control inputs: each run one target at its own conditions (bayes_dem.hpp)
   uint64_t first_seed = 1001;
   Parallelism parallelism;
   std::string out_dir, command;

@@ -572,7 +572,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
     b.replicates = o.replicates > 0 ? o.replicates : (table.replicates > 0 ? table.replicates : 20);
     // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
     const long given = o.budget > 0 ? o.budget : table.budget;
-    b.max_runs = given > 0 ? given / static_cast<long>(problem.targets.size()) : 0;
+    b.max_runs = given > 0 ? (b.emulate_conditions ? given : given / static_cast<long>(problem.targets.size())) : 0;
     bayes_options(problem, b);  // bad options are bad input, found before anything is created
   }
   std::error_code ec;
@@ -1126,7 +1126,11 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
   calibrate_cmd->add_option("--method", cal.method, "bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv, report.md) or least-squares (maximin design + Ceres, linearised intervals: best.json, evaluations.csv); default: [calibration] method, else bayes");
   calibrate_cmd->add_option("--replicates", cal.replicates, "bayes: runs at the box centre that measure the packing noise (default: [calibration] replicates, else 20)");
-  calibrate_cmd->add_option("--initial-runs", cal.bayes.initial_runs, "bayes: maximin design size (default 10 per parameter)");
+  calibrate_cmd->add_option("--initial-runs", cal.bayes.initial_runs, "bayes: maximin design size (default 10 per parameter, and per condition with --emulate-conditions)");
+  calibrate_cmd->add_flag("--emulate-conditions", cal.bayes.emulate_conditions,
+                          "bayes: the emulators take each test's confining stress and void ratio (or relative density) as inputs "
+                          "beside the parameters, and every DEM run simulates one target: one calibration over a material's tests "
+                          "at the cost of one simulation per run");
   calibrate_cmd->add_option("--rounds", cal.bayes.rounds, "bayes: adaptive rounds at most")->capture_default_str();
   calibrate_cmd->add_option("--batch", cal.bayes.batch_runs, "bayes: runs per adaptive round")->capture_default_str();
   calibrate_cmd->add_option("--predictive-runs", cal.bayes.predictive_runs, "bayes: DEM runs at posterior draws for the predictive band")->capture_default_str();

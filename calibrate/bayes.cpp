@@ -3,6 +3,7 @@
 #include <openturns/OT.hxx>
 
 #include "openturns_setup.hpp"
+#include "prediction.hpp"
 #include <gsl/gsl_cdf.h>
 #include <nlopt.hpp>
 #include <fmt/format.h>
@@ -15,21 +16,32 @@
 
 namespace demcal {
 
-bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error) const {
+bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error, size_t condition_blocks, size_t condition_inputs) const {
   auto fail = [&](const std::string& m) {
     if (error) *error = m;
     return false;
   };
-  if (replicates < static_cast<int>(per_block) + 3)
+  if (condition_blocks == 0 && replicates < static_cast<int>(per_block) + 3)
     return fail(fmt::format("replicates: {} runs cannot estimate the noise covariance of {} summaries per target (need at least {})",
                             replicates, per_block, per_block + 3));
-  if (initial_runs != 0 && initial_runs < static_cast<int>(d) + 2)
-    return fail(fmt::format("initial design: {} runs cannot fit a trend in {} parameters (need at least {})", initial_runs, d, d + 2));
+  // Pooled over the blocks, S has R - B degrees of freedom; the inflation nu / (nu - p_b - 1) needs nu > p_b + 1.
+  if (condition_blocks > 0 && replicates < static_cast<int>(condition_blocks + per_block) + 2)
+    return fail(fmt::format("replicates: {} runs over {} targets cannot estimate the pooled noise covariance of {} summaries "
+                            "(need at least {}: one per target and {} more)",
+                            replicates, condition_blocks, per_block, condition_blocks + per_block + 2, per_block + 2));
+  if (condition_blocks > 0 && noise_model == NoiseModel::student_t)
+    return fail("the Student-t noise model is not offered with control inputs (the blocks share one pooled S)");
+  if (condition_blocks > 0 && target_replicas > 1)
+    return fail("a target that is the mean curve of several specimens is not offered with control inputs");
+  const size_t inputs = d + condition_inputs;
+  if (initial_runs != 0 && initial_runs < static_cast<int>(inputs) + 2)
+    return fail(fmt::format("initial design: {} runs cannot fit a trend in {} {} (need at least {})", initial_runs, inputs,
+                            condition_inputs ? "parameters and conditions" : "parameters", inputs + 2));
   if (batch_runs < 1 || max_rounds < 0) return fail("batch runs must be at least 1 and rounds at least 0");
   if (!(target_replicas >= 1)) return fail("target replicas: expected a number >= 1");
   if (chains.chains < 2 || chains.pilot < 10 || chains.draws < 10)
     return fail("chains: at least 2 chains, with 10 or more pilot steps and draws");
-  const long first = replicates + (initial_runs ? initial_runs : 10 * static_cast<long>(d));
+  const long first = replicates + initial_design_runs(inputs);
   if (max_runs != 0 && max_runs < first)
     return fail(fmt::format("runs: a budget of {} runs does not pay for the {} replicates and initial design", max_runs, first));
   return true;
@@ -51,11 +63,72 @@ std::vector<std::vector<double>> maximin_lhs(size_t n, size_t d, uint64_t seed) 
 
 EmulatedLikelihood::EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise,
                                        std::vector<std::vector<size_t>> blocks, std::vector<double> dof,
-                                       std::vector<double> nugget, std::vector<double> observed)
+                                       std::vector<double> nugget, std::vector<double> observed,
+                                       std::vector<std::vector<double>> block_conditions)
     : emulators_(std::move(emulators)), noise_(std::move(noise)), blocks_(std::move(blocks)), dof_(std::move(dof)),
-      nugget_(std::move(nugget)), observed_(std::move(observed)) {}
+      nugget_(std::move(nugget)), observed_(std::move(observed)), conditions_(std::move(block_conditions)) {}
+
+namespace {
+std::vector<double> with_conditions(const std::vector<double>& u, const std::vector<double>& x) {
+  std::vector<double> z = u;
+  z.insert(z.end(), x.begin(), x.end());
+  return z;
+}
+}  // namespace
+
+std::vector<double> EmulatedLikelihood::means(const std::vector<double>& u) const {
+  std::vector<double> m;
+  if (conditions_.empty()) {
+    for (const GaussianProcess& gp : emulators_) m.push_back(gp.mean(u.data()));
+    return m;
+  }
+  for (const std::vector<double>& x : conditions_) {
+    const std::vector<double> z = with_conditions(u, x);
+    for (const GaussianProcess& gp : emulators_) m.push_back(gp.mean(z.data()));
+  }
+  return m;
+}
+
+// Control inputs: one normal over every block's summaries, the emulators' errors shared between
+// blocks through their joint covariance at (u, x_b).
+EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<double>& u) const {
+  const size_t blocks = conditions_.size(), kinds = emulators_.size(), p = blocks * kinds;
+  Terms t;
+  t.mean.resize(p), t.variance.resize(p);
+  t.block_variance_ratio.assign(blocks, 0.0);
+  std::vector<std::vector<double>> points;
+  for (const std::vector<double>& x : conditions_) points.push_back(with_conditions(u, x));
+  Eigen::MatrixXd c = noise_;
+  Eigen::VectorXd r(p), m;
+  Eigen::MatrixXd v;
+  for (size_t k = 0; k < kinds; ++k) {
+    emulators_[k].predict_joint(points, m, v);
+    for (size_t b = 0; b < blocks; ++b) {
+      const size_t j = b * kinds + k;
+      t.mean[j] = m(b), t.variance[j] = v(b, b);
+      r(j) = observed_[j] - m(b);
+      t.variance_ratio += v(b, b) / nugget_[j];
+      t.block_variance_ratio[b] += v(b, b) / nugget_[j];
+      if (emulator_variance_)
+        for (size_t b2 = 0; b2 < blocks; ++b2) c(j, b2 * kinds + k) += v(b, b2);
+    }
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success) {
+    t.log_likelihood = -INFINITY;
+    return t;
+  }
+  const double q = r.dot(llt.solve(r));
+  double log_det = 0;
+  for (size_t i = 0; i < p; ++i) log_det += 2 * std::log(llt.matrixL()(i, i));
+  t.log_likelihood = -0.5 * (q + log_det + p * std::log(2 * M_PI));
+  t.chi2 = q;
+  t.fit_p = gsl_cdf_chisq_Q(q, static_cast<double>(p));
+  return t;
+}
 
 EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) const {
+  if (!conditions_.empty()) return at_conditions(u);
   const size_t p = emulators_.size();
   Terms t;
   t.mean.resize(p), t.variance.resize(p);
@@ -135,7 +208,68 @@ struct Noise {
   std::vector<double> block_dof;
   std::vector<double> replicate_mean;
   int count = 0;
+  double sample_dof = 0;            // of S: R - 1, or pooled over blocks R - B
+  std::vector<int> block_count;     // with control inputs: usable replicates per block
 };
+
+// The floor and the zero check of S's diagonal, shared by both ways of measuring it.
+void check_noise_diagonal(const BayesProblem& pr, Eigen::MatrixXd& sample) {
+  for (Eigen::Index j = 0; j < sample.rows(); ++j)
+    if (static_cast<size_t>(j) < pr.noise_floor_variance.size() && sample(j, j) < pr.noise_floor_variance[j])
+      sample(j, j) = pr.noise_floor_variance[j];
+  for (Eigen::Index j = 0; j < sample.rows(); ++j)
+    if (!(sample(j, j) > 0))
+      throw std::runtime_error("the packing noise of " + pr.summary_names[j] +
+                               " measured zero over the replicates: are the replicate seeds all the same?");
+}
+
+// With control inputs: every replicate run is one block's, at the box's centre; S is pooled within
+// the blocks (each about its own mean), the same matrix for every block.
+Noise measure_pooled_noise(const BayesProblem& pr, const std::vector<DesignPoint>& replicates) {
+  const size_t blocks = pr.block_conditions.size(), p = pr.observed.size(), kinds = p / blocks;
+  Noise n;
+  n.block_count.assign(blocks, 0);
+  n.replicate_mean.assign(p, NAN);
+  std::vector<std::vector<const RunResult*>> by_block(blocks);
+  for (const DesignPoint& d : replicates)
+    if (usable(d.result)) by_block.at(static_cast<size_t>(d.request.block)).push_back(&d.result);
+  Eigen::MatrixXd pooled = Eigen::MatrixXd::Zero(kinds, kinds);
+  int present = 0;
+  for (size_t b = 0; b < blocks; ++b) {
+    const auto& runs = by_block[b];
+    n.block_count[b] = static_cast<int>(runs.size());
+    n.count += static_cast<int>(runs.size());
+    if (runs.empty()) continue;
+    ++present;
+    std::vector<double> mean(kinds, 0.0);
+    for (const RunResult* x : runs)
+      for (size_t k = 0; k < kinds; ++k) mean[k] += x->summaries[k] / runs.size();
+    for (size_t k = 0; k < kinds; ++k) n.replicate_mean[b * kinds + k] = mean[k];
+    for (const RunResult* x : runs)
+      for (size_t i = 0; i < kinds; ++i)
+        for (size_t j = 0; j < kinds; ++j) pooled(i, j) += (x->summaries[i] - mean[i]) * (x->summaries[j] - mean[j]);
+  }
+  n.sample_dof = n.count - present;
+  if (n.sample_dof < kinds + 2)
+    throw std::runtime_error(fmt::format("the packing noise cannot be measured: {} of {} replicate runs succeeded over {} targets, "
+                                         "{} degrees of freedom where {} are needed",
+                                         n.count, replicates.size(), present, n.sample_dof, kinds + 2));
+  pooled /= n.sample_dof;
+  n.sample = Eigen::MatrixXd::Zero(p, p);
+  for (size_t b = 0; b < blocks; ++b) n.sample.block(b * kinds, b * kinds, kinds, kinds) = pooled;
+  check_noise_diagonal(pr, n.sample);
+  const double inflation = n.sample_dof / (n.sample_dof - kinds - 1.0);
+  n.inflation.assign(p, inflation);
+  n.dof.assign(p, 0.0);
+  n.scale = n.sample * inflation;
+  for (size_t b = 0; b < blocks; ++b) {
+    std::vector<size_t> idx;
+    for (size_t k = 0; k < kinds; ++k) idx.push_back(b * kinds + k);
+    n.blocks.push_back(std::move(idx));
+    n.block_dof.push_back(0.0);
+  }
+  return n;
+}
 
 Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& replicates, BayesOptions::NoiseModel model) {
   const size_t p = pr.observed.size();
@@ -152,6 +286,7 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
                                          r, replicates.size(), largest + 3));
   Noise n;
   n.count = r;
+  n.sample_dof = r - 1;
   n.replicate_mean.assign(p, 0.0);
   for (const RunResult* x : ok)
     for (size_t j = 0; j < p; ++j) n.replicate_mean[j] += x->summaries[j] / r;
@@ -163,12 +298,7 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
       for (const RunResult* x : ok) s += (x->summaries[i] - n.replicate_mean[i]) * (x->summaries[j] - n.replicate_mean[j]);
       n.sample(i, j) = s / (r - 1);
     }
-  for (size_t j = 0; j < p; ++j)
-    if (j < pr.noise_floor_variance.size() && n.sample(j, j) < pr.noise_floor_variance[j]) n.sample(j, j) = pr.noise_floor_variance[j];
-  for (size_t j = 0; j < p; ++j)
-    if (!(n.sample(j, j) > 0))
-      throw std::runtime_error("the packing noise of " + pr.summary_names[j] +
-                               " measured zero over the replicates: are the replicate seeds all the same?");
+  check_noise_diagonal(pr, n.sample);
   const bool student = model == BayesOptions::NoiseModel::student_t;
   n.inflation.resize(p), n.dof.resize(p);
   n.scale = n.sample;
@@ -189,7 +319,34 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
   return n;
 }
 
+// With control inputs: one emulator per summary kind over (u, x_b), each run at its block's
+// conditions; each block's replicates enter as their mean at the box's centre.
+std::vector<GaussianProcess> fit_condition_emulators(const BayesProblem& pr, const std::vector<DesignPoint>& design,
+                                                     const Noise& noise) {
+  const size_t blocks = pr.block_conditions.size(), kinds = pr.observed.size() / blocks;
+  std::vector<std::vector<double>> x;
+  std::vector<std::vector<double>> y(kinds), nugget(kinds);
+  for (const DesignPoint& d : design)
+    if (d.request.round != "replicate" && usable(d.result)) {
+      const size_t b = static_cast<size_t>(d.request.block);
+      x.push_back(with_conditions(d.request.unit, pr.block_conditions[b]));
+      for (size_t k = 0; k < kinds; ++k) y[k].push_back(d.result.summaries[k]), nugget[k].push_back(noise.sample(b * kinds + k, b * kinds + k));
+    }
+  for (size_t b = 0; b < blocks; ++b) {
+    if (noise.block_count[b] == 0) continue;
+    x.push_back(with_conditions(std::vector<double>(pr.dimension, 0.5), pr.block_conditions[b]));
+    for (size_t k = 0; k < kinds; ++k) {
+      const size_t j = b * kinds + k;
+      y[k].push_back(noise.replicate_mean[j]), nugget[k].push_back(noise.sample(j, j) / noise.block_count[b]);
+    }
+  }
+  std::vector<GaussianProcess> gps;
+  for (size_t k = 0; k < kinds; ++k) gps.push_back(GaussianProcess::fit(x, y[k], nugget[k]));
+  return gps;
+}
+
 std::vector<GaussianProcess> fit_emulators(const BayesProblem& pr, const std::vector<DesignPoint>& design, const Noise& noise) {
+  if (pr.has_conditions()) return fit_condition_emulators(pr, design, noise);
   const size_t p = pr.observed.size();
   std::vector<std::vector<double>> x;
   std::vector<std::vector<double>> y(p);
@@ -350,8 +507,14 @@ double distance(const std::vector<double>& a, const std::vector<double>& b, cons
 
 constexpr double kExclusionRadius = 0.25;  // of the posterior's 90 % widths
 
-std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, const ChainResult& c,
-                                            const std::vector<DesignPoint>& design, int batch) {
+struct Pick {
+  std::vector<double> unit;
+  int block = -1;
+};
+
+// With control inputs a candidate draw goes to the block whose summaries the emulator is least sure
+// of there, and keeps its distance only from that block's runs.
+std::vector<Pick> next_batch(const EmulatedLikelihood& like, const ChainResult& c, const std::vector<DesignPoint>& design, int batch) {
   std::vector<double> width;
   const std::vector<double> q = quantiles_of(c, c.chains[0][0].size());
   for (size_t j = 0; j < q.size() / 3; ++j) width.push_back(std::clamp(q[3 * j + 2] - q[3 * j], 0.02, 0.2));
@@ -359,7 +522,11 @@ std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, cons
   size_t total = 0;
   for (const auto& chain : c.chains) total += chain.size();
   const size_t stride = std::max<size_t>(1, total / 1000);
-  std::vector<std::pair<double, std::vector<double>>> scored;
+  struct Scored {
+    double score;
+    Pick pick;
+  };
+  std::vector<Scored> scored;
   double top = -INFINITY;
   for (const auto& l : c.log_density)
     for (double v : l) top = std::max(top, v);
@@ -368,15 +535,22 @@ std::vector<std::vector<double>> next_batch(const EmulatedLikelihood& like, cons
     for (size_t i = 0; i < c.chains[ch].size(); ++i, ++k)
       if (k % stride == 0) {
         const auto t = like.at(c.chains[ch][i]);
-        scored.push_back({std::exp(c.log_density[ch][i] - top) * t.variance_ratio, c.chains[ch][i]});
+        double ratio = t.variance_ratio;
+        int block = -1;
+        for (size_t b = 0; b < t.block_variance_ratio.size(); ++b)
+          if (block < 0 || t.block_variance_ratio[b] > ratio) ratio = t.block_variance_ratio[b], block = static_cast<int>(b);
+        scored.push_back({std::exp(c.log_density[ch][i] - top) * ratio, {c.chains[ch][i], block}});
       }
-  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  std::vector<std::vector<double>> chosen;
-  for (const auto& [score, u] : scored) {
+  std::stable_sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.score > b.score; });
+  std::vector<Pick> chosen;
+  for (const Scored& s : scored) {
     if (static_cast<int>(chosen.size()) == batch) break;
+    const Pick& u = s.pick;
     bool far = true;
-    for (const auto& x : chosen) far = far && distance(x, u, width) >= kExclusionRadius;
-    for (const DesignPoint& d : design) far = far && distance(d.request.unit, u, width) >= kExclusionRadius;
+    for (const Pick& x : chosen)
+      if (x.block == u.block) far = far && distance(x.unit, u.unit, width) >= kExclusionRadius;
+    for (const DesignPoint& d : design)
+      if (u.block < 0 || d.request.block == u.block) far = far && distance(d.request.unit, u.unit, width) >= kExclusionRadius;
     if (far) chosen.push_back(u);
   }
   return chosen;
@@ -412,6 +586,33 @@ std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
 }
 }  // namespace
 
+ConditionPrediction predict_at_conditions(const BayesResult& r, const std::vector<double>& x, int draws, uint64_t seed) {
+  const auto& gps = r.likelihood.emulators();
+  if (r.likelihood.block_conditions().empty()) throw std::invalid_argument("predict_at_conditions: the calibration has no control inputs");
+  if (x.size() != r.likelihood.block_conditions().front().size())
+    throw std::invalid_argument("predict_at_conditions: expected one value per condition");
+  const size_t kinds = gps.size();
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<std::vector<double>> y(kinds);
+  for (const std::vector<double>& u : interleaved_picks(r.chains.chains, draws)) {
+    const std::vector<double> z = with_conditions(u, x);
+    for (size_t k = 0; k < kinds; ++k) {
+      double m = 0, v = 0;
+      gps[k].predict(z.data(), m, v);
+      const double noise = r.noise_covariance[k][k] * r.inflation[k];  // every block's S is the pooled one
+      y[k].push_back(m + std::sqrt(v + noise) * gauss(rng));
+    }
+  }
+  ConditionPrediction out;
+  for (size_t k = 0; k < kinds; ++k) {
+    out.q05.push_back(sample_quantile(y[k], 0.05));
+    out.q50.push_back(sample_quantile(y[k], 0.5));
+    out.q95.push_back(sample_quantile(y[k], 0.95));
+  }
+  return out;
+}
+
 void mark_unsettled(BayesResult& res) {
   res.converged = res.stop_reason.rfind("converged", 0) == 0;
   // A posterior that still moved a lot in its last round, or rests where the emulator is much less
@@ -440,8 +641,21 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   for (int b : pr.summary_block) blocks[b] += 1;
   size_t per_block = 0;
   for (auto& [b, n] : blocks) per_block = std::max(per_block, n);
+  const size_t condition_blocks = pr.block_conditions.size();
+  const size_t condition_inputs = pr.has_conditions() ? pr.block_conditions.front().size() : 0;
+  if (pr.has_conditions()) {
+    if (condition_blocks != blocks.size() || condition_inputs == 0)
+      throw std::invalid_argument("bayes_calibrate: control inputs need one condition vector (of at least one input) per block");
+    for (size_t j = 0; j < p; ++j)
+      if (pr.summary_block[j] != static_cast<int>(j / per_block) || blocks[pr.summary_block[j]] != per_block)
+        throw std::invalid_argument("bayes_calibrate: with control inputs every block has the same summaries, block by block");
+    for (const auto& x : pr.block_conditions)
+      for (double v : x)
+        if (x.size() != condition_inputs || !(v >= 0 && v <= 1))
+          throw std::invalid_argument("bayes_calibrate: conditions must lie in [0, 1], the same count for every block");
+  }
   std::string error;
-  if (!o.IsValid(d, per_block, &error)) throw std::invalid_argument(error);
+  if (!o.IsValid(d, per_block, &error, condition_blocks, condition_inputs)) throw std::invalid_argument(error);
   use_openturns_deterministically();
   for (double v : pr.observed)
     if (!std::isfinite(v)) throw std::invalid_argument("bayes_calibrate: an observed summary is not finite");
@@ -451,11 +665,14 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
 
   BayesResult res;
   long next_seed = 0;
-  auto run = [&](const std::vector<std::vector<double>>& points, const std::string& round) {
+  auto run = [&](const std::vector<Pick>& points, const std::string& round) {
     std::vector<RunRequest> req;
-    for (const auto& u : points) req.push_back({u, next_seed++, round});
+    for (const Pick& u : points) req.push_back({u.unit, next_seed++, round, u.block});
     const std::vector<RunResult> out = simulate(req);
     if (out.size() != req.size()) throw std::runtime_error("simulator returned the wrong number of results");
+    for (size_t i = 0; i < req.size(); ++i)
+      if (out[i].ok && out[i].summaries.size() != (req[i].block >= 0 ? per_block : p))
+        throw std::runtime_error("simulator returned the wrong number of summaries");
     size_t failed = 0;
     for (size_t i = 0; i < req.size(); ++i) {
       res.design.push_back({req[i], out[i]});
@@ -465,13 +682,27 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
     say(fmt::format("{}: {} runs{}", round, req.size(), failed ? fmt::format(", {} failed (kept in design.csv, left out of the fit)", failed) : ""));
   };
 
-  run(std::vector<std::vector<double>>(o.replicates, std::vector<double>(d, 0.5)), "replicate");
-  const Noise noise = measure_noise(pr, res.design, o.noise_model);
+  // With control inputs the replicates go round the blocks, and the design's last coordinate picks
+  // the block (a Latin hypercube's strata keep the blocks balanced).
+  std::vector<Pick> centre;
+  for (int i = 0; i < o.replicates; ++i)
+    centre.push_back({std::vector<double>(d, 0.5), pr.has_conditions() ? static_cast<int>(i % condition_blocks) : -1});
+  run(centre, "replicate");
+  const Noise noise = pr.has_conditions() ? measure_pooled_noise(pr, res.design) : measure_noise(pr, res.design, o.noise_model);
   res.replicates_ok = noise.count;
+  res.noise_dof = noise.sample_dof;
   res.inflation = noise.inflation;
   res.dof = noise.dof;
-  const int n0 = o.initial_runs ? o.initial_runs : static_cast<int>(10 * d);
-  run(maximin_lhs(n0, d, o.seed), "initial");
+  std::vector<Pick> initial;
+  for (std::vector<double> u : maximin_lhs(o.initial_design_runs(d + condition_inputs), pr.has_conditions() ? d + 1 : d, o.seed)) {
+    int block = -1;
+    if (pr.has_conditions()) {
+      block = std::min(static_cast<int>(condition_blocks) - 1, static_cast<int>(u.back() * condition_blocks));
+      u.pop_back();
+    }
+    initial.push_back({u, block});
+  }
+  run(initial, "initial");
 
   // A mean-curve target is compared with what a mean curve of as many runs gives (the emulators
   // model one run's summaries).
@@ -492,7 +723,8 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
 
   Posterior post;
   for (int round = 0;; ++round) {
-    res.likelihood = EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, observed);
+    res.likelihood =
+        EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, observed, pr.block_conditions);
     res.likelihood.set_emulator_variance(o.emulator_variance_in_likelihood);
     post = sample_posterior(res.likelihood, res.design, d, o.chains, o.seed * 7919 + round);
     res.quantile_history.push_back(quantiles_of(post.chains, d));

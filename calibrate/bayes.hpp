@@ -18,6 +18,15 @@
 //     the box (log-uniform for log-scale parameters).
 //  5. Posterior: MAP by NLopt on the emulated posterior, a Laplace covariance there, then MCMC
 //     (mcmc.hpp) from the MAP.
+//  With control inputs (BayesProblem::block_conditions, Kennedy and O'Hagan's eta(x, theta)) every
+//  block is one test at its own conditions x_b (confining stress, void ratio) with the same
+//  summaries, and each run simulates one block: the replicates go round the blocks at the box's
+//  centre and S is pooled within them (each block about its own mean, R - B degrees of freedom,
+//  inflated by nu / (nu - p_b - 1)); the design is a maximin Latin hypercube over the parameters
+//  and a block index, about 10 runs per parameter and condition; one emulator per summary spans
+//  (theta, x); the likelihood takes the emulators' joint covariance over the blocks (one theta,
+//  several x: their errors are shared), and a sequential run goes to the block whose summaries the
+//  emulator is least sure of at that draw. Only the inflated normal is offered there.
 //  6. Sequential design: batches of runs at the posterior draws with the most
 //     posterior density x sum_j v_j / S_jj, at least a quarter of the posterior's 90 % width apart
 //     and from earlier runs (at most 0.05 of the box: BAYES.md's fixed 0.08 stalls on a narrow
@@ -61,7 +70,12 @@ struct BayesOptions {
   // Negative control for the coverage tests only: the packing noise is left out of the likelihood
   // (what a least-squares fit that treats the objective as smooth does).
   bool ignore_noise = false;
-  bool IsValid(size_t parameters, size_t summaries_per_block, std::string* error) const;
+  // condition_blocks: the blocks of a problem with control inputs (0: none), condition_inputs its
+  // conditions' count.
+  bool IsValid(size_t parameters, size_t summaries_per_block, std::string* error, size_t condition_blocks = 0,
+               size_t condition_inputs = 0) const;
+  // The initial design's size: initial_runs, or 10 per emulator input (parameters and conditions).
+  int initial_design_runs(size_t emulator_inputs) const { return initial_runs ? initial_runs : static_cast<int>(10 * emulator_inputs); }
 };
 
 struct BayesProblem {
@@ -72,17 +86,23 @@ struct BayesProblem {
   // Per summary (or empty): the smallest noise variance to use, for a summary that can come out the
   // same in every replicate (a broken-bond fraction of zero); 0: a zero variance is an error.
   std::vector<double> noise_floor_variance;
+  // Control inputs: per block its conditions in [0, 1]^c; every block then has the same summaries in
+  // the same order (summary j is kind j % p_b of block j / p_b) and each run simulates one block.
+  // Empty: every run simulates every block.
+  std::vector<std::vector<double>> block_conditions;
+  bool has_conditions() const { return !block_conditions.empty(); }
 };
 
 struct RunRequest {
   std::vector<double> unit;
   long seed_index = 0;  // distinct per run: the simulator maps it to a seed
   std::string round;    // "replicate", "initial", "adaptive 1", ...
+  int block = -1;       // with control inputs, the one block (test) this run simulates; -1: every block
 };
 struct RunResult {
   bool ok = false;
   std::string status;             // "ok", or why it failed (failed runs are kept and left out of fits)
-  std::vector<double> summaries;  // p
+  std::vector<double> summaries;  // p, or with RunRequest::block the block's p_b
 };
 // Runs a batch (in parallel if it can); results in request order.
 using BatchSimulator = std::function<std::vector<RunResult>(const std::vector<RunRequest>&)>;
@@ -103,19 +123,25 @@ class EmulatedLikelihood {
   EmulatedLikelihood() = default;
   // noise_scale: the likelihood's covariance (normal) or scale matrix (Student t), block-diagonal;
   // blocks[b]: the summaries of block b, dof[b] its degrees of freedom (0: normal).
+  // With block_conditions (control inputs), one emulator per summary kind over (u, x_b), dof all 0.
   EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise_scale,
                      std::vector<std::vector<size_t>> blocks, std::vector<double> dof,
-                     std::vector<double> nugget_variance, std::vector<double> observed);
+                     std::vector<double> nugget_variance, std::vector<double> observed,
+                     std::vector<std::vector<double>> block_conditions = {});
   struct Terms {
     double log_likelihood = 0;
     double variance_ratio = 0;  // sum_j v_j(u) / S_jj: how much the emulator is unsure here
     double chi2 = 0;            // squared Mahalanobis distance of observed from the emulated mean
     double fit_p = 1;           // the chance of a distance at least this large (Bonferroni over blocks)
     std::vector<double> mean, variance;
+    std::vector<double> block_variance_ratio;  // with control inputs, variance_ratio per block
   };
   Terms at(const std::vector<double>& u) const;
   double log_density(const std::vector<double>& u) const;  // log likelihood inside the box, -inf outside
+  // The emulated mean of every summary (p) at u.
+  std::vector<double> means(const std::vector<double>& u) const;
   const std::vector<GaussianProcess>& emulators() const { return emulators_; }
+  const std::vector<std::vector<double>>& block_conditions() const { return conditions_; }
   void set_emulator_variance(bool on) { emulator_variance_ = on; }
 
  private:
@@ -125,6 +151,8 @@ class EmulatedLikelihood {
   std::vector<std::vector<size_t>> blocks_;
   std::vector<double> dof_;
   std::vector<double> nugget_, observed_;
+  std::vector<std::vector<double>> conditions_;
+  Terms at_conditions(const std::vector<double>& u) const;
 };
 
 struct BayesResult {
@@ -133,6 +161,7 @@ struct BayesResult {
   std::vector<double> inflation;                 // per summary: likelihood scale over the sample covariance S
   std::vector<double> dof;                       // per summary: its block's Student-t degrees of freedom (0: normal)
   int replicates_ok = 0;
+  double noise_dof = 0;                          // degrees of freedom of S (R - 1; with control inputs R - B)
   std::vector<double> mean_curve_offset;         // per summary (BayesOptions::mean_curve_offset), or empty
   EmulatedLikelihood likelihood;
   ChainResult chains;                            // normalised space
@@ -160,6 +189,15 @@ constexpr double kUnidentifiedWidth = 0.5;
 
 BayesResult bayes_calibrate(const BayesProblem& problem, const BatchSimulator& simulate, const BayesOptions& options,
                             const std::function<void(const std::string&)>& log = {});
+
+// With control inputs: the posterior predictive of a new test's summaries (one run, one specimen)
+// at conditions x in [0, 1]^c: at `draws` posterior draws picked evenly through the chains, the
+// emulated mean plus a normal of the emulator's variance and the packing noise's (the pooled S
+// times its inflation). Per summary kind: the 5, 50 and 95 % quantiles. Deterministic in seed.
+struct ConditionPrediction {
+  std::vector<double> q05, q50, q95;
+};
+ConditionPrediction predict_at_conditions(const BayesResult& result, const std::vector<double>& x, int draws, uint64_t seed);
 
 // Sets converged from the stop reason and, when a round or run limit stopped a posterior that was
 // still moving or resting where the emulator is unsure (kUnsettledShift, kUnsettledVariance), marks

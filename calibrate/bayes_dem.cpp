@@ -1,6 +1,10 @@
 #include "bayes_dem.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cmath>
 
 #include "replication.hpp"
 #include "run_h5.hpp"
@@ -29,8 +33,9 @@ std::vector<std::string> lab_summary_names(const LabCurve& lab) {
                        : curve_summary_names(!lab.volumetric_strain.empty(), !lab.broken_bond_fraction.empty());
 }
 
-BayesProblem bayes_problem(const CalibrationProblem& problem) {
+BayesProblem bayes_problem(const CalibrationProblem& problem, bool conditions) {
   BayesProblem b;
+  if (conditions) b.block_conditions = target_conditions(problem).unit;
   b.dimension = problem.parameters.size();
   for (size_t t = 0; t < problem.targets.size(); ++t) {
     const LabCurve& lab = problem.targets[t];
@@ -50,6 +55,55 @@ BayesProblem bayes_problem(const CalibrationProblem& problem) {
   return b;
 }
 
+std::vector<double> TargetConditions::to_unit(const std::vector<double>& x) const {
+  std::vector<double> u;
+  for (size_t i = 0; i < names.size(); ++i)
+    u.push_back(log_scale[i] ? std::log(x[i] / lower[i]) / std::log(upper[i] / lower[i]) : (x[i] - lower[i]) / (upper[i] - lower[i]));
+  return u;
+}
+
+TargetConditions target_conditions(const CalibrationProblem& pr) {
+  const std::vector<LabCurve>& ts = pr.targets;
+  if (ts.size() < 2) throw SpecError("--emulate-conditions: a calibration over conditions needs two or more targets");
+  for (const LabCurve& t : ts)
+    if (lab_summary_names(t) != lab_summary_names(ts.front()))
+      throw SpecError(fmt::format("--emulate-conditions: every target needs the same summaries, and {} gives {} where {} gives {}", t.path,
+                                  fmt::join(lab_summary_names(t), " "), ts.front().path, fmt::join(lab_summary_names(ts.front()), " ")));
+  bool all_e = true, all_dr = true;
+  for (const LabCurve& t : ts) all_e = all_e && t.void_ratio >= 0, all_dr = all_dr && t.relative_density >= 0;
+  TargetConditions c;
+  auto add = [&](const std::string& name, bool log_scale, auto value) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const LabCurve& t : ts) lo = std::min(lo, value(t)), hi = std::max(hi, value(t));
+    if (!(hi - lo > 1e-9 * std::max(1.0, std::abs(hi)))) return;  // the same for every target
+    c.names.push_back(name), c.lower.push_back(lo), c.upper.push_back(hi), c.log_scale.push_back(log_scale);
+  };
+  add("confining_pa", true, [](const LabCurve& t) { return t.confining_pa; });
+  if (all_e) add("void_ratio", false, [](const LabCurve& t) { return t.void_ratio; });
+  else if (all_dr) add("relative_density", false, [](const LabCurve& t) { return t.relative_density; });
+  if (c.names.empty())
+    throw SpecError("--emulate-conditions: the targets share one confining stress and no state that differs between them; "
+                    "there is no condition to emulate over");
+  for (const LabCurve& t : ts) {
+    std::vector<double> x;
+    for (const std::string& n : c.names)
+      x.push_back(n == "confining_pa" ? t.confining_pa : n == "void_ratio" ? t.void_ratio : t.relative_density);
+    c.unit.push_back(c.to_unit(x));
+  }
+  return c;
+}
+
+std::string target_conditions_markdown(const TargetConditions& c, size_t targets) {
+  std::string ranges;
+  for (size_t i = 0; i < c.names.size(); ++i)
+    ranges += fmt::format("{}`{}` from {:g} to {:g}{}", i ? ", " : "", c.names[i], c.lower[i], c.upper[i], c.log_scale[i] ? " (log scale)" : "");
+  return fmt::format(
+      "Control inputs: the emulators are functions of the parameters and of each test's conditions ({}), so that every DEM "
+      "run simulates one of the {} targets, at its own conditions, and the likelihood reads the emulators at each target's. "
+      "The packing noise is pooled over the targets' replicates (each about its own mean).\n\n",
+      ranges, targets);
+}
+
 std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& requests) {
   std::vector<std::vector<double>> points;
   for (const RunRequest& r : requests) points.push_back(physical(r.unit));
@@ -59,10 +113,13 @@ std::vector<RunResult> DemSimulator::operator()(const std::vector<RunRequest>& r
 std::vector<RunResult> DemSimulator::run_at(const std::vector<RunRequest>& requests, const std::vector<std::vector<double>>& points) {
   const size_t nt = problem_.targets.size();
   std::vector<ReplicaTask> tasks;
+  // With control inputs a request runs only its block's target.
+  auto runs_target = [&](const RunRequest& r, size_t t) { return r.block < 0 || static_cast<size_t>(r.block) == t; };
   for (size_t k = 0; k < requests.size(); ++k) {
     const RunRequest& r = requests[k];
     const std::vector<double>& x = points.at(k);
     for (size_t t = 0; t < nt; ++t) {
+      if (!runs_target(r, t)) continue;
       const uint64_t seed = first_seed_ + static_cast<uint64_t>(r.seed_index) * nt + t;
       tasks.push_back(target_task(problem_, x, problem_.targets[t], seed, fmt::format("{} {} seed {}", r.round, problem_.targets[t].path, seed)));
     }
@@ -71,16 +128,22 @@ std::vector<RunResult> DemSimulator::run_at(const std::vector<RunRequest>& reque
   log.progress = progress_;
   const auto outcomes = run_replicas(tasks, parallelism_, registry_, study_id_, physics_id_, log);
   std::vector<RunResult> results;
+  size_t next = 0;  // the task of (request k, target t), in the order they were made
   for (size_t k = 0; k < requests.size(); ++k) {
     RunResult res;
     res.ok = true;
     res.status = "ok";
     RunCurves rc;
     for (size_t t = 0; t < nt; ++t) {
-      const ReplicaOutcome& o = outcomes[k * nt + t];
+      if (!runs_target(requests[k], t)) {
+        rc.q_pa.push_back({}), rc.ev.push_back({});
+        continue;
+      }
+      const ReplicaOutcome& o = outcomes[next];
+      const ReplicaTask& task = tasks[next++];
       (o.from_cache ? cached_ : simulated_) += 1;
       rc.keys.push_back(o.run.key);
-      rc.seeds.push_back(tasks[k * nt + t].seed);
+      rc.seeds.push_back(task.seed);
       const LabCurve& lab = problem_.targets[t];
       if (!o.run.outcome.ok()) {
         res.ok = false;

@@ -1,5 +1,6 @@
 #pragma once
-// The DEM as the simulator of a Bayesian calibration: each request runs every target's spec at the
+// The DEM as the simulator of a Bayesian calibration: each request runs every target's spec (or,
+// with control inputs, the one target RunRequest::block names) at the
 // request's parameters with its own seed (first_seed + index x targets + target: different targets
 // are different specimens), through run_replicas, so that every run is a registry row and a rerun
 // simulates only what is missing. Summaries (summaries.hpp) of each target's curve read at the lab's
@@ -18,9 +19,27 @@ namespace demcal {
 
 // The summaries of every target (names, blocks, the lab's own values as the observations); SpecError
 // naming the file when a lab curve has no positive peak to summarise.
-BayesProblem bayes_problem(const CalibrationProblem& problem);
+// With conditions, the targets' conditions (target_conditions) become the blocks' control inputs.
+BayesProblem bayes_problem(const CalibrationProblem& problem, bool conditions = false);
 // A target's summary names: a triaxial curve's, or a direct shear curve's.
 std::vector<std::string> lab_summary_names(const LabCurve& lab);
+
+// Control inputs for a calibration over a material's conditions (bayes.hpp, block_conditions): the
+// confining stress (log scale) and, when every target carries its own void ratio (or every one its
+// relative density), that state, each normalised over the targets' own range; an input that does not
+// vary is left out. SpecError when nothing varies, or the targets' summaries differ (one curve with
+// eps_v, one without; a shear box beside a triaxial test).
+struct TargetConditions {
+  std::vector<std::string> names;          // "confining_pa" (log), "void_ratio" or "relative_density"
+  std::vector<double> lower, upper;        // physical range over the targets
+  std::vector<bool> log_scale;
+  std::vector<std::vector<double>> unit;   // per target, in [0, 1]^c
+  // x in [0, 1]^c for physical values (one per name); outside [0, 1] when outside the targets' range.
+  std::vector<double> to_unit(const std::vector<double>& physical) const;
+};
+TargetConditions target_conditions(const CalibrationProblem& problem);
+// The report's paragraph on them.
+std::string target_conditions_markdown(const TargetConditions& conditions, size_t targets);
 
 class DemSimulator {
  public:

@@ -39,21 +39,17 @@ std::vector<PhysicalPosterior> physical_posterior(const CalibrationProblem& pr, 
 }
 
 SobolTable emulator_sobol(const BayesResult& r, size_t base_size, uint64_t seed, const std::vector<std::string>& names) {
-  const auto& gps = r.likelihood.emulators();
+  const EmulatedLikelihood& like = r.likelihood;
   const size_t d = r.map.size();
-  const VectorFunction f = [&gps](const std::vector<double>& u) {
-    std::vector<double> y;
-    for (const GaussianProcess& gp : gps) y.push_back(gp.mean(u.data()));
-    return y;
-  };
+  const VectorFunction f = [&like](const std::vector<double>& u) { return like.means(u); };
   SobolTable t;
   t.outputs = names;
-  t.prior = sobol_indices(f, d, gps.size(), {}, base_size, seed);
+  t.prior = sobol_indices(f, d, names.size(), {}, base_size, seed);
   std::vector<std::vector<double>> marginals(d);
   for (const auto& c : r.chains.chains)
     for (size_t i = 0; i < c.size(); i += 4)
       for (size_t j = 0; j < d; ++j) marginals[j].push_back(c[i][j]);
-  t.posterior = sobol_indices(f, d, gps.size(), marginals, base_size, seed + 1);
+  t.posterior = sobol_indices(f, d, names.size(), marginals, base_size, seed + 1);
   return t;
 }
 
@@ -101,7 +97,11 @@ std::string design_csv(const CalibrationProblem& pr, const BayesProblem& bp, con
     s += fmt::format("{},{},{},{}", k + 1, d.request.round, d.request.seed_index, seeds);
     for (double x : sim.physical(d.request.unit)) s.append(",").append(num(x));
     s.append(",").append(csv_text(d.result.status));
-    for (double v : d.result.summaries) s.append(",").append(num(v));
+    // A run of one target (control inputs) fills that target's columns only.
+    const size_t per_run = d.result.summaries.size();
+    const size_t first = d.request.block >= 0 ? static_cast<size_t>(d.request.block) * per_run : 0;
+    for (size_t j = 0; j < bp.summary_names.size(); ++j)
+      s.append(",").append(j >= first && j < first + per_run ? num(d.result.summaries[j - first]) : "");
     s.append(",").append(keys + "\n");
   }
   return s;

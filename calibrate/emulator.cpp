@@ -159,6 +159,39 @@ void GaussianProcess::predict(const double* u, double& mean, double& variance) c
   variance = std::max(0.0, v) * fit_.output_sd * fit_.output_sd;
 }
 
+void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean,
+                                    Eigen::MatrixXd& covariance) const {
+  const Eigen::Index n = x_.rows(), d = x_.cols(), m = static_cast<Eigen::Index>(points.size());
+  Eigen::MatrixXd k(n, m);
+  std::vector<double> row(d);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < d; ++j) row[j] = x_(i, j);
+    for (Eigen::Index a = 0; a < m; ++a) k(i, a) = kernel(points[a].data(), row.data());
+  }
+  mean = k.transpose() * alpha_;
+  const Eigen::MatrixXd cinv_k = llt_.solve(k);
+  covariance.resize(m, m);
+  for (Eigen::Index a = 0; a < m; ++a)
+    for (Eigen::Index b = 0; b <= a; ++b) covariance(a, b) = covariance(b, a) = kernel(points[a].data(), points[b].data());
+  covariance -= k.transpose() * cinv_k;
+  if (trend_) {
+    Eigen::MatrixXd f(d + 1, m);
+    for (Eigen::Index a = 0; a < m; ++a) {
+      f(0, a) = 1;
+      for (Eigen::Index j = 0; j < d; ++j) f(j + 1, a) = points[a][j];
+    }
+    mean += f.transpose() * beta_;
+    const Eigen::MatrixXd r = f - cinv_f_.transpose() * k;
+    covariance += r.transpose() * trend_llt_.solve(r);
+  }
+  const double sd = fit_.output_sd;
+  for (Eigen::Index a = 0; a < m; ++a) {
+    mean(a) = fit_.output_mean + sd * mean(a);
+    covariance(a, a) = std::max(0.0, covariance(a, a));
+  }
+  covariance *= sd * sd;
+}
+
 double GaussianProcess::mean(const double* u) const {
   double m = 0, v = 0;
   predict(u, m, v);

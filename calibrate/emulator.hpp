@@ -32,6 +32,9 @@ class GaussianProcess {
   // Posterior mean and variance of the latent (noise-free) summary at u, in y's units.
   void predict(const double* u, double& mean, double& variance) const;
   double mean(const double* u) const;
+  // The same at several points jointly: the means and the full covariance of the latent summary
+  // there (what the emulator's error shares between points close to each other).
+  void predict_joint(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean, Eigen::MatrixXd& covariance) const;
   // Leave-one-out standardised residuals of the noisy observations (each point predicted from the
   // others, noise included), hyperparameters and trend held fixed.
   std::vector<double> leave_one_out_z() const;

@@ -42,6 +42,7 @@ struct BayesReport {
   std::string blas;  // the library file of the BLAS the emulators were fitted with
   std::vector<BayesParameterRow> parameters;
   std::vector<BayesSummaryRow> summaries;
+  std::string conditions_md;   // the paragraph on control inputs (bayes_dem.hpp), or empty
   std::string summaries_note;  // how the emulated values were made comparable with the lab's, or empty
   long dem_runs = 0, simulations = 0, predictive_simulations = 0, failed_runs = 0;
   int replicates = 0, replicates_ok = 0, initial_runs = 0, adaptive_rounds = 0, chains = 0, draws_per_chain = 0;

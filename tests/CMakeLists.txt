@@ -13,6 +13,7 @@ add_test(NAME cli_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_run.sh $<TARGET_FI
 add_test(NAME concurrent_db COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/concurrent_db.sh $<TARGET_FILE:demcal>)
 add_test(NAME calibrate_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_resume.sh $<TARGET_FILE:demcal>)
 add_test(NAME bayes_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bayes_resume.sh $<TARGET_FILE:demcal>)
+add_test(NAME bayes_conditions COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bayes_conditions.sh $<TARGET_FILE:demcal>)
 add_test(NAME threads_identical COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/threads_identical.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 add_test(NAME batch_mode COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/batch_mode.sh $<TARGET_FILE:demcal>)
 add_test(NAME predict COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/predict.sh $<TARGET_FILE:demcal>)

@@ -8,7 +8,13 @@
 // intervals must fall in the exact binomial 95 % band for the number of truths, and so must the
 // 50 % intervals' coverage, and the ranks of the truths among the draws must be uniform (chi-square
 // on 10 bins, p > 0.01).
-//   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance]
+// With --conditions the confining stress is a control input (BAYES.md's eta(x, theta)): four tests
+// at 50, 100, 200 and 400 kPa, E = E_ref (sigma3 / 100 kPa)^0.5, each run one test, one emulator
+// per summary over (phi, E_ref, log sigma3); besides the parameters' coverage, a new test at 141
+// kPa (between the calibrated ones) and at 283 kPa is predicted from the posterior
+// (predict_at_conditions) and its 90 % predictive interval must hold the new test's summaries as
+// often as the binomial band allows.
+//   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--conditions]
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
 // --report-only: print the coverage and exit 0 whatever it is, for the sanitizer job, where a few
 // truths exercise the code and are too few for the gate.)
@@ -33,8 +39,8 @@ using namespace demcal;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream) {
-  const double phi = (20 + 20 * u[0]) * kPi / 180, young = 10e6 + 30e6 * u[1], s3 = 100e3;
+std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream, double s3 = 100e3, double modulus_exponent = 0) {
+  const double phi = (20 + 20 * u[0]) * kPi / 180, young = (10e6 + 30e6 * u[1]) * std::pow(s3 / 100e3, modulus_exponent);
   const double qf = 2 * s3 * std::sin(phi) / (1 - std::sin(phi));
   std::mt19937_64 rng(stream);
   std::normal_distribution<double> g(0, 1);
@@ -46,6 +52,12 @@ std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t strea
   }
   return curve_summaries(eps, q, {});
 }
+
+// The control-input stand-in's tests, and the ones predicted from its posterior.
+const std::vector<double> kStresses = {50e3, 100e3, 200e3, 400e3};
+const std::vector<double> kNewStresses = {141.4e3, 282.8e3};
+constexpr double kExponent = 0.5;
+double stress_condition(double s3) { return std::log(s3 / 50e3) / std::log(8.0); }
 
 uint64_t stream_of(int truth, long seed_index) {  // splitmix64 of (truth, run)
   uint64_t z = static_cast<uint64_t>(truth) * 0x100000000ULL + static_cast<uint64_t>(seed_index + 7) + 0x9E3779B97F4A7C15ULL;
@@ -68,15 +80,17 @@ Band binomial_band(double p, int k) {
 
 int main(int argc, char** argv) {
   int truths = 200;
-  bool negative = false, student = false, plain = false, report_only = false;
+  bool negative = false, student = false, plain = false, report_only = false, conditions = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
     else if (!std::strcmp(argv[i], "--student-t")) student = true;
     else if (!std::strcmp(argv[i], "--no-emulator-variance")) plain = true;
     else if (!std::strcmp(argv[i], "--report-only")) report_only = true;
+    else if (!std::strcmp(argv[i], "--conditions")) conditions = true;
     else {
-      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only]\n");
+      std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
+                           "[--conditions]\n");
       return 2;
     }
   }
@@ -91,17 +105,31 @@ int main(int argc, char** argv) {
   int cover90[2] = {0, 0}, cover50[2] = {0, 0}, joint90 = 0;
   std::vector<int> ranks[2];
   double width[2] = {0, 0};
+  int predicted90[2][2] = {{0, 0}, {0, 0}};  // per new condition, per summary
   long runs = 0;
   for (int t = 0; t < truths; ++t) {
     const std::vector<double> truth = {u01(prior), u01(prior)};
     BayesProblem pr;
     pr.dimension = 2;
-    pr.summary_names = curve_summary_names(false);
-    pr.summary_block = {0, 0};
-    pr.observed = noisy_summaries(truth, stream_of(t, -1000));
+    if (conditions) {
+      for (size_t b = 0; b < kStresses.size(); ++b) {
+        const std::vector<double> obs = noisy_summaries(truth, stream_of(t, -1000 - static_cast<long>(b)), kStresses[b], kExponent);
+        for (const std::string& n : curve_summary_names(false)) pr.summary_names.push_back(n + "@" + std::to_string(b));
+        pr.summary_block.insert(pr.summary_block.end(), 2, static_cast<int>(b));
+        pr.observed.insert(pr.observed.end(), obs.begin(), obs.end());
+        pr.block_conditions.push_back({stress_condition(kStresses[b])});
+      }
+    } else {
+      pr.summary_names = curve_summary_names(false);
+      pr.summary_block = {0, 0};
+      pr.observed = noisy_summaries(truth, stream_of(t, -1000));
+    }
     const BatchSimulator sim = [t](const std::vector<RunRequest>& req) {
       std::vector<RunResult> out;
-      for (const RunRequest& r : req) out.push_back({true, "ok", noisy_summaries(r.unit, stream_of(t, r.seed_index))});
+      for (const RunRequest& r : req)
+        out.push_back({true, "ok",
+                       r.block < 0 ? noisy_summaries(r.unit, stream_of(t, r.seed_index))
+                                   : noisy_summaries(r.unit, stream_of(t, r.seed_index), kStresses[r.block], kExponent)});
       return out;
     };
     BayesOptions o;
@@ -125,11 +153,18 @@ int main(int argc, char** argv) {
       ranks[j].push_back(static_cast<int>(std::lower_bound(v.begin(), v.end(), truth[j]) - v.begin()) * 10 / static_cast<int>(v.size() + 1));
     }
     joint90 += all;
+    if (conditions)
+      for (size_t c = 0; c < kNewStresses.size(); ++c) {
+        const ConditionPrediction pred = predict_at_conditions(res, {stress_condition(kNewStresses[c])}, 400, 500 + t);
+        const std::vector<double> test = noisy_summaries(truth, stream_of(t, -2000 - static_cast<long>(c)), kNewStresses[c], kExponent);
+        for (size_t k = 0; k < 2; ++k) predicted90[c][k] += pred.q05[k] <= test[k] && test[k] <= pred.q95[k];
+      }
   }
   const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
-  std::printf("%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+  std::printf("%s%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+              conditions ? " with confining stress as a control input" : "",
               student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
               truths, static_cast<double>(runs) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
@@ -150,6 +185,15 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   std::printf("  joint 90 %% coverage (both at once) %.3f\n", static_cast<double>(joint90) / truths);
+  if (conditions)
+    for (size_t c = 0; c < kNewStresses.size(); ++c)
+      for (size_t k = 0; k < 2; ++k) {
+        const double cover = static_cast<double>(predicted90[c][k]) / truths;
+        const bool ok = cover >= b90.low && cover <= b90.high;
+        pass = pass && ok;
+        std::printf("  a new test at %.0f kPa: 90 %% predictive interval of %s holds it %.3f (band [%.3f, %.3f]): %s\n",
+                    kNewStresses[c] / 1e3, curve_summary_names(false)[k].c_str(), cover, b90.low, b90.high, ok ? "pass" : "FAIL");
+      }
   if (report_only) {
     std::printf("report only: %s\n", pass ? "the gate would pass" : "the gate would fail");
     return 0;
