@@ -26,6 +26,8 @@
 #include "physics_id.hpp"
 #include "prediction.hpp"
 #include "prediction_report.hpp"
+#include "model_comparison.hpp"
+#include "model_comparison_report.hpp"
 #include "curve_metrics.hpp"
 #include "fabric_report.hpp"
 #include "grain_generator.hpp"
@@ -696,6 +698,37 @@ struct PredictOptions {
 
 constexpr long kPredictSeedIndex = 1000000;  // as the calibration's own predictive runs
 
+// Model variants, each calibrated and predicted on the same tests, ranked on the held-out ones.
+int compare_models_command(const std::vector<std::string>& flags, const std::string& out_dir, const std::string& command) {
+  std::vector<ModelVariant> variants;
+  for (const std::string& f : flags) variants.push_back(parse_model_variant(f));
+  const std::vector<VariantScore> scores = compare_models(variants);  // everything read before anything is written
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw SpecError(out_dir + ": cannot create the output folder: " + ec.message());
+  ModelComparisonReport rep;
+  rep.command = command, rep.misfit_z = kMisfitZ;
+  for (const VariantScore& v : scores) {
+    ComparedVariant c;
+    c.name = v.variant.name, c.calibration_dir = v.variant.calibration_dir, c.prediction_dir = v.variant.prediction_dir;
+    c.rank = v.rank, c.mean_rank = v.mean_rank, c.fit_p = v.fit_p, c.model_error = v.model_error, c.converged = v.converged;
+    c.dem_runs = v.dem_runs;
+    for (const SummaryMisfit& m : v.misfits)
+      if (std::abs(m.z) > kMisfitZ) c.misfit_names.push_back(m.name), c.misfit_z.push_back(m.z);
+    c.q_coverage = v.q_coverage, c.ev_coverage = v.ev_coverage, c.q_score = v.q_score, c.ev_score = v.ev_score;
+    for (const HeldOutScore& t : v.tests)
+      c.tests.push_back({t.target, t.confining_pa, t.points, t.q_coverage, t.ev_coverage, t.q_score, t.ev_score, t.q_peak_error, t.ev_end_error});
+    rep.variants.push_back(std::move(c));
+  }
+  write_model_comparison_report(out_dir, rep);
+  for (const VariantScore& v : scores)
+    std::printf("%d. %s: interval score q %.4g, eps_v %.4g; band holds %.0f %% of q points, %.0f %% of eps_v points; fit p %.2g%s\n", v.rank,
+                v.variant.name.c_str(), v.q_score, v.ev_score, 100 * v.q_coverage, 100 * v.ev_coverage, v.fit_p,
+                v.model_error ? " (model error)" : "");
+  std::printf("report: %s\n", (fs::path(out_dir) / "report.md").c_str());
+  return 0;
+}
+
 int predict_command(const PredictOptions& o, const std::string& command) {
   if (o.runs < 2) throw SpecError("--runs: expected at least 2 runs for a band");
   const PosteriorDraws draws = read_posterior_samples(o.posterior);
@@ -1157,6 +1190,14 @@ int main(int argc, char** argv) {
   predict_cmd->add_option("--threads-per-run", pred.threads_per_run, "engine threads of each run (results do not depend on it)")->check(CLI::PositiveNumber);
   predict_cmd->add_option("--db", pred.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   predict_cmd->add_option("--out", pred.out_dir, "output folder")->capture_default_str();
+  std::vector<std::string> compare_variants;
+  std::string compare_out = "out/compare";
+  CLI::App* compare_cmd = app.add_subcommand(
+      "compare-models", "rank model variants (each calibrated, then predicted on the same held-out tests) by their held-out interval "
+                        "scores: report.md, comparison.csv, held_out.csv");
+  compare_cmd->add_option("--variant", compare_variants, "NAME=CALIBRATION_DIR,PREDICTION_DIR: a `calibrate --method bayes` folder and the "
+                                                         "`predict` folder of its posterior on the held-out tests (two or more)")->required();
+  compare_cmd->add_option("--out", compare_out, "output folder")->capture_default_str();
   std::string shape_name;
   int shape_orientations = 200;
   CLI::App* shape = app.add_subcommand("shape", "a clump template's volume, centroid, inertia and 2-D shape indices (JSON)");
@@ -1219,6 +1260,7 @@ int main(int argc, char** argv) {
     if (*calibrate_cmd) return calibrate_command(cal, command_line(argc, argv));
     if (*density_cmd) return density_command(dens);
     if (*predict_cmd) return predict_command(pred, command_line(argc, argv));
+    if (*compare_cmd) return compare_models_command(compare_variants, compare_out, command_line(argc, argv));
     if (*shape) return shape_command(shape_name, shape_orientations);
     if (*make_grain) return make_grain_command(grain);
     if (*heap) return heap_command(heap_spec, heap_seed, heap_sets, heap_out, !heap_no_plot, heap_threads);

@@ -184,6 +184,8 @@ void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& poin
     const Eigen::MatrixXd r = f - cinv_f_.transpose() * k;
     covariance += r.transpose() * trend_llt_.solve(r);
   }
+  const Eigen::MatrixXd products = covariance;  // symmetric up to the products' rounding: made exactly so
+  covariance = 0.5 * (products + products.transpose());
   const double sd = fit_.output_sd;
   for (Eigen::Index a = 0; a < m; ++a) {
     mean(a) = fit_.output_mean + sd * mean(a);

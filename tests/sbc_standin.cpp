@@ -15,6 +15,7 @@
 // (predict_at_conditions) and its 90 % predictive interval must hold the new test's summaries as
 // often as the binomial band allows.
 //   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--conditions]
+//              [--rounds N] [--batch N]   (the sequential design's limits, for studies of them)
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
 // --report-only: print the coverage and exit 0 whatever it is, for the sanitizer job, where a few
 // truths exercise the code and are too few for the gate.)
@@ -81,6 +82,7 @@ Band binomial_band(double p, int k) {
 int main(int argc, char** argv) {
   int truths = 200;
   bool negative = false, student = false, plain = false, report_only = false, conditions = false;
+  int rounds = -1, batch = -1;  // -1: BayesOptions' defaults
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
@@ -88,9 +90,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-emulator-variance")) plain = true;
     else if (!std::strcmp(argv[i], "--report-only")) report_only = true;
     else if (!std::strcmp(argv[i], "--conditions")) conditions = true;
+    else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions]\n");
+                           "[--conditions] [--rounds N] [--batch N]\n");
       return 2;
     }
   }
@@ -137,6 +141,8 @@ int main(int argc, char** argv) {
     o.ignore_noise = negative;
     if (student) o.noise_model = BayesOptions::NoiseModel::student_t;
     o.emulator_variance_in_likelihood = !plain;
+    if (rounds >= 0) o.max_rounds = rounds;
+    if (batch > 0) o.batch_runs = batch;
     const BayesResult res = bayes_calibrate(pr, sim, o);
     runs += res.runs;
     bool all = true;

@@ -89,6 +89,26 @@ TEST(Emulator, FittedPredictionsAgreeWithOpenTurnsKriging) {
       EXPECT_NEAR(m, ot_m, 1e-8 * std::max(1.0, std::abs(ot_m)));
       EXPECT_NEAR(v, ot_v, 1e-6 * ot_v + 1e-12);
     }
+  // Jointly at several points: the same means and marginal variances, and the cross-covariance
+  // OpenTURNS' conditional covariance gives (what the likelihood with control inputs uses).
+  const std::vector<std::vector<double>> pts = {{0.05, 0.1}, {0.1, 0.15}, {0.4, 0.7}, {0.9, 0.7}};
+  Eigen::VectorXd jm;
+  Eigen::MatrixXd jc;
+  gp.predict_joint(pts, jm, jc);
+  OT::Sample at(4, 2);
+  for (int i = 0; i < 4; ++i) at(i, 0) = pts[i][0], at(i, 1) = pts[i][1];
+  const OT::CovarianceMatrix ot_c = r.getConditionalCovariance(at);
+  for (int i = 0; i < 4; ++i) {
+    double m = 0, v = 0;
+    gp.predict(pts[i].data(), m, v);
+    EXPECT_NEAR(jm(i), m, 1e-10 * std::max(1.0, std::abs(m)));
+    EXPECT_NEAR(jc(i, i), v, 1e-9 * v + 1e-14);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_NEAR(jc(i, k), hp.output_sd * hp.output_sd * ot_c(i, k), 1e-6 * std::sqrt(jc(i, i) * jc(k, k)) + 1e-12) << i << " " << k;
+      EXPECT_EQ(jc(i, k), jc(k, i));
+    }
+  }
+  EXPECT_GT(jc(0, 1), 0.5 * std::sqrt(jc(0, 0) * jc(1, 1)));  // close points share most of their error
   // Leave-one-out residuals of a well-specified fit are mostly within 3.
   int outside = 0;
   for (double z : gp.leave_one_out_z()) outside += std::abs(z) > 3;

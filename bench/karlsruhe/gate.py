@@ -18,7 +18,9 @@ state (the compaction friction that reaches it is found before any run).
 Usage (from the repository root, after building):
   /usr/bin/python3 bench/karlsruhe/gate.py [--out bench/out/karlsruhe_gate] [--calibrate TMD1,TMD5,...]
       [--spec experiments/karlsruhe/fine_sand_hertz.toml] [--param NAME:LO:HI[:log] ...] [--runs 8]
-      [--set section.key=value ...] [--demcal build/demcal]
+      [--set section.key=value ...] [--emulate-conditions] [--calibrate-arg=ARG ...] [--demcal build/demcal]
+(--emulate-conditions: one calibration over the tests' conditions, each DEM run one test;
+--calibrate-arg passes an option to `demcal calibrate`, e.g. --calibrate-arg=--rounds=6.)
 Writes OUT/gate.md (the table and the gate) and OUT/gate.json; a rerun reuses the stored runs.
 """
 import argparse, csv, json, math, os, sqlite3, sys
@@ -62,6 +64,9 @@ def main():
                          '[0.02, 0.6], E [1e9, 2e10] log)')
     ap.add_argument('--runs', type=int, default=8, help='predictive runs per held-out test')
     ap.add_argument('--set', action='append', default=[], help='spec override for every run, section.key=value')
+    ap.add_argument('--emulate-conditions', action='store_true',
+                    help="the emulators take each test's sigma3 and e0 as inputs; each DEM run simulates one test")
+    ap.add_argument('--calibrate-arg', action='append', default=[], help='an option for demcal calibrate (repeatable)')
     ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'))
     a = ap.parse_args()
     params = a.param or ['material.friction_deg:15:40', 'material.rolling_friction:0.02:0.6',
@@ -77,7 +82,9 @@ def main():
     db = os.path.join(a.out, 'demcal.sqlite')
 
     cal_dir = os.path.join(a.out, 'calibration')
-    cmd = [a.demcal, 'calibrate', a.spec, '--method', 'bayes', '--db', db, '--out', cal_dir] + sets
+    cmd = [a.demcal, 'calibrate', a.spec, '--method', 'bayes', '--db', db, '--out', cal_dir] + sets + a.calibrate_arg
+    if a.emulate_conditions:
+        cmd.append('--emulate-conditions')
     for p in params:
         cmd += ['--param', p]
     for t in tests:
@@ -141,7 +148,9 @@ def main():
     gate['passed'] = passed
 
     md = ['# Karlsruhe fine sand: calibrate on 6 tests, predict 19 at their own state', '',
-          f'Spec `{os.path.relpath(a.spec, ROOT)}` {" ".join(a.set)}; parameters {", ".join(params)}; calibration tests '
+          f'Spec `{os.path.relpath(a.spec, ROOT)}` {" ".join(a.set)}; parameters {", ".join(params)}; '
+          f'{"emulators over sigma3 and e0 as well as the parameters; " if a.emulate_conditions else ""}'
+          f'{" ".join(a.calibrate_arg) + "; " if a.calibrate_arg else ""}calibration tests '
           f'{", ".join(chosen)}. Cost: {runs} DEM runs (calibration and prediction, one core each; their wall times sum to '
           f'{run_s / 60:.0f} min) and {compressions} isotropic compressions to find the tests\' states; '
           f'this call took {(cal_s + pred_s) / 60:.1f} min (stored runs are reused).', '',
