@@ -29,10 +29,11 @@ constexpr size_t kSobolBaseSize = 4000;
 
 BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommandOptions& c) {
   BayesOptions o;
+  if (c.emulate_conditions) o.use_condition_defaults(problem.targets.size());
   o.replicates = c.replicates;
   o.initial_runs = c.initial_runs;
-  o.max_rounds = c.rounds;
-  o.batch_runs = c.batch_runs;
+  if (c.rounds >= 0) o.max_rounds = c.rounds;
+  if (c.batch_runs >= 0) o.batch_runs = c.batch_runs;
   o.max_runs = c.max_runs;
   o.target_replicas = problem.target_replicas;
   o.seed = c.first_seed;

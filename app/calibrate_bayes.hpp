@@ -11,7 +11,8 @@
 namespace demcal {
 
 struct BayesCommandOptions {
-  int replicates = 20, initial_runs = 0, rounds = 3, batch_runs = 5, predictive_runs = 10;
+  int replicates = 20, initial_runs = 0, predictive_runs = 10;
+  int rounds = -1, batch_runs = -1;  // -1: the method's defaults (3 rounds of 5; with conditions, 6 of 2 per target)
   long max_runs = 0;  // requests (each runs every target, or one with conditions); 0: the rounds limit only
   bool emulate_conditions = false;  // control inputs: each run one target at its own conditions (bayes_dem.hpp)
   uint64_t first_seed = 1001;

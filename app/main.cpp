@@ -1164,8 +1164,8 @@ int main(int argc, char** argv) {
                           "bayes: the emulators take each test's confining stress and void ratio (or relative density) as inputs "
                           "beside the parameters, and every DEM run simulates one target: one calibration over a material's tests "
                           "at the cost of one simulation per run");
-  calibrate_cmd->add_option("--rounds", cal.bayes.rounds, "bayes: adaptive rounds at most")->capture_default_str();
-  calibrate_cmd->add_option("--batch", cal.bayes.batch_runs, "bayes: runs per adaptive round")->capture_default_str();
+  calibrate_cmd->add_option("--rounds", cal.bayes.rounds, "bayes: adaptive rounds at most (default 3; with --emulate-conditions 6)")->check(CLI::NonNegativeNumber);
+  calibrate_cmd->add_option("--batch", cal.bayes.batch_runs, "bayes: runs per adaptive round (default 5; with --emulate-conditions 2 per target)")->check(CLI::NonNegativeNumber);
   calibrate_cmd->add_option("--predictive-runs", cal.bayes.predictive_runs, "bayes: DEM runs at posterior draws for the predictive band")->capture_default_str();
   DensityOptions dens;
   CLI::App* density_cmd = app.add_subcommand("calibrate-density", "find the compaction friction that gives a void ratio: density.json");

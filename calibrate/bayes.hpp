@@ -74,6 +74,13 @@ struct BayesOptions {
   // conditions' count.
   bool IsValid(size_t parameters, size_t summaries_per_block, std::string* error, size_t condition_blocks = 0,
                size_t condition_inputs = 0) const;
+  // With control inputs each run informs one block, so the sequential design takes more, smaller
+  // steps: 6 rounds of 2 runs per block (the stand-in's intervals over-cover at the 50 % level
+  // with 3 rounds of 5, and cover at both levels with these; docs/validation/calibration-over-conditions.md).
+  void use_condition_defaults(size_t blocks) {
+    max_rounds = 6;
+    batch_runs = static_cast<int>(2 * blocks);
+  }
   // The initial design's size: initial_runs, or 10 per emulator input (parameters and conditions).
   int initial_design_runs(size_t emulator_inputs) const { return initial_runs ? initial_runs : static_cast<int>(10 * emulator_inputs); }
 };

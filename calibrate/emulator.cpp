@@ -119,6 +119,9 @@ void GaussianProcess::factorise(const std::vector<double>& noise_variance, bool 
   for (Eigen::Index i = 0; i < n; ++i) c(i, i) += noise_variance[i] / sd2;
   llt_.compute(c);
   if (llt_.info() != Eigen::Success) throw std::runtime_error("emulator: the covariance matrix is not positive definite");
+  rows_.resize(static_cast<size_t>(n * d));
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < d; ++j) rows_[static_cast<size_t>(i * d + j)] = xr(i, j);
   if (trend) {
     f_.resize(n, d + 1);
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -163,26 +166,24 @@ void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& poin
                                     Eigen::MatrixXd& covariance) const {
   const Eigen::Index n = x_.rows(), d = x_.cols(), m = static_cast<Eigen::Index>(points.size());
   Eigen::MatrixXd k(n, m);
-  std::vector<double> row(d);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < d; ++j) row[j] = x_(i, j);
-    for (Eigen::Index a = 0; a < m; ++a) k(i, a) = kernel(points[a].data(), row.data());
-  }
-  mean = k.transpose() * alpha_;
-  const Eigen::MatrixXd cinv_k = llt_.solve(k);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index a = 0; a < m; ++a) k(i, a) = kernel(points[a].data(), &rows_[static_cast<size_t>(i * d)]);
+  // A few points against the design: coefficient-wise products beat the blocked ones at this size.
+  mean = k.transpose().lazyProduct(alpha_);
+  const Eigen::MatrixXd w = llt_.matrixL().solve(k);  // k^T C^-1 k = w^T w, one triangular solve
   covariance.resize(m, m);
   for (Eigen::Index a = 0; a < m; ++a)
     for (Eigen::Index b = 0; b <= a; ++b) covariance(a, b) = covariance(b, a) = kernel(points[a].data(), points[b].data());
-  covariance -= k.transpose() * cinv_k;
+  covariance -= w.transpose().lazyProduct(w);
   if (trend_) {
     Eigen::MatrixXd f(d + 1, m);
     for (Eigen::Index a = 0; a < m; ++a) {
       f(0, a) = 1;
       for (Eigen::Index j = 0; j < d; ++j) f(j + 1, a) = points[a][j];
     }
-    mean += f.transpose() * beta_;
-    const Eigen::MatrixXd r = f - cinv_f_.transpose() * k;
-    covariance += r.transpose() * trend_llt_.solve(r);
+    mean += f.transpose().lazyProduct(beta_);
+    const Eigen::MatrixXd r = f - cinv_f_.transpose().lazyProduct(k);
+    covariance += r.transpose().lazyProduct(trend_llt_.solve(r));
   }
   const Eigen::MatrixXd products = covariance;  // symmetric up to the products' rounding: made exactly so
   covariance = 0.5 * (products + products.transpose());

@@ -49,6 +49,7 @@ class GaussianProcess {
 
   GaussianProcessFit fit_;
   Eigen::MatrixXd x_;          // n x d, row-major use
+  std::vector<double> rows_;   // x_ row by row, contiguous
   Eigen::VectorXd y_;          // normalised
   bool trend_ = true;
   Eigen::VectorXd beta_;       // trend coefficients (1, u_1, ..., u_d), normalised output

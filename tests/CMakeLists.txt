@@ -41,6 +41,7 @@ target_link_libraries(demcal_sbc PRIVATE demcal_calibrate OT GSL::gsl)
 demcal_flags(demcal_sbc)
 add_test(NAME sbc_coverage COMMAND demcal_sbc --truths 200)
 add_test(NAME sbc_negative_control COMMAND demcal_sbc --truths 200 --negative-control)
+add_test(NAME sbc_conditions COMMAND demcal_sbc --truths 200 --conditions)
 
 # Studies over MPI (uq/mpi_dispatch.hpp), in builds with DEMCAL_MPI. The scripts add
 # --oversubscribe, and --allow-run-as-root when run as root (CI).

@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
     o.ignore_noise = negative;
     if (student) o.noise_model = BayesOptions::NoiseModel::student_t;
     o.emulator_variance_in_likelihood = !plain;
+    if (conditions) o.use_condition_defaults(kStresses.size());  // what `demcal calibrate --emulate-conditions` uses
     if (rounds >= 0) o.max_rounds = rounds;
     if (batch > 0) o.batch_runs = batch;
     const BayesResult res = bayes_calibrate(pr, sim, o);
