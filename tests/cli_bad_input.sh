@@ -87,4 +87,9 @@ expect_bad "material.frction_deg" shear-box "$box" --set material.frction_deg=10
 expect_bad "narrower than two of its largest grains" shear-box "$box" --set shear_box.width_m=0.01 --db "$work/db4.sqlite" --out "$work/o16"
 [ -e "$work/o16" ] && fail "a refused shear box left its output folder"
 [ "$(runs "$work/db4.sqlite")" = 0 ] || fail "a refused shear box was stored"
+# Model comparison: a folder without a calibration's files, a malformed variant, one variant only.
+mkdir -p "$work/empty_cal" "$work/empty_pred"
+expect_bad "empty_cal/posterior.json: missing" compare-models --variant a="$work/empty_cal,$work/empty_pred" --variant b="$work/empty_cal,$work/empty_pred" --out "$work/cmp"
+expect_bad "expected NAME=CALIBRATION_DIR,PREDICTION_DIR" compare-models --variant "$work/empty_cal" --variant b="$work/empty_cal,$work/empty_pred" --out "$work/cmp"
+[ -e "$work/cmp" ] && fail "compare-models created its output folder for bad input"
 echo "cli bad input: ok"
