@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The sanitizer job of CI: the whole ctest suite (unit tests and the CLI scripts) built with
-# AddressSanitizer and UndefinedBehaviorSanitizer in build-asan/. Any report fails the job. The two
+# AddressSanitizer and UndefinedBehaviorSanitizer in build-asan/. Any report fails the job. The
 # 200-truth coverage tests (sbc_*) are statistics, not memory: here they run the same code on 20
-# truths each and only report (20 truths are too few for the gate; a sanitizer report still fails).
+# truths each (5 with conditions) and only report (20 truths are too few for the gate; a sanitizer report still fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
@@ -21,3 +21,4 @@ if [[ $mpi_tests == *mpi_* ]]; then
 fi
 build-asan/tests/demcal_sbc --truths 20 --report-only
 build-asan/tests/demcal_sbc --truths 20 --negative-control --report-only
+build-asan/tests/demcal_sbc --truths 5 --conditions --report-only
