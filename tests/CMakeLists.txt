@@ -42,6 +42,8 @@ demcal_flags(demcal_sbc)
 add_test(NAME sbc_coverage COMMAND demcal_sbc --truths 200)
 add_test(NAME sbc_negative_control COMMAND demcal_sbc --truths 200 --negative-control)
 add_test(NAME sbc_conditions COMMAND demcal_sbc --truths 200 --conditions)
+# The longest tests (minutes each): scheduled first, so that the rest of the suite runs beside them.
+set_tests_properties(sbc_coverage sbc_negative_control sbc_conditions PROPERTIES COST 1000)
 
 # Studies over MPI (uq/mpi_dispatch.hpp), in builds with DEMCAL_MPI. The scripts add
 # --oversubscribe, and --allow-run-as-root when run as root (CI).
