@@ -138,11 +138,25 @@ def main():
         'band_q_points_n': points_q, 'band_ev_points_n': points_ev,
         'calibration_seconds': cal_s, 'prediction_seconds': pred_s,
     }
-    # The cost, from the database (a rerun reuses every stored run, so its own wall time says nothing).
+    # The cost, from this gate's own outputs and the database (a rerun reuses every stored run, so
+    # its own wall time says nothing; the database may hold other gates' runs when it was copied to
+    # reuse their compressions).
+    with open(os.path.join(cal_dir, 'posterior.json')) as f:
+        post = json.load(f)
+    with open(os.path.join(pred_dir, 'prediction.json')) as f:
+        pred = json.load(f)
+    design_sims = post['simulations']
+    predictive_sims = sum(b['runs'] for b in post['predictive'])
+    with open(os.path.join(cal_dir, 'design.csv')) as f:
+        design_keys = {k for r in csv.DictReader(f) for k in r['run_keys'].split()}
     with sqlite3.connect(db) as con:
-        runs, run_s = con.execute('SELECT COUNT(*), SUM(wall_seconds) FROM runs').fetchone()
+        design_s = sum(con.execute('SELECT wall_seconds FROM runs WHERE run_key = ?', (k,)).fetchone()[0] or 0
+                       for k in design_keys)
         compressions = con.execute("SELECT SUM(simulated) FROM evaluations WHERE stage = 'density'").fetchone()[0] or 0
-    gate['dem_runs'], gate['dem_run_seconds_summed'], gate['compressions'] = runs, run_s, compressions
+    runs = design_sims + predictive_sims + pred['simulations']
+    gate['design_simulations'], gate['design_run_seconds_summed'] = design_sims, design_s
+    gate['predictive_simulations'], gate['prediction_simulations'] = predictive_sims, pred['simulations']
+    gate['dem_runs'], gate['compressions'] = runs, compressions
     passed = (q_ok >= 15 and ev_ok >= 15 and loose_sign == len(loose) and gate['band_q_points'] >= 0.7 and
               gate['band_ev_points'] >= 0.7 and abs(n_lab - n_model) <= 0.15)
     gate['passed'] = passed
@@ -151,8 +165,9 @@ def main():
           f'Spec `{os.path.relpath(a.spec, ROOT)}` {" ".join(a.set)}; parameters {", ".join(params)}; '
           f'{"emulators over sigma3 and e0 as well as the parameters; " if a.emulate_conditions else ""}'
           f'{" ".join(a.calibrate_arg) + "; " if a.calibrate_arg else ""}calibration tests '
-          f'{", ".join(chosen)}. Cost: {runs} DEM runs (calibration and prediction, one core each; their wall times sum to '
-          f'{run_s / 60:.0f} min) and {compressions} isotropic compressions to find the tests\' states; '
+          f'{", ".join(chosen)}. Cost: {runs} DEM runs ({design_sims} for the calibration\'s design, their one-core wall times '
+          f'summing to {design_s / 60:.0f} min; {predictive_sims} for its predictive bands; {pred["simulations"]} for the '
+          f'prediction) and {compressions} isotropic compressions in the database to find the tests\' states; '
           f'this call took {(cal_s + pred_s) / 60:.1f} min (stored runs are reused).', '',
           '| test | series | sigma3 (kPa) | e0 | q_peak lab (kPa) | q_peak model (kPa) | error | end eps_v lab (%) | '
           'end eps_v model (%) | q points in band | eps_v points in band |', '|---' * 11 + '|']
