@@ -43,9 +43,10 @@ BayesProblem bayes_problem(const CalibrationProblem& problem, bool conditions) {
     const std::vector<std::string> names = lab_summary_names(lab);
     const std::vector<double> s = curve_summaries(lab.axial_strain, lab.q_pa, lab.volumetric_strain, lab.broken_bond_fraction);
     for (size_t j = 0; j < names.size(); ++j) {
-      // Named by confining stress, and by file too where two targets share one.
+      // Named by confining stress, and by file too where two targets of one kind share one.
       size_t same_stress = 0;
-      for (const LabCurve& other : problem.targets) same_stress += other.confining_pa == lab.confining_pa;
+      for (const LabCurve& other : problem.targets)
+        same_stress += other.confining_pa == lab.confining_pa && lab_summary_names(other) == names;
       b.summary_names.push_back(problem.targets.size() == 1 ? names[j]
                                 : same_stress == 1 ? fmt::format("{}@{:g}kPa", names[j], lab.confining_pa / 1e3)
                                                    : fmt::format("{}@{:g}kPa:{}", names[j], lab.confining_pa / 1e3, lab_file_label(lab.path)));
