@@ -69,6 +69,17 @@ EmulatedLikelihood::EmulatedLikelihood(std::vector<GaussianProcess> emulators, E
       nugget_(std::move(nugget)), observed_(std::move(observed)), conditions_(std::move(block_conditions)) {}
 
 namespace {
+// The quadratic form r^T C^-1 r and log det C of a normal's covariance, by Cholesky; false when C
+// is not positive definite.
+bool normal_form(const Eigen::MatrixXd& c, const Eigen::VectorXd& r, double& q, double& log_det) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success) return false;
+  q = r.dot(llt.solve(r));
+  log_det = 0;
+  for (Eigen::Index i = 0; i < c.rows(); ++i) log_det += 2 * std::log(llt.matrixL()(i, i));
+  return true;
+}
+
 std::vector<double> with_conditions(const std::vector<double>& u, const std::vector<double>& x) {
   std::vector<double> z = u;
   z.insert(z.end(), x.begin(), x.end());
@@ -113,14 +124,11 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
         for (size_t b2 = 0; b2 < blocks; ++b2) c(j, b2 * kinds + k) += v(b, b2);
     }
   }
-  const Eigen::LLT<Eigen::MatrixXd> llt(c);
-  if (llt.info() != Eigen::Success) {
+  double q = 0, log_det = 0;
+  if (!normal_form(c, r, q, log_det)) {
     t.log_likelihood = -INFINITY;
     return t;
   }
-  const double q = r.dot(llt.solve(r));
-  double log_det = 0;
-  for (size_t i = 0; i < p; ++i) log_det += 2 * std::log(llt.matrixL()(i, i));
   t.log_likelihood = -0.5 * (q + log_det + p * std::log(2 * M_PI));
   t.chi2 = q;
   t.fit_p = gsl_cdf_chisq_Q(q, static_cast<double>(p));
@@ -150,14 +158,11 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
       rb(i) = r(idx[i]);
       for (size_t j = 0; j < k; ++j) cb(i, j) = c(idx[i], idx[j]);
     }
-    const Eigen::LLT<Eigen::MatrixXd> llt(cb);
-    if (llt.info() != Eigen::Success) {
+    double q = 0, log_det = 0;
+    if (!normal_form(cb, rb, q, log_det)) {
       t.log_likelihood = -INFINITY;
       return t;
     }
-    const double q = rb.dot(llt.solve(rb));
-    double log_det = 0;
-    for (size_t i = 0; i < k; ++i) log_det += 2 * std::log(llt.matrixL()(i, i));
     const double nu = dof_[b];
     if (nu > 0) {  // multivariate Student t; q / k ~ F(k, nu)
       t.log_likelihood += std::lgamma(0.5 * (nu + k)) - std::lgamma(0.5 * nu) - 0.5 * k * std::log(nu * M_PI) - 0.5 * log_det -
@@ -690,7 +695,6 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   run(centre, "replicate");
   const Noise noise = pr.has_conditions() ? measure_pooled_noise(pr, res.design) : measure_noise(pr, res.design, o.noise_model);
   res.replicates_ok = noise.count;
-  res.noise_dof = noise.sample_dof;
   res.inflation = noise.inflation;
   res.dof = noise.dof;
   std::vector<Pick> initial;

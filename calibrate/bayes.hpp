@@ -168,7 +168,6 @@ struct BayesResult {
   std::vector<double> inflation;                 // per summary: likelihood scale over the sample covariance S
   std::vector<double> dof;                       // per summary: its block's Student-t degrees of freedom (0: normal)
   int replicates_ok = 0;
-  double noise_dof = 0;                          // degrees of freedom of S (R - 1; with control inputs R - B)
   std::vector<double> mean_curve_offset;         // per summary (BayesOptions::mean_curve_offset), or empty
   EmulatedLikelihood likelihood;
   ChainResult chains;                            // normalised space

@@ -7,17 +7,12 @@
 #include <cmath>
 
 #include "prediction.hpp"
+#include "study.hpp"
 
 namespace demcal {
 
 namespace {
 std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : "nan"; }
-std::string csv_text(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
 nlohmann::ordered_json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); }
 }  // namespace
 
@@ -96,7 +91,7 @@ std::string design_csv(const CalibrationProblem& pr, const BayesProblem& bp, con
     }
     s += fmt::format("{},{},{},{}", k + 1, d.request.round, d.request.seed_index, seeds);
     for (double x : sim.physical(d.request.unit)) s.append(",").append(num(x));
-    s.append(",").append(csv_text(d.result.status));
+    s.append(",").append(csv_field(d.result.status));
     // A run of one target (control inputs) fills that target's columns only.
     const size_t per_run = d.result.summaries.size();
     const size_t first = d.request.block >= 0 ? static_cast<size_t>(d.request.block) * per_run : 0;
@@ -133,7 +128,7 @@ std::string posterior_summary_csv(const CalibrationProblem& pr, const BayesResul
     const double slope = p.log_scale ? pp[j].map * std::log(p.upper / p.lower) : (p.upper - p.lower);
     s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", p.name, num(pp[j].mean), num(pp[j].sd), num(pp[j].q05),
                      num(pp[j].q50), num(pp[j].q95), num(u.rhat), num(u.ess), num(pp[j].map), num(u.laplace_sd * slope),
-                     dem_runs, csv_text(u.identification));
+                     dem_runs, csv_field(u.identification));
   }
   return s;
 }
@@ -158,7 +153,7 @@ std::string predictive_csv(const CalibrationProblem& pr, const std::vector<Predi
   for (size_t t = 0; t < bands.size(); ++t) {
     const LabCurve& lab = pr.targets[t];
     for (size_t i = 0; i < lab.axial_strain.size(); ++i)
-      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", csv_text(lab.path), num(lab.confining_pa), num(lab.axial_strain[i]),
+      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(lab.path), num(lab.confining_pa), num(lab.axial_strain[i]),
                        num(lab.q_pa[i]), num(bands[t].q05[i]), num(bands[t].q50[i]), num(bands[t].q95[i]),
                        lab.volumetric_strain.empty() ? "" : num(lab.volumetric_strain[i]), num(bands[t].ev05[i]),
                        num(bands[t].ev50[i]), num(bands[t].ev95[i]));

@@ -15,12 +15,6 @@ namespace demcal {
 namespace {
 std::string pct(double x) { return std::isfinite(x) ? fmt::format("{:.0f} %", 100 * x) : "-"; }
 std::string g4(double x) { return std::isfinite(x) ? fmt::format("{:.4g}", x) : "-"; }
-std::string quoted(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
 std::string test_label(const ComparedTest& t) {
   return fmt::format("`{}` at {:g} kPa", fs::path(t.target).parent_path().filename().string() + "/" + fs::path(t.target).filename().string(),
                      t.confining_pa / 1e3);
@@ -59,11 +53,11 @@ void write_model_comparison_report(const std::string& dir_s, const ModelComparis
                     "misfit_summaries,dem_runs,calibration,prediction\n";
   std::string held = "variant,target,confining_pa,points,q_band_coverage,ev_band_coverage,q_interval_score,ev_interval_score,q_peak_error,ev_end_error\n";
   for (const ComparedVariant& v : r.variants) {
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", v.rank, quoted(v.name), csv_number(v.mean_rank), csv_number(v.q_score),
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", v.rank, csv_field(v.name), csv_number(v.mean_rank), csv_number(v.q_score),
                        csv_number(v.ev_score), csv_number(v.q_coverage), csv_number(v.ev_coverage), csv_number(v.fit_p), v.model_error,
-                       v.converged, v.misfit_names.size(), v.dem_runs, quoted(v.calibration_dir), quoted(v.prediction_dir));
+                       v.converged, v.misfit_names.size(), v.dem_runs, csv_field(v.calibration_dir), csv_field(v.prediction_dir));
     for (const ComparedTest& t : v.tests)
-      held += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", quoted(v.name), quoted(t.target), csv_number(t.confining_pa), t.points,
+      held += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", csv_field(v.name), csv_field(t.target), csv_number(t.confining_pa), t.points,
                           csv_number(t.q_coverage), csv_number(t.ev_coverage), csv_number(t.q_score), csv_number(t.ev_score),
                           csv_number(t.q_peak_error), csv_number(t.ev_end_error));
   }
