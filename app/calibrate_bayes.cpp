@@ -14,6 +14,7 @@
 #include "bayes_outputs.hpp"
 #include "openturns_setup.hpp"
 #include "bayes_report.hpp"
+#include "condition_emulator.hpp"
 #include "physics_id.hpp"
 #include "summaries.hpp"
 #include "run_outputs.hpp"
@@ -21,6 +22,8 @@
 namespace fs = std::filesystem;
 
 namespace demcal {
+
+constexpr int kEmulatorDraws = 1000;  // posterior draws kept with the emulators
 
 namespace {
 constexpr long kPredictiveSeedIndex = 1000000;  // predictive runs' seeds, far from the design's
@@ -121,6 +124,12 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   write_text_atomically((dir / "predictive.csv").string(), predictive_csv(problem, bands));
   write_text_atomically((dir / "posterior.json").string(),
                         posterior_json(problem, bp, o, res, design_simulations, res.runs, bands));
+  // Over conditions, the emulators are the model of the material `demcal predict` reads at new tests;
+  // a folder reused by a plain calibration must not keep an older one.
+  if (bp.has_conditions())
+    write_text_atomically((dir / "emulators.json").string(), condition_emulator_json(condition_emulator(problem, res, kEmulatorDraws)));
+  else
+    fs::remove(dir / "emulators.json");
 
   BayesReport rep;
   rep.command = c.command, rep.spec_path = problem.spec_path, rep.physics_id = kPhysicsId, rep.db_path = registry.path();

@@ -25,6 +25,7 @@
 #include "mpi_dispatch.hpp"
 #include "physics_id.hpp"
 #include "prediction.hpp"
+#include "condition_emulator.hpp"
 #include "prediction_report.hpp"
 #include "model_comparison.hpp"
 #include "model_comparison_report.hpp"
@@ -729,9 +730,82 @@ int compare_models_command(const std::vector<std::string>& flags, const std::str
   return 0;
 }
 
+// The emulators' rows as the report prints them.
+std::vector<EmulatedTargetRow> emulated_report_rows(const ConditionEmulator& e, const std::vector<LabCurve>& targets,
+                                                    const std::vector<EmulatedTarget>& rows) {
+  std::vector<EmulatedTargetRow> out;
+  for (size_t t = 0; t < rows.size(); ++t) {
+    EmulatedTargetRow r;
+    r.file = targets[t].path, r.extrapolated = rows[t].extrapolated;
+    for (size_t i = 0; i < e.conditions.names.size(); ++i) {
+      const std::string& n = e.conditions.names[i];
+      const double v = rows[t].conditions[i];
+      r.conditions += (i ? ", " : "") + (n == "confining_pa" ? fmt::format("{:g} kPa", v / 1e3) : fmt::format("{} {:.4g}", n == "void_ratio" ? "e0" : "Dr", v));
+    }
+    for (const EmulatedSummary& s : rows[t].summaries) r.summaries.push_back({s.name, s.lab, s.q05, s.q50, s.q95, s.dem_runs, s.dem_inside});
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+nlohmann::ordered_json emulated_json(const ConditionEmulator& e, const std::vector<LabCurve>& targets, const std::vector<EmulatedTarget>& rows) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (size_t t = 0; t < rows.size(); ++t) {
+    nlohmann::ordered_json r{{"target", targets[t].path}, {"extrapolated", rows[t].extrapolated}};
+    for (size_t i = 0; i < e.conditions.names.size(); ++i) r[e.conditions.names[i]] = rows[t].conditions[i];
+    nlohmann::ordered_json ss = nlohmann::ordered_json::array();
+    for (const EmulatedSummary& s : rows[t].summaries)
+      ss.push_back({{"summary", s.name}, {"lab", s.lab}, {"q05", s.q05}, {"q50", s.q50}, {"q95", s.q95}, {"dem_runs", s.dem_runs},
+                    {"dem_inside", s.dem_inside}});
+    r["summaries"] = ss;
+    a.push_back(r);
+  }
+  return a;
+}
+
+// `demcal predict --runs 0` on a calibration over conditions: its emulators alone, no DEM run.
+int emulator_prediction(const PredictOptions& o, const std::string& command, const CalibrationProblem& problem,
+                        const ConditionEmulator& emulator, const std::string& posterior_path) {
+  const std::vector<EmulatedTarget> rows = emulated_targets(emulator, problem.targets, {}, o.first_seed);
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw SpecError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  const fs::path dir(o.out_dir);
+  write_text_atomically((dir / "emulated.csv").string(), emulated_csv(emulator, problem.targets, rows));
+  nlohmann::ordered_json j{{"posterior", posterior_path}, {"emulators", emulator.path}, {"spec", o.spec_path}, {"physics_id", kPhysicsId},
+                           {"command", command}, {"simulations", 0}};
+  j["emulated"] = emulated_json(emulator, problem.targets, rows);
+  write_text_atomically((dir / "prediction.json").string(), j.dump(2) + "\n");
+  PredictionReport rep;
+  rep.command = command, rep.spec_path = o.spec_path, rep.physics_id = kPhysicsId, rep.posterior_path = posterior_path;
+  rep.emulator_path = emulator.path, rep.emulated = emulated_report_rows(emulator, problem.targets, rows);
+  write_prediction_report(o.out_dir, rep);
+  for (size_t t = 0; t < rows.size(); ++t) {
+    int in = 0;
+    for (const EmulatedSummary& s : rows[t].summaries) in += s.lab >= s.q05 && s.lab <= s.q95;
+    std::fprintf(stderr, "%s: the lab's value inside the emulators' 90 %% interval for %d of %zu summaries%s\n", problem.targets[t].path.c_str(), in,
+                 rows[t].summaries.size(), rows[t].extrapolated ? " (extrapolated)" : "");
+  }
+  std::printf("prediction: %s\nemulated: %s\nreport: %s\n", (dir / "prediction.json").c_str(), (dir / "emulated.csv").c_str(),
+              (dir / "report.md").c_str());
+  return 0;
+}
+
 int predict_command(const PredictOptions& o, const std::string& command) {
-  if (o.runs < 2) throw SpecError("--runs: expected at least 2 runs for a band");
   const PosteriorDraws draws = read_posterior_samples(o.posterior);
+  // A calibration over conditions leaves its emulators beside the posterior: they predict each
+  // target at its own conditions, and the DEM runs check them (or are left out with --runs 0).
+  const ConditionEmulator emulator = read_condition_emulator(o.posterior);
+  const bool emulated = !emulator.summaries.empty();
+  if (o.runs == 1 || o.runs < 0 || (o.runs == 0 && !emulated))
+    throw SpecError(emulated ? "--runs: expected 0 (the emulators alone) or at least 2 DEM runs for a band"
+                             : "--runs: expected at least 2 runs for a band (0 only with a calibration's emulators.json)");
+  if (emulated) {
+    std::vector<std::string> names;
+    for (const Parameter& p : emulator.parameters) names.push_back(p.name);
+    if (names != draws.names)
+      throw SpecError(emulator.path + ": its parameters (" + fmt::format("{}", fmt::join(names, " ")) + ") are not the columns of " + draws.path);
+  }
   CalibrationProblem problem;
   problem.spec_path = o.spec_path;
   for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
@@ -744,8 +818,11 @@ int predict_command(const PredictOptions& o, const std::string& command) {
   for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
   if (problem.targets.empty()) problem.targets = load_calibration_table(o.spec_path).targets;
   if (problem.targets.empty()) throw SpecError(o.spec_path + ": no target curves (give --target FILE@CONFINING_PA)");
+  if (emulated)
+    for (const LabCurve& t : problem.targets) target_unit_conditions(emulator, t);  // a target the emulators cannot read is bad input
   const std::vector<std::vector<double>> points = interleaved_picks(draws.chains, o.runs);
-  if (points.size() < 2) throw SpecError(draws.path + ": fewer than 2 posterior draws");
+  if (o.runs > 0 && points.size() < 2) throw SpecError(draws.path + ": fewer than 2 posterior draws");
+  if (o.runs == 0) return emulator_prediction(o, command, problem, emulator, draws.path);
   // Every run's spec is built before anything is created: a bad key or value is bad input.
   const double relative_density = load_spec(o.spec_path, problem.overrides).relative_density;
   for (const std::vector<double>& x : points)
@@ -782,6 +859,11 @@ int predict_command(const PredictOptions& o, const std::string& command) {
   }
   const std::vector<PredictiveBand> bands = predictive_bands(problem, usable);
   const fs::path dir(o.out_dir);
+  std::vector<std::vector<double>> dem_summaries;
+  for (const RunResult& r : results) dem_summaries.push_back(r.summaries);
+  const std::vector<EmulatedTarget> emulated_rows =
+      emulated ? emulated_targets(emulator, problem.targets, dem_summaries, o.first_seed) : std::vector<EmulatedTarget>{};
+  if (emulated) write_text_atomically((dir / "emulated.csv").string(), emulated_csv(emulator, problem.targets, emulated_rows));
   write_text_atomically((dir / "predictive.csv").string(), predictive_csv(problem, bands));
   nlohmann::ordered_json j;
   j["posterior"] = draws.path;
@@ -812,12 +894,14 @@ int predict_command(const PredictOptions& o, const std::string& command) {
                          bands[t].ev_coverage, bands[t].runs, lab.shear_box});
   }
   j["targets"] = targets;
+  if (emulated) j["emulated"] = emulated_json(emulator, problem.targets, emulated_rows);
   j["simulations"] = sim.simulations_run() + sim.simulations_cached();
   j["simulated_now"] = sim.simulations_run();
   write_text_atomically((dir / "prediction.json").string(), j.dump(2) + "\n");
   rep.command = command, rep.spec_path = o.spec_path, rep.physics_id = kPhysicsId, rep.db_path = registry.path();
   rep.posterior_path = draws.path, rep.parameter_names = draws.names, rep.draws = points;
   rep.simulated = sim.simulations_run(), rep.cached = sim.simulations_cached();
+  if (emulated) rep.emulator_path = emulator.path, rep.emulated = emulated_report_rows(emulator, problem.targets, emulated_rows);
   write_prediction_report(o.out_dir, rep);
   for (const PredictiveBand& b : bands)
     std::fprintf(stderr, "%s: the 90 %% band of %d runs covers %.0f %% of the lab q points%s\n",
@@ -1183,7 +1267,7 @@ int main(int argc, char** argv) {
   predict_cmd->add_option("spec", pred.spec_path, "spec file (TOML); triaxial.relative_density in it or in --set brings each run to that density")->required();
   predict_cmd->add_option("--posterior", pred.posterior, "a Bayesian calibration's folder or its posterior_samples.csv")->required();
   predict_cmd->add_option("--target", pred.targets, "lab curve FILE@CONFINING_PA[@e0=E or @relative_density=DR] (repeatable; default: [calibration] targets); a state brings that target's runs to it");
-  predict_cmd->add_option("--runs", pred.runs, "DEM runs, each at a posterior draw with its own seeds")->capture_default_str();
+  predict_cmd->add_option("--runs", pred.runs, "DEM runs, each at a posterior draw with its own seeds; 0: a calibration over conditions' emulators alone")->capture_default_str();
   predict_cmd->add_option("--first-seed", pred.first_seed, "seed base, as calibrate's")->capture_default_str();
   predict_cmd->add_option("--set", pred.sets, "override a spec value, section.key=value (repeatable)");
   predict_cmd->add_option("--threads", pred.threads, "runs at once (default: the cores over --threads-per-run)");

@@ -592,21 +592,28 @@ std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
 }  // namespace
 
 ConditionPrediction predict_at_conditions(const BayesResult& r, const std::vector<double>& x, int draws, uint64_t seed) {
-  const auto& gps = r.likelihood.emulators();
   if (r.likelihood.block_conditions().empty()) throw std::invalid_argument("predict_at_conditions: the calibration has no control inputs");
   if (x.size() != r.likelihood.block_conditions().front().size())
     throw std::invalid_argument("predict_at_conditions: expected one value per condition");
+  std::vector<double> noise;  // every block's S is the pooled one
+  for (size_t k = 0; k < r.likelihood.emulators().size(); ++k) noise.push_back(r.noise_covariance[k][k] * r.inflation[k]);
+  return emulated_prediction(r.likelihood.emulators(), noise, interleaved_picks(r.chains.chains, draws), x, seed);
+}
+
+ConditionPrediction emulated_prediction(const std::vector<GaussianProcess>& gps, const std::vector<double>& noise_variance,
+                                        const std::vector<std::vector<double>>& draws, const std::vector<double>& x, uint64_t seed) {
   const size_t kinds = gps.size();
+  if (noise_variance.size() != kinds) throw std::invalid_argument("emulated_prediction: expected one noise variance per emulator");
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::vector<std::vector<double>> y(kinds);
-  for (const std::vector<double>& u : interleaved_picks(r.chains.chains, draws)) {
+  for (const std::vector<double>& u : draws) {
     const std::vector<double> z = with_conditions(u, x);
     for (size_t k = 0; k < kinds; ++k) {
+      if (gps[k].dimension() != z.size()) throw std::invalid_argument("emulated_prediction: a draw and its conditions do not fit the emulator");
       double m = 0, v = 0;
       gps[k].predict(z.data(), m, v);
-      const double noise = r.noise_covariance[k][k] * r.inflation[k];  // every block's S is the pooled one
-      y[k].push_back(m + std::sqrt(v + noise) * gauss(rng));
+      y[k].push_back(m + std::sqrt(v + noise_variance[k]) * gauss(rng));
     }
   }
   ConditionPrediction out;

@@ -204,6 +204,9 @@ struct ConditionPrediction {
   std::vector<double> q05, q50, q95;
 };
 ConditionPrediction predict_at_conditions(const BayesResult& result, const std::vector<double>& x, int draws, uint64_t seed);
+// The same from the emulators (one per summary kind), each kind's noise variance and draws (normalised).
+ConditionPrediction emulated_prediction(const std::vector<GaussianProcess>& emulators, const std::vector<double>& noise_variance,
+                                        const std::vector<std::vector<double>>& draws, const std::vector<double>& x, uint64_t seed);
 
 // Sets converged from the stop reason and, when a round or run limit stopped a posterior that was
 // still moving or resting where the emulator is unsure (kUnsettledShift, kUnsettledVariance), marks

@@ -73,6 +73,7 @@ GaussianProcess GaussianProcess::fit(const std::vector<std::vector<double>>& x, 
   gp.x_ = to_matrix(x);
   gp.y_.resize(n);
   for (size_t i = 0; i < n; ++i) gp.y_(i) = out(i, 0);
+  gp.outputs_ = y, gp.noise_variances_ = noise_variance;
   gp.trend_ = true;
   // The trend by generalised least squares on the fitted kernel (what OpenTURNS computes for fixed
   // hyperparameters; its coefficients after the optimisation can lag the final kernel slightly).
@@ -89,10 +90,18 @@ GaussianProcess GaussianProcess::with_hyperparameters(const std::vector<std::vec
   gp.x_ = to_matrix(x);
   gp.y_.resize(x.size());
   for (size_t i = 0; i < x.size(); ++i) gp.y_(i) = (y[i] - fit.output_mean) / fit.output_sd;
+  gp.outputs_ = y, gp.noise_variances_ = noise_variance;
   gp.trend_ = trend;
   // With a trend and fixed hyperparameters, beta is the generalised least-squares estimate.
   gp.factorise(noise_variance, trend, Eigen::VectorXd());
   return gp;
+}
+
+std::vector<std::vector<double>> GaussianProcess::inputs() const {
+  std::vector<std::vector<double>> x(static_cast<size_t>(x_.rows()), std::vector<double>(static_cast<size_t>(x_.cols())));
+  for (Eigen::Index i = 0; i < x_.rows(); ++i)
+    for (Eigen::Index j = 0; j < x_.cols(); ++j) x[i][j] = x_(i, j);
+  return x;
 }
 
 double GaussianProcess::kernel(const double* a, const double* b) const {

@@ -40,6 +40,11 @@ class GaussianProcess {
   std::vector<double> leave_one_out_z() const;
 
   const GaussianProcessFit& hyperparameters() const { return fit_; }
+  // What rebuilds this emulator: with_hyperparameters on these gives the same predictions, bit for bit.
+  std::vector<std::vector<double>> inputs() const;
+  const std::vector<double>& outputs() const { return outputs_; }
+  const std::vector<double>& noise_variances() const { return noise_variances_; }
+  bool has_trend() const { return trend_; }
   size_t dimension() const { return static_cast<size_t>(x_.cols()); }
   size_t points() const { return static_cast<size_t>(x_.rows()); }
 
@@ -51,6 +56,7 @@ class GaussianProcess {
   Eigen::MatrixXd x_;          // n x d, row-major use
   std::vector<double> rows_;   // x_ row by row, contiguous
   Eigen::VectorXd y_;          // normalised
+  std::vector<double> outputs_, noise_variances_;  // as given, y's units
   bool trend_ = true;
   Eigen::VectorXd beta_;       // trend coefficients (1, u_1, ..., u_d), normalised output
   Eigen::LLT<Eigen::MatrixXd> llt_;

@@ -12,6 +12,42 @@ namespace fs = std::filesystem;
 
 namespace demcal {
 
+namespace {
+// Log summaries are printed as their values (q_peak in Pa, not its log).
+std::string summary_label(const std::string& name) { return name.rfind("log_", 0) == 0 ? name.substr(4) : name; }
+std::string summary_value(const std::string& name, double v) { return fmt::format("{:.4g}", name.rfind("log_", 0) == 0 ? std::exp(v) : v); }
+
+std::vector<std::string> write_report_text(const fs::path& dir, const std::string& md, const std::vector<std::string>& plots) {
+  write_text_atomically((dir / "report.md").string(), md);
+  return plots;
+}
+
+std::string emulated_section(const PredictionReport& r) {
+  if (r.emulator_path.empty()) return "";
+  std::string md = fmt::format(
+      "## The emulators at each target's conditions\n\n"
+      "From `{}`: the calibration's emulators over the parameters and the test conditions, read at each target's own, "
+      "at 1,000 posterior draws with one specimen's packing noise: the 5, 50 and 95 % of the predictive. No DEM run "
+      "enters these intervals; the DEM runs above are the check, and the last column counts those that fall inside. "
+      "A target outside the calibrated range of a condition is extrapolated, and marked.\n\n"
+      "| target | conditions | summary | lab | 5 % | 50 % | 95 % | lab inside | DEM runs inside |\n|---|---|---|---|---|---|---|---|---|\n",
+      r.emulator_path);
+  int inside = 0, total = 0, dem_inside = 0, dem_total = 0;
+  for (const EmulatedTargetRow& t : r.emulated)
+    for (const EmulatedSummaryRow& s : t.summaries) {
+      const bool in = s.lab >= s.q05 && s.lab <= s.q95;
+      inside += in, total += 1, dem_inside += s.dem_inside, dem_total += s.dem_runs;
+      md += fmt::format("| `{}` | {}{} | {} | {} | {} | {} | {} | {} | {} |\n", lab_file_label(t.file), t.conditions,
+                        t.extrapolated ? " (extrapolated)" : "", summary_label(s.name), summary_value(s.name, s.lab),
+                        summary_value(s.name, s.q05), summary_value(s.name, s.q50), summary_value(s.name, s.q95), in ? "yes" : "**no**",
+                        s.dem_runs ? fmt::format("{} of {}", s.dem_inside, s.dem_runs) : std::string("no runs"));
+    }
+  md += fmt::format("\nThe lab's value lies inside the emulators' 90 % interval for {} of {} summaries", inside, total);
+  if (dem_total) md += fmt::format("; {} of {} DEM check values do ({:.0f} %)", dem_inside, dem_total, 100.0 * dem_inside / dem_total);
+  return md + ".\n\n";
+}
+}  // namespace
+
 std::vector<std::string> write_prediction_report(const std::string& dir_s, const PredictionReport& r) {
   const fs::path dir(dir_s);
   std::string script = std::string("# Draws the plots of report.md: run `gnuplot prediction_plots.gp` in this folder.\n") + gnuplot_preamble();
@@ -20,7 +56,12 @@ std::vector<std::string> write_prediction_report(const std::string& dir_s, const
   run_gnuplot(dir.string(), "prediction_plots.gp");
 
   std::string md = "# Prediction from a posterior\n\n";
-  md += fmt::format("Reproduce: `{}`  \nSpec `{}`, physics id `{}`, run database `{}`.  \n", r.command, r.spec_path, r.physics_id, r.db_path);
+  md += fmt::format("Reproduce: `{}`  \nSpec `{}`, physics id `{}`{}.  \n", r.command, r.spec_path, r.physics_id,
+                    r.db_path.empty() ? std::string() : fmt::format(", run database `{}`", r.db_path));
+  if (r.draws.empty()) {
+    md += fmt::format("No DEM runs: the emulators of `{}` alone.\n\n", r.posterior_path);
+    return write_report_text(dir, md + emulated_section(r), plots);
+  }
   md += "Redraw the plots: `gnuplot prediction_plots.gp` in this folder.\n\n";
   size_t ok = 0;
   for (const std::string& s : r.draw_status) ok += s == "ok";
@@ -39,7 +80,8 @@ std::vector<std::string> write_prediction_report(const std::string& dir_s, const
   for (const BayesBandPlot& b : r.bands)
     md += fmt::format("| `{}` | {:g} | {} | {:.0f} % | {} |\n", lab_file_label(b.file), 1e-3 * b.confining_pa, b.runs,
                       100 * b.q_coverage, b.ev_lab.empty() ? std::string("n/a") : fmt::format("{:.0f} %", 100 * b.ev_coverage));
-  md += "\n" + r.target_states_md + "## Draws\n\n| run |";
+  md += "\n";
+  md += emulated_section(r) + r.target_states_md + "## Draws\n\n| run |";
   for (const std::string& n : r.parameter_names) md += fmt::format(" `{}` |", n);
   md += " status |\n|---|";
   for (size_t j = 0; j < r.parameter_names.size(); ++j) md += "---|";
@@ -51,8 +93,7 @@ std::vector<std::string> write_prediction_report(const std::string& dir_s, const
   }
   md += "\n## Plots\n\n";
   for (const std::string& p : plots) md += fmt::format("![{0}]({0})\n", p);
-  write_text_atomically((dir / "report.md").string(), md);
-  return plots;
+  return write_report_text(dir, md, plots);
 }
 
 }  // namespace demcal

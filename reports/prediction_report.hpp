@@ -13,6 +13,17 @@ struct PredictionDensity {  // the spec's triaxial.relative_density, resolved
   double relative_density = 0, e_min = 0, e_max = 0, target_void_ratio = 0, phi_iso_deg = 0, e_reached = 0;
 };
 
+struct EmulatedSummaryRow {  // the emulators' 90 % interval of one summary at a target's conditions
+  std::string name;
+  double lab = 0, q05 = 0, q50 = 0, q95 = 0;
+  int dem_runs = 0, dem_inside = 0;  // DEM check runs, and of them inside the interval
+};
+struct EmulatedTargetRow {
+  std::string file, conditions;  // conditions: as the report prints them
+  bool extrapolated = false;
+  std::vector<EmulatedSummaryRow> summaries;
+};
+
 struct PredictionReport {
   std::string command, spec_path, physics_id, db_path, posterior_path;
   std::string target_states_md;  // the section on targets run at their own state, or empty
@@ -23,6 +34,8 @@ struct PredictionReport {
   PredictionDensity density;
   long simulated = 0, cached = 0;
   std::vector<BayesBandPlot> bands;
+  std::string emulator_path;                // a calibration over conditions' emulators.json, or empty
+  std::vector<EmulatedTargetRow> emulated;  // per target, when emulator_path is set
 };
 
 // Writes report.md, the band plots' data, prediction_plots.gp and the SVGs into dir.

@@ -3,7 +3,8 @@
 # 50 and 100 kPa, confining stress as the emulators' control input. Every design run simulates one
 # target (design.csv fills that target's columns only, and the design costs one simulation per run),
 # the report says what the control inputs were, one worker thread gives the same files as two, and
-# problems with nothing to emulate over are refused before any run (exit 2, naming the flag).
+# problems with nothing to emulate over are refused before any run (exit 2, naming the flag); the
+# emulators kept in emulators.json predict new tests at their own conditions (`predict --runs 0`).
 set -u
 demcal="$1"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -41,8 +42,32 @@ PY
 runs=$(( $(wc -l < "$work/a/out/design.csv") - 1 ))
 grep -q "^$runs DEM runs ($runs simulations" "$work/log_a" || fail "the design should cost one simulation per run: $(grep 'DEM runs' "$work/log_a")"
 
+# The emulators are kept: `predict --runs 0` reads them at each target's conditions with no DEM run,
+# marks a target outside the calibrated stresses, and with DEM runs counts them against the intervals.
+[ -s "$work/a/out/emulators.json" ] || fail "no emulators.json beside the posterior"
+"$demcal" predict "$spec" "${small[@]}" --posterior "$work/a/out" --runs 0 --target "$work/lab50e3.csv@70e3" \
+  --target "$work/lab100e3.csv@200e3" --out "$work/e0/out" > "$work/log_e0" 2>&1 || fail "predict --runs 0: $(tail -3 "$work/log_e0")"
+[ -e "$work/e0/demcal.sqlite" ] && fail "predict --runs 0 opened a run database"
+python3 - "$work/e0/out/emulated.csv" <<'PY' || fail "emulated.csv of --runs 0"
+import csv, math, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert [(r['summary'], r['extrapolated'], r['dem_runs']) for r in rows] == \
+    [('log_q_peak', '0', '0'), ('log_E50', '0', '0'), ('log_q_peak', '1', '0'), ('log_E50', '1', '0')], rows
+for r in rows:
+    assert float(r['q05']) < float(r['q50']) < float(r['q95']), r
+PY
+grep -q "No DEM runs: the emulators of" "$work/e0/out/report.md" || fail "report.md of --runs 0"
+grep -q "(extrapolated)" "$work/e0/out/report.md" || fail "report.md does not mark the extrapolated target"
+"$demcal" predict "$spec" "${small[@]}" --posterior "$work/a/out" --runs 2 --target "$work/lab100e3.csv@100e3" \
+  --db "$work/a/db.sqlite" --out "$work/e2/out" > "$work/log_e2" 2>&1 || fail "predict --runs 2: $(tail -3 "$work/log_e2")"
+awk -F, 'NR > 1 && $(NF - 1) != 2 { bad = 1 } END { exit bad }' "$work/e2/out/emulated.csv" || fail "emulated.csv should count 2 DEM runs per summary"
+grep -q "DEM check values do" "$work/e2/out/report.md" || fail "report.md does not count the DEM checks"
+mkdir -p "$work/plain" && cp "$work/a/out/posterior_samples.csv" "$work/plain/"
+"$demcal" predict "$spec" --posterior "$work/plain" --runs 0 --target "$work/lab50e3.csv@50e3" --out "$work/plain/out" > "$work/log_p" 2>&1
+[ $? -eq 2 ] && grep -q -- "--runs: expected at least 2 runs for a band (0 only with" "$work/log_p" || fail "--runs 0 without emulators: $(cat "$work/log_p")"
+
 "$demcal" "${args[@]}" --threads 1 --db "$work/c/db.sqlite" --out "$work/c/out" > "$work/log_c" 2>&1 || fail "one thread: $(tail -3 "$work/log_c")"
-for f in design.csv posterior_summary.csv posterior_samples.csv sobol.csv predictive.csv; do
+for f in design.csv posterior_summary.csv posterior_samples.csv sobol.csv predictive.csv emulators.json; do
   cmp -s "$work/a/out/$f" "$work/c/out/$f" || fail "one thread gives another $f: $(diff "$work/a/out/$f" "$work/c/out/$f" | head -4)"
 done
 

@@ -53,6 +53,54 @@ def stress_exponent(rows):
     return float(np.linalg.lstsq(a, y, rcond=None)[0][-1])
 
 
+def emulated_section(pred_dir, held, lab_dir, gate):
+    """The same held-out tests read from the calibration's emulators (emulated.csv of `demcal predict`,
+    written when the calibration ran over conditions): the emulators' median q_peak and end eps_v
+    against the lab's, whether the lab's summary lies inside the emulators' 90 % interval, and how
+    many of the DEM runs at posterior draws do (the check on the emulators)."""
+    path = os.path.join(pred_dir, 'emulated.csv')
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        em = list(csv.DictReader(f))
+    md = ['## The emulators on the held-out tests', '',
+          'The calibration\'s emulators read at each held-out test\'s sigma3 and e0 (no DEM run enters them); the DEM '
+          'runs above are their check.', '',
+          '| test | q_peak lab (kPa) | emulated (kPa) [90 %] | error | end eps_v lab (%) | emulated (%) [90 %] | '
+          'DEM runs inside the q_peak, E50, eps_v intervals |', '|---' * 7 + '|']
+    q_ok = ev_ok = inside = total = dem_in = dem_n = 0
+    lab_e50, model_e50 = [], []
+    for t in held:
+        p, sigma3 = os.path.join(lab_dir, t['file']), float(t['confining_pa'])
+        rs = {r['summary']: r for r in em if r['target'] == p and float(r['confining_pa']) == sigma3}
+        q, e, ev = rs['log_q_peak'], rs['log_E50'], rs['ev_end']
+        qv = {k: math.exp(float(q[k])) / 1e3 for k in ('lab', 'q05', 'q50', 'q95')}
+        evv = {k: 100 * float(ev[k]) for k in ('lab', 'q05', 'q50', 'q95')}
+        err = qv['q50'] / qv['lab'] - 1
+        q_ok += abs(err) <= 0.10
+        ev_ok += abs(evv['q50'] - evv['lab']) <= 1.5
+        for r in (q, e, ev):
+            inside += r['lab_inside'] == '1'
+            total += 1
+            dem_in += int(r['dem_inside'])
+            dem_n += int(r['dem_runs'])
+        series = t['file'].split('/')[0]
+        lab_e50.append({'series': series, 'sigma3': sigma3, 'e50': math.exp(float(e['lab']))})
+        model_e50.append({'series': series, 'sigma3': sigma3, 'e50': math.exp(float(e['q50']))})
+        md.append(f"| {t['test']} | {qv['lab']:.1f} | {qv['q50']:.1f} [{qv['q05']:.1f}, {qv['q95']:.1f}] | {100 * err:+.0f} % | "
+                  f"{evv['lab']:+.2f} | {evv['q50']:+.2f} [{evv['q05']:+.2f}, {evv['q95']:+.2f}] | "
+                  f"{q['dem_inside']}, {e['dem_inside']}, {ev['dem_inside']} of {q['dem_runs']} |")
+    n_lab, n_model = stress_exponent(lab_e50), stress_exponent(model_e50)
+    gate['emulated'] = {'q_peak_within_10pct': [q_ok, len(held)], 'ev_end_within_1.5pct': [ev_ok, len(held)],
+                        'lab_inside_90': [inside, total], 'dem_checks_inside_90': [dem_in, dem_n],
+                        'e50_exponent_lab': n_lab, 'e50_exponent_model': n_model}
+    md += ['', f'- emulated q_peak within 10 %: {q_ok} of {len(held)}; end eps_v within 1.5 % strain: {ev_ok} of {len(held)}',
+           f'- the lab\'s summary inside the emulators\' 90 % interval: {inside} of {total}; DEM check runs inside: '
+           f'{dem_in} of {dem_n} ({100 * dem_in / max(dem_n, 1):.0f} %)',
+           f'- E50 stress exponent of the emulated medians: {n_model:.2f} (the summaries of the sand: {n_lab:.2f})', '']
+    return md
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--out', default=os.path.join(ROOT, 'bench', 'out', 'karlsruhe_gate'))
@@ -183,6 +231,7 @@ def main():
            f'- E50 stress exponent: model {n_model:.2f}, sand {n_lab:.2f} (gate: within 0.15)',
            f"- the calibration's report says model error: {gate['model_error_in_calibration']}",
            f"- gate {'passed' if passed else 'not passed'}", '']
+    md += emulated_section(pred_dir, held, a.lab, gate)
     with open(os.path.join(a.out, 'gate.md'), 'w') as f:
         f.write('\n'.join(md))
     with open(os.path.join(a.out, 'gate.json'), 'w') as f:

@@ -271,6 +271,12 @@ for variant in variants:
         dil = [mean_of(st, v, 'max_dilation_rate') for st in sts]
         pts = [(mean_of(st, v, 'p_end_kpa'), mean_of(st, v, 'q_end_kpa')) for st in sts]
         line = f'- VCI {v}: phi_peak falls with sigma3 ({", ".join(f"{x:.2f}" for x in phis)}): {strictly(phis, True)}; '
+        # Each seed's cloud is the same at every stress, so the fall is paired by seed.
+        lo, hi = sts[0], sts[-1]
+        keys = [(('A' if v == vcis[0] else variant), st, v) for st in (lo, hi)]
+        fall = [rows[keys[0] + (s,)]['phi_peak_deg'] - rows[keys[1] + (s,)]['phi_peak_deg'] for s in seeds
+                if keys[0] + (s,) in rows and keys[1] + (s,) in rows]
+        line += f'phi_peak at {float(lo) / 1e3:g} kPa minus at {float(hi) / 1e3:g} kPa, paired by seed: {fmt(fall)} deg; '
         line += f'max dilation rate at the lowest stress > at the highest ({dil[0]:.3f} vs {dil[-1]:.3f}): {dil[0] > dil[-1]}'
         if len(pts) >= 3:
             xs, ys = [x for x, _ in pts], [y for _, y in pts]
