@@ -140,9 +140,9 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   for (size_t j = 0; j < pp.size(); ++j) {
     const Parameter& p = problem.parameters[j];
     rep.parameters.push_back({p.name, p.lower, p.upper, p.log_scale, pp[j].mean, pp[j].sd, pp[j].q05, pp[j].q50, pp[j].q95,
-                              pp[j].map, res.posterior[j].rhat, res.posterior[j].ess, res.posterior[j].identification});
-    if (res.posterior[j].identification != "identified")
-      std::fprintf(stderr, "note: %s %s\n", p.name.c_str(), res.posterior[j].identification.c_str());
+                              pp[j].map, res.posterior[j].rhat, res.posterior[j].ess, res.posterior[j].identification.text()});
+    if (!res.posterior[j].identification.identified() || !res.posterior[j].identification.notes.empty())
+      std::fprintf(stderr, "note: %s %s\n", p.name.c_str(), res.posterior[j].identification.text().c_str());
   }
   const auto at_map = res.likelihood.at(res.map);
   for (size_t k = 0; k < bp.observed.size(); ++k) {

@@ -543,12 +543,12 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   problem.spec_path = o.spec_path;
   for (const std::string& s : o.sets) problem.overrides.push_back(parse_override(s));
   if (o.seeds < 0 || o.budget < 0) throw SpecError("--seeds and --budget: expected positive integers");
-  if (!o.method.empty() && o.method != "least-squares" && o.method != "bayes")
-    throw SpecError("--method " + o.method + ": expected least-squares or bayes");
+  const CalibrationMethod flag = o.method.empty() ? CalibrationMethod::not_given : parse_calibration_method(o.method, "--method " + o.method);
   // Flags win over the spec's [calibration] table, item by item.
   const CalibrationTable table = load_calibration_table(o.spec_path);
-  const std::string method = !o.method.empty() ? o.method : (!table.method.empty() ? table.method : "bayes");
-  const bool bayes = method == "bayes";
+  const CalibrationMethod method = flag != CalibrationMethod::not_given ? flag
+                                   : table.method != CalibrationMethod::not_given ? table.method : CalibrationMethod::bayes;
+  const bool bayes = method == CalibrationMethod::bayes;
   if (bayes && o.seeds > 0) throw SpecError("--seeds: for --method least-squares; the Bayesian method measures the noise with --replicates");
   if (!bayes && o.replicates > 0) throw SpecError("--replicates: for --method bayes; least squares uses --seeds");
   if (o.replicates < 0) throw SpecError("--replicates: expected a positive integer");
@@ -621,10 +621,10 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   rep.standard_errors = unc.ok ? unc.standard_errors : none;
   rep.packing_standard_errors = unc.ok ? unc.packing_standard_errors : none;
   rep.interval_halfwidths = unc.ok ? unc.interval_halfwidths : none;
-  rep.identification = unc.identification;
+  for (const Identification& id : unc.identification) rep.not_identified.push_back(id.not_identified);
   for (size_t i = 0; i < unc.identification.size(); ++i)
     if (!unc.identified(i))
-      std::fprintf(stderr, "warning: %s %s\n", problem.parameters[i].name.c_str(), unc.identification[i].c_str());
+      std::fprintf(stderr, "warning: %s %s\n", problem.parameters[i].name.c_str(), unc.identification[i].text().c_str());
   rep.replicas = seeds, rep.target_replicas = problem.target_replicas;
   rep.correlation = unc.correlation;
   rep.uncertainty_note = unc.ok ? "available" : "not available: " + unc.message;

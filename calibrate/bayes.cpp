@@ -574,17 +574,15 @@ std::vector<ParameterPosterior> summarise(const Posterior& post, size_t d) {
     p.rhat = post.chains.rhat[j], p.ess = post.chains.ess[j];
     p.map = post.map[j];
     p.laplace_sd = post.laplace.size() ? std::sqrt(post.laplace(j, j)) : NAN;
-    std::vector<std::string> notes;
+    std::vector<std::string>& notes = p.identification.notes;
     const double width = p.q95 - p.q05;
     if (width > kUnidentifiedWidth)
-      notes.push_back(fmt::format("not identified: the 90 % interval spans {:.0f} % of the box (the prior's spans 90 %)", 100 * width));
+      p.identification.not_identified = fmt::format("the 90 % interval spans {:.0f} % of the box (the prior's spans 90 %)", 100 * width);
     if (p.q05 < 0.01) notes.push_back("against the box's lower bound");
     if (p.q95 > 0.99) notes.push_back("against the box's upper bound");
     if (!(p.rhat < 1.01)) notes.push_back(fmt::format("chains not converged (R-hat {:.3f})", p.rhat));
     if (p.ess < 400) notes.push_back(fmt::format("few effective draws (ESS {:.0f})", p.ess));
     if (std::abs(p.mean - p.map) > 0.5 * p.sd) notes.push_back("non-Gaussian posterior (mean and MAP differ by more than half a sd)");
-    p.identification = width > kUnidentifiedWidth ? "" : "identified";
-    for (const std::string& n : notes) p.identification += (p.identification.empty() ? "" : "; ") + n;
     out.push_back(p);
   }
   return out;
@@ -626,21 +624,17 @@ ConditionPrediction emulated_prediction(const std::vector<GaussianProcess>& gps,
 }
 
 void mark_unsettled(BayesResult& res) {
-  res.converged = res.stop_reason.rfind("converged", 0) == 0;
+  res.converged = res.stop == BayesStop::converged;
   // A posterior that still moved a lot in its last round, or rests where the emulator is much less
   // sure than the noise, is not an answer yet: nothing is reported identified (as least squares
   // does when its local stage did not converge).
   const bool unsettled = res.last_shift > kUnsettledShift || res.max_variance_ratio_hpd > kUnsettledVariance;
   if (!res.converged && unsettled) {
     const std::string why = fmt::format(
-        "not converged: in the last round the quantiles moved {:.1f} of their 90 % width and the emulator variance over the 90 % HPD "
+        "in the last round the quantiles moved {:.1f} of their 90 % width and the emulator variance over the 90 % HPD "
         "reached {:.1f} of the noise ({}); more rounds or runs are needed",
         res.last_shift, res.max_variance_ratio_hpd, res.stop_reason);
-    for (ParameterPosterior& pp : res.posterior) {
-      const size_t at = pp.identification.find("identified");
-      if (pp.identification.rfind("identified", 0) == 0) pp.identification = why + pp.identification.substr(at + 10);
-      else pp.identification = why + "; " + pp.identification;
-    }
+    for (ParameterPosterior& pp : res.posterior) pp.identification.not_converged = why;
   }
 }
 
@@ -761,20 +755,24 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
       }
       res.last_shift = shift;
       if (shift < 0.1 && max_ratio < 0.1) {
+        res.stop = BayesStop::converged;
         res.stop_reason = fmt::format("converged: the quantiles moved at most {:.2f} of their 90 % width and the emulator variance is below a tenth of the noise", shift);
         break;
       }
     }
     if (round >= o.max_rounds) {
+      res.stop = BayesStop::round_limit;
       res.stop_reason = fmt::format("round limit: {} adaptive rounds", o.max_rounds);
       break;
     }
     if (o.max_runs != 0 && res.runs + o.batch_runs > o.max_runs) {
+      res.stop = BayesStop::run_budget;
       res.stop_reason = fmt::format("run budget: {} runs made, a batch of {} would pass {}", res.runs, o.batch_runs, o.max_runs);
       break;
     }
     const auto batch = next_batch(res.likelihood, post.chains, res.design, o.batch_runs);
     if (batch.empty()) {
+      res.stop = BayesStop::no_candidates;
       res.stop_reason = "no candidate left outside the exclusion radius of earlier runs";
       break;
     }

@@ -40,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "identification.hpp"
 #include "emulator.hpp"
 #include "mcmc.hpp"
 
@@ -119,9 +120,12 @@ struct DesignPoint {
   RunResult result;
 };
 
+// Why the calibrate-emulate-sample loop stopped (BAYES.md step 6).
+enum class BayesStop { none, converged, round_limit, run_budget, no_candidates };
+
 struct ParameterPosterior {  // in the normalised space
   double mean = 0, sd = 0, q05 = 0, q50 = 0, q95 = 0, rhat = 0, ess = 0, map = 0, laplace_sd = 0;
-  std::string identification;  // "identified", or "not identified: ..." and other findings
+  Identification identification;
 };
 
 // The emulated likelihood: what MCMC samples and what the outputs report per draw.
@@ -175,8 +179,9 @@ struct BayesResult {
   std::vector<ParameterPosterior> posterior;
   std::vector<std::vector<double>> quantile_history;  // per fit: q05, q50, q95 of each parameter
   int adaptive_rounds = 0;
-  std::string stop_reason;
-  bool converged = false;                        // stopped by the convergence rule (step 6)
+  BayesStop stop = BayesStop::none;              // why the loop stopped (step 6)
+  std::string stop_reason;                       // the same, with its numbers
+  bool converged = false;                        // stop == BayesStop::converged
   double last_shift = 0;                         // largest quantile move in the last round, in 90 % widths
   long runs = 0;                                 // simulator runs made (failed ones included)
   double loo_fraction_within_3 = 0;              // of standardised leave-one-out residuals, all emulators
@@ -208,7 +213,7 @@ ConditionPrediction predict_at_conditions(const BayesResult& result, const std::
 ConditionPrediction emulated_prediction(const std::vector<GaussianProcess>& emulators, const std::vector<double>& noise_variance,
                                         const std::vector<std::vector<double>>& draws, const std::vector<double>& x, uint64_t seed);
 
-// Sets converged from the stop reason and, when a round or run limit stopped a posterior that was
+// Sets converged from the stop and, when a round or run limit stopped a posterior that was
 // still moving or resting where the emulator is unsure (kUnsettledShift, kUnsettledVariance), marks
 // every parameter "not converged: ..." in place of "identified".
 void mark_unsettled(BayesResult& result);

@@ -128,7 +128,7 @@ std::string posterior_summary_csv(const CalibrationProblem& pr, const BayesResul
     const double slope = p.log_scale ? pp[j].map * std::log(p.upper / p.lower) : (p.upper - p.lower);
     s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", p.name, num(pp[j].mean), num(pp[j].sd), num(pp[j].q05),
                      num(pp[j].q50), num(pp[j].q95), num(u.rhat), num(u.ess), num(pp[j].map), num(u.laplace_sd * slope),
-                     dem_runs, csv_field(u.identification));
+                     dem_runs, csv_field(u.identification.text()));
   }
   return s;
 }
@@ -173,7 +173,7 @@ std::string posterior_json(const CalibrationProblem& pr, const BayesProblem& bp,
     params[pr.parameters[k].name] = {{"mean", pp[k].mean},        {"sd", pp[k].sd},     {"q05", pp[k].q05},
                                      {"q50", pp[k].q50},          {"q95", pp[k].q95},   {"map", pp[k].map},
                                      {"rhat", finite_or_null(u.rhat)}, {"ess", finite_or_null(u.ess)},
-                                     {"identification", u.identification},
+                                     {"identification", u.identification.text()},
                                      {"lower", pr.parameters[k].lower}, {"upper", pr.parameters[k].upper},
                                      {"scale", pr.parameters[k].log_scale ? "log" : "linear"}};
   }

@@ -365,22 +365,21 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
     out.interval_halfwidths.push_back(t * std::sqrt(se_fit * se_fit + (reps >= 2 ? se_packing * se_packing : 0.0)));
     // Identified? The interval against the normalised box, the curve's sensitivity against its noise.
     const double halfwidth_unit = out.interval_halfwidths.back() / dx_du;
+    Identification id;
     if (2.0 * halfwidth_unit > kUnidentifiedBoxFraction)
-      out.identification.push_back(fmt::format("not identified: the 95 % interval spans {:.0f} % of the box",
-                                               std::min(999.0, 200.0 * halfwidth_unit)));
+      id.not_identified = fmt::format("the 95 % interval spans {:.0f} % of the box", std::min(999.0, 200.0 * halfwidth_unit));
     else if (const double hw = out.interval_halfwidths.back(); best[i] - hw < par.lower || best[i] + hw > par.upper)
       // The box, not the data, bounds the estimate: the best fit may lie outside it.
-      out.identification.push_back(fmt::format("not identified: the 95 % interval ({:.5g} to {:.5g}) crosses the box's {} bound, "
-                                               "{:.5g}, so the fit may lie outside the box (widen it)",
-                                               best[i] - hw, best[i] + hw, best[i] - hw < par.lower ? "lower" : "upper",
-                                               best[i] - hw < par.lower ? par.lower : par.upper));
+      id.not_identified = fmt::format("the 95 % interval ({:.5g} to {:.5g}) crosses the box's {} bound, "
+                                      "{:.5g}, so the fit may lie outside the box (widen it)",
+                                      best[i] - hw, best[i] + hw, best[i] - hw < par.lower ? "lower" : "upper",
+                                      best[i] - hw < par.lower ? par.lower : par.upper);
     else if (!(curve_change_rms[i] / step_unit > noise_rms))
-      out.identification.push_back(fmt::format(
-          "not identified: across the whole box the linearised curve moves by {:.3g} (rms of the normalised "
+      id.not_identified = fmt::format(
+          "across the whole box the linearised curve moves by {:.3g} (rms of the normalised "
           "residuals), no more than the replicas' noise on the mean curve, {:.3g}",
-          curve_change_rms[i] / step_unit, noise_rms));
-    else
-      out.identification.push_back("identified");
+          curve_change_rms[i] / step_unit, noise_rms);
+    out.identification.push_back(id);
     for (size_t j = 0; j < p; ++j) {
       const double d = std::sqrt(C(i, i) * C(j, j));
       out.correlation[i][j] = d > 0 ? C(i, j) / d : NAN;
@@ -392,9 +391,8 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
 
 void mark_unconverged(const CalibrationResult& result, ParameterUncertainty& u) {
   if (result.converged) return;
-  for (std::string& verdict : u.identification)
-    verdict = "not identified: the local stage did not converge (" + result.local_stop +
-              "), so the interval is not about an optimum (raise --budget)";
+  for (Identification& id : u.identification)
+    id = Identification{"", "the local stage did not converge (" + result.local_stop + "), so the interval is not about an optimum (raise --budget)", {}};
 }
 
 std::string evaluations_csv(const CalibrationProblem& pr, const CalibrationResult& r) {
@@ -437,7 +435,7 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
   j["interval_95_kind"] = "t(0.975, replicas - 1) x sqrt(fit^2 + packing^2)";
   nlohmann::ordered_json identification = nlohmann::ordered_json::object();
   for (size_t i = 0; i < pr.parameters.size(); ++i)
-    identification[pr.parameters[i].name] = i < u.identification.size() ? u.identification[i] : "not available";
+    identification[pr.parameters[i].name] = i < u.identification.size() ? u.identification[i].text() : "not available";
   j["identification"] = identification;
   j["identification_kind"] = "not identified when the 95 % interval spans more than half the box or crosses one of its bounds, or when, linearised across "
                              "the whole box, the fitted curve moves less than the replicas' noise on the mean curve, or when the local "

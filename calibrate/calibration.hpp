@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "identification.hpp"
 #include "objective.hpp"
 
 namespace demcal {
@@ -74,15 +75,15 @@ struct ParameterUncertainty {
   std::vector<double> packing_standard_errors;     // packing kind, physical units (NaN if R < 2)
   std::vector<double> interval_halfwidths;         // 95 %, physical units
   std::vector<std::vector<double>> correlation;    // p x p, of the fit covariance
-  // Per parameter: "identified", or "not identified: <why>" when the 95 % interval spans more than
+  // Per parameter: identified, or not identified (with why) when the 95 % interval spans more than
   // half the box (kUnidentifiedBoxFraction, in the normalised space), when it crosses a bound of the
   // box (the box, not the data, then holds the estimate in), or when, linearised across the
   // whole box, the fitted curve moves less than the replicas' noise on the mean curve (the curve
   // cannot tell that parameter's values apart; the interval there would look tight, since Ceres'
   // pseudo-inverse gives a zero Jacobian column zero variance, and mean nothing).
-  std::vector<std::string> identification;
+  std::vector<Identification> identification;
   long simulations = 0;                            // run for the Jacobian (not from the registry)
-  bool identified(size_t i) const { return i < identification.size() && identification[i] == "identified"; }
+  bool identified(size_t i) const { return i < identification.size() && identification[i].identified(); }
 };
 constexpr double kUnidentifiedBoxFraction = 0.5;
 ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& problem,

@@ -48,6 +48,12 @@ const TableKeyDoc kCalibrationKeys[] = {
 
 std::string describe_calibration_keys() { return describe_table_keys("calibration", kCalibrationKeys); }
 
+CalibrationMethod parse_calibration_method(const std::string& text, const std::string& where) {
+  if (text == "bayes") return CalibrationMethod::bayes;
+  if (text == "least-squares") return CalibrationMethod::least_squares;
+  throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
+}
+
 CalibrationTable load_calibration_table(const std::string& spec_path) {
   toml::table root;
   try {
@@ -102,8 +108,8 @@ CalibrationTable load_calibration_table(const std::string& spec_path) {
       c.target_replicas = *v.value<double>();
     } else if (key == "method") {
       const auto m = v.value<std::string>();
-      if (!m || (*m != "bayes" && *m != "least-squares")) throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
-      c.method = *m;
+      if (!m) throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
+      c.method = parse_calibration_method(*m, where);
     } else if (key == "seeds" || key == "budget" || key == "replicates") {
       if (!v.is_integer() || *v.value<long>() < 1) throw SpecError(where + ": expected a positive integer");
       if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());

@@ -24,6 +24,10 @@ Parameter parse_parameter(const std::string& flag);
 double to_unit(const Parameter& p, double x);
 double from_unit(const Parameter& p, double u);
 
+enum class CalibrationMethod { not_given, bayes, least_squares };
+// "bayes" or "least-squares"; SpecError "<where>: expected ..." on anything else.
+CalibrationMethod parse_calibration_method(const std::string& text, const std::string& where);
+
 // The spec's optional [calibration] table (DESIGN.md): parameters = [{name, lower, upper, scale}],
 // targets = [{file, confining_pa}] (file relative to the spec's folder), method, seeds (least
 // squares), replicates (bayes), budget. Zero or empty
@@ -34,7 +38,7 @@ struct CalibrationTable {
   int seeds = 0;
   long budget = 0;
   double target_replicas = 0;  // 0: not given
-  std::string method;          // "bayes", "least-squares", or empty: not given
+  CalibrationMethod method = CalibrationMethod::not_given;
   int replicates = 0;
 };
 CalibrationTable load_calibration_table(const std::string& spec_path);

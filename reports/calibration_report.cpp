@@ -80,12 +80,11 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
   md += "Redraw the plots: `gnuplot calibration_plots.gp` in this folder.\n\n## Best parameters\n\n";
   md += "| parameter | value | 95 % interval | standard error, fit | standard error, packing noise |\n|---|---|---|---|---|\n";
   for (size_t i = 0; i < r.parameter_names.size(); ++i) {
-    const bool identified = i < r.identification.size() && r.identification[i] == "identified";
     const std::string linear = g(r.best[i] - r.interval_halfwidths[i]) + " to " + g(r.best[i] + r.interval_halfwidths[i]);
     std::string interval = linear;
-    if (i >= r.identification.size()) interval = "not available";
-    else if (!identified)  // the verdict first; the linearised numbers only beside it
-      interval = "**not identified** (" + r.identification[i].substr(std::string("not identified: ").size()) +
+    if (i >= r.not_identified.size()) interval = "not available";
+    else if (!r.not_identified[i].empty())  // the verdict first; the linearised numbers only beside it
+      interval = "**not identified** (" + r.not_identified[i] +
                  "; the linearised interval would be " + linear + ")";
     md += fmt::format("| {} | {} | {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]), interval, g(r.standard_errors[i]),
                       g(r.packing_standard_errors[i]));

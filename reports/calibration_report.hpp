@@ -25,7 +25,8 @@ struct CalibrationReport {
   std::vector<std::string> parameter_names;
   std::vector<double> best, standard_errors;       // fit kind; NaN: not available
   std::vector<double> packing_standard_errors, interval_halfwidths;  // packing kind; 95 % interval
-  std::vector<std::string> identification;  // per parameter: "identified" or "not identified: ..."
+  // Per parameter (none: not available): empty when identified, else why not.
+  std::vector<std::string> not_identified;
   int replicas = 0;
   double target_replicas = 1;
   std::vector<std::vector<double>> correlation;

@@ -266,27 +266,36 @@ TEST(Bayes, MaximinDesignIsALatinHypercube) {
 TEST(Bayes, APosteriorStillMovingAtTheRoundLimitIsNotConverged) {
   BayesResult r;
   r.posterior.resize(2);
-  r.posterior[0].identification = "identified";
-  r.posterior[1].identification = "not identified: the 90 % interval spans 80 % of the box";
+  r.posterior[1].identification.not_identified = "the 90 % interval spans 80 % of the box";
+  r.posterior[1].identification.notes = {"against the box's upper bound"};
+  r.stop = BayesStop::round_limit;
   r.stop_reason = "round limit: 3 adaptive rounds";
   r.last_shift = 0.05, r.max_variance_ratio_hpd = 0.08;  // settled: the verdicts stand
   BayesResult settled = r;
   mark_unsettled(settled);
   EXPECT_FALSE(settled.converged);
-  EXPECT_EQ(settled.posterior[0].identification, "identified");
+  EXPECT_EQ(settled.posterior[0].identification.verdict(), Verdict::identified);
+  EXPECT_EQ(settled.posterior[0].identification.text(), "identified");
+  EXPECT_EQ(settled.posterior[1].identification.verdict(), Verdict::not_identified);
+  EXPECT_EQ(settled.posterior[1].identification.text(), "not identified: the 90 % interval spans 80 % of the box; against the box's upper bound");
   r.max_variance_ratio_hpd = 37;  // the emulator is far less sure than the noise where the posterior sits
   mark_unsettled(r);
-  EXPECT_EQ(r.posterior[0].identification.rfind("not converged: ", 0), 0u) << r.posterior[0].identification;
-  EXPECT_EQ(r.posterior[1].identification.rfind("not converged: ", 0), 0u);
-  EXPECT_NE(r.posterior[1].identification.find("not identified"), std::string::npos);
+  EXPECT_EQ(r.posterior[0].identification.verdict(), Verdict::not_converged);
+  EXPECT_EQ(r.posterior[0].identification.text().rfind("not converged: in the last round", 0), 0u) << r.posterior[0].identification.text();
+  EXPECT_EQ(r.posterior[1].identification.verdict(), Verdict::not_converged);
+  const std::string t = r.posterior[1].identification.text();
+  EXPECT_EQ(t.rfind("not converged: ", 0), 0u) << t;
+  EXPECT_NE(t.find("; not identified: the 90 % interval spans 80 % of the box; against the box's upper bound"), std::string::npos) << t;
+  mark_unsettled(r);  // marking twice changes nothing
+  EXPECT_EQ(r.posterior[1].identification.text(), t);
   BayesResult done;
   done.posterior.resize(1);
-  done.posterior[0].identification = "identified";
-  done.stop_reason = "converged: the quantiles moved at most 0.05 of their 90 % width";
+  done.stop = BayesStop::converged;
+  done.stop_reason = "a reworded message decides nothing";
   done.max_variance_ratio_hpd = 37;  // the convergence rule itself stopped it: nothing to mark
   mark_unsettled(done);
   EXPECT_TRUE(done.converged);
-  EXPECT_EQ(done.posterior[0].identification, "identified");
+  EXPECT_EQ(done.posterior[0].identification.text(), "identified");
 }
 
 TEST(Bayes, CurveSummaries) {

@@ -177,10 +177,10 @@ TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
   const ParameterUncertainty u = parameter_uncertainty(f, p, {25, 0.5});
   ASSERT_TRUE(u.ok) << u.message;
   ASSERT_EQ(u.identification.size(), 2u);
-  EXPECT_TRUE(u.identified(0)) << u.identification[0];
+  EXPECT_TRUE(u.identified(0)) << u.identification[0].text();
   EXPECT_FALSE(u.identified(1));
-  EXPECT_EQ(u.identification[1].rfind("not identified: ", 0), 0u) << u.identification[1];
-  if (std::getenv("DEMCAL_DEBUG")) std::printf("%s\n%s\n", u.identification[0].c_str(), u.identification[1].c_str());
+  EXPECT_EQ(u.identification[1].verdict(), Verdict::not_identified);
+  EXPECT_EQ(u.identification[1].text().rfind("not identified: across the whole box", 0), 0u) << u.identification[1].text();
   fs::remove_all(d);
 }
 
@@ -198,14 +198,14 @@ TEST(Calibration, AnIntervalCrossingTheBoxIsNotIdentified) {
   ASSERT_TRUE(u.ok) << u.message;
   ASSERT_GT(u.interval_halfwidths[0], 0.1);  // else the interval would not reach the bound
   EXPECT_FALSE(u.identified(0));
-  EXPECT_NE(u.identification[0].find("crosses the box's lower bound, 24.9"), std::string::npos) << u.identification[0];
+  EXPECT_NE(u.identification[0].text().find("crosses the box's lower bound, 24.9"), std::string::npos) << u.identification[0].text();
   fs::remove_all(d);
 }
 
 // An interval linearised where the local stage stopped short of an optimum is not reported as one.
 TEST(Calibration, AnUnconvergedLocalStageLeavesNothingIdentified) {
   ParameterUncertainty u;
-  u.identification = {"identified", "identified"};
+  u.identification.resize(2);
   CalibrationResult r;
   r.converged = true;
   mark_unconverged(r, u);
@@ -215,7 +215,8 @@ TEST(Calibration, AnUnconvergedLocalStageLeavesNothingIdentified) {
   mark_unconverged(r, u);
   for (size_t i = 0; i < 2; ++i) {
     EXPECT_FALSE(u.identified(i));
-    EXPECT_NE(u.identification[i].find("simulation budget reached"), std::string::npos) << u.identification[i];
+    EXPECT_EQ(u.identification[i].text().rfind("not identified: the local stage did not converge (simulation budget reached)", 0), 0u)
+        << u.identification[i].text();
   }
 }
 
