@@ -69,7 +69,7 @@ namespace {
 }  // namespace
 
 // fabric_step > 0 (`--fabric`): snapshots of the contact network every fabric_step of axial strain
-// (reports/fabric_report.hpp); the run then always simulates, since stored runs keep no contacts.
+// (experiments/fabric_recorder.hpp); the run then always simulates, since stored runs keep no contacts.
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
                 const std::string& db_path, int threads_per_run, double fabric_step, bool no_plot) {
   std::vector<Override> overrides;
