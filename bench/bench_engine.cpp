@@ -55,6 +55,7 @@
 #include "spec.hpp"
 #include "fouling.hpp"
 #include "triaxial.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
@@ -80,7 +81,7 @@ Packing dense_packing(long n, int threads) {
     std::fprintf(stderr, "compression failed: %s\n", bad.c_str());
     std::exit(1);
   }
-  p.state.friction_tan = std::tan(30.0 * 3.14159265358979323846 / 180.0);
+  p.state.friction_tan = std::tan(30.0 * kPi / 180.0);
   for (int k = 0; k < 6; ++k) p.state.walls.mode[k] = WallMode::fixed;
   return p;
 }
@@ -241,7 +242,7 @@ int voidfill(long n, double size_ratio, uint64_t seed) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Vec3> placed = place_in_voids(s, std::vector<double>(ask, 0.5 * d_f), lo, hi, rng, 2000);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double solid = static_cast<double>(placed.size()) * 3.14159265358979323846 / 6.0 * d_f * d_f * d_f;
+  const double solid = static_cast<double>(placed.size()) * kPi / 6.0 * d_f * d_f * d_f;
   std::printf("{\"particles\": %ld, \"size_ratio\": %g, \"seed\": %llu, \"skeleton_void_ratio\": %.4f, \"fines_placed\": %zu, "
               "\"solid_fraction_of_voids\": %.4f, \"seconds\": %.2f}\n",
               n, size_ratio, static_cast<unsigned long long>(seed), void_ratio(s), placed.size(), solid / voids, seconds);
@@ -298,7 +299,7 @@ int replay(const std::string& data_file, long warmup, long steps, bool resort) {
   }
   const double pad = spec.sizes.diameter_m;  // as dense wrote the box
   for (int w = 0; w < 6; ++w) s.walls.position_m[w] = box[w] + (w % 2 == 0 ? pad : -pad), s.walls.mode[w] = WallMode::fixed;
-  s.friction_tan = std::tan(30.0 * 3.14159265358979323846 / 180.0);
+  s.friction_tan = std::tan(30.0 * kPi / 180.0);
   build_neighbors(model, s);
   for (long k = 0; k < warmup; ++k) step(model, s, false);
   const auto t0 = std::chrono::steady_clock::now();

@@ -4,6 +4,7 @@
 
 #include "openturns_setup.hpp"
 #include "prediction.hpp"
+#include "vec3.hpp"
 #include <gsl/gsl_cdf.h>
 #include <nlopt.hpp>
 #include <fmt/format.h>
@@ -129,7 +130,7 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
     t.log_likelihood = -INFINITY;
     return t;
   }
-  t.log_likelihood = -0.5 * (q + log_det + p * std::log(2 * M_PI));
+  t.log_likelihood = -0.5 * (q + log_det + p * std::log(2 * kPi));
   t.chi2 = q;
   t.fit_p = gsl_cdf_chisq_Q(q, static_cast<double>(p));
   return t;
@@ -165,11 +166,11 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
     }
     const double nu = dof_[b];
     if (nu > 0) {  // multivariate Student t; q / k ~ F(k, nu)
-      t.log_likelihood += std::lgamma(0.5 * (nu + k)) - std::lgamma(0.5 * nu) - 0.5 * k * std::log(nu * M_PI) - 0.5 * log_det -
+      t.log_likelihood += std::lgamma(0.5 * (nu + k)) - std::lgamma(0.5 * nu) - 0.5 * k * std::log(nu * kPi) - 0.5 * log_det -
                           0.5 * (nu + k) * std::log1p(q / nu);
       min_p = std::min(min_p, gsl_cdf_fdist_Q(q / k, static_cast<double>(k), nu));
     } else {
-      t.log_likelihood += -0.5 * (q + log_det + k * std::log(2 * M_PI));
+      t.log_likelihood += -0.5 * (q + log_det + k * std::log(2 * kPi));
       min_p = std::min(min_p, gsl_cdf_chisq_Q(q, static_cast<double>(k)));
     }
     t.chi2 += q;

@@ -2,6 +2,7 @@
 
 #include "rigid_rotation.hpp"
 #include "rng.hpp"
+#include "vec3.hpp"
 
 #include <Eigen/Dense>
 
@@ -96,7 +97,7 @@ ClumpTemplate core_spheres(const ClumpTemplate& t) {
 double asperity_volume_m3(const ClumpTemplate& t) {
   double v = 0;
   for (size_t k = 0; k < t.radius_m.size(); ++k)
-    if (is_asperity(t, k)) v += 4.0 / 3.0 * M_PI * t.radius_m[k] * t.radius_m[k] * t.radius_m[k];
+    if (is_asperity(t, k)) v += 4.0 / 3.0 * kPi * t.radius_m[k] * t.radius_m[k] * t.radius_m[k];
   return v;
 }
 
@@ -115,7 +116,7 @@ ClumpMassProperties union_mass_properties(const ClumpTemplate& t, int cells_per_
   for (double r : t.radius_m) {
     if (!(r > 0)) throw std::invalid_argument("clump template '" + t.name + "': a sphere radius must be > 0");
     r_min = std::min(r_min, r);
-    out.sum_of_spheres_m3 += 4.0 / 3.0 * M_PI * r * r * r;
+    out.sum_of_spheres_m3 += 4.0 / 3.0 * kPi * r * r * r;
   }
   const double h = 2.0 * r_min / std::max(4, cells_per_diameter);
   shifts = std::max(2, shifts);
@@ -173,14 +174,14 @@ double union_perimeter(const std::vector<Disc>& d) {
         const double centre = std::atan2(dy, dx);
         const double half = std::acos(std::clamp((dist * dist + d[i].r * d[i].r - d[j].r * d[j].r) / (2 * dist * d[i].r), -1.0, 1.0));
         double a = centre - half, b = centre + half;
-        while (a < 0) a += 2 * M_PI, b += 2 * M_PI;
-        if (b > 2 * M_PI) covered.push_back({a, 2 * M_PI}), covered.push_back({0, b - 2 * M_PI});
+        while (a < 0) a += 2 * kPi, b += 2 * kPi;
+        if (b > 2 * kPi) covered.push_back({a, 2 * kPi}), covered.push_back({0, b - 2 * kPi});
         else covered.push_back({a, b});
       }
     }
     if (hidden) continue;
     std::sort(covered.begin(), covered.end());
-    double free_angle = 2 * M_PI, reach = 0;
+    double free_angle = 2 * kPi, reach = 0;
     for (const auto& [a, b] : covered) {
       const double lo = std::max(a, reach);
       if (b > lo) free_angle -= b - lo;
@@ -222,7 +223,7 @@ ProjectionIndices projection_indices(const ClumpTemplate& t, int orientations, i
     // Principal second moments of the silhouette; an ellipse's are a^2/4 and b^2/4.
     const double mean = 0.5 * (cxx + cyy), dev = std::sqrt(0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy);
     const double perimeter = union_perimeter(d);
-    cs.push_back(4 * M_PI * area / (perimeter * perimeter));
+    cs.push_back(4 * kPi * area / (perimeter * perimeter));
     ars.push_back(std::sqrt(std::max(0.0, mean - dev) / (mean + dev)));
   }
   auto mean_sd = [](const std::vector<double>& v, double& m, double& s) {

@@ -25,7 +25,7 @@ struct BondGeometry {
   double radius_m, area_m2, inertia_m4, polar_m4;
 };
 inline BondGeometry bond_geometry(const BondLaw& law, double ri, double rj) {
-  const double rb = law.radius_factor * std::min(ri, rj), pi = 3.14159265358979323846;
+  const double rb = law.radius_factor * std::min(ri, rj), pi = kPi;
   return {rb, pi * rb * rb, 0.25 * pi * rb * rb * rb * rb, 0.5 * pi * rb * rb * rb * rb};
 }
 

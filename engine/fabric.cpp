@@ -1,4 +1,5 @@
 #include "fabric.hpp"
+#include "vec3.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -9,7 +10,6 @@ namespace demcal {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Tensor3 outer(Vec3 a, Vec3 b) {
   Tensor3 t{};

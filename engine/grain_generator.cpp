@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "rng.hpp"
+#include "vec3.hpp"
 
 namespace demcal {
 
@@ -35,7 +36,7 @@ ConvexPolyhedron ballast_polyhedron(double length_m, double elongation, double f
     }
   Rng rng(seed, RngStream::shuffle);
   for (int k = 0; k < faces; ++k) {
-    const double z = 2.0 * rng.uniform() - 1.0, phi = 2.0 * 3.14159265358979323846 * rng.uniform(), s = std::sqrt(1.0 - z * z);
+    const double z = 2.0 * rng.uniform() - 1.0, phi = 2.0 * kPi * rng.uniform(), s = std::sqrt(1.0 - z * z);
     add({s * std::cos(phi), s * std::sin(phi), z});
   }
   return p;

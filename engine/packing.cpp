@@ -5,11 +5,11 @@
 #include <utility>
 
 #include "engine.hpp"
+#include "vec3.hpp"
 
 namespace demcal {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // E[D^3] for D uniform in D0 (1 +- s): D0^3 (1 + s^2), the odd moments of U(-1,1) vanishing.
 double mean_cube(double d, double s) { return d * d * d * (1.0 + s * s); }

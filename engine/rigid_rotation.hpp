@@ -33,7 +33,7 @@ inline Quaternion normalized(Quaternion q) {
 inline Quaternion random_orientation(Rng& rng) {
   auto gauss = [&] {
     const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
   };
   const double a = gauss(), b = gauss(), c = gauss(), d = gauss();
   return normalized({a, b, c, d});

@@ -152,7 +152,7 @@ struct SphereMass {
   double volume_m3, inv_mass, inv_inertia;
 };
 inline SphereMass sphere_mass(double radius_m, double density_kg_m3) {
-  const double volume = 4.0 / 3.0 * 3.14159265358979323846 * radius_m * radius_m * radius_m;
+  const double volume = 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
   const double mass = density_kg_m3 * volume;
   return {volume, 1.0 / mass, 1.0 / (0.4 * mass * radius_m * radius_m)};
 }

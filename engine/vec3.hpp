@@ -5,6 +5,8 @@
 
 namespace demcal {
 
+inline constexpr double kPi = 3.14159265358979323846;  // the one pi of the project
+
 struct Vec3 {
   double x = 0, y = 0, z = 0;
 

@@ -1,4 +1,5 @@
 #include "fouling.hpp"
+#include "vec3.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +8,6 @@
 namespace demcal {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxInsertionTries = 2000;
 }  // namespace
 

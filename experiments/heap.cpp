@@ -1,6 +1,7 @@
 #include "heap.hpp"
 
 #include "number_table.hpp"
+#include "vec3.hpp"
 
 #include <gsl/gsl_fit.h>
 
@@ -13,7 +14,6 @@ namespace demcal {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 const NumberKey<HeapOptions> kHeapKeys[] = {
     {"column_aspect_ratio", &HeapOptions::column_aspect_ratio, 0.25, 10, false, "height / width of the settled column"},

@@ -1,6 +1,7 @@
 #include "shear_box.hpp"
 
 #include "number_table.hpp"
+#include "vec3.hpp"
 
 #include <gsl/gsl_fit.h>
 
@@ -18,7 +19,6 @@ const char* const kShearColumns[kShearColumnCount] = {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 double tan_deg(double deg) { return std::tan(deg * kPi / 180.0); }
 double atan_deg(double x) { return std::atan(x) * 180.0 / kPi; }
 

@@ -1,6 +1,7 @@
 #include "triaxial.hpp"
 
 #include "fouling.hpp"
+#include "vec3.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -15,7 +16,6 @@ const char* const kCurveColumns[kCurveColumnCount] = {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 double tan_deg(double deg) { return std::tan(deg * kPi / 180.0); }
 
 using Clock = std::chrono::steady_clock;
@@ -138,7 +138,7 @@ double cloud_inflation(const TriaxialSpec& spec) {
     for (size_t k = 0; k < shape.radius_m.size(); ++k)
       reach = std::max(reach, norm(shape.centre_m[k] - props.centroid_m) + shape.radius_m[k]);
     const double volume = props.volume_m3 + asperity_volume_m3(shape);
-    inflation = std::max(inflation, reach / std::cbrt(3.0 * volume / (4.0 * 3.14159265358979323846)));
+    inflation = std::max(inflation, reach / std::cbrt(3.0 * volume / (4.0 * kPi)));
   }
   return inflation;
 }
@@ -155,7 +155,7 @@ std::vector<uint32_t> grain_templates(const TriaxialSpec& spec, const std::vecto
   std::vector<double> own_diameter(library);  // each template's equal-volume diameter, in its file's units
   for (size_t t = 0; t < library; ++t)
     own_diameter[t] = std::cbrt(6.0 * (spec.clumps.properties[t].volume_m3 + asperity_volume_m3(spec.clumps.shapes[t])) /
-                                3.14159265358979323846);
+                                kPi);
   for (size_t k = 0; k < grain_radii.size(); ++k) {
     double best = INFINITY;
     for (size_t t = 0; t < library; ++t) {

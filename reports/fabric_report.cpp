@@ -6,12 +6,12 @@
 
 #include "plotting.hpp"
 #include "run_outputs.hpp"
+#include "vec3.hpp"
 
 namespace demcal {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 double q_over_p(const Tensor3& s) {
   const double p = (s[0][0] + s[1][1] + s[2][2]) / 3.0;

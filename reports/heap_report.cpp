@@ -8,6 +8,7 @@
 
 #include "plotting.hpp"
 #include "run_outputs.hpp"
+#include "vec3.hpp"
 
 namespace demcal {
 
@@ -25,7 +26,7 @@ void write_heap_outputs(const std::string& dir, const HeapResult& r, const std::
   double sx = 0, sy = 0, k = 0;
   for (const HeapProfilePoint& p : r.profile)
     if (p.in_fit) sx += p.radius_m, sy += p.top_m, ++k;
-  const double slope = -std::tan(r.angle_deg * M_PI / 180.0);
+  const double slope = -std::tan(r.angle_deg * kPi / 180.0);
   const double x0 = k ? sx / k : 0, y0 = k ? sy / k : 0;
   nlohmann::ordered_json j;
   j["status"] = r.outcome.text();

@@ -3,10 +3,10 @@
 #include <vector>
 
 #include "engine.hpp"
+#include "vec3.hpp"
 
 namespace demcal::testing {
 
-constexpr double kPi = 3.14159265358979323846;
 
 inline Model plain_model(double young = 1e7, double ratio = 0.25, double damping = 0.0) {
   Model m;

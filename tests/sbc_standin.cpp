@@ -34,11 +34,11 @@
 
 #include "bayes.hpp"
 #include "summaries.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream, double s3 = 100e3, double modulus_exponent = 0) {
   const double phi = (20 + 20 * u[0]) * kPi / 180, young = (10e6 + 30e6 * u[1]) * std::pow(s3 / 100e3, modulus_exponent);

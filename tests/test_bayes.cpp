@@ -20,6 +20,7 @@
 #include "prediction.hpp"
 #include "sobol.hpp"
 #include "summaries.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
@@ -208,7 +209,7 @@ TEST(Mcmc, RhatSeesChainsThatDisagreeAndEssSeesCorrelation) {
 TEST(Sobol, IshigamiIndicesCoverTheAnalyticValues) {
   // Ishigami (a = 7, b = 0.1) on [-pi, pi]^3: S1 = (0.3139, 0.4424, 0), ST = (0.5576, 0.4424, 0.2437).
   OT::Log::Show(OT::Log::NONE);
-  const double pi = M_PI;
+  const double pi = kPi;
   const VectorFunction f = [pi](const std::vector<double>& u) {
     const double x1 = -pi + 2 * pi * u[0], x2 = -pi + 2 * pi * u[1], x3 = -pi + 2 * pi * u[2];
     return std::vector<double>{std::sin(x1) + 7 * std::sin(x2) * std::sin(x2) + 0.1 * std::pow(x3, 4) * std::sin(x1)};

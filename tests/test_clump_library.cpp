@@ -14,12 +14,12 @@
 #include "shear_box.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 namespace {
 const std::string kSpheres = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
-constexpr double kPi = 3.14159265358979323846;
 const std::string kLibrary = "ngo_ballast_1, ngo_ballast_2, ngo_ballast_3, ngo_ballast_4, ngo_ballast_5, ngo_ballast_6";
 
 // Each template's mass properties take a voxel integration: a spec is read once per choice and size.

@@ -10,13 +10,14 @@
 
 #include "clump_shape.hpp"
 #include "clump_template.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 TEST(ClumpShape, OneSphereHasTheSphereVolumeAndInertia) {
   const double r = 0.02;
   const ClumpMassProperties p = union_mass_properties({"one", {{0.1, -0.2, 0.3}}, {r}});
-  const double v = 4.0 / 3.0 * M_PI * r * r * r;
+  const double v = 4.0 / 3.0 * kPi * r * r * r;
   EXPECT_NEAR(p.volume_m3, v, 2e-3 * v);
   EXPECT_LE(std::abs(p.volume_m3 - v), 4 * p.volume_error_m3) << "the stated error does not cover the true one";
   EXPECT_NEAR(p.centroid_m.x, 0.1, 1e-3 * r);  // shifted grids break the symmetry by a sliver of a cell
@@ -30,7 +31,7 @@ TEST(ClumpShape, OverlapIsCountedOnce) {
   const double r = 0.01, d = 0.012;
   const ClumpTemplate t{"pair", {{0, 0, 0}, {d, 0, 0}}, {r, r}};
   const ClumpMassProperties p = union_mass_properties(t);
-  const double v = 4.0 / 3.0 * M_PI * r * r * r, lens = M_PI * (4 * r + d) * (2 * r - d) * (2 * r - d) / 12.0;
+  const double v = 4.0 / 3.0 * kPi * r * r * r, lens = kPi * (4 * r + d) * (2 * r - d) * (2 * r - d) / 12.0;
   EXPECT_NEAR(p.sum_of_spheres_m3, 2 * v, 1e-18);
   EXPECT_NEAR(p.volume_m3, 2 * v - lens, 2e-3 * (2 * v - lens));
   EXPECT_LE(std::abs(p.volume_m3 - (2 * v - lens)), 4 * p.volume_error_m3);

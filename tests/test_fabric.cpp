@@ -8,12 +8,12 @@
 
 #include "fabric.hpp"
 #include "triaxial.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 const std::string kSpec = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
 
 Tensor3 diagonal(double x, double y, double z) { return {{{x, 0, 0}, {0, y, 0}, {0, 0, z}}}; }

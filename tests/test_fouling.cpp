@@ -11,12 +11,12 @@
 #include "spec.hpp"
 #include "sweep.hpp"
 #include "triaxial.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 const std::string kSpec = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
 
 std::vector<Override> small(std::vector<Override> extra = {}) {

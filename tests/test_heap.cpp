@@ -9,11 +9,11 @@
 #include <fstream>
 
 #include "heap.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 const std::string kSpheres = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml";
 }  // namespace
 

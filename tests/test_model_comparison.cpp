@@ -39,7 +39,7 @@ void calibration(const fs::path& dir, double p_value, double z) {
 // its median shifted by bias.
 void prediction(const fs::path& dir, double half_width, double bias, const std::string& second = "b.csv") {
   std::string s = "target,confining_pa,axial_strain,q_lab_pa,q05_pa,q50_pa,q95_pa,ev_lab,ev05,ev50,ev95\n";
-  for (const std::string t : {std::string("a.csv"), second})
+  for (const std::string& t : {std::string("a.csv"), second})
     for (int i = 1; i <= 3; ++i) {
       const double q = 100.0 * i, ev = -0.01 * i, m = 1 + bias;
       s += t + ",50000," + std::to_string(0.01 * i) + "," + std::to_string(q) + "," + std::to_string(q * m * (1 - half_width)) + "," +

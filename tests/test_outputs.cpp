@@ -10,6 +10,7 @@
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
 #include "study.hpp"
+#include "vec3.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -60,14 +61,14 @@ TEST(Metrics, PeakAndE50) {
     r.q_pa = i <= 10 ? 1e6 * r.axial_strain : 1e4 - 1e5 * (r.axial_strain - 0.01);
     r.sigma3_pa = 5e4;
     r.sigma1_pa = r.sigma3_pa + r.q_pa;
-    r.phi_mob_deg = std::asin(r.q_pa / (r.sigma1_pa + r.sigma3_pa)) * 180 / 3.14159265358979323846;
+    r.phi_mob_deg = std::asin(r.q_pa / (r.sigma1_pa + r.sigma3_pa)) * 180 / kPi;
     curve.push_back(r);
   }
   CurveMetrics m = curve_metrics(curve);
   EXPECT_DOUBLE_EQ(m.q_peak_pa, 1e4);
   EXPECT_DOUBLE_EQ(m.axial_strain_at_peak, 0.01);
   EXPECT_NEAR(m.E50_pa, 1e6, 1e-6);
-  EXPECT_NEAR(m.phi_peak_deg, std::asin(1e4 / 1.1e5) * 180 / 3.14159265358979323846, 1e-12);
+  EXPECT_NEAR(m.phi_peak_deg, std::asin(1e4 / 1.1e5) * 180 / kPi, 1e-12);
 }
 
 TEST(RunFile, Hdf5RoundTrip) {

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "rigid_rotation.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
@@ -55,7 +56,7 @@ TEST(RigidRotation, SymmetricTopPrecessesAtTheAnalyticRate) {
   for (int k = 0; k < static_cast<int>(std::lround(t / dt)); ++k) advance_rotation(b, {}, dt);
   const double angle = std::atan2(b.momentum_body.y, b.momentum_body.x);
   // Euler's equations dL/dt = L x omega in the body frame: L turns by +rate t about axis 3.
-  EXPECT_NEAR(std::remainder(angle - rate * t, 2 * M_PI), 0.0, 1e-5);
+  EXPECT_NEAR(std::remainder(angle - rate * t, 2 * kPi), 0.0, 1e-5);
   EXPECT_NEAR(b.momentum_body.z, 5.0, 1e-7);  // the splitting keeps it to O(dt^2)
 }
 

@@ -13,11 +13,11 @@
 
 #include "bayes.hpp"
 #include "summaries.hpp"
+#include "vec3.hpp"
 
 using namespace demcal;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // Three curves at 50, 200, 400 kPa: phi in [20, 45] deg, E in [10, 200] MPa (log), dilation rate in [0, 0.5].
 std::vector<double> summaries_at(const std::vector<double>& u, uint64_t stream) {
