@@ -199,7 +199,7 @@ int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<
   std::fprintf(stderr, "demcal %s: heap test, %ld grains, seed %llu, spec %s\n", DEMCAL_VERSION, spec.particles,
                static_cast<unsigned long long>(seed), spec_path.c_str());
   const ProgressFn progress = throttled_progress([](const Progress& p) {
-    std::fprintf(stderr, "%-9s step %9ld  kinetic energy / rest %.3g  %.3g steps/s", p.phase, p.step, p.unbalanced, p.steps_per_s);
+    std::fprintf(stderr, "%-9s step %9ld  kinetic energy / rest %.3g  %.3g steps/s", p.phase, p.step, p.kinetic_energy_ratio, p.steps_per_s);
   });
   const HeapResult r = run_heap(spec, options, seed, progress, engine_threads(threads_per_run, spec.particles));
   if (progress) std::fprintf(stderr, "\r\033[K");
@@ -265,9 +265,9 @@ int shear_box_command(const std::string& spec_path, uint64_t seed, const std::ve
   const ProgressFn progress = throttled_progress([](const Progress& p) {
     if (std::string(p.phase) == "shearing")
       std::fprintf(stderr, "%-13s step %9ld  shear strain %6.3f %%  tau %9.1f Pa  %.3g steps/s  %4.0f s left", p.phase, p.step,
-                   100.0 * p.axial_strain, p.q_pa, p.steps_per_s, p.seconds_left);
+                   100.0 * p.shear_strain, p.shear_stress_pa, p.steps_per_s, p.seconds_left);
     else
-      std::fprintf(stderr, "%-13s step %9ld  top plate %9.1f Pa  unbalanced %.3g  %.3g steps/s", p.phase, p.step, p.q_pa,
+      std::fprintf(stderr, "%-13s step %9ld  top plate %9.1f Pa  unbalanced %.3g  %.3g steps/s", p.phase, p.step, p.normal_stress_pa,
                    p.unbalanced, p.steps_per_s);
   });
   const ShearBoxResult r = run_shear_box(spec, options, seed, progress, threads);

@@ -134,7 +134,7 @@ std::string relax_fouled_sample(const TriaxialSpec& spec, const Model& model, St
       if (k % 1000 == 0) {
         const std::string bad = check_state(s);
         if (!bad.empty()) return bad + " while the fines grew";
-        if (progress) progress({"fouling", s.step, 0.0, 0.0, 0.0, 0.0, -1.0});
+        if (progress) progress({.phase = "fouling", .step = s.step});
       }
     }
   }

@@ -182,7 +182,7 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
       }
       if (progress && (s.step - start) % (interval * 10) == 0) {
         const double el = std::chrono::duration<double>(Clock::now() - t_phase).count();
-        progress({phase, s.step, 0.0, 0.0, ke / rest, (s.step - start) / std::max(el, 1e-9), -1.0});
+        progress({.phase = phase, .step = s.step, .steps_per_s = (s.step - start) / std::max(el, 1e-9), .kinetic_energy_ratio = ke / rest});
       }
     }
   };

@@ -226,7 +226,8 @@ ShearBoxResult run_shear_box(const TriaxialSpec& spec, const ShearBoxOptions& o,
       return fail(m.str());
     }
     if (progress && s.step % (interval * 10) == 0)
-      progress({"consolidation", s.step, 0.0, sigma, unbalanced, s.step / std::max(since(t_consolidation), 1e-9), -1.0});
+      progress({.phase = "consolidation", .step = s.step, .steps_per_s = s.step / std::max(since(t_consolidation), 1e-9),
+                .unbalanced = unbalanced, .normal_stress_pa = sigma});
   }
   res.consolidation_steps = s.step;
   const double h0 = w.position_m[5] - w.position_m[4];
@@ -295,8 +296,9 @@ ShearBoxResult run_shear_box(const TriaxialSpec& spec, const ShearBoxOptions& o,
     if (done > max_shear_steps) return fail("shearing did not reach the final shear strain");
     if (progress && done % 2000 == 0) {
       const double rate = done / std::max(since(t_phase), 1e-9);
-      progress({"shearing", s.step, d / length, res.curve.back().shear_stress_pa, 0.0, rate,
-                std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9)});
+      progress({.phase = "shearing", .step = s.step, .steps_per_s = rate,
+                .seconds_left = std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9),
+                .shear_strain = d / length, .shear_stress_pa = res.curve.back().shear_stress_pa});
     }
   }
   res.shear_steps = s.step - shear_start;

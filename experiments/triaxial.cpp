@@ -274,7 +274,7 @@ std::string servo_until_stable(const TriaxialSpec& spec, const Model& model, Sta
     }
     if (progress && s.step % (interval * 10) == 0) {
       const double el = since(t_phase);
-      progress({progress_phase, s.step, 0.0, 0.0, unbalanced, (s.step - first_step) / std::max(el, 1e-9), -1.0});
+      progress({.phase = progress_phase, .step = s.step, .steps_per_s = (s.step - first_step) / std::max(el, 1e-9), .unbalanced = unbalanced});
     }
   }
 }
@@ -331,8 +331,9 @@ std::string shear_triaxially(const TriaxialSpec& spec, const Model& model, State
       const double el = since(t_phase);
       const double rate = done / std::max(el, 1e-9);
       const CurveRow& last = res.curve.back();
-      progress({"shearing", s.step, strain, last.q_pa, 0.0, rate,
-                std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9)});
+      progress({.phase = "shearing", .step = s.step, .steps_per_s = rate,
+                .seconds_left = std::max(0.0, static_cast<double>(expected_steps - done)) / std::max(rate, 1e-9),
+                .axial_strain = strain, .q_pa = last.q_pa});
     }
   }
   res.shear_steps = s.step - shear_start;

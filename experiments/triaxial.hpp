@@ -42,14 +42,19 @@ static_assert(col_broken_bond_fraction + 1 == kCurveColumnCount, "one name per c
 inline double curve_value(const CurveRow& r, int c) { return r.*kCurveMembers[c]; }
 inline double& curve_value(CurveRow& r, int c) { return r.*kCurveMembers[c]; }
 
+// What a running test tells a terminal. Each test fills the fields of its phase; the rest stay 0.
 struct Progress {
-  const char* phase;      // "compression", "fouling" (fines growing, then relaxing) or "shearing"
-  long step;
-  double axial_strain;
-  double q_pa;
-  double unbalanced;      // during compression
-  double steps_per_s;
-  double seconds_left;    // estimate; negative when unknown
+  const char* phase = "";  // triaxial: "compression", "fouling" (fines growing, then relaxing), "shearing";
+                           // shear box: "consolidation", "shearing"; heap: its own phases
+  long step = 0;
+  double steps_per_s = 0;
+  double seconds_left = -1;            // estimate; negative when unknown
+  double unbalanced = 0;               // unbalanced-force ratio: triaxial compression, shear-box consolidation
+  double kinetic_energy_ratio = 0;     // heap: kinetic energy over its value at rest
+  double axial_strain = 0, q_pa = 0;   // triaxial shearing
+  double shear_strain = 0;             // shear-box shearing: shear displacement over the box length
+  double shear_stress_pa = 0;          // shear-box shearing: tau
+  double normal_stress_pa = 0;         // shear-box consolidation: the top plate's stress
 };
 using ProgressFn = std::function<void(const Progress&)>;
 
