@@ -53,3 +53,5 @@ if(DEMCAL_MPI)
   # One at a time: both oversubscribe the cores, and the kill test must find only its own ranks.
   set_tests_properties(mpi_study mpi_kill_resume PROPERTIES LABELS mpi RESOURCE_LOCK mpi)
 endif()
+# docs/reference/ is the binary's own `keys`, `fields` and `--help`: it fails when they drift apart.
+add_test(NAME reference COMMAND ${PROJECT_SOURCE_DIR}/scripts/reference.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR} --check)
