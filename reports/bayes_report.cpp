@@ -25,6 +25,19 @@ double zoom_high(const BayesParameterRow& p) {
   return std::min(p.upper, p.q95 + (p.q95 - p.q05));
 }
 
+// gnuplot labels a log axis at powers of ten only, so an axis over less than a decade would carry
+// no number: five tics instead, evenly in the log, at three significant digits.
+std::string log_tics(char axis, double lo, double hi) {
+  std::vector<double> at;
+  for (int k = 0; k < 5; ++k) {
+    const double v = std::stod(fmt::format("{:.3g}", lo * std::pow(hi / lo, (k + 0.5) / 5)));
+    if (at.empty() || v != at.back()) at.push_back(v);
+  }
+  std::string t;
+  for (double v : at) t += fmt::format("{}{:g}", t.empty() ? "" : ", ", v);
+  return fmt::format("set {0}tics ({1})\nset format {0} '%g'\n", axis, t);
+}
+
 // A corner plot from posterior_samples.csv: histograms on the diagonal (bins in the parameter's
 // scale), thinned draws below it, the MAP marked.
 std::string corner_script(const std::vector<BayesParameterRow>& ps) {
@@ -40,10 +53,10 @@ std::string corner_script(const std::vector<BayesParameterRow>& ps) {
         s += "set multiplot next\n";
         continue;
       }
-      s += "unset logscale\n";
+      s += "unset logscale\nset xtics autofreq\nset ytics autofreq\n";
       s += fmt::format("set xlabel '{}' noenhanced\n", pj.name);
       s += fmt::format("set xrange [{:.8g}:{:.8g}]\n", zoom_low(pj), zoom_high(pj));
-      if (pj.log_scale) s += "set logscale x\nset format x '%g'\n";
+      if (pj.log_scale) s += "set logscale x\n" + log_tics('x', zoom_low(pj), zoom_high(pj));
       else s += "set format x '% h'\n";
       if (i == j) {
         const double w = (pj.log_scale ? std::log(zoom_high(pj) / zoom_low(pj)) : zoom_high(pj) - zoom_low(pj)) / 30;
@@ -57,7 +70,7 @@ std::string corner_script(const std::vector<BayesParameterRow>& ps) {
         s += "unset arrow 1\n";
       } else {
         s += fmt::format("set ylabel '{}' noenhanced\nset yrange [{:.8g}:{:.8g}]\n", pi.name, zoom_low(pi), zoom_high(pi));
-        if (pi.log_scale) s += "set logscale y\nset format y '%g'\n";
+        if (pi.log_scale) s += "set logscale y\n" + log_tics('y', zoom_low(pi), zoom_high(pi));
         s += fmt::format(
             "plot 'posterior_samples.csv' every 10::1 using {}:{} with dots lc rgb '#4060b0', "
             "'+' using ({:.8g}):({:.8g}) with points pt 7 ps 1 lc rgb '#c02020'\n",
