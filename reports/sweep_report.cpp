@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <set>
 #include <filesystem>
 #include <map>
 
@@ -111,7 +112,14 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
   script += gnuplot_preamble();
   script += fmt::format("set xlabel '{}'\nset key top left\n", gnuplot_text(axes.front().key));
   std::vector<std::string> plots;
+  std::set<std::string> unplotted;  // quantities no point has a value of (gnuplot refuses an empty plot)
   for (const Shown& sh : kShown) {
+    bool any = false;
+    for (size_t p = 0; p < groups * axes.front().values.size(); ++p) any = any || std::isfinite(stat_of(p, sh.quantity).stats.mean);
+    if (!any) {
+      unplotted.insert(sh.quantity);
+      continue;
+    }
     std::string data = fmt::format("# {} mean halfwidth95 ratio_mean ratio_halfwidth95 (scaled to the plot's unit; one block per group)\n",
                                    axes.front().key);
     for (size_t grp = 0; grp < groups; ++grp) {
@@ -137,6 +145,7 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
   // Paired ratios with the bilayer curve.
   if (info.paired)
     for (const char* q : {"E0_pa", "E50_pa"}) {
+      if (unplotted.count(q)) continue;
       const std::string base = std::string(q) + "_ratio";
       script += fmt::format("set output '{0}.svg'\nset ylabel '{1} / {1} at the first point (paired by seed)'\n", base,
                             q == std::string("E0_pa") ? "E_0" : "E_{50}");
@@ -246,7 +255,8 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
         ", seed by seed, with the same interval over the per-seed ratios.\n\n";
   for (const Shown& sh : kShown) {
     md += fmt::format("## {}\n\n", sh.quantity);
-    md += fmt::format("![{0}]({0}.svg)\n\n", sh.quantity);
+    md += unplotted.count(sh.quantity) ? std::string("No run has a value of it, so there is no plot.\n\n")
+                                       : fmt::format("![{0}]({0}.svg)\n\n", sh.quantity);
     md += "| point |";
     for (const SweepAxis& a : axes) md += " " + a.key + " |";
     md += " n | mean | 95 % halfwidth | ratio to first (paired) |\n|---|";
@@ -262,7 +272,9 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
     md += "\n";
   }
   if (info.paired) {
-    md += "## Paired ratios\n\n![E0_pa_ratio](E0_pa_ratio.svg)\n\n![E50_pa_ratio](E50_pa_ratio.svg)\n\n";
+    md += "## Paired ratios\n\n";
+    for (const char* q : {"E0_pa", "E50_pa"})
+      if (!unplotted.count(q)) md += fmt::format("![{0}_ratio]({0}_ratio.svg)\n\n", q);
   }
   if (vci_sweep) {
     md += "## Bilayer model (Jiménez et al., Eq. 5)\n\n"
