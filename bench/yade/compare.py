@@ -8,8 +8,11 @@ of q = eps / (1/E0 + eps/q_ult) over the whole curve), so the engines are compar
 post-processors.
 
 Usage (from the repository root, after building and `scripts/install-deps.sh --bench`):
-  /usr/bin/python3 bench/yade/compare.py [--spec experiments/jimenez/clean_ballast.toml] [--seeds 5]
+  /usr/bin/python3 bench/yade/compare.py [--spec experiments/jimenez/clean_ballast.toml] [--seeds 5] [--first-seed 1]
                                 [--jobs 2] [--out bench/out/compare] [--set section.key=value ...]
+Besides the table of quantities it prints the whole curve strain by strain (q and eps_v of each engine
+with 95 % t intervals, their difference with its Welch band and p) and writes OUT/parity.csv, the
+mean curves and the band of their difference on a 200-point strain grid.
 """
 import argparse, concurrent.futures as cf, csv, glob, json, math, os, subprocess, sys, time
 
@@ -64,6 +67,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--spec', default='experiments/jimenez/clean_ballast.toml')
     ap.add_argument('--seeds', type=int, default=5)
+    ap.add_argument('--first-seed', type=int, default=1, help='seeds first-seed .. first-seed + seeds - 1 in each engine')
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--out', default='bench/out/compare')
     ap.add_argument('--set', action='append', default=[])
@@ -75,7 +79,7 @@ def main():
     if not a.no_run and not os.access(demcal, os.X_OK):
         raise SystemExit(f'{demcal}: not found or not executable (build first, or pass --demcal)')
     jobs = []
-    for s in range(1, a.seeds + 1):
+    for s in range(a.first_seed, a.first_seed + a.seeds):
         d_out, y_out = os.path.join(a.out, 'demcal', f'seed{s}'), os.path.join(a.out, 'yade', f'seed{s}')
         os.makedirs(d_out, exist_ok=True)
         os.makedirs(y_out, exist_ok=True)
@@ -136,6 +140,35 @@ def main():
           f'{100 * np.abs(dq).max() / peak:.1f} % of the peak, on average {100 * np.abs(dq).mean() / peak:.1f} %; '
           f'inside the 95 % band of the difference at {100 * np.mean(np.abs(dq) <= bq):.0f} % of points; '
           f'|eps_v gap| at most {np.abs(dv).max():.4f}, inside its band at {100 * np.mean(np.abs(dv) <= bv):.0f} % of points')
+
+    # The whole curve, strain by strain: each engine's mean with its 95 % t interval, the difference
+    # with the Welch 95 % band, and the Welch p, at round strains up to the end; every grid point in
+    # parity.csv.
+    def at_strains(k, scale, fmt_value):
+        d, y = on_grid(cd, k), on_grid(cy, k)
+        rows = []
+        for e in (0.01, 0.02, 0.05, 0.10, 0.15, 0.20):
+            if e > top + 1e-9:
+                continue
+            i = int(np.argmin(np.abs(grid - e)))
+            md, hd, _ = interval(d[:, i])
+            my, hy, _ = interval(y[:, i])
+            p = stats.ttest_ind(d[:, i], y[:, i], equal_var=False).pvalue
+            diff = dq[i] if k == 'q_pa' else dv[i]
+            band = bq[i] if k == 'q_pa' else bv[i]
+            rows.append(f'| {100 * grid[i]:.0f} | {fmt_value.format(md * scale, hd * scale)} | {fmt_value.format(my * scale, hy * scale)} | '
+                        f'{fmt_value.format(diff * scale, band * scale)} | {p:.2f} |')
+        return rows
+    print('\n| axial strain (%) | q demcal (kPa) | q YADE (kPa) | difference +- Welch 95 % | Welch p |\n|---|---|---|---|---|')
+    print('\n'.join(at_strains('q_pa', 1e-3, '{:.1f} +- {:.1f}')))
+    print('\n| axial strain (%) | eps_v demcal (%) | eps_v YADE (%) | difference +- Welch 95 % | Welch p |\n|---|---|---|---|---|')
+    print('\n'.join(at_strains('volumetric_strain', 100, '{:.2f} +- {:.2f}')))
+    with open(os.path.join(a.out, 'parity.csv'), 'w') as f:
+        f.write('axial_strain,q_demcal_pa,q_yade_pa,q_difference_pa,q_band95_pa,ev_demcal,ev_yade,ev_difference,ev_band95\n')
+        qd, qy = on_grid(cd, 'q_pa').mean(axis=0), on_grid(cy, 'q_pa').mean(axis=0)
+        vd, vy = on_grid(cd, 'volumetric_strain').mean(axis=0), on_grid(cy, 'volumetric_strain').mean(axis=0)
+        for i in range(len(grid)):
+            f.write(f'{grid[i]:.6g},{qd[i]:.6g},{qy[i]:.6g},{dq[i]:.6g},{bq[i]:.6g},{vd[i]:.6g},{vy[i]:.6g},{dv[i]:.6g},{bv[i]:.6g}\n')
 
     def rate(pattern, key):
         vals = []
