@@ -65,7 +65,7 @@ std::vector<Override> target_overrides(const CalibrationProblem& problem, const 
 // SpecError on a bad key or value.
 ReplicaTask target_task(const CalibrationProblem& problem, const std::vector<double>& x, const LabCurve& target, uint64_t seed,
                         const std::string& label);
-// Linear interpolation of a curve column (kCurveColumns) at each strain; the last value past the end.
+// Linear interpolation of a curve column (kCurveColumnInfo) at each strain; the last value past the end.
 double at_strain(const std::vector<CurveRow>& curve, int column, double eps);
 std::vector<double> curve_at_strains(const std::vector<CurveRow>& curve, int column, const std::vector<double>& strains);
 // The same for a direct shear curve: a ShearRow member at each shear displacement (m).

@@ -139,7 +139,7 @@ void write_run_contents(hid_t file, const RunFile& run, const std::string& path)
   std::vector<double> column(n);
   for (int c = 0; c < kCurveColumnCount; ++c) {
     for (size_t i = 0; i < n; ++i) column[i] = curve_value(run.curve[i], c);
-    hid_t ds = check_id(H5Dcreate2(group, kCurveColumns[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+    hid_t ds = check_id(H5Dcreate2(group, curve_column_name(c), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                         path, "creating a curve dataset");
     if (n) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, column.data()), path, "writing the curve");
     H5Dclose(ds);
@@ -193,8 +193,8 @@ RunFile read_run_h5(const std::string& path) {
   hid_t group = check_id(H5Gopen2(file, "curve", H5P_DEFAULT), path, "opening /curve");
   for (int c = 0; c < kCurveColumnCount; ++c) {
     // Files written before the broken_bond_fraction column (issue 5) lack it: their runs had no bonds.
-    if (std::string(kCurveColumns[c]) == "broken_bond_fraction" && H5Lexists(group, kCurveColumns[c], H5P_DEFAULT) <= 0) continue;
-    hid_t ds = check_id(H5Dopen2(group, kCurveColumns[c], H5P_DEFAULT), path, "opening a curve dataset");
+    if (std::string(curve_column_name(c)) == "broken_bond_fraction" && H5Lexists(group, curve_column_name(c), H5P_DEFAULT) <= 0) continue;
+    hid_t ds = check_id(H5Dopen2(group, curve_column_name(c), H5P_DEFAULT), path, "opening a curve dataset");
     hid_t space = H5Dget_space(ds);
     hsize_t n = 0;
     H5Sget_simple_extent_dims(space, &n, nullptr);

@@ -10,10 +10,6 @@
 
 namespace demcal {
 
-const char* const kCurveColumns[kCurveColumnCount] = {
-    "axial_strain", "volumetric_strain", "sigma1_pa", "sigma3_pa", "q_pa", "p_pa",
-    "phi_mob_deg", "void_ratio", "coordination", "unbalanced_ratio", "broken_bond_fraction"};
-
 namespace {
 
 double tan_deg(double deg) { return std::tan(deg * kPi / 180.0); }

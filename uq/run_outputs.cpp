@@ -34,7 +34,7 @@ void write_text_atomically(const std::string& path, const std::string& text) {
 
 void write_curve_csv(const std::string& path, const std::vector<CurveRow>& curve) {
   std::string text;
-  for (int c = 0; c < kCurveColumnCount; ++c) text += std::string(c ? "," : "") + kCurveColumns[c];
+  for (int c = 0; c < kCurveColumnCount; ++c) text += std::string(c ? "," : "") + curve_column_name(c);
   text += "\n";
   for (const CurveRow& r : curve) {
     for (int c = 0; c < kCurveColumnCount; ++c) text += fmt::format("{}{:.17g}", c ? "," : "", curve_value(r, c));
@@ -89,7 +89,7 @@ std::string describe_run_outputs() {
   for (const RunScalarField& f : kRunScalarFields)
     s += fmt::format("{}  {}  {}{}\n", f.name, f.unit, f.study ? "study  " : "", f.meaning);
   s += "fit_status  text  \"ok\", \"failed: <reason>\" or \"not fitted\"\n# curve columns: curve.csv, run.h5 /curve\n";
-  for (const char* c : kCurveColumns) s += std::string(c) + "\n";
+  for (const CurveColumnInfo& c : kCurveColumnInfo) s += fmt::format("{}  {}  {}\n", c.name, c.unit, c.meaning);
   return s;
 }
 
