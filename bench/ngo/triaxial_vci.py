@@ -7,12 +7,7 @@ sigma3 10, 30 and 60 kPa, replicated over seeds, in two variants (c.3):
 
 Usage: bench/ngo/triaxial_vci.py OUT [--spec SPEC] [--vci 0,0.25,0.5] [--stresses 10e3,30e3,60e3]
        [--seeds 3] [--variants A,B] [--mu-b 0.6,0.4] [--b-stresses 30e3] [--jobs 2]
-       [--demcal build/demcal] [--set section.key=value ...] [--void-ratio E] [--report-only]
-
-With --void-ratio E, every stress is first brought to e0 = E: `demcal calibrate-density` (3 seeds, kept in
-OUT/density/p<P>/density.json) finds the compaction friction that gives it, and that stress's runs
-compact at it (in place of the spec's triaxial.compaction_friction_deg), so that the stresses
-differ in sigma3 alone, as laboratory specimens prepared to one density do.
+       [--demcal build/demcal] [--set section.key=value ...] [--report-only]
 
 Every run (skipped when its fabric.csv exists, so a killed study resumes) is
     demcal run SPEC --seed S --set triaxial.confining_pa=P --set fouling.vci=V
@@ -42,9 +37,6 @@ p.add_argument('--b-stresses', default=None, help='variant B only at these stres
 p.add_argument('--jobs', type=int, default=2)
 p.add_argument('--demcal', default=os.path.join(root, 'build', 'demcal'))
 p.add_argument('--set', action='append', default=[])
-p.add_argument('--void-ratio', type=float, default=None,
-               help='bring every stress to this void ratio after compression: its compaction friction from '
-                    '`demcal calibrate-density` (3 seeds) before any run, in place of the spec\'s')
 p.add_argument('--report-only', action='store_true', help='no runs: report on those already in OUT')
 a = p.parse_args()
 
@@ -75,31 +67,6 @@ def cells(variant):
     return [(st, v) for st in (stresses if variant == 'A' else b_stresses) for v in vcis]
 
 
-def compaction_frictions():
-    # Per stress, the compaction friction that gives --void-ratio (found once; density.json is kept).
-    out = {}
-    for st in sorted(set(stresses) | set(b_stresses), key=float):
-        d = os.path.join(a.out, 'density', f'p{st}')
-        f = os.path.join(d, 'density.json')
-        if not os.path.exists(f) and not a.report_only:
-            cmd = [a.demcal, 'calibrate-density', a.spec, '--void-ratio', str(a.void_ratio), '--seeds', '3', '--threads', str(a.jobs),
-                   '--set', f'triaxial.confining_pa={st}', '--db', os.path.join(a.out, 'density.sqlite'), '--out', d]
-            for x in a.set:
-                cmd += ['--set', x]
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            if r.returncode != 0:
-                sys.exit(f'{" ".join(cmd)} failed ({r.returncode}):\n{r.stderr}')
-        with open(f) as fh:
-            out[st] = json.load(fh)
-        print(f"density at {float(st) / 1e3:g} kPa: compaction friction {out[st]['phi_iso_deg']:.3f} deg, e reached "
-              f"{out[st]['e_reached']['mean']:.4f} (e_min {out[st]['e_min']['mean']:.4f}, e_max {out[st]['e_max']['mean']:.4f})",
-              file=sys.stderr, flush=True)
-    return out
-
-
-density = compaction_frictions() if a.void_ratio is not None else {}
-
-
 def command(variant, stress, vci, seed):
     cmd = [a.demcal, 'run', a.spec, '--seed', str(seed), '--set', f'triaxial.confining_pa={stress}',
            '--set', f'fouling.vci={vci}', '--fabric', '0.01', '--no-plot', '--threads-per-run', '1',
@@ -108,8 +75,6 @@ def command(variant, stress, vci, seed):
         cmd += ['--set', f'material.friction_deg={b_friction_deg(vci):.4f}']
     for x in a.set:
         cmd += ['--set', x]
-    if stress in density:
-        cmd += ['--set', f"triaxial.compaction_friction_deg={density[stress]['phi_iso_deg']:.6f}"]
     return cmd
 
 
