@@ -89,12 +89,11 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
                kPhysicsId, spec.particles, static_cast<unsigned long long>(seed), threads, threads == 1 ? "" : "s", spec_path.c_str());
   const fs::path dir(out_dir);
   std::unique_ptr<Registry> registry;
-  const std::string key = run_key(spec.canonical_toml, seed, kPhysicsId);
+  const std::string key = run_key_for(spec, nullptr, seed, kPhysicsId);
   if (!db_path.empty()) {
     registry = std::make_unique<Registry>(db_path);
     note_stale_runs(*registry);
-    if (auto stored = registry->find_run(key);
-        fabric_step == 0 && stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
+    if (auto stored = fabric_step == 0 ? find_usable_run(*registry, key, kPhysicsId) : std::nullopt) {
       RunFile f = read_run_h5(registry->curve_path(key));
       f.scalars = stored->scalars;  // curve files of older builds carry no /scalars
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
@@ -135,11 +134,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
     write_run_h5((dir / "run.h5").string(), file);
   }
   write_text_atomically((dir / "summary.json").string(), summary);
-  if (registry) {
-    const StoredRun run = make_stored_run(spec, seed, kPhysicsId, result, metrics);
-    write_run_h5(registry->curve_path(run.key), file);
-    registry->store_run(run);
-  }
+  if (registry) store_finished_run(*registry, spec, seed, kPhysicsId, result, metrics);
 
   if (!result.ok()) {
     std::fprintf(stderr, "status: %s\nsummary: %s\n", result.outcome.text().c_str(), (dir / "summary.json").c_str());
@@ -240,13 +235,12 @@ int shear_box_command(const std::string& spec_path, uint64_t seed, const std::ve
   fs::create_directories(out_dir, ec);
   if (ec) throw SpecError(out_dir + ": cannot create the output folder: " + ec.message());
   const fs::path dir(out_dir);
-  const std::string stored_spec = spec.canonical_toml + shear_box_canonical_toml(options);
-  const std::string key = run_key(stored_spec, seed, kPhysicsId);
+  const std::string key = run_key_for(spec, &options, seed, kPhysicsId);
   std::unique_ptr<Registry> registry;
   if (!db_path.empty()) {
     registry = std::make_unique<Registry>(db_path);
     note_stale_runs(*registry);
-    if (auto stored = registry->find_run(key); stored && stored->physics_id == kPhysicsId && fs::exists(registry->curve_path(key))) {
+    if (auto stored = find_usable_run(*registry, key, kPhysicsId)) {
       const RunFile f = read_run_h5(registry->curve_path(key));
       const std::vector<ShearRow> curve = f.shear_box.empty() ? std::vector<ShearRow>{} : shear_rows(f.shear_box);
       std::fprintf(stderr, "cached: run %s is stored in %s, not simulated\n", key.c_str(), db_path.c_str());
@@ -278,7 +272,7 @@ int shear_box_command(const std::string& spec_path, uint64_t seed, const std::ve
   }
   for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   const std::string summary = shear_summary_json(r, options, seed, command);
-  write_run_h5((dir / "run.h5").string(), RunFile{stored_spec, seed, r.outcome, summary, kPhysicsId, {}, RunScalars{}, {},
+  write_run_h5((dir / "run.h5").string(), RunFile{stored_spec_toml(spec, &options), seed, r.outcome, summary, kPhysicsId, {}, RunScalars{}, {},
                                                   r.ok() ? shear_columns(r.curve) : ShearColumns{}});
   write_shear_box_outputs(out_dir, r.curve, summary, options, command, plot);
   if (registry) store_shear_box_run(*registry, spec, options, seed, kPhysicsId, r, command);

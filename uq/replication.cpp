@@ -41,8 +41,8 @@ StoredRun stored_row(const std::string& spec_toml, uint64_t seed, const std::str
   r.curve_file = "curves/" + r.key + ".h5";
   return r;
 }
-}  // namespace
 
+// The stored form of one finished triaxial simulation.
 StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
                           const TriaxialResult& result, const CurveMetrics& m) {
   StoredRun r = stored_row(spec.canonical_toml, seed, physics_id, result.outcome, static_cast<long>(result.particles),
@@ -50,6 +50,8 @@ StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::st
   r.scalars = run_scalars(result, m);
   return r;
 }
+
+}  // namespace
 
 std::optional<StoredRun> find_usable_run(Registry& registry, const std::string& key, const std::string& physics_id) {
   auto stored = registry.find_run(key);
@@ -69,8 +71,16 @@ StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint6
   return run;
 }
 
+std::string stored_spec_toml(const TriaxialSpec& spec, const ShearBoxOptions* shear_box) {
+  return shear_box ? spec.canonical_toml + shear_box_canonical_toml(*shear_box) : spec.canonical_toml;
+}
+
+std::string run_key_for(const TriaxialSpec& spec, const ShearBoxOptions* shear_box, uint64_t seed, const std::string& physics_id) {
+  return run_key(stored_spec_toml(spec, shear_box), seed, physics_id);
+}
+
 std::string task_run_key(const ReplicaTask& t, const std::string& physics_id) {
-  return run_key(t.shear_box ? t.spec.canonical_toml + shear_box_canonical_toml(*t.shear_box) : t.spec.canonical_toml, t.seed, physics_id);
+  return run_key_for(t.spec, t.shear_box ? &*t.shear_box : nullptr, t.seed, physics_id);
 }
 
 WireTask wire_task(const ReplicaTask& t, int threads_per_run) {
@@ -79,7 +89,7 @@ WireTask wire_task(const ReplicaTask& t, int threads_per_run) {
 
 StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, const ShearBoxOptions& options, uint64_t seed,
                               const std::string& physics_id, const ShearBoxResult& r, const std::string& command) {
-  StoredRun run = stored_row(spec.canonical_toml + shear_box_canonical_toml(options), seed, physics_id, r.outcome,
+  StoredRun run = stored_row(stored_spec_toml(spec, &options), seed, physics_id, r.outcome,
                              static_cast<long>(r.grains), r.consolidation_steps + r.shear_steps, r.wall_seconds,
                              shear_summary_json(r, options, seed, command));
   write_run_h5(registry.curve_path(run.key), RunFile{run.spec_toml, seed, r.outcome, run.summary_json, physics_id, {}, RunScalars{}, {},

@@ -34,7 +34,12 @@ struct ReplicaTask {
   std::optional<ShearBoxOptions> shear_box;
   std::string command;
 };
-// The registry key of a task: its spec's canonical text (and its [shear_box] table), seed, physics.
+// The text a run is stored and keyed under: the spec's canonical TOML, and a shear box's
+// [shear_box] table after it. One place, for `demcal run`, `demcal shear-box`, studies and batches.
+std::string stored_spec_toml(const TriaxialSpec& spec, const ShearBoxOptions* shear_box = nullptr);
+// The registry key of a run: that text, the seed and the physics id.
+std::string run_key_for(const TriaxialSpec& spec, const ShearBoxOptions* shear_box, uint64_t seed, const std::string& physics_id);
+// The registry key of a task (run_key_for of its spec, [shear_box] table and seed).
 std::string task_run_key(const ReplicaTask& task, const std::string& physics_id);
 // What a worker rank or batch shard is sent for a task.
 WireTask wire_task(const ReplicaTask& task, int threads_per_run);
@@ -67,9 +72,5 @@ StoredRun store_finished_run(Registry& registry, const TriaxialSpec& spec, uint6
 // The same for a direct shear run: run.h5 holds its /shear_box columns and summary.json.
 StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, const ShearBoxOptions& options, uint64_t seed,
                               const std::string& physics_id, const ShearBoxResult& result, const std::string& command);
-
-// The stored form of one finished simulation (also used by `demcal run`).
-StoredRun make_stored_run(const TriaxialSpec& spec, uint64_t seed, const std::string& physics_id,
-                          const TriaxialResult& result, const CurveMetrics& metrics);
 
 }  // namespace demcal
