@@ -7,7 +7,7 @@ sigma3 10, 30 and 60 kPa, replicated over seeds, in two variants (c.3):
 
 Usage: bench/ngo/triaxial_vci.py OUT [--spec SPEC] [--vci 0,0.25,0.5] [--stresses 10e3,30e3,60e3]
        [--seeds 3] [--variants A,B] [--mu-b 0.6,0.4] [--b-stresses 30e3] [--jobs 2]
-       [--demcal build/demcal] [--set section.key=value ...] [--report-only]
+       [--demcal build/demcal] [--set section.key=value ...] [--stress-set P:section.key=value ...] [--report-only]
 
 Every run (skipped when its fabric.csv exists, so a killed study resumes) is
     demcal run SPEC --seed S --set triaxial.confining_pa=P --set fouling.vci=V
@@ -37,9 +37,20 @@ p.add_argument('--b-stresses', default=None, help='variant B only at these stres
 p.add_argument('--jobs', type=int, default=2)
 p.add_argument('--demcal', default=os.path.join(root, 'build', 'demcal'))
 p.add_argument('--set', action='append', default=[])
+p.add_argument('--stress-set', action='append', default=[], metavar='P:section.key=value',
+               help='a --set for the runs at confining stress P only (e.g. 60e3:triaxial.compaction_friction_deg=15, '
+                    'to bring that stress to another stress\'s e0)')
 p.add_argument('--report-only', action='store_true', help='no runs: report on those already in OUT')
 a = p.parse_args()
 
+for x in a.stress_set:
+    at, sep, kv = x.partition(':')
+    try:
+        float(at)
+    except ValueError:
+        sep = ''
+    if not sep or '=' not in kv:
+        sys.exit(f'--stress-set {x}: expected P:section.key=value')
 vcis = a.vci.split(',')
 stresses = a.stresses.split(',')
 variants = a.variants.split(',')
@@ -75,6 +86,10 @@ def command(variant, stress, vci, seed):
         cmd += ['--set', f'material.friction_deg={b_friction_deg(vci):.4f}']
     for x in a.set:
         cmd += ['--set', x]
+    for x in a.stress_set:
+        at, _, kv = x.partition(':')
+        if float(at) == float(stress):
+            cmd += ['--set', kv]
     return cmd
 
 
