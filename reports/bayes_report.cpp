@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -26,16 +27,21 @@ double zoom_high(const BayesParameterRow& p) {
 }
 
 // gnuplot labels a log axis at powers of ten only, so an axis over less than a decade would carry
-// no number: five tics instead, evenly in the log, at three significant digits.
+// no number: four tics instead, evenly in the log, labelled at three significant digits with an SI
+// prefix (21.9M, not 2.19e+07, so that they fit under a panel).
 std::string log_tics(char axis, double lo, double hi) {
   std::vector<double> at;
-  for (int k = 0; k < 5; ++k) {
-    const double v = std::stod(fmt::format("{:.3g}", lo * std::pow(hi / lo, (k + 0.5) / 5)));
+  for (int k = 0; k < 4; ++k) {
+    const double v = std::stod(fmt::format("{:.3g}", lo * std::pow(hi / lo, (k + 0.5) / 4)));
     if (at.empty() || v != at.back()) at.push_back(v);
   }
   std::string t;
-  for (double v : at) t += fmt::format("{}{:g}", t.empty() ? "" : ", ", v);
-  return fmt::format("set {0}tics ({1})\nset format {0} '%g'\n", axis, t);
+  for (double v : at) {
+    const int e3 = std::clamp(static_cast<int>(std::floor(std::log10(v) / 3)), -4, 4);
+    const char* prefix[] = {"p", "n", "u", "m", "", "k", "M", "G", "T"};
+    t += fmt::format("{}\"{:.3g}{}\" {:g}", t.empty() ? "" : ", ", v / std::pow(10.0, 3 * e3), prefix[e3 + 4], v);
+  }
+  return fmt::format("set {}tics ({})\n", axis, t);
 }
 
 // A corner plot from posterior_samples.csv: histograms on the diagonal (bins in the parameter's
