@@ -1,11 +1,23 @@
 #pragma once
-// Hand-built States for the analytic engine tests.
+// Hand-built States for the analytic engine tests, and an empty folder for the tests that write files.
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
 #include <vector>
 
 #include "engine.hpp"
 #include "vec3.hpp"
 
 namespace demcal::testing {
+
+// An empty folder of this name (and the process id) under the system's temporary folder.
+inline std::filesystem::path fresh_dir(const std::string& name) {
+  const std::filesystem::path d = std::filesystem::temp_directory_path() / ("demcal_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
 
 
 inline Model plain_model(double young = 1e7, double ratio = 0.25, double damping = 0.0) {

@@ -10,18 +10,13 @@
 
 #include "condition_emulator.hpp"
 #include "spec.hpp"
+#include "helpers.hpp"
 
 namespace fs = std::filesystem;
 using namespace demcal;
+using demcal::testing::fresh_dir;
 
 namespace {
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("demcal_emu_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 // Known summaries over (u, x1, x2): log q_peak and log E50 of a made-up material.
 double known(size_t kind, const std::vector<double>& z) {
   return kind == 0 ? 1 + 2 * z[0] + 0.5 * z[1] - z[2] : 3 - z[0] + 0.8 * z[1] * z[1];

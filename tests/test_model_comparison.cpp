@@ -9,18 +9,13 @@
 
 #include "model_comparison.hpp"
 #include "spec.hpp"
+#include "helpers.hpp"
 
 namespace fs = std::filesystem;
 using namespace demcal;
+using demcal::testing::fresh_dir;
 
 namespace {
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("demcal_cmp_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 void write(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
   std::ofstream(p) << text;

@@ -19,8 +19,10 @@
 #include "report.hpp"
 #include "spec.hpp"
 #include "study.hpp"
+#include "helpers.hpp"
 
 using namespace demcal;
+using demcal::testing::fresh_dir;
 namespace fs = std::filesystem;
 
 TEST(Statistics, StudentQuantilesMatchTables) {
@@ -94,13 +96,6 @@ std::vector<ReplicaTask> small_tasks(int seeds) {
   std::vector<ReplicaTask> t;
   for (uint64_t s : replica_seeds(7, seeds)) t.push_back({spec, s, "seed " + std::to_string(s)});
   return t;
-}
-
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("demcal_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
 }
 
 std::vector<StoredRun> runs_of(const std::vector<ReplicaOutcome>& o) {
