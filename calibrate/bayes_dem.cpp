@@ -69,6 +69,10 @@ std::vector<double> TargetConditions::to_unit(const std::vector<double>& x) cons
   return u;
 }
 
+double target_condition_value(const std::string& name, const LabCurve& t) {
+  return name == "confining_pa" ? t.confining_pa : name == "void_ratio" ? t.void_ratio : t.relative_density;
+}
+
 TargetConditions target_conditions(const CalibrationProblem& pr) {
   const std::vector<LabCurve>& ts = pr.targets;
   if (ts.size() < 2) throw SpecError("--emulate-conditions: a calibration over conditions needs two or more targets");
@@ -94,7 +98,7 @@ TargetConditions target_conditions(const CalibrationProblem& pr) {
   for (const LabCurve& t : ts) {
     std::vector<double> x;
     for (const std::string& n : c.names)
-      x.push_back(n == "confining_pa" ? t.confining_pa : n == "void_ratio" ? t.void_ratio : t.relative_density);
+      x.push_back(target_condition_value(n, t));
     c.unit.push_back(c.to_unit(x));
   }
   return c;

@@ -38,6 +38,8 @@ struct TargetConditions {
   std::vector<double> to_unit(const std::vector<double>& physical) const;
 };
 TargetConditions target_conditions(const CalibrationProblem& problem);
+// A target's value of one condition ("confining_pa", "void_ratio" or "relative_density").
+double target_condition_value(const std::string& name, const LabCurve& target);
 // The report's paragraph on them.
 std::string target_conditions_markdown(const TargetConditions& conditions, size_t targets);
 

@@ -18,10 +18,6 @@ namespace demcal {
 
 namespace {
 constexpr const char* kFormat = "demcal condition emulators 1";
-
-double condition_value(const std::string& name, const LabCurve& t) {
-  return name == "confining_pa" ? t.confining_pa : name == "void_ratio" ? t.void_ratio : t.relative_density;
-}
 }  // namespace
 
 ConditionEmulator condition_emulator(const CalibrationProblem& problem, const BayesResult& r, int draws) {
@@ -126,7 +122,7 @@ std::vector<double> target_unit_conditions(const ConditionEmulator& e, const Lab
                                 fmt::join(lab_summary_names(t), " "), fmt::join(e.summaries, " ")));
   std::vector<double> values;
   for (const std::string& n : e.conditions.names) {
-    const double v = condition_value(n, t);
+    const double v = target_condition_value(n, t);
     if (n != "confining_pa" && !(v >= 0))
       throw SpecError(fmt::format("{}: the calibration's emulators take each test's {}; give it as FILE@CONFINING_PA@{}=VALUE", t.path, n,
                                   n == "void_ratio" ? "e0" : "relative_density"));
@@ -149,7 +145,7 @@ std::vector<EmulatedTarget> emulated_targets(const ConditionEmulator& e, const s
     const std::vector<double> x = target_unit_conditions(e, lab);
     EmulatedTarget et;
     for (size_t i = 0; i < x.size(); ++i) {
-      et.conditions.push_back(condition_value(e.conditions.names[i], lab));
+      et.conditions.push_back(target_condition_value(e.conditions.names[i], lab));
       et.extrapolated = et.extrapolated || x[i] < -kRangeTolerance || x[i] > 1 + kRangeTolerance;
     }
     const ConditionPrediction p = predict_conditions(e, x, seed + t);
