@@ -3,8 +3,9 @@
 // run database never hands a build the runs of other physics (DESIGN.md's run cache).
 //
 // The rule (Box2D's determinism test is the model): the golden runs of tests/test_golden.cpp are
-// short runs of every physics path (sphere triaxial test, mixture, clump, asperity bonds, rolling
-// resistance, heap); their state hashes are pinned below. When a change alters any of them, ctest
+// short runs of every physics path (sphere triaxial test into the shear, mixture, clump, asperity
+// bonds, rolling resistance, heap, fouled samples, a grain library drawn to a grading, a tall cell,
+// the shear box); their state hashes are pinned below. When a change alters any of them, ctest
 // fails and prints the new hashes; then the change alters stored results, and the same commit bumps
 // kPhysicsId and pins the new hashes beside it. A change that keeps every hash keeps the id, so a
 // refactor keeps the database's runs.
@@ -17,6 +18,8 @@ namespace demcal {
 // when the fines' own material came (its curves checked byte-equal to the build before); the
 // fines_own_material run was added with it. Rolling resistance as a sub-model of both laws kept every
 // hash; the hertz_mindlin_rolling and hertz_mindlin_yade_rolling runs were added with it.
+// The grain_library_grading, height_ratio and shear_box runs were pinned on paths whose code was
+// already there (no stored run changed).
 inline constexpr const char* kPhysicsId = "physics-2";
 
 struct GoldenHash {
@@ -36,6 +39,9 @@ inline constexpr GoldenHash kGoldenHashes[] = {
     {"fines_own_material", "63045dc1adabc659efd41b5d24527cff"},
     {"hertz_mindlin_rolling", "3e99eb41ac70fa96da04986105ef1ff0"},
     {"hertz_mindlin_yade_rolling", "389bcbd3e124d88e45595c5a763123a5"},
+    {"grain_library_grading", "b927b543798442c871cce2fb0607b164"},
+    {"height_ratio", "858a253b25a66822e188b64da0a47db6"},
+    {"shear_box", "a909478a8d31da74fa9588ba8905ca8a"},
 };
 
 }  // namespace demcal

@@ -13,6 +13,7 @@
 
 #include "heap.hpp"
 #include "physics_id.hpp"
+#include "shear_box.hpp"
 #include "triaxial.hpp"
 
 using namespace demcal;
@@ -23,6 +24,8 @@ const std::string kBallast = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_balla
 const std::string kMixture = DEMCAL_SOURCE_DIR "/experiments/kumara/gravel_sand_30.toml";
 const std::string kMcDowell = DEMCAL_SOURCE_DIR "/experiments/mcdowell/scaled_ballast.toml";
 const std::string kHertz = DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast_hertz.toml";
+const std::string kNgoBallast = DEMCAL_SOURCE_DIR "/experiments/ngo/ballast_triaxial.toml";
+const std::string kShearBox = DEMCAL_SOURCE_DIR "/experiments/ngo/fouling_shear_box.toml";
 
 // XXH3-128 over the bytes of plain values, in the order they are added.
 class StateHash {
@@ -119,6 +122,20 @@ std::string heap_hash(int threads) {
   return h.hex();
 }
 
+// A direct shear box: consolidation, the split, then the upper half moved (the rigid blocks' path).
+std::string shear_box_hash(int threads) {
+  const TriaxialSpec spec = load_spec(kShearBox, {{"sample.particles", "150"}, {"sample.diameter_m", "0.008"}});
+  const ShearBoxOptions o = load_shear_box_options(
+      kShearBox, {{"shear_box.length_m", "0.05"}, {"shear_box.width_m", "0.05"}, {"shear_box.final_shear_strain", "0.01"},
+                  {"shear_box.shear_speed_m_s", "0.05"}});
+  const ShearBoxResult r = run_shear_box(spec, o, 3, {}, threads);
+  EXPECT_TRUE(r.ok() && r.shear_steps > 0) << r.outcome.text();
+  StateHash h;
+  h.add(r.outcome.text()), h.add(r.e0), h.add(r.height_m), h.add(r.split_height_m), h.add(r.consolidation_steps);
+  h.add(r.shear_steps), h.add(r.dt_s), h.add(r.curve);
+  return h.hex();
+}
+
 // threads: the engine's OpenMP threads per run (Model::threads), which must not change any hash.
 std::map<std::string, std::string> golden_runs(int threads = 1) {
   std::map<std::string, std::string> h;
@@ -139,6 +156,9 @@ std::map<std::string, std::string> golden_runs(int threads = 1) {
                {"material.rolling_stiffness_nm_per_rad", "2000"}, {"material.rolling_friction", "0.3"}}, 400, 8, threads);
   h["fouled"] = fouled_hash(threads, {});
   h["fines_own_material"] = fouled_hash(threads, {{"fouling.young_pa", "3e6"}, {"fouling.friction_deg", "12"}, {"fouling.density_kg_m3", "2000"}});
+  h["grain_library_grading"] = compression_hash(kNgoBallast, {{"sample.particles", "20"}}, 300, 10, threads);
+  h["height_ratio"] = compression_hash(kBallast, {{"sample.particles", "60"}, {"sample.height_ratio", "2"}}, 400, 11, threads);
+  h["shear_box"] = shear_box_hash(threads);
   return h;
 }
 
