@@ -50,6 +50,19 @@ namespace demcal::cli {
 
 namespace {
 
+// A study whose outputs are written but which holds a run that ended in an error (not stored):
+// say so, and exit 1 so that a script sees the study is not complete.
+int finish_study(const std::vector<ReplicaOutcome>& outcomes) {
+  const std::string note = unstored_runs_note(outcomes);
+  if (note.empty()) return 0;
+  std::fprintf(stderr, "error: %s\n", note.c_str());
+  return 1;
+}
+
+}  // namespace
+
+namespace {
+
 // The study's output folder, made; its database path, defaulted beside it.
 void make_output_folder(StudyOptions& o) {
   std::error_code ec;
@@ -132,7 +145,7 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
   if (kind == "cov-study")
     std::printf("critical N: %s\n", critical ? std::to_string(*critical).c_str() : "none of the tested sizes");
   std::printf("report: %s\n", (fs::path(o.out_dir) / "report.md").c_str());
-  return 0;
+  return finish_study(outcomes);
 }
 
 namespace {
@@ -257,7 +270,7 @@ int sweep_command(SweepOptions so, const std::string& command) {
   const SweepInfo info{command, o.spec_path, kPhysicsId, o.db_path, axes, o.seeds, !so.unpaired, densities};
   write_sweep_outputs(o.out_dir, info, runs, registry);
   std::printf("report: %s\n", (fs::path(o.out_dir) / "report.md").c_str());
-  return 0;
+  return finish_study(outcomes);
 }
 
 }  // namespace demcal::cli

@@ -1,5 +1,6 @@
 // Statistics against known answers, the critical-N rule, replication (thread-count invariance,
 // cache hits) and report structure.
+#include <algorithm>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
@@ -154,6 +155,51 @@ TEST(Replication, SecondIdenticalStudySimulatesNothing) {
   ASSERT_EQ(sqlite3_exec(db, "UPDATE runs SET physics_id = 'edited'", nullptr, nullptr, nullptr), SQLITE_OK);
   sqlite3_close(db);
   EXPECT_FALSE(run_replicas({tasks[1]}, {1}, reg, study, "test", {})[0].from_cache);
+  fs::remove_all(d);
+}
+
+// A run whose worker throws (an injected exception, as from a bug or an allocation failure) is that
+// run's failure: the study finishes with the other runs stored, the failed one named and not
+// stored, and a rerun simulates only it.
+TEST(Replication, AWorkerExceptionIsThatRunsFailureAndTheStudyFinishes) {
+  const fs::path d = fresh_dir("worker_throws");
+  Registry reg((d / "db.sqlite").string());
+  const auto tasks = small_tasks(4);
+  const uint64_t bad_seed = tasks[2].seed;
+  auto throwing = [&](const ReplicaTask& t, int threads) {
+    if (t.seed == bad_seed) throw std::runtime_error("injected failure");
+    return simulate_task(t, threads);
+  };
+  const long study = reg.ensure_study("replicate", "x", "test");
+  std::vector<std::string> lines;
+  ReplicationLog log{[&](const std::string& m) { lines.push_back(m); }, {}};
+  std::vector<ReplicaOutcome> first;
+  ASSERT_NO_THROW(first = run_replicas(tasks, {2}, reg, study, "test", log, throwing));
+  ASSERT_EQ(first.size(), 4u);
+  for (size_t k = 0; k < first.size(); ++k) {
+    EXPECT_EQ(first[k].stored, k != 2) << k;
+    EXPECT_EQ(first[k].run.outcome.ok(), k != 2) << first[k].run.outcome.text();
+    EXPECT_EQ(first[k].run.seed, tasks[k].seed);
+  }
+  EXPECT_EQ(first[2].run.outcome.status, RunStatus::failed);
+  EXPECT_NE(first[2].run.outcome.reason.find("injected failure"), std::string::npos) << first[2].run.outcome.reason;
+  EXPECT_NE(first[2].run.outcome.reason.find(tasks[2].label), std::string::npos) << first[2].run.outcome.reason;
+  EXPECT_EQ(first[2].run.key, task_run_key(tasks[2], "test"));
+  EXPECT_EQ(reg.count_runs(), 3);
+  EXPECT_NE(unstored_runs_note(first).find("1 run ended in an error"), std::string::npos) << unstored_runs_note(first);
+  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [](const std::string& l) { return l.find("injected failure") != std::string::npos; }));
+  // The study's tables list it as failed beside the three that ran.
+  const std::string csv = runs_csv(runs_of(first));
+  EXPECT_NE(csv.find("injected failure"), std::string::npos) << csv;
+  // Rerun on the engine: the three stored runs come from the database, the failed one is simulated.
+  const auto second = run_replicas(tasks, {2}, reg, study, "test", {});
+  for (size_t k = 0; k < second.size(); ++k) {
+    EXPECT_EQ(second[k].from_cache, k != 2) << k;
+    EXPECT_TRUE(second[k].stored && second[k].run.outcome.ok()) << second[k].run.outcome.text();
+  }
+  EXPECT_EQ(reg.count_runs(), 4);
+  EXPECT_TRUE(unstored_runs_note(second).empty());
+  EXPECT_EQ(reg.integrity_check(), "ok");
   fs::remove_all(d);
 }
 

@@ -98,6 +98,23 @@ StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, cons
   return run;
 }
 
+TaskRun simulate_task(const ReplicaTask& t, int threads_per_run) {
+  TaskRun r;
+  if (t.shear_box) r.shear = run_shear_box(t.spec, *t.shear_box, t.seed, {}, threads_per_run);
+  else r.triaxial = run_triaxial(t.spec, t.seed, {}, threads_per_run);
+  return r;
+}
+
+std::string unstored_runs_note(const std::vector<ReplicaOutcome>& outcomes) {
+  long n = 0;
+  std::string first;
+  for (const ReplicaOutcome& o : outcomes)
+    if (!o.stored && n++ == 0) first = o.run.outcome.reason;
+  if (n == 0) return "";
+  return std::to_string(n) + (n == 1 ? " run" : " runs") + " ended in an error and " + (n == 1 ? "was" : "were") +
+         " not stored (the first: " + first + "); rerun the same command to simulate " + (n == 1 ? "it" : "them") + " again";
+}
+
 namespace {
 struct Finished {
   size_t task;
@@ -111,7 +128,8 @@ struct Finished {
 }  // namespace
 
 std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, const Parallelism& parallelism, Registry& registry,
-                                         long study_id, const std::string& physics_id, const ReplicationLog& log) {
+                                         long study_id, const std::string& physics_id, const ReplicationLog& log,
+                                         const TaskRunner& runner) {
   std::vector<ReplicaOutcome> out(tasks.size());
   std::vector<size_t> todo;
   for (size_t i = 0; i < tasks.size(); ++i) {
@@ -163,13 +181,10 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
         f.skipped = true;
       } else {
         try {
-          const ReplicaTask& t = tasks[todo[k]];
-          if (t.shear_box) {
-            f.shear = run_shear_box(t.spec, *t.shear_box, t.seed, {}, parallelism.threads_per_run);
-          } else {
-            f.result = run_triaxial(t.spec, t.seed, {}, parallelism.threads_per_run);
-            if (f.result.ok()) f.metrics = curve_metrics(f.result.curve);
-          }
+          TaskRun r = runner(tasks[todo[k]], parallelism.threads_per_run);
+          f.shear = std::move(r.shear);
+          f.result = std::move(r.triaxial);
+          if (!f.shear && f.result.ok()) f.metrics = curve_metrics(f.result.curve);
         } catch (const std::exception& e) {
           f.error = e.what();
         } catch (...) {
@@ -194,8 +209,8 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
   // The single writer: curve file first (atomic rename), then the row, so a kill never leaves a
   // row without its curve. A run that cannot be stored stops the study cleanly: the workers finish
   // what they hold, nothing more starts, and what was committed stays.
-  std::string bad_input, store_error, run_error;
-  long stored_now = 0, errors = 0;
+  std::string bad_input, store_error;
+  long stored_now = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (size_t received = 0; received < todo.size(); ++received) {
     Finished f = next_finished();
@@ -207,9 +222,16 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
       continue;
     }
     if (!f.error.empty()) {
-      ++errors;
-      if (run_error.empty()) run_error = t.label + ": " + f.error;
-      if (log.line) log.line("error: " + t.label + ": " + f.error + " (not stored)");
+      // Not stored: an exception says nothing of the physics, so the cache must not keep it.
+      StoredRun& run = out[f.task].run;
+      run.key = task_run_key(t, physics_id);
+      run.spec_toml = stored_spec_toml(t.spec, t.shear_box ? &*t.shear_box : nullptr);
+      run.physics_id = physics_id;
+      run.seed = t.seed;
+      run.particles = static_cast<long>(t.spec.particles);
+      run.outcome = Outcome::failed("error in the run of " + t.label + ": " + f.error + " (not stored)");
+      out[f.task].stored = false;
+      if (log.line) log.line("error: " + t.label + ": " + f.error + " (not stored; a rerun simulates it again)");
       continue;
     }
     if (!store_error.empty()) continue;
@@ -235,8 +257,6 @@ std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, 
                            "simulate only what is missing)";
   if (!bad_input.empty()) throw SpecError(bad_input + kept);
   if (!store_error.empty()) throw std::runtime_error("could not store run " + store_error + "; stopped" + kept);
-  if (errors)
-    throw std::runtime_error(std::to_string(errors) + " runs ended in an error and were not stored, the first " + run_error + kept);
   return out;
 }
 

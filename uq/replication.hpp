@@ -47,7 +47,23 @@ WireTask wire_task(const ReplicaTask& task, int threads_per_run);
 struct ReplicaOutcome {
   StoredRun run;
   bool from_cache = false;
+  // False for a run whose worker threw (out of memory, a bug): run.outcome is then failed with
+  // the exception's text, the row is not stored and has no curve file, and a rerun simulates it again.
+  bool stored = true;
 };
+
+// What a worker's simulation gives back: a triaxial result, or a shear box's.
+struct TaskRun {
+  TriaxialResult triaxial;
+  std::optional<ShearBoxResult> shear;
+};
+// Simulates one task on the engine (what the thread-pool workers call by default).
+TaskRun simulate_task(const ReplicaTask& task, int threads_per_run);
+using TaskRunner = std::function<TaskRun(const ReplicaTask& task, int threads_per_run)>;
+
+// "" when every run was stored; else one sentence naming how many were not and the first reason,
+// for a command to print after its study.
+std::string unstored_runs_note(const std::vector<ReplicaOutcome>& outcomes);
 
 struct ReplicationLog {
   std::function<void(const std::string&)> line;                 // one message per event (cache hits, done runs)
@@ -57,9 +73,13 @@ struct ReplicationLog {
 // Seeds of replica r: first_seed + r (each run derives all its streams from its seed).
 std::vector<uint64_t> replica_seeds(uint64_t first_seed, int replicas);
 
-// Runs every task not yet stored, stores it, adds every task to the study.
+// Runs every task not yet stored, stores it, adds every task to the study. A run whose worker
+// throws is that run's failure (ReplicaOutcome::stored false) and the study goes on; a run that
+// cannot be stored, or a spec that cannot give a sample, stops it with an exception. runner: what
+// the thread-pool workers simulate with (MPI worker ranks always run the engine).
 std::vector<ReplicaOutcome> run_replicas(const std::vector<ReplicaTask>& tasks, const Parallelism& parallelism, Registry& registry,
-                                         long study_id, const std::string& physics_id, const ReplicationLog& log);
+                                         long study_id, const std::string& physics_id, const ReplicationLog& log,
+                                         const TaskRunner& runner = simulate_task);
 
 // The stored run under a key, when it can be reused: of this physics id, with its curve file.
 std::optional<StoredRun> find_usable_run(Registry& registry, const std::string& key, const std::string& physics_id);
