@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `demcal calibrate --method bayes` end to end on a small problem: it writes every output, a run
-# killed with SIGKILL and rerun gives the same design and posterior as one never interrupted, and the
-# rerun simulates only what the killed one had not stored (every run is a registry row and the method
+# killed with SIGKILL (among its replicates, and again in the middle of its adaptive rounds) and
+# rerun gives the same design and posterior as one never interrupted, and the rerun simulates only
+# what the killed one had not stored (every run is a registry row and the method
 # is deterministic in its seeds), and one worker thread gives the same files as two.
 set -u
 demcal="$1"
@@ -51,4 +52,29 @@ grep -q "$((total - stored)) simulated now" "$work/log_b2" || fail "the rerun di
 for f in design.csv posterior_summary.csv posterior_samples.csv sobol.csv predictive.csv; do
   cmp -s "$work/a/out/$f" "$work/c/out/$f" || fail "one thread gives another $f: $(diff "$work/a/out/$f" "$work/c/out/$f" | head -4)"
 done
-echo "bayes resume: ok ($stored of $total runs stored before the kill)"
+
+# Killed in the middle of the adaptive rounds: two rounds of 2 after 6 replicates and 5 initial
+# runs, so 11 stored runs end the initial design; the kill comes once the first adaptive run is
+# stored and must find an adaptive run still missing.
+args2=("${args[@]}")
+for k in "${!args2[@]}"; do [ "${args2[$k]}" = --rounds ] && args2[$((k + 1))]=2; done
+"$demcal" "${args2[@]}" --threads 2 --db "$work/d/db.sqlite" --out "$work/d/out" > "$work/log_d" 2>&1 || fail "two rounds: $(tail -3 "$work/log_d")"
+design2=$(( $(wc -l < "$work/d/out/design.csv") - 1 ))
+[ "$design2" -ge 13 ] || fail "the two-round calibration stopped before its adaptive rounds ($design2 runs)"
+"$demcal" "${args2[@]}" --threads 1 --db "$work/e/db.sqlite" --out "$work/e/out" > "$work/log_e1" 2>&1 &
+pid=$!
+for _ in $(seq 1 3000); do
+  n=$(sqlite3 "$work/e/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 12 ] && break; sleep 0.005
+done
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+stored2=$(sqlite3 "$work/e/db.sqlite" "SELECT COUNT(*) FROM runs")
+[ "$stored2" -ge 12 ] && [ "$stored2" -lt "$design2" ] ||
+  fail "the kill did not land in the adaptive rounds ($stored2 runs stored of a design of $design2); nothing was tested"
+[ "$(sqlite3 "$work/e/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after the kill in an adaptive round"
+"$demcal" "${args2[@]}" --threads 1 --db "$work/e/db.sqlite" --out "$work/e/out" > "$work/log_e2" 2>&1 || fail "resumed in a round: $(tail -3 "$work/log_e2")"
+for f in design.csv posterior_summary.csv posterior_samples.csv predictive.csv; do
+  cmp -s "$work/d/out/$f" "$work/e/out/$f" || fail "resumed in an adaptive round, $f differs: $(diff "$work/d/out/$f" "$work/e/out/$f" | head -4)"
+done
+total2=$(sqlite3 "$work/d/db.sqlite" "SELECT COUNT(*) FROM runs")
+grep -q "$((total2 - stored2)) simulated now" "$work/log_e2" || fail "the rerun after the adaptive-round kill did not reuse the $stored2 stored runs"
+echo "bayes resume: ok ($stored of $total runs stored before the kill among the replicates; $stored2 of $total2 in the adaptive rounds)"
