@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Direct shear targets in a Bayesian calibration: a shear-box curve made by `demcal shear-box` at a
 # known friction is calibrated alone, then jointly with a triaxial curve of the same grains. Checks
-# the shear summaries and plots, that the truth is inside the 90 % interval, that every shear run is
+# the shear summaries and plots, that the truth is inside the 90 % interval (alone and jointly, the
+# joint one narrower than half the prior box), that every shear run is
 # stored under the key `demcal shear-box --db` gives it (its recorded command, rerun on that
 # database, is served from it), and that least squares fits the same target with shear-box runs.
 set -u
@@ -52,6 +53,22 @@ awk -F, 'NR == 1 { print "axial_strain,q_pa,volumetric_strain"; next } NR > 2 { 
 head -1 "$work/joint/design.csv" | grep -q 'log_tau_peak@25kPa,log_K50@25kPa,dz_end@25kPa,log_q_peak@25kPa,log_E50@25kPa,ev_end@25kPa' ||
   fail "joint design.csv: $(head -1 "$work/joint/design.csv")"
 grep -q "simulated now" "$work/log_j" && ! grep -q " 0 simulated now" "$work/log_j" || fail "the joint calibration did not run its triaxial targets"
+python3 - "$work" <<'PY' || fail "joint calibration results"
+import csv, math, sys
+w = sys.argv[1]
+joint = next(csv.DictReader(open(f'{w}/joint/posterior_summary.csv')))
+alone = next(csv.DictReader(open(f'{w}/cal/posterior_summary.csv')))
+lo, hi = float(joint['q05']), float(joint['q95'])
+assert lo <= 25 <= hi, joint                          # the truth inside the joint 90 % interval
+assert hi - lo < 0.5 * (40 - 10), joint               # both curves together tell the friction, not the prior box
+assert hi - lo < float(alone['q95']) - float(alone['q05']), (joint, alone)  # the triaxial curve adds to the box's
+# Every design run gave every summary of both targets.
+for r in csv.DictReader(open(f'{w}/joint/design.csv')):
+    assert r['status'] == 'ok', r
+    for k in ('log_tau_peak@25kPa', 'log_q_peak@25kPa', 'ev_end@25kPa'):
+        assert math.isfinite(float(r[k])), (k, r)
+print(f"joint 90 % interval {lo:.2f}-{hi:.2f}, shear box alone {float(alone['q05']):.2f}-{float(alone['q95']):.2f}")
+PY
 
 # Least squares on the same shear target: its runs are shear boxes at the target's stress, stored
 # under shear-box keys, and its fit plots are drawn against displacement.
