@@ -32,7 +32,7 @@ ProgressFn terminal_progress();  // compression and shearing of a triaxial run
 void note_stale_runs(Registry& registry);
 // --threads-per-run 0 (the default of a single run): every core for a sample of at least
 // kThreadedRunParticles spheres, one below it, where a step is too short to share
-// (bench/RESULTS.md, "Threads inside one run").
+// (docs/validation/throughput.md, "Threads inside one run").
 constexpr long kThreadedRunParticles = 2000;
 int engine_threads(int threads_per_run, long particles);
 // The commands that run a spec as given cannot take a relative-density target.

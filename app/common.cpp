@@ -52,7 +52,7 @@ void note_stale_runs(Registry& registry) {
 
 // --threads-per-run 0 (the default of a single run): every core for a sample of at least
 // kThreadedRunParticles spheres, one below it, where a step is too short to share
-// (bench/RESULTS.md, "Threads inside one run").
+// (docs/validation/throughput.md, "Threads inside one run").
 int engine_threads(int threads_per_run, long particles) {
   if (threads_per_run > 0) return threads_per_run;
   return particles >= kThreadedRunParticles ? resolve_threads(0) : 1;

@@ -9,7 +9,7 @@ set_target_properties(demcal_e0_definitions PROPERTIES RUNTIME_OUTPUT_DIRECTORY 
 target_link_libraries(demcal_e0_definitions PRIVATE demcal_reports demcal_uq demcal_database GSL::gsl)
 demcal_flags(demcal_e0_definitions)
 
-# Repeatability of the Bayesian calibration on a 9-summary analytic problem (bench/RESULTS.md).
+# Repeatability of the Bayesian calibration on a 9-summary analytic problem (docs/validation/determinism.md).
 add_executable(demcal_bayes_determinism bayes/determinism.cpp)
 set_target_properties(demcal_bayes_determinism PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(demcal_bayes_determinism PRIVATE demcal_calibrate OT)

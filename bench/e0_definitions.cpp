@@ -1,5 +1,5 @@
 // How the critical cell size of a cov-study depends on the E0 definition and the number of seeds,
-// from the study's stored curves (no simulation). For Jimenez's N_c (bench/RESULTS.md).
+// from the study's stored curves (no simulation). For Jimenez's N_c (docs/validation/jimenez.md).
 //
 //   demcal_e0_definitions STUDY_DIR [THRESHOLD]
 //

@@ -1,5 +1,5 @@
 // Swaps packings between demcal and YADE, to tell whether a difference between the engines is made
-// while compacting or while shearing (bench/RESULTS.md, "The loose-sample gap").
+// while compacting or while shearing (docs/validation/engine-against-yade.md, "The loose calibration sample").
 //
 //   demcal_packing_swap compact SPEC SEED PACKING.csv [section.key=value ...]
 //       compacts the sample as `demcal run` does and writes its spheres and walls;

@@ -9,7 +9,7 @@
 //     inflated by (R - 1) / (R - p_b - 2) (the inverse-Wishart mean). The Student t, with the
 //     emulator variance on top, over-covers the stand-in (90 % intervals cover 0.965 and 0.945 of
 //     200 truths, outside the binomial band); the inflated normal covers 0.930 and 0.935, inside it
-//     (bench/RESULTS.md).
+//     (docs/validation/calibration-coverage.md).
 //  2. Design: a maximin Latin hypercube of about 10 runs per parameter, a fresh seed each.
 //  3. Emulators: one Gaussian process per summary (emulator.hpp) with the noise S_jj as each
 //     single-seed run's nugget (S_jj / R for the replicates' mean).

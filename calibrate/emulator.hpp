@@ -5,7 +5,7 @@
 // likelihood, KrigingAlgorithm::setNoise for the nugget); prediction is then the kriging formulas
 // evaluated here with Eigen on OpenTURNS' fitted hyperparameters, because an MCMC chain asks for
 // mean and variance point by point and OpenTURNS' per-point calls cost about 17 us against about
-// 1 us here (bench/RESULTS.md). tests/test_bayes.cpp checks the two agree.
+// 1 us here (docs/validation/calibration-coverage.md). tests/test_bayes.cpp checks the two agree.
 #include <vector>
 
 #include <Eigen/Dense>

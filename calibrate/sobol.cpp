@@ -15,7 +15,7 @@ std::vector<SobolIndices> sobol_indices(const VectorFunction& f, size_t d, size_
   if (d == 1) {
     // One input carries all the variance: both indices are 1 by definition. (OpenTURNS 1.20's
     // bootstrap interval is not normalised for a single input: it came out as [0.05, 0.06] around
-    // S1 = 1.01, and scaled with the output's variance; bench/RESULTS.md.)
+    // S1 = 1.01, and scaled with the output's variance; docs/validation/calibration-coverage.md.)
     SobolIndices one{{1.0}, {1.0}, {1.0}, {1.0}, {1.0}, {1.0}};
     return std::vector<SobolIndices>(outputs, one);
   }

@@ -143,7 +143,7 @@ inline bool wall_contacts(const Law& law, const ForceArrays& a, size_t i, Vec3 p
 // The partner of pair k + kPrefetchPairs, requested into cache while pair k is computed. Partners
 // ascend along the Morton curve but jump at its block boundaries, and at 50,000 spheres those jumps
 // miss the 1 MB L2; asking for all six of the partner's arrays raised the one-thread rate there by
-// about 15 % and left 1000 spheres unchanged (bench/RESULTS.md). Prefetches change no result.
+// about 15 % and left 1000 spheres unchanged (docs/validation/throughput.md). Prefetches change no result.
 // Forced inline: a plain inline function holding only prefetches is judged free of side effects by
 // GCC 12, and its calls are deleted (the binary then had no prefetch instruction at all).
 constexpr uint32_t kPrefetchPairs = 32;

@@ -411,7 +411,7 @@ ClumpMassProperties mass_properties_of(const ClumpTemplate& t) {
 
 // Direct random insertion jams near a solid fraction of 0.38 in free space and lower in a skeleton's
 // narrow voids; these are the fines' solid fractions in the voids that insertion is allowed to aim
-// for (measured in bench/RESULTS.md, "Fines at a VCI"), at insertion and after growth.
+// for (measured in docs/validation/jimenez.md, "How far random insertion gets"), at insertion and after growth.
 constexpr double kInsertionSolidFractionLimit = 0.20;
 constexpr double kGrownSolidFractionLimit = 0.40;
 

@@ -382,7 +382,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
   if (spec.height_ratio != 1.0) {
     // The walls close a tall cell unevenly: a fast servo compacts it dynamically and lengthens it
     // (2.2 from 2 at the default 1 m/s, in YADE too); a slow one can shorten it (1.88 at 0.1 m/s
-    // on Ngo's grains, bench/RESULTS.md).
+    // on Ngo's grains, docs/validation/engine-against-yade.md).
     const double ratio = s.walls.length(2) / (0.5 * (s.walls.length(0) + s.walls.length(1)));
     if (std::abs(ratio / spec.height_ratio - 1.0) > 0.05) {
       std::ostringstream w;

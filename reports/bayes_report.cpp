@@ -156,7 +156,7 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
         "packing noise measured from replicate runs as their nugget and in the likelihood; MCMC on the emulated posterior\n"
         "(prior uniform on the box, in each parameter's scale); DEM runs added where posterior mass and emulator variance\n"
         "are both high. Intervals are posterior quantiles; the method's 90 % intervals cover the truth at their nominal rate\n"
-        "on the analytic stand-in (`demcal_sbc`, bench/RESULTS.md).\n\n";
+        "on the analytic stand-in (`demcal_sbc`, docs/validation/calibration-coverage.md).\n\n";
   md += r.conditions_md;
   if (r.model_error)
     md += fmt::format("**Model error.** At the MAP the lab summaries are not reproduced within the packing noise and the emulator's\n"
