@@ -1,4 +1,4 @@
-add_executable(demcal main.cpp common.cpp run_commands.cpp study_commands.cpp calibrate_commands.cpp grain_commands.cpp calibrate_bayes.cpp)
+add_executable(demcal main.cpp common.cpp run_commands.cpp study_commands.cpp calibrate_commands.cpp grain_commands.cpp calibrate_bayes.cpp calibrate_pooled.cpp)
 # The executable sits at build/demcal: tests and scripts rely on that name and place.
 set_target_properties(demcal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(demcal PRIVATE DEMCAL_VERSION="${PROJECT_VERSION}"

@@ -41,10 +41,26 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   o.target_replicas = problem.target_replicas;
   o.seed = c.first_seed;
   if (c.predictive_runs < 0) throw SpecError("--predictive-runs: expected 0 or more");
+  if (c.pool < 1 || c.pool > kMaxPool) throw SpecError(fmt::format("--pool {}: expected 1 to {} calibrations", c.pool, kMaxPool));
+  if (c.pool > 1 && c.emulate_conditions)
+    throw SpecError("--pool with --emulate-conditions: a pooled folder keeps no emulators for `demcal predict` to read; "
+                    "calibrate over the conditions without --pool");
   const BayesProblem bp = bayes_problem(problem, c.emulate_conditions);  // checks the lab curves
   size_t per_block = 0;
   for (int b : bp.summary_block)
     per_block = std::max<size_t>(per_block, std::count(bp.summary_block.begin(), bp.summary_block.end(), b));
+  if (c.pool > 1) {
+    // Every run of a calibration has a seed first_seed + index * targets + target; the design and
+    // adaptive indices must stay below the stride, or calibration k + 1 would reuse its runs.
+    const long most_requests = o.max_runs > 0 ? o.max_runs
+                                              : o.replicates + o.initial_design_runs(problem.parameters.size()) +
+                                                    static_cast<long>(o.max_rounds) * o.batch_runs;
+    const uint64_t seeds = static_cast<uint64_t>(most_requests) * problem.targets.size();
+    if (seeds >= kPoolSeedStride)
+      throw SpecError(fmt::format("--pool {}: each calibration may use up to {} seeds ({} runs x {} targets), more than the {} between "
+                                  "the calibrations' first seeds; lower --rounds or --batch, or set --budget",
+                                  c.pool, seeds, most_requests, problem.targets.size(), kPoolSeedStride));
+  }
   std::string error;
   if (!o.IsValid(problem.parameters.size(), per_block, &error, bp.block_conditions.size(),
                  bp.has_conditions() ? bp.block_conditions.front().size() : 0))

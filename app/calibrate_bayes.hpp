@@ -10,12 +10,17 @@
 
 namespace demcal {
 
+// --pool: at most this many calibrations, their first seeds this far apart (no two share a run).
+constexpr int kMaxPool = 10;
+constexpr uint64_t kPoolSeedStride = 1000;
+
 struct BayesCommandOptions {
   int replicates = 20, initial_runs = 0, predictive_runs = 10;
   int rounds = -1, batch_runs = -1;  // -1: the method's defaults (3 rounds of 5; with conditions, 6 of 2 per target)
   long max_runs = 0;  // requests (each runs every target, or one with conditions); 0: the rounds limit only
   bool emulate_conditions = false;  // control inputs: each run one target at its own conditions (bayes_dem.hpp)
   uint64_t first_seed = 1001;
+  int pool = 1;  // independent calibrations pooled as a mixture (calibrate_bayes_pooled)
   Parallelism parallelism;
   std::string out_dir, command;
   std::string target_states_md;  // report.md's section on targets run at their own state, or empty
@@ -25,5 +30,9 @@ struct BayesCommandOptions {
 BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommandOptions& options);
 // Returns the exit status; SpecError for options that cannot work.
 int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& options);
+// options.pool calibrations, each with its own first seed (1000 apart) in OUT/calibration_k, their
+// posteriors pooled as an equal mixture in OUT (posterior_samples.csv, posterior_summary.csv,
+// report.md): the interval then carries the variance of the calibration's own draw.
+int calibrate_bayes_pooled(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& options);
 
 }  // namespace demcal

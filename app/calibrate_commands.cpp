@@ -92,6 +92,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
                                    : table.method != CalibrationMethod::not_given ? table.method : CalibrationMethod::bayes;
   const bool bayes = method == CalibrationMethod::bayes;
   if (bayes && o.seeds > 0) throw SpecError("--seeds: for --method least-squares; the Bayesian method measures the noise with --replicates");
+  if (!bayes && o.bayes.pool != 1) throw SpecError("--pool: pools Bayesian calibrations (--method bayes); least squares has no posterior to pool");
   if (!bayes && o.replicates > 0) throw SpecError("--replicates: for --method bayes; least squares uses --seeds");
   if (o.replicates < 0) throw SpecError("--replicates: expected a positive integer");
   for (const std::string& p : o.params) problem.parameters.push_back(parse_parameter(p));
@@ -128,7 +129,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (relative_density > 0) problem.overrides = density_overrides(o.spec_path, problem.overrides, o.threads, registry, nullptr);
   const std::string states_md = resolve_states(problem, o.threads, registry);
   b.target_states_md = states_md;
-  if (bayes) return calibrate_bayes(problem, registry, b);
+  if (bayes) return b.pool > 1 ? calibrate_bayes_pooled(problem, registry, b) : calibrate_bayes(problem, registry, b);
   std::fprintf(stderr, "demcal %s calibrate: %zu parameters, %zu targets, %d replicas, budget %ld simulations, database %s\n",
                DEMCAL_VERSION, problem.parameters.size(), problem.targets.size(), seeds, budget, registry.path().c_str());
   Objective objective(problem, registry, {o.threads, o.threads_per_run}, kPhysicsId,

@@ -24,9 +24,11 @@ double vci_from_masses(double e_f, double e_b, double g_b, double g_f, double m_
   return (1.0 + e_f) / e_b * (g_b / g_f) * (m_f / m_b);
 }
 
-FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model, State& s) {
+FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, const Model& skeleton, State& s) {
   const FoulingSpec& f = spec.fouling;
   FoulingResult out;
+  out.model = skeleton;
+  Model& model = out.model;
   out.first_fine = s.size();
   out.void_volume_m3 = s.walls.volume() - s.solid_volume_m3;
   const double d_f = f.fine_diameter_m(spec.sizes.diameter_m);

@@ -31,14 +31,21 @@ struct FoulingResult {
   double fine_mean_diameter_m = 0;
   size_t first_fine = 0;                // State index of the first fine
   std::vector<double> full_radius_m;    // of each fine, in State order
+  // The fouled sample's Model, for every step after the fines go in: the skeleton's, with the
+  // fines' material (a second class when theirs differs), the shorter of the skeleton's and the
+  // fines' own time step (with their density scale) and the skin of all spheres. The skeleton's
+  // Model is not changed; each phase runs on one Model that stays fixed.
+  Model model;
 };
 
-// Inserts the fines of spec.fouling into a compressed State and sets the Model's time step for
-// them (the shorter of the skeleton's and the fines' own, with their density scale). Fines are
-// appended after the skeleton's spheres in Morton order, at rest, at insertion_radius_factor of
-// their radius (State radii; masses are those at full size). Throws SampleError naming the keys when
-// they do not fit (jammed): what VCI was reached and what to change.
-FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, Model& model, State& state);
+// Inserts the fines of spec.fouling into a compressed State, which was made with `skeleton`, and
+// returns the Model of the fouled sample beside them. Fines are appended after the skeleton's
+// spheres in Morton order, at rest, at insertion_radius_factor of their radius (State radii; masses
+// are those at full size). Their time step needs the smallest fine drawn, and their count the
+// skeleton's voids after compression, so the fouled Model cannot be made before the first step.
+// Throws SampleError naming the keys when they do not fit (jammed): what VCI was reached and what
+// to change.
+FoulingResult insert_fines(const TriaxialSpec& spec, uint64_t seed, const Model& skeleton, State& state);
 
 // Grows the fines to full size over fouling.growth_steps (when inserted small), then holds the walls
 // at sigma3 at the shearing friction until the stability criterion holds. "" or why it failed.

@@ -72,6 +72,14 @@ std::string number(double v) {
   return s.str();
 }
 
+// A strain for a legend: "3 %", "0.5 %".
+std::string percent(double strain) {
+  std::ostringstream s;
+  s.precision(3);
+  s << 100 * strain << " %";
+  return s.str();
+}
+
 // Contact density per polar band (summed over azimuth), per steradian over 1/(4 pi) per contact:
 // 1 everywhere for an isotropic fabric.
 std::vector<double> meridian_density(const FabricSnapshot& f, const FabricOptions& o) {
@@ -110,24 +118,25 @@ std::string plot_script(const FabricRecorder& rec) {
     g << "EOD\n";
   }
   g << gnuplot_preamble() << "set datafile separator ','\nset key top left\n";
-  g << "set output 'anisotropy.svg'\nset xlabel 'axial strain'\nset ylabel 'anisotropy (signed; + along the axis)'\n"
-       "plot 'fabric.csv' using 1:(column('a')) with linespoints title 'a (contact normals)', "
-       "'' using 1:(column('a_n')) with linespoints title 'a_n (normal forces)', "
-       "'' using 1:(column('a_t')) with linespoints title 'a_t (tangential forces)', "
-       "'' using 1:(column('q_over_p_fabric')) with lines dashtype 2 lw 2 title '(2/5)(a + a_n + 3/2 a_t)', "
-       "'' using 1:(column('q_over_p_love_weber')) with points pt 7 title 'q/p (Love-Weber)'\n";
+  g << "set output 'anisotropy.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'anisotropy (signed; + along the axis)'\n"
+       "plot 'fabric.csv' using (100*column('axial_strain')):(column('a')) with linespoints title 'a (contact normals)', "
+       "'' using (100*column('axial_strain')):(column('a_n')) with linespoints title 'a_{n} (normal forces)', "
+       "'' using (100*column('axial_strain')):(column('a_t')) with linespoints title 'a_{t} (tangential forces)', "
+       "'' using (100*column('axial_strain')):(column('q_over_p_fabric')) with lines dashtype 2 lw 2 "
+       "title '(2/5)(a + a_{n} + 3/2 a_{t})', "
+       "'' using (100*column('axial_strain')):(column('q_over_p_love_weber')) with points pt 7 title 'q/p (Love-Weber)'\n";
   g << "set output 'rose.svg'\nunset xlabel\nunset ylabel\nset datafile separator whitespace\nset polar\nset angles degrees\n"
        "set size square\nunset xtics\nunset ytics\nset border 0\nset grid polar 30\nset key outside right\n"
        "set title 'contact normals, vertical plane, z up: density / isotropic'\n";
-  g << "plot $rose0 using 1:2 with linespoints title 'axial strain " << number(r.front().row.axial_strain) << "', "
-    << "$rose" << r.size() - 1 << " using 1:2 with linespoints title 'axial strain " << number(r.back().row.axial_strain)
+  g << "plot $rose0 using 1:2 with linespoints title 'axial strain " << percent(r.front().row.axial_strain) << "', "
+    << "$rose" << r.size() - 1 << " using 1:2 with linespoints title 'axial strain " << percent(r.back().row.axial_strain)
     << "'\n";
   g << "unset polar\nunset title\nset size nosquare\nset border\nset xtics\nset ytics\nset grid\nset key inside top right\n"
        "set datafile separator ','\nset output 'forces.svg'\nset logscale y\nset xlabel 'f_n / <f_n>'\nset ylabel 'probability density'\n"
        "plot 'force_distribution.csv' using (column('axial_strain') == "
     << number(r.front().row.axial_strain) << " ? column('bin_mid') : NaN):(column('pdf')) with linespoints title 'axial strain "
-    << number(r.front().row.axial_strain) << "', '' using (column('axial_strain') == " << number(r.back().row.axial_strain)
-    << " ? column('bin_mid') : NaN):(column('pdf')) with linespoints title 'axial strain " << number(r.back().row.axial_strain) << "'\n";
+    << percent(r.front().row.axial_strain) << "', '' using (column('axial_strain') == " << number(r.back().row.axial_strain)
+    << " ? column('bin_mid') : NaN):(column('pdf')) with linespoints title 'axial strain " << percent(r.back().row.axial_strain) << "'\n";
   return g.str();
 }
 

@@ -7,7 +7,7 @@
 namespace demcal {
 
 inline const char* gnuplot_preamble() {
-  return "set terminal svg size 760,500 dynamic font 'sans,13' background rgb 'white'\nset grid\n";
+  return "set terminal svg size 760,500 dynamic font 'sans,13' background rgb 'white'\nset encoding utf8\nset grid\n";
 }
 
 // Text for a single-quoted gnuplot string in enhanced mode: an underscore prints as itself (not

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <toml++/toml.h>
@@ -89,7 +90,15 @@ std::vector<std::string> cov_plots(const fs::path& dir, const std::vector<Quanti
                                    std::string& script) {
   std::vector<std::string> files;
   script += gnuplot_preamble();
+  // A tic at each size studied, and the sizes a little inside the frame (a log axis narrower
+  // than a decade would otherwise show no tic between its ends).
+  std::set<long> sizes;
+  for (const QuantityStats& s : stats) sizes.insert(static_cast<long>(s.particles));
+  std::string tics;
+  for (long n : sizes) tics += (tics.empty() ? "" : ", ") + std::to_string(n);
   script += "set logscale x\nset xlabel 'particles N'\n";
+  if (!sizes.empty())
+    script += fmt::format("set xrange [{:.6g}:{:.6g}]\nset xtics ({})\n", *sizes.begin() / 1.15, *sizes.rbegin() * 1.15, tics);
   struct Shown {
     const char* quantity;
     const char* name;   // for the cov axis

@@ -29,7 +29,7 @@ struct Shown {
 };
 const Shown kShown[] = {{"E0_pa", "E_0 (MPa)", 1e-6},         {"E50_pa", "E_{50} (MPa)", 1e-6},
                         {"q_peak_pa", "q_{peak} (kPa)", 1e-3}, {"q_ult_pa", "q_{ult} (kPa)", 1e-3},
-                        {"phi_peak_deg", "{/Symbol f}_{peak} (deg)", 1.0}, {"e0", "e_0 of the skeleton", 1.0}};
+                        {"phi_peak_deg", "φ_{peak} (deg)", 1.0}, {"e0", "e_0 of the skeleton", 1.0}};
 
 // The x coordinate of a point on the plots: axis 0's value when numeric, else its index.
 double x_of(const SweepAxis& axis, size_t point) {
@@ -110,7 +110,9 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
   // ---- plot data and script ----
   std::string script = "# Draws the plots of report.md: run `gnuplot plots.gp` in this folder.\n";
   script += gnuplot_preamble();
-  script += fmt::format("set xlabel '{}'\nset key top left\n", gnuplot_text(axes.front().key));
+  // The swept values are the x range's ends: pad it so that their points and bars stand off the frame.
+  script += fmt::format("set xlabel '{}'\nset key top left\nset offsets graph 0.05, graph 0.05, 0, 0\n",
+                        gnuplot_text(axes.front().key));
   std::vector<std::string> plots;
   std::set<std::string> unplotted;  // quantities no point has a value of (gnuplot refuses an empty plot)
   for (const Shown& sh : kShown) {
@@ -193,7 +195,7 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
     q_plot += fmt::format("{}'curves.dat' index {} using 1:2 with lines lw 2 title '{}'", p ? ", " : "plot ", p, gnuplot_text(label));
     ev_plot += fmt::format("{}'curves.dat' index {} using 1:3 with lines lw 2 title '{}'", p ? ", " : "plot ", p, gnuplot_text(label));
   }
-  script += "set output 'q_eps.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'mean deviator stress q (kPa)'\nset key bottom right\n" +
+  script += "set offsets 0, 0, 0, 0\nset output 'q_eps.svg'\nset xlabel 'axial strain (%)'\nset ylabel 'mean deviator stress q (kPa)'\nset key bottom right\n" +
             q_plot + "\nset output 'ev_eps.svg'\nset ylabel 'mean volumetric strain (%, compression positive)'\nset key top left\n" +
             ev_plot + "\n";
   plots.push_back("q_eps.svg");
@@ -212,12 +214,12 @@ void write_sweep_outputs(const std::string& dir_s, const SweepInfo& info, const 
       data += "\n\n";
     }
     write_file(dir / "density.dat", data);
-    std::string plot = "plot 'density.dat' index 0 using 1:2:3 with yerrorlines pt 7 lw 2 title 'e_{min} ({/Symbol f}_{iso} = 0)', "
-                       "'density.dat' index 0 using 1:4:5 with yerrorlines pt 5 lw 2 title 'e_{max} ({/Symbol f}_{iso} = 90 deg)'";
+    std::string plot = "plot 'density.dat' index 0 using 1:2:3 with yerrorlines pt 7 lw 2 title 'e_{min} (φ_{iso} = 0)', "
+                       "'density.dat' index 0 using 1:4:5 with yerrorlines pt 5 lw 2 title 'e_{max} (φ_{iso} = 90 deg)'";
     for (size_t grp = 0; grp < groups; ++grp)
       plot += fmt::format(", 'density.dat' index {} using 1:6:7 with yerrorlines pt 9 lw 1 title 'e reached{}'", grp,
                           groups > 1 ? ", " + gnuplot_text(group_title(axes, grp)) : "");
-    script += fmt::format("set output 'void_ratios.svg'\nset xlabel '{}'\nset ylabel 'void ratio after isotropic compression'\n"
+    script += fmt::format("set offsets graph 0.05, graph 0.05, 0, 0\nset output 'void_ratios.svg'\nset xlabel '{}'\nset ylabel 'void ratio after isotropic compression'\n"
                           "set key top center\n{}\n", gnuplot_text(axes.front().key), plot);
     plots.push_back("void_ratios.svg");
   }

@@ -77,4 +77,25 @@ for f in design.csv posterior_summary.csv posterior_samples.csv predictive.csv; 
 done
 total2=$(sqlite3 "$work/d/db.sqlite" "SELECT COUNT(*) FROM runs")
 grep -q "$((total2 - stored2)) simulated now" "$work/log_e2" || fail "the rerun after the adaptive-round kill did not reuse the $stored2 stored runs"
+# Pooled: two calibrations on database a; the first is the calibration above (its files the same),
+# the second draws its own runs; the mixture weighs them equally and its interval lies between theirs.
+"$demcal" "${args[@]}" --pool 2 --threads 2 --db "$work/a/db.sqlite" --out "$work/p" > "$work/log_p" 2>&1 || fail "pooled: $(tail -3 "$work/log_p")"
+for f in design.csv posterior_samples.csv posterior_summary.csv; do
+  cmp -s "$work/a/out/$f" "$work/p/calibration_1/$f" || fail "the first pooled calibration differs from the single one in $f"
+done
+python3 - "$work/p" <<'PY' || fail "pooled posterior"
+import csv, sys
+p = sys.argv[1]
+rows = lambda f: list(csv.DictReader(open(f)))
+pooled = rows(f'{p}/posterior_samples.csv')
+single = [rows(f'{p}/calibration_{k}/posterior_samples.csv') for k in (1, 2)]
+assert len(pooled) == 2 * min(len(s) for s in single), (len(pooled), [len(s) for s in single])
+summary = rows(f'{p}/posterior_summary.csv')[0]
+singles = [rows(f'{p}/calibration_{k}/posterior_summary.csv')[0] for k in (1, 2)]
+for q in ('q05', 'q50', 'q95'):
+    lo, hi = sorted(float(s[q]) for s in singles)
+    assert lo - 1e-9 <= float(summary[q]) <= hi + 1e-9, (q, summary[q], lo, hi)
+assert summary['calibrations'] == '2' and float(summary['width90_over_single']) > 0, summary
+assert '2 calibrations pooled' in open(f'{p}/report.md').read()
+PY
 echo "bayes resume: ok ($stored of $total runs stored before the kill among the replicates; $stored2 of $total2 in the adaptive rounds)"

@@ -96,8 +96,10 @@ TEST(Fouling, InsertionLeavesTheSkeletonAloneAndOverlapsNothing) {
   // Unscaled fines set the time step: theirs, on the monodisperse fines' radius (0.005 m), 10 times
   // shorter than the skeleton's at its smallest radius of 0.04 m.
   EXPECT_NEAR(s.radius_m[n_b], 0.005, 1e-15);
-  EXPECT_EQ(c.model.dt_s, c.spec.timestep_factor * critical_time_step(c.model.law, {s.radius_m[n_b]}, 2600.0));
-  EXPECT_LT(c.model.dt_s, 0.13 * c.spec.timestep_factor * critical_time_step(c.model.law, {0.04}, 2600.0));
+  EXPECT_EQ(f.model.dt_s, c.spec.timestep_factor * critical_time_step(f.model.law, {s.radius_m[n_b]}, 2600.0));
+  EXPECT_LT(f.model.dt_s, 0.13 * c.spec.timestep_factor * critical_time_step(f.model.law, {0.04}, 2600.0));
+  // The skeleton's Model is left as it was: the fouled sample has a Model of its own.
+  EXPECT_GT(c.model.dt_s, f.model.dt_s);
 }
 
 TEST(Fouling, RelaxedFouledSampleHasEveryWallAtSigma3) {
@@ -105,7 +107,7 @@ TEST(Fouling, RelaxedFouledSampleHasEveryWallAtSigma3) {
     Compressed c = compressed(small({{"fouling.vci", "0.2"}, {"fouling.density_scale", "100"},
                                      {"fouling.insertion_radius_factor", factor}, {"fouling.growth_steps", "2000"}}));
     const FoulingResult f = insert_fines(c.spec, 3, c.model, c.state);
-    ASSERT_EQ(relax_fouled_sample(c.spec, c.model, c.state, f), "") << "insertion_radius_factor " << factor;
+    ASSERT_EQ(relax_fouled_sample(c.spec, f.model, c.state, f), "") << "insertion_radius_factor " << factor;
     for (int w = 0; w < 6; ++w) EXPECT_NEAR(c.state.walls.stress_pa(w), 50e3, 0.01 * 50e3) << "wall " << w;
     EXPECT_LT(unbalanced_force_ratio(c.state), c.spec.stability_criterion);
     for (size_t m = 0; m < f.fines; ++m) EXPECT_EQ(c.state.radius_m[f.first_fine + m], f.full_radius_m[m]);  // grown to full size
@@ -158,21 +160,22 @@ TEST(Fouling, FinesOfTheirOwnMaterialAreClassOneWithTheirTimeStepAndMass) {
   const double skeleton_dt = c.model.dt_s;
   const size_t n_b = c.state.size();
   const FoulingResult f = insert_fines(c.spec, 3, c.model, c.state);
-  ASSERT_EQ(c.model.extra_materials.size(), 1u);
-  EXPECT_EQ(c.model.extra_materials[0].law.young_pa, 6e7);
-  EXPECT_NEAR(c.model.extra_materials[0].friction_tan, std::tan(30.0 * kPi / 180.0), 1e-15);  // the ballast's, by default
+  EXPECT_TRUE(c.model.extra_materials.empty());
+  ASSERT_EQ(f.model.extra_materials.size(), 1u);
+  EXPECT_EQ(f.model.extra_materials[0].law.young_pa, 6e7);
+  EXPECT_NEAR(f.model.extra_materials[0].friction_tan, std::tan(30.0 * kPi / 180.0), 1e-15);  // the ballast's, by default
   ASSERT_EQ(c.state.material_class.size(), c.state.size());
   for (size_t i = 0; i < c.state.size(); ++i) EXPECT_EQ(c.state.material_class[i], i < n_b ? 0 : 1) << i;
   double rmin = INFINITY;
   for (double r : f.full_radius_m) rmin = std::min(rmin, r);
-  EXPECT_DOUBLE_EQ(c.model.dt_s, std::min(skeleton_dt, c.spec.timestep_factor * rmin * std::sqrt(1300.0 / 6e7)));
-  EXPECT_LT(c.model.dt_s, skeleton_dt);
+  EXPECT_DOUBLE_EQ(f.model.dt_s, std::min(skeleton_dt, c.spec.timestep_factor * rmin * std::sqrt(1300.0 / 6e7)));
+  EXPECT_LT(f.model.dt_s, skeleton_dt);
+  EXPECT_EQ(c.model.dt_s, skeleton_dt);
   const double r = c.state.radius_m[n_b];
   EXPECT_NEAR(1.0 / c.state.inv_mass[n_b], 1300.0 * 4.0 / 3.0 * kPi * r * r * r, 1e-12 / c.state.inv_mass[n_b]);
   // Only a denser fine (no contact parameter changed) stays on the single-material path.
   Compressed d = compressed(small({{"fouling.vci", "0.1"}, {"fouling.density_kg_m3", "1300"}}));
-  insert_fines(d.spec, 3, d.model, d.state);
-  EXPECT_TRUE(d.model.extra_materials.empty());
+  EXPECT_TRUE(insert_fines(d.spec, 3, d.model, d.state).model.extra_materials.empty());
   EXPECT_TRUE(d.state.material_class.empty());
 }
 
@@ -235,15 +238,15 @@ TEST(Fouling, BadKeysAreRefusedNamingThem) {
 
 TEST(NeighborList, MatchesBruteForceWithFinesInTheirOwnSizeClass) {
   Compressed c = compressed(small({{"fouling.vci", "0.1"}}));
-  insert_fines(c.spec, 3, c.model, c.state);
-  build_neighbors(c.model, c.state);
+  const Model fouled = insert_fines(c.spec, 3, c.model, c.state).model;
+  build_neighbors(fouled, c.state);
   const State& s = c.state;
   std::set<std::pair<uint32_t, uint32_t>> listed, expected;
   for (uint32_t i = 0; i < s.size(); ++i)
     for (uint32_t k = s.neighbors.row_start[i]; k < s.neighbors.row_start[i + 1]; ++k) listed.insert({i, s.neighbors.partner[k]});
   for (uint32_t i = 0; i < s.size(); ++i)
     for (uint32_t j = i + 1; j < s.size(); ++j) {
-      const double reach = s.radius_m[i] + s.radius_m[j] + c.model.skin_m;
+      const double reach = s.radius_m[i] + s.radius_m[j] + fouled.skin_m;
       if (norm2(s.position_m[i] - s.position_m[j]) < reach * reach) expected.insert({i, j});
     }
   EXPECT_EQ(listed, expected);

@@ -6,7 +6,8 @@
 # spheres: the Bayesian method (default options) and least squares (3 replicas, budget 60).
 # Usage: bench/calibration/loose_yade.sh [OUT_DIR] [TARGET.csv] (default bench/out/loose_yade and that
 # target; another target made the same way, from other YADE seeds, tests another draw of the target).
-# METHODS=bayes skips least squares. About 5 min on 2 cores.
+# METHODS=bayes skips least squares. Arguments after the target go to the Bayesian calibration (e.g.
+# --pool 3 or --first-seed 2001). About 5 min on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out="${1:-bench/out/loose_yade}"
@@ -15,7 +16,7 @@ mkdir -p "$out"
 spec=experiments/jimenez/dense_calibration.toml
 common=(--set triaxial.compaction_friction_deg=20 --param material.friction_deg:10:40 --param material.young_pa:5e6:2e8:log
         --target "$target@50e3" --target-replicas 6 --db "$out/demcal.sqlite")
-./build/demcal calibrate "$spec" "${common[@]}" --method bayes --out "$out/bayes" 2>&1 | tail -6
+./build/demcal calibrate "$spec" "${common[@]}" --method bayes --out "$out/bayes" "${@:3}" 2>&1 | tail -6
 echo "truth: friction 30, E 60e6"
 cat "$out/bayes/posterior_summary.csv"
 [ "${METHODS:-all}" = bayes ] && exit 0

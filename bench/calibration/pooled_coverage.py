@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Coverage of pooled calibrations on the cross-engine loose targets.
+
+Each target is made as bench/calibration/loose_yade_coverage.py makes it (the mean curve of 6 fresh
+YADE runs at friction 30 degrees, E = 60 MPa, the dense calibration spec compacted at 20 degrees),
+then calibrated once by `demcal calibrate --pool K` (bench/calibration/loose_yade.sh with METHODS=bayes).
+From the same runs it counts, for k = 1 .. K, how often the nominal 90 % interval of the first k
+calibrations pooled (an equal mixture of their posterior draws) holds the truth, and the mean width.
+k = 1 is the single calibration of the default first seed.
+
+  /usr/bin/python3 bench/calibration/pooled_coverage.py --bases 500,600,700 --pool 3 --out bench/out/pooled_cov
+
+Targets and calibrations already in --out are reused. About 1 min of YADE and K x 75 s of demcal per
+target on 2 cores. Needs yade and build/demcal.
+"""
+import argparse
+import csv
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from loose_yade_coverage import ROOT, TRUTH, make_target  # noqa: E402
+
+
+def quantile(values, q):
+    """Linear interpolation between order statistics, as the calibration's own summary."""
+    v = sorted(values)
+    pos = q * (len(v) - 1)
+    lo = int(pos)
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (pos - lo) * (v[hi] - v[lo])
+
+
+def draws(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {p: [float(r[p]) for r in rows] for p in TRUTH}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bases", required=True, help="comma-separated seed bases B (YADE seeds B+1..B+6 per target)")
+    ap.add_argument("--pool", type=int, default=3)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args()
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    bases = [int(b) for b in args.bases.split(",")]
+    results = []  # (base, {k: {parameter: (q05, q50, q95)}})
+    for n, base in enumerate(bases):
+        target = os.path.join(out, f"yade_loose_50kpa_seeds{base + 1}.csv")
+        cal = os.path.join(out, f"cal_{base + 1}")
+        print(f"target {n + 1}/{len(bases)}: YADE seeds {base + 1}-{base + 6}", file=sys.stderr, flush=True)
+        make_target(base, target)
+        if not os.path.exists(os.path.join(cal, "bayes", "posterior_summary.csv")):
+            subprocess.run(["bench/calibration/loose_yade.sh", cal, target, "--pool", str(args.pool)], cwd=ROOT, check=True,
+                           env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
+        each = [draws(os.path.join(cal, "bayes", f"calibration_{k + 1}", "posterior_samples.csv")) for k in range(args.pool)]
+        by_k = {}
+        for k in range(1, args.pool + 1):
+            # An equal mixture: as many draws from each calibration, picked evenly (as --pool writes them).
+            fewest = min(len(e["material.friction_deg"]) for e in each[:k])
+            pick = lambda v: [v[(2 * i + 1) * len(v) // (2 * fewest)] for i in range(fewest)]  # noqa: E731
+            by_k[k] = {p: tuple(quantile(sum((pick(e[p]) for e in each[:k]), []), q) for q in (0.05, 0.5, 0.95)) for p in TRUTH}
+        results.append((base, by_k))
+
+    with open(os.path.join(out, "coverage.csv"), "w") as f:
+        f.write("seeds,calibrations,parameter,truth,q05,q50,q95,covered\n")
+        for base, by_k in results:
+            for k, post in by_k.items():
+                for p, truth in TRUTH.items():
+                    lo, mid, hi = post[p]
+                    f.write(f"{base + 1}-{base + 6},{k},{p},{truth},{lo},{mid},{hi},{int(lo <= truth <= hi)}\n")
+    print("| calibrations pooled | friction covered | mean friction 90 % width (deg) | E covered | mean E 90 % width (MPa) |")
+    print("|---|---|---|---|---|")
+    for k in range(1, args.pool + 1):
+        cells = []
+        for p, truth in TRUTH.items():
+            inside = sum(by_k[k][p][0] <= truth <= by_k[k][p][2] for _, by_k in results)
+            width = sum(by_k[k][p][2] - by_k[k][p][0] for _, by_k in results) / len(results)
+            cells += [f"{inside} of {len(results)}", f"{width / (1e6 if p == 'material.young_pa' else 1):.2f}"]
+        print(f"| {k} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
