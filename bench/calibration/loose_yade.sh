@@ -7,7 +7,7 @@
 # Usage: bench/calibration/loose_yade.sh [OUT_DIR] [TARGET.csv] (default bench/out/loose_yade and that
 # target; another target made the same way, from other YADE seeds, tests another draw of the target).
 # METHODS=bayes skips least squares. Arguments after the target go to the Bayesian calibration (e.g.
-# --pool 3 or --first-seed 2001). About 5 min on 2 cores.
+# --pool 3 or --first-seed 2001); DEMCAL=path runs another demcal binary. About 5 min on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out="${1:-bench/out/loose_yade}"
@@ -16,11 +16,11 @@ mkdir -p "$out"
 spec=experiments/jimenez/dense_calibration.toml
 common=(--set triaxial.compaction_friction_deg=20 --param material.friction_deg:10:40 --param material.young_pa:5e6:2e8:log
         --target "$target@50e3" --target-replicas 6 --db "$out/demcal.sqlite")
-./build/demcal calibrate "$spec" "${common[@]}" --method bayes --out "$out/bayes" "${@:3}" 2>&1 | tail -6
+"${DEMCAL:-./build/demcal}" calibrate "$spec" "${common[@]}" --method bayes --out "$out/bayes" "${@:3}" 2>&1 | tail -6
 echo "truth: friction 30, E 60e6"
 cat "$out/bayes/posterior_summary.csv"
 [ "${METHODS:-all}" = bayes ] && exit 0
-./build/demcal calibrate "$spec" "${common[@]}" --method least-squares --seeds 3 --budget 60 --out "$out/least_squares" 2>&1 | tail -3
+"${DEMCAL:-./build/demcal}" calibrate "$spec" "${common[@]}" --method least-squares --seeds 3 --budget 60 --out "$out/least_squares" 2>&1 | tail -3
 python3 -c "
 import json; b = json.load(open('$out/least_squares/best.json'))
 for k in b['parameters']: print('least squares', k, b['parameters'][k], '+-', b['interval_95_halfwidths'][k], '|', b['identification'][k])"
