@@ -8,6 +8,7 @@ set -u
 demcal="$1"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/kill_when_stored.sh"
 small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
 
 "$demcal" run "${small[@]}" --set triaxial.final_axial_strain=0.03 --set material.friction_deg=26 --seed 77 --out "$work/t" >/dev/null 2>&1 || fail "target run"
@@ -31,13 +32,8 @@ assert 15 <= q05 <= q50 <= q95 <= 40, (q05, q50, q95)
 assert float(r['rhat']) > 0.99 and float(r['ess']) > 0, r
 PY
 
-"$demcal" "${args[@]}" --threads 2 --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1 &
-pid=$!
-for _ in $(seq 1 600); do
-  n=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 5 ] && break; sleep 0.05
-done
-kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-stored=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")
+mkdir -p "$work/b"
+kill_when_stored "$work/b/db.sqlite" 5 600 0.05 -- "$demcal" "${args[@]}" --threads 2 --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1
 [ "$(sqlite3 "$work/b/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after kill"
 [ -e "$work/b/out/posterior_summary.csv" ] && fail "the killed calibration had already finished; nothing was tested"
 "$demcal" "${args[@]}" --threads 2 --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b2" 2>&1 || fail "resumed: $(tail -3 "$work/log_b2")"
@@ -61,13 +57,11 @@ for k in "${!args2[@]}"; do [ "${args2[$k]}" = --rounds ] && args2[$((k + 1))]=2
 "$demcal" "${args2[@]}" --threads 2 --db "$work/d/db.sqlite" --out "$work/d/out" > "$work/log_d" 2>&1 || fail "two rounds: $(tail -3 "$work/log_d")"
 design2=$(( $(wc -l < "$work/d/out/design.csv") - 1 ))
 [ "$design2" -ge 13 ] || fail "the two-round calibration stopped before its adaptive rounds ($design2 runs)"
-"$demcal" "${args2[@]}" --threads 1 --db "$work/e/db.sqlite" --out "$work/e/out" > "$work/log_e1" 2>&1 &
-pid=$!
-for _ in $(seq 1 3000); do
-  n=$(sqlite3 "$work/e/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 12 ] && break; sleep 0.005
-done
-kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-stored2=$(sqlite3 "$work/e/db.sqlite" "SELECT COUNT(*) FROM runs")
+stored_replicates=$stored
+mkdir -p "$work/e"
+kill_when_stored "$work/e/db.sqlite" 12 3000 0.005 -- "$demcal" "${args2[@]}" --threads 1 --db "$work/e/db.sqlite" --out "$work/e/out" > "$work/log_e1" 2>&1
+stored2=$stored
+stored=$stored_replicates
 [ "$stored2" -ge 12 ] && [ "$stored2" -lt "$design2" ] ||
   fail "the kill did not land in the adaptive rounds ($stored2 runs stored of a design of $design2); nothing was tested"
 [ "$(sqlite3 "$work/e/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after the kill in an adaptive round"

@@ -6,6 +6,7 @@ set -u
 demcal="$1"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/kill_when_stored.sh"
 small=(--set sample.particles=150 --set triaxial.strain_rate_per_s=0.02)
 
 "$demcal" run "${small[@]}" --set triaxial.final_axial_strain=0.03 --set material.friction_deg=26 --seed 77 --out "$work/t" >/dev/null 2>&1 || fail "target run"
@@ -15,13 +16,8 @@ args=(calibrate "$spec" --method least-squares --param material.friction_deg:15:
 
 "$demcal" "${args[@]}" --db "$work/a/db.sqlite" --out "$work/a/out" > "$work/log_a" 2>&1 || fail "uninterrupted: $(tail -3 "$work/log_a")"
 
-"$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1 &
-pid=$!
-for _ in $(seq 1 600); do
-  n=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs" 2>/dev/null || echo 0); [ "${n:-0}" -ge 6 ] && break; sleep 0.05
-done
-kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-stored=$(sqlite3 "$work/b/db.sqlite" "SELECT COUNT(*) FROM runs")
+mkdir -p "$work/b"
+kill_when_stored "$work/b/db.sqlite" 6 600 0.05 -- "$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b1" 2>&1
 [ "$(sqlite3 "$work/b/db.sqlite" 'PRAGMA integrity_check')" = ok ] || fail "integrity_check after kill"
 [ -e "$work/b/out/best.json" ] && fail "the killed calibration had already finished; nothing was tested"
 "$demcal" "${args[@]}" --db "$work/b/db.sqlite" --out "$work/b/out" > "$work/log_b2" 2>&1 || fail "resumed: $(tail -3 "$work/log_b2")"
