@@ -68,7 +68,8 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   return o;
 }
 
-int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
+int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c,
+                    std::vector<Verdict>* verdicts) {
   BayesOptions o = bayes_options(problem, c);
   DemSimulator sim(problem, c.first_seed, registry, c.parallelism, kPhysicsId);
   const BayesProblem bp = bayes_problem(problem, c.emulate_conditions);
@@ -157,6 +158,7 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
     const Parameter& p = problem.parameters[j];
     rep.parameters.push_back({p.name, p.lower, p.upper, p.log_scale, pp[j].mean, pp[j].sd, pp[j].q05, pp[j].q50, pp[j].q95,
                               pp[j].map, res.posterior[j].rhat, res.posterior[j].ess, res.posterior[j].identification.text()});
+    if (verdicts) verdicts->push_back(res.posterior[j].identification.verdict());
     if (!res.posterior[j].identification.identified() || !res.posterior[j].identification.notes.empty())
       std::fprintf(stderr, "note: %s %s\n", p.name.c_str(), res.posterior[j].identification.text().c_str());
   }

@@ -3,9 +3,11 @@
 // outputs and report (calibrate/bayes.hpp has the method).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "bayes.hpp"
 #include "calibration.hpp"
+#include "identification.hpp"
 #include "registry.hpp"
 
 namespace demcal {
@@ -29,7 +31,9 @@ struct BayesCommandOptions {
 // The method's options from the command's, checked against the problem (SpecError naming the flag).
 BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommandOptions& options);
 // Returns the exit status; SpecError for options that cannot work.
-int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& options);
+// verdicts, when given: each parameter's (for a pooled calibration to count, never read back from text).
+int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& options,
+                    std::vector<Verdict>* verdicts = nullptr);
 // options.pool calibrations, each with its own first seed (1000 apart) in OUT/calibration_k, their
 // posteriors pooled as an equal mixture in OUT (posterior_samples.csv, posterior_summary.csv,
 // report.md): the interval then carries the variance of the calibration's own draw.

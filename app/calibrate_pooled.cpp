@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "bayes_outputs.hpp"
 #include "calibrate_bayes.hpp"
 #include "prediction.hpp"
 #include "run_outputs.hpp"
@@ -15,19 +16,6 @@ namespace fs = std::filesystem;
 namespace demcal {
 
 namespace {
-
-struct Interval {
-  double mean = 0, sd = 0, q05 = 0, q50 = 0, q95 = 0;
-};
-
-Interval interval_of(const std::vector<double>& v) {
-  Interval r;
-  for (double x : v) r.mean += x / static_cast<double>(v.size());
-  for (double x : v) r.sd += (x - r.mean) * (x - r.mean) / static_cast<double>(v.size() - 1);
-  r.sd = std::sqrt(r.sd);
-  r.q05 = sample_quantile(v, 0.05), r.q50 = sample_quantile(v, 0.5), r.q95 = sample_quantile(v, 0.95);
-  return r;
-}
 
 std::vector<double> draws_of(const PosteriorDraws& d, size_t parameter) {
   std::vector<double> v;
@@ -66,30 +54,13 @@ std::string pooled_samples_csv(const std::vector<std::string>& paths) {
   return out;
 }
 
-// Whether one calibration's posterior_summary.csv calls a parameter identified (its last column,
-// after the eleventh comma, starts with "identified").
-bool identified_in(const fs::path& summary, const std::string& parameter) {
-  std::ifstream in(summary);
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    if (line.rfind(parameter + ",", 0) != 0) continue;
-    size_t at = 0;
-    for (int commas = 0; commas < 11 && at != std::string::npos; ++commas) at = line.find(',', at + 1);
-    if (at == std::string::npos) return false;
-    std::string verdict = line.substr(at + 1);
-    if (!verdict.empty() && verdict.front() == '"') verdict.erase(0, 1);
-    return verdict.rfind("identified", 0) == 0;
-  }
-  return false;
-}
-
 }  // namespace
 
 int calibrate_bayes_pooled(const CalibrationProblem& problem, Registry& registry, const BayesCommandOptions& c) {
   const fs::path dir(c.out_dir);
   std::vector<std::string> samples;
   std::vector<PosteriorDraws> draws;
+  std::vector<std::vector<Verdict>> verdicts(c.pool);
   for (int k = 0; k < c.pool; ++k) {
     BayesCommandOptions one = c;
     one.pool = 1;
@@ -98,7 +69,7 @@ int calibrate_bayes_pooled(const CalibrationProblem& problem, Registry& registry
     fs::create_directories(one.out_dir);
     std::fprintf(stderr, "calibration %d of %d (first seed %llu): %s\n", k + 1, c.pool,
                  static_cast<unsigned long long>(one.first_seed), one.out_dir.c_str());
-    if (const int status = calibrate_bayes(problem, registry, one); status != 0) return status;
+    if (const int status = calibrate_bayes(problem, registry, one, &verdicts[k]); status != 0) return status;
     samples.push_back((fs::path(one.out_dir) / "posterior_samples.csv").string());
     draws.push_back(read_posterior_samples(samples.back()));
   }
@@ -109,15 +80,15 @@ int calibrate_bayes_pooled(const CalibrationProblem& problem, Registry& registry
   std::string table = "| parameter | pooled median [90 %] | pooled sd | width over one calibration's | each calibration: median [90 %] | identified in |\n"
                       "|---|---|---|---|---|---|\n";
   for (size_t j = 0; j < pooled.names.size(); ++j) {
-    const Interval all = interval_of(draws_of(pooled, j));
+    const PhysicalPosterior all = draw_summary(draws_of(pooled, j));
     double single_width = 0;
     int identified = 0;
     std::string each;
     for (int k = 0; k < c.pool; ++k) {
-      const Interval one = interval_of(draws_of(draws[k], j));
+      const PhysicalPosterior one = draw_summary(draws_of(draws[k], j));
       single_width += (one.q95 - one.q05) / c.pool;
       each += fmt::format("{}{:.4g} [{:.4g}, {:.4g}]", k ? "; " : "", one.q50, one.q05, one.q95);
-      identified += identified_in(fs::path(samples[k]).parent_path() / "posterior_summary.csv", pooled.names[j]);
+      identified += verdicts[k].at(j) == Verdict::identified;
     }
     const double ratio = (all.q95 - all.q05) / single_width;
     summary += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{:.17g},{:.17g},{}\n", pooled.names[j], all.mean, all.sd,

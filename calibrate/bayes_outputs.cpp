@@ -16,17 +16,22 @@ std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) 
 nlohmann::ordered_json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); }
 }  // namespace
 
+PhysicalPosterior draw_summary(const std::vector<double>& v) {
+  PhysicalPosterior pp;
+  for (double x : v) pp.mean += x / v.size();
+  for (double x : v) pp.sd += (x - pp.mean) * (x - pp.mean) / (v.size() - 1);
+  pp.sd = std::sqrt(pp.sd);
+  pp.q05 = sample_quantile(v, 0.05), pp.q50 = sample_quantile(v, 0.5), pp.q95 = sample_quantile(v, 0.95);
+  return pp;
+}
+
 std::vector<PhysicalPosterior> physical_posterior(const CalibrationProblem& pr, const BayesResult& r) {
   std::vector<PhysicalPosterior> out;
   for (size_t j = 0; j < pr.parameters.size(); ++j) {
     std::vector<double> v;
     for (const auto& c : r.chains.chains)
       for (const auto& p : c) v.push_back(from_unit(pr.parameters[j], p[j]));
-    PhysicalPosterior pp;
-    for (double x : v) pp.mean += x / v.size();
-    for (double x : v) pp.sd += (x - pp.mean) * (x - pp.mean) / (v.size() - 1);
-    pp.sd = std::sqrt(pp.sd);
-    pp.q05 = sample_quantile(v, 0.05), pp.q50 = sample_quantile(v, 0.5), pp.q95 = sample_quantile(v, 0.95);
+    PhysicalPosterior pp = draw_summary(v);
     pp.map = from_unit(pr.parameters[j], r.map[j]);
     out.push_back(pp);
   }

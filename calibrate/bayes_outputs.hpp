@@ -15,6 +15,8 @@ namespace demcal {
 struct PhysicalPosterior {  // per parameter, physical units
   double mean = 0, sd = 0, q05 = 0, q50 = 0, q95 = 0, map = 0;
 };
+// Mean, sd and 5/50/95 % of draws (map left 0).
+PhysicalPosterior draw_summary(const std::vector<double>& draws);
 std::vector<PhysicalPosterior> physical_posterior(const CalibrationProblem& problem, const BayesResult& result);
 
 struct SobolTable {
