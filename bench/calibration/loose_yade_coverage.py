@@ -23,14 +23,18 @@ TRUTH = {"material.friction_deg": 30.0, "material.young_pa": 60e6}
 SPEC = "experiments/jimenez/dense_calibration.toml"
 
 
-def make_target(base, path):
+LOOSE_SETS = ("material.friction_deg=30", "material.young_pa=60e6", "triaxial.compaction_friction_deg=20")
+
+
+def make_target(base, path, sets=LOOSE_SETS):
     if os.path.exists(path):
         return
     seeds = ",".join(str(base + k) for k in range(1, 7))
-    subprocess.run(["/usr/bin/python3", "bench/yade/make_reference.py", SPEC, path, "--seeds", seeds,
-                    "--max-strain", "0.05", "--jobs", "2", "--set", "material.friction_deg=30",
-                    "--set", "material.young_pa=60e6", "--set", "triaxial.compaction_friction_deg=20"],
-                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    command = ["/usr/bin/python3", "bench/yade/make_reference.py", SPEC, path, "--seeds", seeds, "--max-strain", "0.05",
+               "--jobs", "2"]
+    for s in sets:
+        command += ["--set", s]
+    subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
 
 
 def calibrate(target, out):

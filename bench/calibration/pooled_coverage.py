@@ -1,9 +1,14 @@
 #!/usr/bin/env python3
-"""Coverage of pooled calibrations on the cross-engine loose targets.
+"""Coverage of pooled calibrations on cross-engine targets, loose or dense.
 
-Each target is made as bench/calibration/loose_yade_coverage.py makes it (the mean curve of 6 fresh
-YADE runs at friction 30 degrees, E = 60 MPa, the dense calibration spec compacted at 20 degrees),
-then calibrated once by `demcal calibrate --pool K` (bench/calibration/loose_yade.sh with METHODS=bayes).
+--kind loose (the default): each target is made as bench/calibration/loose_yade_coverage.py makes it
+(the mean curve of 6 fresh YADE runs at friction 30 degrees, E = 60 MPa, the dense calibration spec
+compacted at 20 degrees), then calibrated once by `demcal calibrate --pool K`
+(bench/calibration/loose_yade.sh with METHODS=bayes).
+--kind dense: the README's main job on fresh targets: each the mean of 6 fresh YADE runs of
+experiments/jimenez/dense_calibration.toml at its truth (friction 27 degrees, E = 22 MPa, as
+reference/yade_dense_50kpa.csv), calibrated by `demcal calibrate` on that spec's own [calibration]
+table with --target in place of its reference and --pool K.
 From the same runs it counts, for k = 1 .. K, how often the nominal 90 % interval of the first k
 calibrations pooled (an equal mixture of their posterior draws) holds the truth, and the mean width.
 k = 1 is the single calibration of the default first seed.
@@ -20,7 +25,23 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from loose_yade_coverage import ROOT, TRUTH, make_target  # noqa: E402
+from loose_yade_coverage import LOOSE_SETS, ROOT, SPEC, TRUTH, make_target  # noqa: E402
+
+DENSE_TRUTH = {"material.friction_deg": 27.0, "material.young_pa": 22e6}
+DENSE_SETS = ("material.friction_deg=27", "material.young_pa=22e6")
+
+
+def calibrate(kind, target, cal, pool):
+    if os.path.exists(os.path.join(cal, "bayes", "posterior_summary.csv")):
+        return
+    if kind == "loose":
+        subprocess.run(["bench/calibration/loose_yade.sh", cal, target, "--pool", str(pool)], cwd=ROOT, check=True,
+                       env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
+        return
+    os.makedirs(cal, exist_ok=True)
+    subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", "--pool",
+                    str(pool), "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
+                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def quantile(values, q):
@@ -32,52 +53,52 @@ def quantile(values, q):
     return v[lo] + (pos - lo) * (v[hi] - v[lo])
 
 
-def draws(path):
+def draws(path, parameters):
     with open(path) as f:
         rows = list(csv.DictReader(f))
-    return {p: [float(r[p]) for r in rows] for p in TRUTH}
+    return {p: [float(r[p]) for r in rows] for p in parameters}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bases", required=True, help="comma-separated seed bases B (YADE seeds B+1..B+6 per target)")
     ap.add_argument("--pool", type=int, default=3)
+    ap.add_argument("--kind", choices=("loose", "dense"), default="loose")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     bases = [int(b) for b in args.bases.split(",")]
+    truth = TRUTH if args.kind == "loose" else DENSE_TRUTH
     results = []  # (base, {k: {parameter: (q05, q50, q95)}})
     for n, base in enumerate(bases):
-        target = os.path.join(out, f"yade_loose_50kpa_seeds{base + 1}.csv")
+        target = os.path.join(out, f"yade_{args.kind}_50kpa_seeds{base + 1}.csv")
         cal = os.path.join(out, f"cal_{base + 1}")
         print(f"target {n + 1}/{len(bases)}: YADE seeds {base + 1}-{base + 6}", file=sys.stderr, flush=True)
-        make_target(base, target)
-        if not os.path.exists(os.path.join(cal, "bayes", "posterior_summary.csv")):
-            subprocess.run(["bench/calibration/loose_yade.sh", cal, target, "--pool", str(args.pool)], cwd=ROOT, check=True,
-                           env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
-        each = [draws(os.path.join(cal, "bayes", f"calibration_{k + 1}", "posterior_samples.csv")) for k in range(args.pool)]
+        make_target(base, target, LOOSE_SETS if args.kind == "loose" else DENSE_SETS)
+        calibrate(args.kind, target, cal, args.pool)
+        each = [draws(os.path.join(cal, "bayes", f"calibration_{k + 1}", "posterior_samples.csv"), truth) for k in range(args.pool)]
         by_k = {}
         for k in range(1, args.pool + 1):
             # An equal mixture: as many draws from each calibration, picked evenly (as --pool writes them).
             fewest = min(len(e["material.friction_deg"]) for e in each[:k])
             pick = lambda v: [v[(2 * i + 1) * len(v) // (2 * fewest)] for i in range(fewest)]  # noqa: E731
-            by_k[k] = {p: tuple(quantile(sum((pick(e[p]) for e in each[:k]), []), q) for q in (0.05, 0.5, 0.95)) for p in TRUTH}
+            by_k[k] = {p: tuple(quantile(sum((pick(e[p]) for e in each[:k]), []), q) for q in (0.05, 0.5, 0.95)) for p in truth}
         results.append((base, by_k))
 
     with open(os.path.join(out, "coverage.csv"), "w") as f:
         f.write("seeds,calibrations,parameter,truth,q05,q50,q95,covered\n")
         for base, by_k in results:
             for k, post in by_k.items():
-                for p, truth in TRUTH.items():
+                for p, t in truth.items():
                     lo, mid, hi = post[p]
-                    f.write(f"{base + 1}-{base + 6},{k},{p},{truth},{lo},{mid},{hi},{int(lo <= truth <= hi)}\n")
+                    f.write(f"{base + 1}-{base + 6},{k},{p},{t},{lo},{mid},{hi},{int(lo <= t <= hi)}\n")
     print("| calibrations pooled | friction covered | mean friction 90 % width (deg) | E covered | mean E 90 % width (MPa) |")
     print("|---|---|---|---|---|")
     for k in range(1, args.pool + 1):
         cells = []
-        for p, truth in TRUTH.items():
-            inside = sum(by_k[k][p][0] <= truth <= by_k[k][p][2] for _, by_k in results)
+        for p, t in truth.items():
+            inside = sum(by_k[k][p][0] <= t <= by_k[k][p][2] for _, by_k in results)
             width = sum(by_k[k][p][2] - by_k[k][p][0] for _, by_k in results) / len(results)
             cells += [f"{inside} of {len(results)}", f"{width / (1e6 if p == 'material.young_pa' else 1):.2f}"]
         print(f"| {k} | " + " | ".join(cells) + " |")
