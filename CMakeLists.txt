@@ -69,6 +69,7 @@ function(demcal_flags target)
   endif()
 endfunction()
 
+add_subdirectory(records)
 add_subdirectory(engine)
 add_subdirectory(experiments)
 add_subdirectory(uq)

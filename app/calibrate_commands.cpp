@@ -88,8 +88,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   const CalibrationMethod flag = o.method.empty() ? CalibrationMethod::not_given : parse_calibration_method(o.method, "--method " + o.method);
   // Flags win over the spec's [calibration] table, item by item.
   const CalibrationTable table = load_calibration_table(o.spec_path);
-  const CalibrationMethod method = flag != CalibrationMethod::not_given ? flag
-                                   : table.method != CalibrationMethod::not_given ? table.method : CalibrationMethod::bayes;
+  const CalibrationMethod method = flag != CalibrationMethod::not_given ? flag : table.method;
   const bool bayes = method == CalibrationMethod::bayes;
   if (bayes && o.seeds > 0) throw SpecError("--seeds: for --method least-squares; the Bayesian method measures the noise with --replicates");
   if (!bayes && o.bayes.pool != 1) throw SpecError("--pool: pools Bayesian calibrations (--method bayes); least squares has no posterior to pool");
@@ -99,11 +98,11 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   if (o.params.empty()) problem.parameters = table.parameters;
   for (const std::string& t : o.targets) problem.targets.push_back(read_lab_target(t));
   if (o.targets.empty()) problem.targets = table.targets;
-  const int seeds = o.seeds > 0 ? o.seeds : (table.seeds > 0 ? table.seeds : 3);
-  const long budget = o.budget > 0 ? o.budget : (table.budget > 0 ? table.budget : 60);
+  const int seeds = o.seeds > 0 ? o.seeds : table.seeds;
+  const long budget = o.budget > 0 ? o.budget : table.budget;
   problem.seeds = replica_seeds(o.first_seed, seeds);
   if (o.target_replicas != 0 && !(o.target_replicas >= 1)) throw SpecError("--target-replicas: expected a number >= 1");
-  problem.target_replicas = o.target_replicas > 0 ? o.target_replicas : (table.target_replicas > 0 ? table.target_replicas : 1);
+  problem.target_replicas = o.target_replicas > 0 ? o.target_replicas : table.target_replicas;
   const double relative_density = load_spec(o.spec_path, problem.overrides).relative_density;
   check_problem(problem);  // everything is validated before the first simulation
   const long per_eval = static_cast<long>(problem.seeds.size() * problem.targets.size());
@@ -115,9 +114,9 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   BayesCommandOptions b = o.bayes;
   if (bayes) {
     b.first_seed = o.first_seed, b.parallelism = {o.threads, o.threads_per_run}, b.out_dir = o.out_dir, b.command = command;
-    b.replicates = o.replicates > 0 ? o.replicates : (table.replicates > 0 ? table.replicates : 20);
+    b.replicates = o.replicates > 0 ? o.replicates : table.replicates;
     // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
-    const long given = o.budget > 0 ? o.budget : table.budget;
+    const long given = o.budget > 0 ? o.budget : table.budget_given ? table.budget : 0;
     b.max_runs = given > 0 ? (b.emulate_conditions ? given : given / static_cast<long>(problem.targets.size())) : 0;
     bayes_options(problem, b);  // bad options are bad input, found before anything is created
   }

@@ -16,6 +16,7 @@
 #include "run_outputs.hpp"
 #include "shear_box.hpp"
 #include "study.hpp"
+#include "study_table.hpp"
 
 namespace fs = std::filesystem;
 using namespace demcal;
@@ -88,8 +89,7 @@ int main(int argc, char** argv) {
               << "# contact laws\n" << describe_contact_laws();
   });
   app.add_subcommand("fields", "list the run scalars and curve columns every run reports, with units and meanings")->callback([] {
-    std::cout << describe_run_outputs() << "# shear-box curve columns: shear_curve.csv, run.h5 /shear_box (experiments/shear_box.hpp)\n";
-    for (const char* c : kShearColumns) std::cout << c << "\n";
+    std::cout << describe_run_outputs();
   });
 
   StudyOptions rep, cov;
@@ -113,8 +113,8 @@ int main(int argc, char** argv) {
   CLI::App* cov_study = app.add_subcommand("cov-study", "spec over particle counts and seeds: cov.csv, critical.json, report.md");
   study_flags(cov_study, cov, "out/cov-study");
   cov_study->add_option("--sizes", cov.sizes, "particle counts, e.g. 500,1000,2000")->delimiter(',');
-  cov_study->add_option("--threshold", cov.threshold, "cov_ci threshold for the critical N (default 0.05)");
-  cov_study->add_option("--quantities", cov.quantities, "quantities for the critical N (default E0_pa,q_ult_pa)")->delimiter(',');
+  cov_study->add_option("--threshold", cov.threshold, "cov_ci threshold for the critical N (default: [study] threshold, else " + study_key_default("threshold") + ")");
+  cov_study->add_option("--quantities", cov.quantities, "quantities for the critical N (default: [study] quantities, else " + study_key_default("quantities") + ")")->delimiter(',');
   SweepOptions swp;
   CLI::App* sweep = app.add_subcommand("sweep", "a spec key (or a grid of two) over values, replicated over seeds: points.csv, runs.csv, report.md");
   study_flags(sweep, swp.study, "out/sweep");
@@ -129,18 +129,18 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("spec", cal.spec_path, "spec file (TOML)")->capture_default_str();
   calibrate_cmd->add_option("--param", cal.params, "name:lower:upper[:log] (repeatable; default: [calibration] parameters)");
   calibrate_cmd->add_option("--target", cal.targets, "lab curve FILE@CONFINING_PA[@e0=E or @relative_density=DR] (repeatable; default: [calibration] targets); a state brings that target's runs to it by their compaction friction, found before any run");
-  calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else 3)");
-  calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target curve is the mean curve of: it sets the target's noise and, with --method bayes, what such a mean does to its peak (default: [calibration] target_replicas, else 1)");
+  calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else " + calibration_key_default("seeds") + ")");
+  calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target curve is the mean curve of: it sets the target's noise and, with --method bayes, what such a mean does to its peak (default: [calibration] target_replicas, else " + calibration_key_default("target_replicas") + ")");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
-  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else 60)");
+  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else " + calibration_key_default("budget") + " with least squares and no cap with bayes)");
   calibrate_cmd->add_option("--threads", cal.threads, "runs at once (default: the cores over --threads-per-run)");
   calibrate_cmd->add_option("--threads-per-run", cal.threads_per_run, "engine threads of each run (results do not depend on it)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   calibrate_cmd->add_option("--set", cal.sets, "override a spec value, section.key=value (repeatable)");
   calibrate_cmd->add_option("--db", cal.db_path, "run database (default: demcal.sqlite in the output folder's parent)");
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
-  calibrate_cmd->add_option("--method", cal.method, "bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv, report.md) or least-squares (maximin design + Ceres, linearised intervals: best.json, evaluations.csv); default: [calibration] method, else bayes");
-  calibrate_cmd->add_option("--replicates", cal.replicates, "bayes: runs at the box centre that measure the packing noise (default: [calibration] replicates, else 20)");
+  calibrate_cmd->add_option("--method", cal.method, "bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv, report.md) or least-squares (maximin design + Ceres, linearised intervals: best.json, evaluations.csv); default: [calibration] method, else " + calibration_key_default("method"));
+  calibrate_cmd->add_option("--replicates", cal.replicates, "bayes: runs at the box centre that measure the packing noise (default: [calibration] replicates, else " + calibration_key_default("replicates") + ")");
   calibrate_cmd->add_option("--initial-runs", cal.bayes.initial_runs, "bayes: maximin design size (default 10 per parameter, and per condition with --emulate-conditions)");
   calibrate_cmd->add_flag("--emulate-conditions", cal.bayes.emulate_conditions,
                           "bayes: the emulators take each test's confining stress and void ratio (or relative density) as inputs "

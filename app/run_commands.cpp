@@ -39,6 +39,7 @@
 #include "report.hpp"
 #include "run_h5.hpp"
 #include "run_outputs.hpp"
+#include "simulator.hpp"
 #include "spec.hpp"
 #include "study.hpp"
 #include "sweep.hpp"
@@ -109,7 +110,9 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   }
   ProgressFn progress = terminal_progress();
   FabricRecorder fabric(fabric_step, FabricOptions{.fine_radius_below_m = fine_radius_threshold_m(spec)});
-  TriaxialResult result = run_triaxial(spec, seed, progress, threads, fabric_step > 0 ? fabric.observer() : ShearObserver{});
+  if (fabric_step > 0 && spec.simulator.enabled())
+    throw SpecError(spec_path + ": --fabric records demcal's own contact network; the spec's [simulator] runs another engine");
+  TriaxialResult result = simulate_triaxial(spec, seed, key, progress, threads, fabric_step > 0 ? fabric.observer() : ShearObserver{});
   if (progress) std::fprintf(stderr, "\r\033[K");
   if (result.outcome.status == RunStatus::bad_input) {  // nothing written, and no empty folder left behind
     if (!out_existed) fs::remove(out_dir, ec);

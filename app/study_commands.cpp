@@ -31,6 +31,7 @@
 #include "model_comparison.hpp"
 #include "model_comparison_report.hpp"
 #include "curve_metrics.hpp"
+#include "study_table.hpp"
 #include "fabric_report.hpp"
 #include "grain_generator.hpp"
 #include "registry.hpp"
@@ -101,7 +102,6 @@ int study_command(const std::string& kind, StudyOptions o, const std::string& co
     if (o.threshold < 0) o.threshold = d.threshold;
     if (!(o.threshold > 0 && o.threshold < 1)) throw SpecError("--threshold: expected a number in (0, 1)");
     if (o.quantities.empty()) o.quantities = d.quantities;
-    if (o.quantities.empty()) o.quantities = {"E0_pa", "q_ult_pa"};
     for (const auto& q : o.quantities)
       if (std::find(kStudyQuantities.begin(), kStudyQuantities.end(), q) == kStudyQuantities.end())
         throw SpecError("--quantities: unknown quantity '" + q + "' (expected one of " + study_quantity_names() + ")");

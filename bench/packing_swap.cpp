@@ -4,7 +4,7 @@
 //   demcal_packing_swap compact SPEC SEED PACKING.csv [section.key=value ...]
 //       compacts the sample as `demcal run` does and writes its spheres and walls;
 //   demcal_packing_swap shear SPEC PACKING.csv OUTDIR [section.key=value ...]
-//       shears the packing in a file (this tool's or bench/yade/triaxial.py packing_out=) as
+//       shears the packing in a file (this tool's or simulators/yade/triaxial.py packing_out=) as
 //       `demcal run` shears, and writes OUTDIR/curve.csv;
 //   demcal_packing_swap cloud SPEC SEED CLOUD.csv [section.key=value ...]
 //       writes the loose cloud a run starts from, in the same format (walls: the cloud's box);

@@ -39,7 +39,7 @@ def shear(n, strain, out):
         dem = json.load(f)['shear_particle_steps_per_s']
     y = os.path.join(out, f'shear_yade_{n}')
     os.makedirs(y, exist_ok=True)
-    sh(['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'bench', 'yade', 'triaxial.py'), SPEC, '1', y,
+    sh(['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'simulators', 'yade', 'triaxial.py'), SPEC, '1', y,
         f'sample.particles={n}', f'triaxial.final_axial_strain={strain}'], os.path.join(y, 'log.txt'))
     with open(os.path.join(y, 'summary.json')) as f:
         yade = json.load(f)['shear_particle_steps_per_s']

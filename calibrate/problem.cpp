@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "option_table.hpp"
 #include "run_outputs.hpp"
 
 namespace demcal {
@@ -32,94 +33,91 @@ Parameter parse_parameter(const std::string& flag) {
   return p;
 }
 
-namespace {
-// Every key of [calibration]: the parser below accepts these and no others.
-const TableKeyDoc kCalibrationKeys[] = {
-    {"parameters", "array of tables", "none (then --param)",
-     "{ name = \"section.key\", lower = L, upper = U, scale = \"linear\" or \"log\" } per tuned spec key"},
-    {"targets", "array of tables", "none (then --target)", "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve, and optionally the test's own state at the start of shearing, void_ratio = E or relative_density = DR (each target's runs are compacted to it)"},
-    {"method", "\"bayes\" or \"least-squares\"", "\"bayes\"", "how to calibrate (--method wins)"},
-    {"seeds", "an integer >= 1", "3", "least squares: replicas per evaluation (the same seeds every time)"},
-    {"replicates", "an integer >= 1", "20", "bayes: runs at the box centre that measure the packing noise"},
-    {"budget", "an integer >= 1", "60 (least squares), none (bayes)", "simulations at most"},
-    {"target_replicas", "a number >= 1", "1", "how many specimens or runs each target is the mean of"},
-};
-}  // namespace
-
-std::string describe_calibration_keys() { return describe_table_keys("calibration", kCalibrationKeys); }
-
 CalibrationMethod parse_calibration_method(const std::string& text, const std::string& where) {
   if (text == "bayes") return CalibrationMethod::bayes;
   if (text == "least-squares") return CalibrationMethod::least_squares;
   throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
 }
 
-CalibrationTable load_calibration_table(const std::string& spec_path) {
-  toml::table root;
-  try {
-    root = toml::parse_file(spec_path);
-  } catch (const toml::parse_error& e) {
-    throw SpecError(spec_path + ": not valid TOML: " + std::string(e.description()));
+namespace {
+
+void read_parameters(CalibrationTable& c, const KeyValue& v) {
+  for (const toml::node& item : *v.value.as_array()) {
+    const toml::table& e = *item.as_table();
+    for (auto&& [k, x] : e)
+      if (k != "name" && k != "lower" && k != "upper" && k != "scale")
+        throw SpecError(v.where + ": unknown parameter key '" + std::string(k.str()) + "' (known: name, lower, upper, scale)");
+    const auto name = e["name"].value<std::string>();
+    const auto lo = e["lower"].value<double>(), hi = e["upper"].value<double>();
+    const std::string scale = e["scale"].value_or(std::string("linear"));
+    if (!name || !lo || !hi || (scale != "linear" && scale != "log"))
+      throw SpecError(v.where + ": each parameter needs name, lower, upper and optionally scale = \"linear\" or \"log\", e.g. "
+                      "{ name = \"material.friction_deg\", lower = 10.0, upper = 45.0 }");
+    c.parameters.push_back({*name, *lo, *hi, scale == "log"});
   }
-  CalibrationTable c;
-  const toml::table* t = root["calibration"].as_table();
-  if (!t) return c;
-  const std::filesystem::path folder = std::filesystem::path(spec_path).parent_path();
-  for (auto&& [k, v] : *t) {
-    const std::string key(k.str()), where = spec_path + ": key 'calibration." + key + "'";
-    if (key == "parameters" || key == "targets") {
-      const toml::array* a = v.as_array();
-      if (!a) throw SpecError(where + ": expected an array of tables");
-      for (auto& item : *a) {
-        const toml::table* e = item.as_table();
-        if (!e) throw SpecError(where + ": expected tables, e.g. { name = \"material.friction_deg\", lower = 10.0, upper = 45.0 }");
-        if (key == "parameters") {
-          Parameter p;
-          auto name = (*e)["name"].value<std::string>();
-          auto lo = (*e)["lower"].value<double>(), hi = (*e)["upper"].value<double>();
-          const std::string scale = (*e)["scale"].value_or(std::string("linear"));
-          if (!name || !lo || !hi || (scale != "linear" && scale != "log"))
-            throw SpecError(where + ": each parameter needs name, lower, upper and optionally scale = \"linear\" or \"log\"");
-          p.name = *name, p.lower = *lo, p.upper = *hi, p.log_scale = scale == "log";
-          c.parameters.push_back(p);
-        } else {
-          auto file = (*e)["file"].value<std::string>();
-          auto pa = (*e)["confining_pa"].value<double>();
-          if (!file || !pa) throw SpecError(where + ": each target needs file and confining_pa");
-          for (auto&& [tk, tv] : *e)
-            if (tk != "file" && tk != "confining_pa" && tk != "void_ratio" && tk != "relative_density")
-              throw SpecError(where + ": unknown target key '" + std::string(tk.str()) +
-                              "' (known: file, confining_pa, void_ratio, relative_density)");
-          const std::filesystem::path f(*file);
-          LabCurve target = read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa);
-          const toml::node* e0 = e->get("void_ratio");
-          const toml::node* dr = e->get("relative_density");
-          if (e0 && dr) throw SpecError(where + ": a target gives void_ratio or relative_density, not both");
-          if (e0 || dr) {
-            const auto v = (e0 ? e0 : dr)->value<double>();
-            if (!v) throw SpecError(where + ": " + (e0 ? "void_ratio" : "relative_density") + " must be a number");
-            set_target_state(target, fmt::format("{}={:.17g}", e0 ? "e0" : "relative_density", *v), where);
-          }
-          c.targets.push_back(std::move(target));
-        }
-      }
-    } else if (key == "target_replicas") {
-      if (!v.is_number() || !(*v.value<double>() >= 1)) throw SpecError(where + ": expected a number >= 1");
-      c.target_replicas = *v.value<double>();
-    } else if (key == "method") {
-      const auto m = v.value<std::string>();
-      if (!m) throw SpecError(where + ": expected \"bayes\" or \"least-squares\"");
-      c.method = parse_calibration_method(*m, where);
-    } else if (key == "seeds" || key == "budget" || key == "replicates") {
-      if (!v.is_integer() || *v.value<long>() < 1) throw SpecError(where + ": expected a positive integer");
-      if (key == "seeds") c.seeds = static_cast<int>(*v.value<long>());
-      else if (key == "replicates") c.replicates = static_cast<int>(*v.value<long>());
-      else c.budget = *v.value<long>();
-    } else {
-      throw SpecError(spec_path + ": unknown key 'calibration." + key + "' (known in [calibration]: " + known_table_keys(kCalibrationKeys) + ")");
+}
+
+void read_targets(CalibrationTable& c, const KeyValue& v) {
+  const std::filesystem::path folder = std::filesystem::path(v.spec_path).parent_path();
+  for (const toml::node& item : *v.value.as_array()) {
+    const toml::table& e = *item.as_table();
+    const auto file = e["file"].value<std::string>();
+    const auto pa = e["confining_pa"].value<double>();
+    if (!file || !pa) throw SpecError(v.where + ": each target needs file and confining_pa");
+    for (auto&& [tk, tv] : e)
+      if (tk != "file" && tk != "confining_pa" && tk != "void_ratio" && tk != "relative_density")
+        throw SpecError(v.where + ": unknown target key '" + std::string(tk.str()) +
+                        "' (known: file, confining_pa, void_ratio, relative_density)");
+    const std::filesystem::path f(*file);
+    LabCurve target = read_lab_curve((f.is_absolute() ? f : folder / f).string(), *pa);
+    const toml::node* e0 = e.get("void_ratio");
+    const toml::node* dr = e.get("relative_density");
+    if (e0 && dr) throw SpecError(v.where + ": a target gives void_ratio or relative_density, not both");
+    if (e0 || dr) {
+      const auto x = (e0 ? e0 : dr)->value<double>();
+      if (!x) throw SpecError(v.where + ": " + (e0 ? "void_ratio" : "relative_density") + " must be a number");
+      set_target_state(target, fmt::format("{}={:.17g}", e0 ? "e0" : "relative_density", *x), v.where);
     }
+    c.targets.push_back(std::move(target));
   }
-  return c;
+}
+
+constexpr double inf = INFINITY;
+
+// Every key of [calibration]; flags of `demcal calibrate` win over them, item by item.
+const OptionKey<CalibrationTable> kCalibrationKeys[] = {
+    {{"calibration", "parameters", KeyKind::table_list, nullptr, 0, 0, false, false,
+      "{ name = \"section.key\", lower = L, upper = U, scale = \"linear\" or \"log\" } per tuned spec key (not given: --param)"},
+     nullptr, read_parameters},
+    {{"calibration", "targets", KeyKind::table_list, nullptr, 0, 0, false, false,
+      "{ file = \"lab.csv\" (relative to the spec), confining_pa = P } per lab curve, and optionally the test's own state at the "
+      "start of shearing, void_ratio = E or relative_density = DR (each target's runs are compacted to it) (not given: --target)"},
+     nullptr, read_targets},
+    {{"calibration", "method", KeyKind::text, "\"bayes\"", 0, 0, false, false, "how to calibrate (--method wins)", "bayes|least-squares"},
+     nullptr, [](CalibrationTable& c, const KeyValue& v) { c.method = parse_calibration_method(*v.value.value<std::string>(), v.where); }},
+    {{"calibration", "seeds", KeyKind::integer, "3", 1, 1e6, false, false, "least squares: replicas per evaluation (the same seeds every time)"},
+     nullptr, [](CalibrationTable& c, const KeyValue& v) { c.seeds = static_cast<int>(*v.value.value<double>()); }},
+    {{"calibration", "replicates", KeyKind::integer, "20", 1, 1e6, false, false, "bayes: runs at the box centre that measure the packing noise"},
+     nullptr, [](CalibrationTable& c, const KeyValue& v) { c.replicates = static_cast<int>(*v.value.value<double>()); }},
+    {{"calibration", "budget", KeyKind::integer, "60", 1, 1e9, false, false,
+      "simulations at most; with bayes only when given (otherwise the design, the rounds and the batches set the runs)"},
+     nullptr,
+     [](CalibrationTable& c, const KeyValue& v) {
+       c.budget = static_cast<long>(*v.value.value<double>());
+       c.budget_given = v.given;
+     }},
+    {{"calibration", "target_replicas", KeyKind::number, "1", 1, inf, false, false, "how many specimens or runs each target is the mean of"},
+     &CalibrationTable::target_replicas},
+};
+
+}  // namespace
+
+std::string describe_calibration_keys() { return describe_option_table<CalibrationTable>(kCalibrationKeys); }
+
+std::string calibration_key_default(const std::string& key) { return option_default<CalibrationTable>(kCalibrationKeys, key); }
+
+CalibrationTable load_calibration_table(const std::string& spec_path) {
+  return load_option_table<CalibrationTable>(spec_path, kCalibrationKeys);
 }
 
 double to_unit(const Parameter& p, double x) {
@@ -212,7 +210,7 @@ SimulatedSeries simulated_series(const RunFile& file, const LabCurve& lab) {
     s.ev = shear_at_displacements(rows, &ShearRow::vertical_displacement_m, lab.axial_strain);
     return s;
   }
-  s.q = curve_at_strains(file.curve, col_q, lab.axial_strain);
+  s.q = curve_at_strains(file.curve, col_q_pa, lab.axial_strain);
   s.ev = curve_at_strains(file.curve, col_volumetric_strain, lab.axial_strain);
   if (!lab.broken_bond_fraction.empty()) s.bb = curve_at_strains(file.curve, col_broken_bond_fraction, lab.axial_strain);
   return s;

@@ -30,20 +30,23 @@ CalibrationMethod parse_calibration_method(const std::string& text, const std::s
 
 // The spec's optional [calibration] table (DESIGN.md): parameters = [{name, lower, upper, scale}],
 // targets = [{file, confining_pa}] (file relative to the spec's folder), method, seeds (least
-// squares), replicates (bayes), budget. Zero or empty
-// where not given. SpecError names the file and key on anything unexpected.
+// squares), replicates (bayes), budget, target_replicas; every key not given at its row's default
+// (problem.cpp), parameters and targets empty. SpecError names the file and key on anything unexpected.
 struct CalibrationTable {
   std::vector<Parameter> parameters;
   std::vector<LabCurve> targets;
   int seeds = 0;
   long budget = 0;
-  double target_replicas = 0;  // 0: not given
+  bool budget_given = false;  // the Bayesian method caps its runs only at a budget given
+  double target_replicas = 0;
   CalibrationMethod method = CalibrationMethod::not_given;
   int replicates = 0;
 };
 CalibrationTable load_calibration_table(const std::string& spec_path);
 // One line per [calibration] key, for `demcal keys`.
 std::string describe_calibration_keys();
+// A key's default as the CLI help shows it ("3", "\"bayes\"").
+std::string calibration_key_default(const std::string& key);
 
 struct CalibrationProblem {
   std::string spec_path;

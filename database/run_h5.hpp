@@ -9,7 +9,8 @@
 #include <vector>
 
 #include "run_scalars.hpp"
-#include "triaxial.hpp"
+#include "curve_row.hpp"
+#include "run_status.hpp"
 
 namespace demcal {
 

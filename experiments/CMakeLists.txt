@@ -1,5 +1,5 @@
-add_library(demcal_experiments spec.cpp spec_rules.cpp sample.cpp triaxial.cpp fouling.cpp numeric_csv.cpp clump_template.cpp heap.cpp shear_box.cpp run_status.cpp fabric_recorder.cpp)
+add_library(demcal_experiments schema.cpp simulator.cpp spec.cpp spec_rules.cpp sample.cpp triaxial.cpp fouling.cpp numeric_csv.cpp clump_template.cpp heap.cpp shear_box.cpp fabric_recorder.cpp)
 target_include_directories(demcal_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(demcal_experiments PUBLIC demcal_engine PRIVATE tomlplusplus::tomlplusplus GSL::gsl)
+target_link_libraries(demcal_experiments PUBLIC demcal_engine demcal_records PRIVATE tomlplusplus::tomlplusplus GSL::gsl nlohmann_json::nlohmann_json PkgConfig::XXHASH)
 target_compile_definitions(demcal_experiments PRIVATE DEMCAL_SHAPES_DIR="${PROJECT_SOURCE_DIR}/experiments/shapes")
 demcal_flags(demcal_experiments)

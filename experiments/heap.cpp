@@ -1,6 +1,6 @@
 #include "heap.hpp"
 
-#include "number_table.hpp"
+#include "option_table.hpp"
 #include "vec3.hpp"
 
 #include <gsl/gsl_fit.h>
@@ -15,14 +15,16 @@ namespace demcal {
 namespace {
 
 
-const NumberKey<HeapOptions> kHeapKeys[] = {
-    {"column_aspect_ratio", &HeapOptions::column_aspect_ratio, 0.25, 10, false, "height / width of the settled column"},
-    {"release_speed_m_s", &HeapOptions::release_speed_m_s, 0, INFINITY, false, "outward speed of the released walls, m/s"},
-    {"gravity_m_s2", &HeapOptions::gravity_m_s2, 0, INFINITY, false, "gravitational acceleration, m/s2"},
-    {"column_solid_fraction", &HeapOptions::column_solid_fraction, 0.01, 0.5, false, "solid fraction of the loose column the grains are inserted into"},
-    {"carpet_diameter_factor", &HeapOptions::carpet_diameter_factor, 0.05, 2, false, "floor carpet sphere diameter / mean grain diameter"},
-    {"rest_kinetic_ratio", &HeapOptions::rest_kinetic_ratio, 0, 1, false, "at rest: kinetic energy per grain below ratio * m g d"},
-    {"max_time_s", &HeapOptions::max_time_s, 0, INFINITY, false, "simulated time allowed for each of settling and release, s"},
+constexpr double inf = INFINITY;
+
+const OptionKey<HeapOptions> kHeapKeys[] = {
+    {{"heap", "column_aspect_ratio", KeyKind::number, "2.0", 0.25, 10, true, false, "height / width of the settled column"}, &HeapOptions::column_aspect_ratio},
+    {{"heap", "release_speed_m_s", KeyKind::number, "0.05", 0, inf, true, false, "outward speed of the released walls, m/s"}, &HeapOptions::release_speed_m_s},
+    {{"heap", "gravity_m_s2", KeyKind::number, "9.81", 0, inf, true, false, "gravitational acceleration, m/s2"}, &HeapOptions::gravity_m_s2},
+    {{"heap", "column_solid_fraction", KeyKind::number, "0.2", 0.01, 0.5, true, false, "solid fraction of the loose column the grains are inserted into"}, &HeapOptions::column_solid_fraction},
+    {{"heap", "carpet_diameter_factor", KeyKind::number, "0.5", 0.05, 2, true, false, "floor carpet sphere diameter / mean grain diameter"}, &HeapOptions::carpet_diameter_factor},
+    {{"heap", "rest_kinetic_ratio", KeyKind::number, "1e-6", 0, 1, true, false, "at rest: kinetic energy per grain below ratio * m g d"}, &HeapOptions::rest_kinetic_ratio},
+    {{"heap", "max_time_s", KeyKind::number, "20.0", 0, inf, true, false, "simulated time allowed for each of settling and release, s"}, &HeapOptions::max_time_s},
 };
 
 using Clock = std::chrono::steady_clock;
@@ -39,10 +41,12 @@ double rest_energy_j(const State& s, size_t grain_spheres, double g, double d, d
 
 }  // namespace
 
-std::string describe_heap_keys() { return describe_number_table<HeapOptions>("heap", kHeapKeys); }
+HeapOptions default_heap_options() { return load_option_table<HeapOptions>("", kHeapKeys); }
+
+std::string describe_heap_keys() { return describe_option_table<HeapOptions>(kHeapKeys); }
 
 HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides) {
-  return load_number_table<HeapOptions>(spec_path, "heap", kHeapKeys, overrides);
+  return load_option_table<HeapOptions>(spec_path, kHeapKeys, overrides);
 }
 
 void measure_heap(const std::vector<Vec3>& pos, const std::vector<double>& rad, double axis_x, double axis_y,
@@ -89,6 +93,10 @@ HeapResult run_heap(const TriaxialSpec& spec, const HeapOptions& opt, uint64_t s
     res.wall_seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
     return res;
   };
+  if (spec.simulator.enabled()) {
+    res.outcome = Outcome::bad_input(spec.source + ": [simulator] runs the triaxial test on another engine; the heap runs on demcal's");
+    return res;
+  }
 
   // The column: grains inserted at random (no overlaps, clumps by their own spheres) into a box of
   // square footprint W, filled to column_solid_fraction; it settles to about 0.58 solid, so W is

@@ -18,19 +18,21 @@
 
 namespace demcal {
 
-// The [heap] table of a spec (all keys optional).
+// The [heap] table of a spec (all keys optional). Every default is its row's in kHeapKeys (heap.cpp): default_heap_options() gives them all.
 struct HeapOptions {
-  double column_aspect_ratio = 2.0;    // height / width of the settled column (about)
-  double column_solid_fraction = 0.2;  // of the loose column the grains are inserted into
-  double release_speed_m_s = 0.05;     // outward speed of the four walls
-  double gravity_m_s2 = 9.81;
-  double carpet_diameter_factor = 0.5; // carpet spheres' diameter / the grains' mean diameter
-  double rest_kinetic_ratio = 1e-6;    // at rest: translational kinetic energy per grain < ratio * m g d
-  double max_time_s = 20.0;            // simulated time allowed for settling and for the release each
+  double column_aspect_ratio = 0;    // height / width of the settled column (about)
+  double column_solid_fraction = 0;  // of the loose column the grains are inserted into
+  double release_speed_m_s = 0;     // outward speed of the four walls
+  double gravity_m_s2 = 0;
+  double carpet_diameter_factor = 0; // carpet spheres' diameter / the grains' mean diameter
+  double rest_kinetic_ratio = 0;    // at rest: translational kinetic energy per grain < ratio * m g d
+  double max_time_s = 0;            // simulated time allowed for settling and for the release each
 };
 
 // Reads [heap] from the spec file, then heap.* overrides; SpecError names the file and the key.
 HeapOptions load_heap_options(const std::string& spec_path, const std::vector<Override>& overrides);
+// Every key at its default.
+HeapOptions default_heap_options();
 // One line per [heap] key, for `demcal keys`.
 std::string describe_heap_keys();
 

@@ -1,6 +1,6 @@
 #include "shear_box.hpp"
 
-#include "number_table.hpp"
+#include "option_table.hpp"
 #include "vec3.hpp"
 
 #include <gsl/gsl_fit.h>
@@ -12,24 +12,21 @@
 
 namespace demcal {
 
-const char* const kShearColumns[kShearColumnCount] = {
-    "shear_displacement_m", "shear_strain",     "shear_stress_pa", "shear_stress_corrected_pa",
-    "drive_shear_stress_pa", "normal_stress_pa", "vertical_displacement_m", "stress_ratio",
-    "phi_mob_deg",          "coordination",     "unbalanced_ratio"};
-
 namespace {
 
 double tan_deg(double deg) { return std::tan(deg * kPi / 180.0); }
 double atan_deg(double x) { return std::atan(x) * 180.0 / kPi; }
 
-const NumberKey<ShearBoxOptions> kShearBoxKeys[] = {
-    {"length_m", &ShearBoxOptions::length_m, 0, INFINITY, false, "box length along the shear, m"},
-    {"width_m", &ShearBoxOptions::width_m, 0, INFINITY, false, "box width, m"},
-    {"normal_stress_pa", &ShearBoxOptions::normal_stress_pa, 0, INFINITY, false, "normal stress held by the top plate, Pa"},
-    {"shear_speed_m_s", &ShearBoxOptions::shear_speed_m_s, 0, INFINITY, false, "speed of the upper half, m/s"},
-    {"final_shear_strain", &ShearBoxOptions::final_shear_strain, 0, 0.5, false, "shear displacement / box length at which shearing stops"},
-    {"curve_shear_strain_step", &ShearBoxOptions::curve_shear_strain_step, 0, 0.1, false, "shear strain between curve rows"},
-    {"gravity_m_s2", &ShearBoxOptions::gravity_m_s2, 0, INFINITY, true, "gravity along -z, m/s2 (0: none, as the triaxial cell)"},
+constexpr double inf = INFINITY;
+
+const OptionKey<ShearBoxOptions> kShearBoxKeys[] = {
+    {{"shear_box", "length_m", KeyKind::number, "0.06", 0, inf, true, false, "box length along the shear, m"}, &ShearBoxOptions::length_m},
+    {{"shear_box", "width_m", KeyKind::number, "0.06", 0, inf, true, false, "box width, m"}, &ShearBoxOptions::width_m},
+    {{"shear_box", "normal_stress_pa", KeyKind::number, "25e3", 0, inf, true, false, "normal stress held by the top plate, Pa"}, &ShearBoxOptions::normal_stress_pa},
+    {{"shear_box", "shear_speed_m_s", KeyKind::number, "0.01", 0, inf, true, false, "speed of the upper half, m/s"}, &ShearBoxOptions::shear_speed_m_s},
+    {{"shear_box", "final_shear_strain", KeyKind::number, "0.10", 0, 0.5, true, false, "shear displacement / box length at which shearing stops"}, &ShearBoxOptions::final_shear_strain},
+    {{"shear_box", "curve_shear_strain_step", KeyKind::number, "0.0025", 0, 0.1, true, false, "shear strain between curve rows"}, &ShearBoxOptions::curve_shear_strain_step},
+    {{"shear_box", "gravity_m_s2", KeyKind::number, "0", 0, inf, false, false, "gravity along -z, m/s2 (0: none, as the triaxial cell)"}, &ShearBoxOptions::gravity_m_s2},
 };
 
 using Clock = std::chrono::steady_clock;
@@ -81,17 +78,19 @@ std::string explain_failure(const std::string& what, const TriaxialSpec& spec, c
 
 }  // namespace
 
-std::string describe_shear_box_keys() { return describe_number_table<ShearBoxOptions>("shear_box", kShearBoxKeys); }
+ShearBoxOptions default_shear_box_options() { return load_option_table<ShearBoxOptions>("", kShearBoxKeys); }
+
+std::string describe_shear_box_keys() { return describe_option_table<ShearBoxOptions>(kShearBoxKeys); }
 
 ShearBoxOptions load_shear_box_options(const std::string& spec_path, const std::vector<Override>& overrides) {
-  return load_number_table<ShearBoxOptions>(spec_path, "shear_box", kShearBoxKeys, overrides);
+  return load_option_table<ShearBoxOptions>(spec_path, kShearBoxKeys, overrides);
 }
 
 std::string shear_box_canonical_toml(const ShearBoxOptions& o) {
   std::ostringstream out;
   out.precision(17);
   out << "\n[shear_box]\n";
-  for (const NumberKey<ShearBoxOptions>& k : kShearBoxKeys) out << k.key << " = " << o.*k.field << "\n";
+  for (const OptionKey<ShearBoxOptions>& k : kShearBoxKeys) out << k.schema.key << " = " << o.*k.number << "\n";
   return out.str();
 }
 
@@ -132,6 +131,10 @@ ShearBoxResult run_shear_box(const TriaxialSpec& spec, const ShearBoxOptions& o,
     res.wall_seconds = since(t_start);
     return res;
   };
+  if (spec.simulator.enabled()) {
+    res.outcome = Outcome::bad_input(spec.source + ": [simulator] runs the triaxial test on another engine; the shear box runs on demcal's");
+    return res;
+  }
   if (const std::string why = relative_density_refusal(spec); !why.empty()) {
     res.outcome = Outcome::bad_input(why);
     return res;

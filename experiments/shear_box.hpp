@@ -22,59 +22,33 @@
 #include <vector>
 
 #include "run_status.hpp"
+#include "shear_box_records.hpp"
 #include "spec.hpp"
 #include "triaxial.hpp"  // Progress
 
 namespace demcal {
 
-// The [shear_box] table of a spec (all keys optional).
+// The [shear_box] table of a spec (all keys optional). Every default is its row's in kShearBoxKeys (shear_box.cpp): default_shear_box_options() gives them all.
 struct ShearBoxOptions {
-  double length_m = 0.06;                // along the shear; ASTM D3080's 60 mm box as Ngo et al.
-  double width_m = 0.06;
-  double normal_stress_pa = 25e3;
-  double shear_speed_m_s = 0.01;         // of the upper half
-  double final_shear_strain = 0.10;      // displacement / length at which shearing stops (Ngo et al.: 10 %)
-  double curve_shear_strain_step = 0.0025;
+  double length_m = 0;                // along the shear; ASTM D3080's 60 mm box as Ngo et al.
+  double width_m = 0;
+  double normal_stress_pa = 0;
+  double shear_speed_m_s = 0;         // of the upper half
+  double final_shear_strain = 0;      // displacement / length at which shearing stops (Ngo et al.: 10 %)
+  double curve_shear_strain_step = 0;
   double gravity_m_s2 = 0;               // along -z; 0 as the triaxial cell
 };
 
 // Reads [shear_box] from the spec file, then shear_box.* overrides; SpecError names the file and the key.
 ShearBoxOptions load_shear_box_options(const std::string& spec_path, const std::vector<Override>& overrides);
+// Every key at its default.
+ShearBoxOptions default_shear_box_options();
 // One line per [shear_box] key, for `demcal keys`.
 std::string describe_shear_box_keys();
 // The table with every key, as TOML: appended to the spec's canonical text for the run key.
 std::string shear_box_canonical_toml(const ShearBoxOptions& options);
 
-// One row of the curve. Stresses are means over the steps since the previous row (one step for the
-// first); displacements are the row's own.
-struct ShearRow {
-  double shear_displacement_m, shear_strain, shear_stress_pa, shear_stress_corrected_pa, drive_shear_stress_pa,
-      normal_stress_pa, vertical_displacement_m, stress_ratio, phi_mob_deg, coordination, unbalanced_ratio;
-};
-constexpr int kShearColumnCount = 11;
-// shear_stress_pa: the force the lower half's sides take, over the nominal area L W: what crosses
-//   the shear plane;
-// shear_stress_corrected_pa: the same over the contact area of the halves, W (L - displacement);
-// drive_shear_stress_pa: the force that drives the upper half, over L W. It exceeds the first by
-//   the drag of Cundall's local damping on the grains that move with the upper half (3.5 % at
-//   damping 0.2 on frictionless spheres, 0.5 % at 0.01: tests/test_shear_box.cpp);
-// vertical_displacement_m: the top plate's rise since shearing began (dilation positive).
-extern const char* const kShearColumns[kShearColumnCount];
-inline constexpr double ShearRow::*kShearMembers[kShearColumnCount] = {
-    &ShearRow::shear_displacement_m, &ShearRow::shear_strain,      &ShearRow::shear_stress_pa,
-    &ShearRow::shear_stress_corrected_pa, &ShearRow::drive_shear_stress_pa, &ShearRow::normal_stress_pa,
-    &ShearRow::vertical_displacement_m, &ShearRow::stress_ratio,  &ShearRow::phi_mob_deg,
-    &ShearRow::coordination,         &ShearRow::unbalanced_ratio};
-static_assert(sizeof(ShearRow) == kShearColumnCount * sizeof(double), "every ShearRow member is a column");
-
-// What the curve says. Residual: the mean over the rows in the last 20 % of the displacement.
-struct ShearBoxMetrics {
-  double tau_peak_pa = 0, shear_strain_at_peak = 0, phi_peak_deg = 0;
-  double tau_residual_pa = 0, phi_residual_deg = 0;
-  double max_dilation_m = 0, final_vertical_displacement_m = 0;
-  double dilation_angle_deg = 0;            // steepest atan(d dz / d dx), a least-squares slope over 5 rows
-  double normal_stress_max_deviation = 0;   // largest |sigma_n - target| / target over the rows
-};
+// The metrics of a curve (records/shear_box_records.hpp) at the target normal stress.
 ShearBoxMetrics shear_box_metrics(const std::vector<ShearRow>& curve, double target_normal_stress_pa);
 
 struct ShearBoxResult {

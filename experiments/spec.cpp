@@ -3,6 +3,9 @@
 #include <filesystem>
 
 #include "clump_template.hpp"
+#include "option_table.hpp"
+#include "schema.hpp"
+#include "simulator.hpp"
 #include "spec_rules.hpp"
 
 #include <cmath>
@@ -19,16 +22,8 @@ namespace demcal {
 
 namespace {
 
-enum class Kind { number, integer, text, grading };  // grading: an array of [diameter_m, passing] pairs
-
-struct KeyRule {
-  const char* section;
-  const char* key;
-  Kind kind;
-  const char* fallback;  // default as TOML text; "=section.key" copies that key; nullptr = required
-  double lo, hi;         // physical range
-  bool lo_open, hi_open; // exclusive bounds
-  const char* meaning;
+// A row of the triaxial schema: the key (schema.hpp) and the TriaxialSpec member it fills.
+struct KeyRule : KeySchema {
   void (*set)(TriaxialSpec& spec, const toml::node& value);  // where it goes; null when read specially
   // A contact-law parameter (contact_law.hpp's registry): the ContactLaw member it fills, in
   // TriaxialSpec::material or, for [fouling], the fines' own FoulingSpec::material.
@@ -40,6 +35,9 @@ void assign(double& field, const toml::node& v) { field = *v.value<double>(); }
 void assign(long& field, const toml::node& v) { field = static_cast<long>(*v.value<double>()); }
 void assign(int& field, const toml::node& v) { field = static_cast<int>(*v.value<double>()); }
 void assign(std::string& field, const toml::node& v) { field = *v.value<std::string>(); }
+void assign(std::vector<std::string>& field, const toml::node& v) {
+  for (const toml::node& x : *v.as_array()) field.push_back(*x.value<std::string>());
+}
 // The table row's setter: copies a validated value into its TriaxialSpec member.
 #define FIELD(member) [](TriaxialSpec& s, const toml::node& v) { assign(s.member, v); }
 
@@ -48,60 +46,64 @@ constexpr double inf = INFINITY;
 // The schema: every key a triaxial spec may hold, with the TriaxialSpec member it fills. `demcal
 // keys` and the README list it.
 const KeyRule kRules[] = {
-    {"sample", "particles", Kind::integer, nullptr, 10, 5e6, false, false, "number of grains", FIELD(particles)},
-    {"sample", "shape", Kind::text, "\"sphere\"", 0, 0, false, false, "grain shape: \"sphere\" or \"clump\"", FIELD(shape)},
-    {"sample", "clump_template", Kind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/; several, comma-separated, make a library that each grain draws from (sample.clump_choice)", nullptr},
-    {"sample", "clump_choice", Kind::text, "\"random\"", 0, 0, false, false, "a library of templates: \"random\" gives each grain one at random, \"nearest_size\" the one whose own equal-volume diameter is nearest the grain's (a library made at sieve sizes)", FIELD(clump_choice)},
-    {"sample", "clump_placement", Kind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": \"replace\" puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), \"insert\" gives each clump a non-overlapping sphere that bounds it", FIELD(clump_placement)},
-    {"sample", "diameter_m", Kind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m; required unless sample.grading is set, which gives it (its D50 by mass)", FIELD(sizes.diameter_m)},
-    {"sample", "grading", Kind::grading, "[]", 0, 0, false, false, "instead of diameter_m +- diameter_spread: sieve diameters (m, ascending) and the mass fraction passing each (0 at the first, 1 at the last), e.g. [[0.0132, 0.0], [0.0265, 0.3], [0.053, 1.0]]; log-linear between sieves", nullptr},
-    {"sample", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)", FIELD(sizes.spread)},
-    {"sample", "density_kg_m3", Kind::number, nullptr, 0, inf, true, false, "grain density, kg/m3", FIELD(density_kg_m3)},
-    {"sample", "initial_solid_fraction", Kind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud", FIELD(initial_solid_fraction)},
-    {"sample", "height_ratio", Kind::number, "1.0", 0.25, 4, false, false, "triaxial cell: height over width of the square prism the cloud fills (1: a cube; 2: the aspect of a 300 x 600 mm cylinder); isotropic compression moves it by up to about 10 %, with the servo's speed, and a run warns beyond 5 %", FIELD(height_ratio)},
-    {"sample", "fine_diameter_m", Kind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m", FIELD(sizes.fine_diameter_m)},
-    {"sample", "fine_diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)", FIELD(sizes.fine_spread)},
-    {"sample", "fine_mass_fraction", Kind::number, "0.0", 0, 1, false, false, "mass fraction of the fine grains (0: the coarse grains alone; 1: the fine ones alone)", FIELD(sizes.fine_mass_fraction)},
-    {"material", "law", Kind::text, "\"linear\"", 0, 0, false, false, "contact law: \"linear\" or \"hertz_mindlin\" (`demcal keys` lists each law)", FIELD(law)},
-    {"material", "friction_deg", Kind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees", FIELD(friction_deg)},
-    {"material", "damping", Kind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient", FIELD(damping)},
-    {"material", "rolling_convention", Kind::text, "\"relative\"", 0, 0, false, false, "rolling resistance, with either law: \"relative\" (kr = rolling_stiffness * ks * R1 R2 with the law's own ks at the contact, limit rolling_friction * Fn * min(R1, R2), particle pairs only: YADE's CohFrictMat) or \"yade_mindlin\" (kr = rolling_stiffness_nm_per_rad, limit rolling_friction * Fn * (R1 + R2)/2, walls included: YADE's MindlinPhys krot, eta with includeMoment)", FIELD(rolling_convention)},
-    {"material", "rolling_stiffness", Kind::number, "0.0", 0, 1, false, false, "rolling_convention \"relative\": rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance", FIELD(rolling_stiffness)},
-    {"material", "rolling_stiffness_nm_per_rad", Kind::number, "0.0", 0, inf, false, false, "rolling_convention \"yade_mindlin\": the rolling spring kr itself, N m/rad (YADE krot); 0 = no rolling resistance", FIELD(rolling_stiffness_nm_per_rad)},
-    {"material", "rolling_friction", Kind::number, "0.0", 0, 2, false, false, "rolling moment limit eta: |M| <= eta * Fn * min(R1, R2) (relative; YADE etaRoll) or eta * Fn * (R1 + R2)/2 (yade_mindlin; YADE eta); 0 = no rolling resistance", FIELD(rolling_friction)},
-    {"triaxial", "confining_pa", Kind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa", FIELD(confining_pa)},
-    {"triaxial", "compaction_friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees", FIELD(compaction_friction_deg)},
-    {"triaxial", "compaction_rolling_friction", Kind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression", FIELD(compaction_rolling_friction)},
-    {"triaxial", "strain_rate_per_s", Kind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s", FIELD(strain_rate_per_s)},
-    {"triaxial", "final_axial_strain", Kind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops", FIELD(final_axial_strain)},
-    {"triaxial", "relative_density", Kind::number, "0.0", 0, 1, false, false, "0: compact at compaction_friction_deg; Dr > 0 (a fraction): `demcal sweep` (and calibrate-density) finds the compaction friction that gives Dr = (e_max - e)/(e_max - e_min) over the point's seeds, as Kumara et al. did, and runs at it", FIELD(relative_density)},
-    {"triaxial", "rate_reference_particles", Kind::integer, "0", 0, 5e6, false, false, "0: strain_rate_per_s at every size; N0 > 0: strain_rate_per_s is the rate at N0 particles and a sample of N shears at rate (N0/N)^(1/3), the same wall speed (Jimenez's N_b^(1/3) scaling)", nullptr},
-    {"triaxial", "stability_criterion", Kind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression", FIELD(stability_criterion)},
-    {"triaxial", "stress_tolerance", Kind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression", FIELD(stress_tolerance)},
-    {"triaxial", "check_interval_steps", Kind::integer, "200", 1, 1e6, false, false, "steps between compression checks", FIELD(check_interval_steps)},
-    {"triaxial", "curve_strain_step", Kind::number, "0.0025", 0, 0.1, true, false, "axial strain between curve rows", FIELD(curve_strain_step)},
-    {"triaxial", "max_compression_steps", Kind::integer, "0", 0, 1e9, false, false, "give up compression after this many steps (0 = automatic)", FIELD(max_compression_steps)},
-    {"fouling", "vci", Kind::number, "0.0", 0, 1, false, false, "void contaminant index: fines' total volume (at fouling.porosity) over the voids of the compressed skeleton, inserted before shearing; 0 = clean", FIELD(fouling.vci)},
-    {"fouling", "size_ratio", Kind::number, "10.0", 1, inf, true, false, "D_b/D_f: sample.diameter_m over the fines' mean diameter (Jimenez: 10; below ~6.5 fines jam the pore throats)", FIELD(fouling.size_ratio)},
-    {"fouling", "diameter_spread", Kind::number, "0.0", 0, 1, false, true, "fines' diameters uniform in D_f (1 +- spread)", FIELD(fouling.diameter_spread)},
-    {"fouling", "porosity", Kind::number, "0.36", 0, 1, true, true, "porosity n_f of the fines that converts VCI into a count: N_f = VCI V_void (1 - n_f) / v_f (Jimenez Fig. 1: 0.36)", FIELD(fouling.porosity)},
-    {"fouling", "placement", Kind::text, "\"uniform\"", 0, 0, false, false, "\"uniform\": anywhere in the voids; \"bottom\": the voids filled from the bottom (z) wall up to VCI x H, the bilayer of Eq. 5", FIELD(fouling.placement)},
-    {"fouling", "insertion_radius_factor", Kind::number, "1.0", 0.3, 1, false, false, "fines inserted at this fraction of their radius, then grown to full size (below 1 reaches VCIs that direct insertion cannot)", FIELD(fouling.insertion_radius_factor)},
-    {"fouling", "growth_steps", Kind::integer, "5000", 1, 1e8, false, false, "steps over which inserted fines grow to full size (with insertion_radius_factor < 1)", FIELD(fouling.growth_steps)},
-    {"fouling", "density_scale", Kind::number, "1.0", 1, 1e6, false, false, "fines' density x this: mass scaling that lengthens the time step by its square root (opt-in; (D_b/D_f)^2 keeps the fines' inertial number at the ballast's)", FIELD(fouling.density_scale)},
-    {"fouling", "friction_deg", Kind::number, "=material.friction_deg", 0, 90, false, false, "the fines' own friction angle, degrees (a pair takes the smaller of its two)", FIELD(fouling.friction_deg)},
-    {"fouling", "density_kg_m3", Kind::number, "=sample.density_kg_m3", 0, inf, true, false, "the fines' own grain density, kg/m3 (before density_scale)", FIELD(fouling.density_kg_m3)},
-    {"servo", "max_wall_speed_m_s", Kind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s", FIELD(servo.max_wall_speed_m_s)},
-    {"servo", "stress_damping", Kind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)", FIELD(servo.stress_damping)},
-    {"servo", "strain_damping", Kind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)", FIELD(servo.strain_damping)},
-    {"servo", "stiffness_update_interval", Kind::integer, "10", 1, 1e6, false, false, "steps between wall stiffness updates", FIELD(servo.stiffness_update_interval)},
-    {"bonds", "normal_stiffness_pa_m", Kind::number, "1.8e13", 0, inf, true, false, "asperity parallel bond: normal stiffness per area, Pa/m (McDowell & Li)", FIELD(bonds.normal_stiffness_pa_m)},
-    {"bonds", "shear_stiffness_pa_m", Kind::number, "=bonds.normal_stiffness_pa_m", 0, inf, true, false, "asperity parallel bond: shear stiffness per area, Pa/m", FIELD(bonds.shear_stiffness_pa_m)},
-    {"bonds", "normal_strength_pa", Kind::number, "5e7", 0, inf, true, false, "asperity parallel bond: tensile strength on the rim, Pa", FIELD(bonds.normal_strength_pa)},
-    {"bonds", "shear_strength_pa", Kind::number, "=bonds.normal_strength_pa", 0, inf, true, false, "asperity parallel bond: shear strength on the rim, Pa", FIELD(bonds.shear_strength_pa)},
-    {"bonds", "radius_factor", Kind::number, "1.0", 0, 1, true, false, "asperity parallel bond radius = factor * min(R1, R2)", FIELD(bonds.radius_factor)},
-    {"numerics", "timestep_factor", Kind::number, "0.5", 0, 1, true, false, "dt = factor * the law's critical estimate (linear: PWaveTimeStep; hertz_mindlin: Rayleigh time step)", FIELD(timestep_factor)},
-    {"numerics", "verlet_skin_factor", Kind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter", FIELD(verlet_skin_factor)},
+    {{"sample", "particles", KeyKind::integer, nullptr, 10, 5e6, false, false, "number of grains"}, FIELD(particles)},
+    {{"sample", "shape", KeyKind::text, "\"sphere\"", 0, 0, false, false, "grain shape", "sphere|clump"}, FIELD(shape)},
+    {{"sample", "clump_template", KeyKind::text, "\"\"", 0, 0, false, false, "shape = \"clump\": a CSV of x_m, y_m, z_m, radius_m (relative to the spec) or a template name in experiments/shapes/; several, comma-separated, make a library that each grain draws from (sample.clump_choice)"}, nullptr},
+    {{"sample", "clump_choice", KeyKind::text, "\"random\"", 0, 0, false, false, "a library of templates: random gives each grain one at random, nearest_size the one whose own equal-volume diameter is nearest the grain's (a library made at sieve sizes)", "random|nearest_size"}, FIELD(clump_choice)},
+    {{"sample", "clump_placement", KeyKind::text, "\"replace\"", 0, 0, false, false, "shape = \"clump\": replace puts each clump where a cloud sphere of its volume was (McDowell & Li; neighbours may overlap at first), insert gives each clump a non-overlapping sphere that bounds it", "replace|insert"}, FIELD(clump_placement)},
+    {{"sample", "diameter_m", KeyKind::number, nullptr, 0, inf, true, false, "mean diameter of the coarse (or only) fraction, m; required unless sample.grading is set, which gives it (its D50 by mass)"}, FIELD(sizes.diameter_m)},
+    {{"sample", "grading", KeyKind::grading, "[]", 0, 0, false, false, "instead of diameter_m +- diameter_spread: sieve diameters (m, ascending) and the mass fraction passing each (0 at the first, 1 at the last), e.g. [[0.0132, 0.0], [0.0265, 0.3], [0.053, 1.0]]; log-linear between sieves"}, nullptr},
+    {{"sample", "diameter_spread", KeyKind::number, "0.0", 0, 1, false, true, "diameters uniform in diameter_m * (1 +- spread)"}, FIELD(sizes.spread)},
+    {{"sample", "density_kg_m3", KeyKind::number, nullptr, 0, inf, true, false, "grain density, kg/m3"}, FIELD(density_kg_m3)},
+    {{"sample", "initial_solid_fraction", KeyKind::number, "0.3", 0.01, 0.45, false, false, "solid fraction of the loose cloud"}, FIELD(initial_solid_fraction)},
+    {{"sample", "height_ratio", KeyKind::number, "1.0", 0.25, 4, false, false, "triaxial cell: height over width of the square prism the cloud fills (1: a cube; 2: the aspect of a 300 x 600 mm cylinder); isotropic compression moves it by up to about 10 %, with the servo's speed, and a run warns beyond 5 %", nullptr, true}, FIELD(height_ratio)},
+    {{"sample", "fine_diameter_m", KeyKind::number, "0.0", 0, inf, false, false, "binary mixture: mean diameter of the fine fraction, m"}, FIELD(sizes.fine_diameter_m)},
+    {{"sample", "fine_diameter_spread", KeyKind::number, "0.0", 0, 1, false, true, "fine diameters uniform in fine_diameter_m * (1 +- spread)"}, FIELD(sizes.fine_spread)},
+    {{"sample", "fine_mass_fraction", KeyKind::number, "0.0", 0, 1, false, false, "mass fraction of the fine grains (0: the coarse grains alone; 1: the fine ones alone)"}, FIELD(sizes.fine_mass_fraction)},
+    {{"material", "law", KeyKind::text, "\"linear\"", 0, 0, false, false, "contact law (`demcal keys` lists what each reads)"}, FIELD(law)},
+    {{"material", "friction_deg", KeyKind::number, nullptr, 0, 90, false, false, "interparticle friction angle during shearing, degrees"}, FIELD(friction_deg)},
+    {{"material", "damping", KeyKind::number, "0.2", 0, 1, false, true, "Cundall non-viscous damping coefficient"}, FIELD(damping)},
+    {{"material", "rolling_convention", KeyKind::text, "\"relative\"", 0, 0, false, false, "rolling resistance, with either law: relative (kr = rolling_stiffness * ks * R1 R2 with the law's own ks at the contact, limit rolling_friction * Fn * min(R1, R2), particle pairs only: YADE's CohFrictMat) or yade_mindlin (kr = rolling_stiffness_nm_per_rad, limit rolling_friction * Fn * (R1 + R2)/2, walls included: YADE's MindlinPhys krot, eta with includeMoment)", "relative|yade_mindlin"}, FIELD(rolling_convention)},
+    {{"material", "rolling_stiffness", KeyKind::number, "0.0", 0, 1, false, false, "rolling_convention \"relative\": rolling spring kr = value * ks * R1 R2 (YADE alphaKr); 0 = no rolling resistance"}, FIELD(rolling_stiffness)},
+    {{"material", "rolling_stiffness_nm_per_rad", KeyKind::number, "0.0", 0, inf, false, false, "rolling_convention \"yade_mindlin\": the rolling spring kr itself, N m/rad (YADE krot); 0 = no rolling resistance"}, FIELD(rolling_stiffness_nm_per_rad)},
+    {{"material", "rolling_friction", KeyKind::number, "0.0", 0, 2, false, false, "rolling moment limit eta: |M| <= eta * Fn * min(R1, R2) (relative; YADE etaRoll) or eta * Fn * (R1 + R2)/2 (yade_mindlin; YADE eta); 0 = no rolling resistance"}, FIELD(rolling_friction)},
+    {{"triaxial", "confining_pa", KeyKind::number, nullptr, 0, inf, true, false, "confining stress sigma3, Pa"}, FIELD(confining_pa)},
+    {{"triaxial", "compaction_friction_deg", KeyKind::number, "=material.friction_deg", 0, 90, false, false, "friction during isotropic compression, degrees"}, FIELD(compaction_friction_deg)},
+    {{"triaxial", "compaction_rolling_friction", KeyKind::number, "=material.rolling_friction", 0, 2, false, false, "rolling moment limit eta during isotropic compression"}, FIELD(compaction_rolling_friction)},
+    {{"triaxial", "strain_rate_per_s", KeyKind::number, nullptr, 0, inf, true, false, "axial (true) strain rate, 1/s"}, FIELD(strain_rate_per_s)},
+    {{"triaxial", "final_axial_strain", KeyKind::number, nullptr, 0, 0.6, true, false, "axial strain at which shearing stops"}, FIELD(final_axial_strain)},
+    {{"triaxial", "relative_density", KeyKind::number, "0.0", 0, 1, false, false, "0: compact at compaction_friction_deg; Dr > 0 (a fraction): `demcal sweep` (and calibrate-density) finds the compaction friction that gives Dr = (e_max - e)/(e_max - e_min) over the point's seeds, as Kumara et al. did, and runs at it", nullptr, true}, FIELD(relative_density)},
+    {{"triaxial", "rate_reference_particles", KeyKind::integer, "0", 0, 5e6, false, false, "0: strain_rate_per_s at every size; N0 > 0: strain_rate_per_s is the rate at N0 particles and a sample of N shears at rate (N0/N)^(1/3), the same wall speed (Jimenez's N_b^(1/3) scaling)", nullptr, true}, nullptr},
+    {{"triaxial", "stability_criterion", KeyKind::number, "0.001", 0, 1, true, false, "unbalanced-force ratio that ends isotropic compression"}, FIELD(stability_criterion)},
+    {{"triaxial", "stress_tolerance", KeyKind::number, "0.01", 0, 0.5, true, false, "relative tolerance on every wall stress to end compression"}, FIELD(stress_tolerance)},
+    {{"triaxial", "check_interval_steps", KeyKind::integer, "200", 1, 1e6, false, false, "steps between compression checks"}, FIELD(check_interval_steps)},
+    {{"triaxial", "curve_strain_step", KeyKind::number, "0.0025", 0, 0.1, true, false, "axial strain between curve rows"}, FIELD(curve_strain_step)},
+    {{"triaxial", "max_compression_steps", KeyKind::integer, "0", 0, 1e9, false, false, "give up compression after this many steps (0 = automatic)"}, FIELD(max_compression_steps)},
+    {{"fouling", "vci", KeyKind::number, "0.0", 0, 1, false, false, "void contaminant index: fines' total volume (at fouling.porosity) over the voids of the compressed skeleton, inserted before shearing; 0 = clean"}, FIELD(fouling.vci)},
+    {{"fouling", "size_ratio", KeyKind::number, "10.0", 1, inf, true, false, "D_b/D_f: sample.diameter_m over the fines' mean diameter (Jimenez: 10; below ~6.5 fines jam the pore throats)"}, FIELD(fouling.size_ratio)},
+    {{"fouling", "diameter_spread", KeyKind::number, "0.0", 0, 1, false, true, "fines' diameters uniform in D_f (1 +- spread)"}, FIELD(fouling.diameter_spread)},
+    {{"fouling", "porosity", KeyKind::number, "0.36", 0, 1, true, true, "porosity n_f of the fines that converts VCI into a count: N_f = VCI V_void (1 - n_f) / v_f (Jimenez Fig. 1: 0.36)"}, FIELD(fouling.porosity)},
+    {{"fouling", "placement", KeyKind::text, "\"uniform\"", 0, 0, false, false, "uniform: anywhere in the voids; bottom: the voids filled from the bottom (z) wall up to VCI x H, the bilayer of Eq. 5", "uniform|bottom"}, FIELD(fouling.placement)},
+    {{"fouling", "insertion_radius_factor", KeyKind::number, "1.0", 0.3, 1, false, false, "fines inserted at this fraction of their radius, then grown to full size (below 1 reaches VCIs that direct insertion cannot)"}, FIELD(fouling.insertion_radius_factor)},
+    {{"fouling", "growth_steps", KeyKind::integer, "5000", 1, 1e8, false, false, "steps over which inserted fines grow to full size (with insertion_radius_factor < 1)"}, FIELD(fouling.growth_steps)},
+    {{"fouling", "density_scale", KeyKind::number, "1.0", 1, 1e6, false, false, "fines' density x this: mass scaling that lengthens the time step by its square root (opt-in; (D_b/D_f)^2 keeps the fines' inertial number at the ballast's)"}, FIELD(fouling.density_scale)},
+    {{"fouling", "friction_deg", KeyKind::number, "=material.friction_deg", 0, 90, false, false, "the fines' own friction angle, degrees (a pair takes the smaller of its two)"}, FIELD(fouling.friction_deg)},
+    {{"fouling", "density_kg_m3", KeyKind::number, "=sample.density_kg_m3", 0, inf, true, false, "the fines' own grain density, kg/m3 (before density_scale)"}, FIELD(fouling.density_kg_m3)},
+    {{"servo", "max_wall_speed_m_s", KeyKind::number, "1.0", 0, inf, true, false, "servo speed cap (YADE max_vel), m/s"}, FIELD(servo.max_wall_speed_m_s)},
+    {{"servo", "stress_damping", KeyKind::number, "0.25", 0, 1, false, true, "servo smoothing (YADE stressDamping)"}, FIELD(servo.stress_damping)},
+    {{"servo", "strain_damping", KeyKind::number, "0.99", 0, 1, false, true, "strain-rate wall smoothing (YADE strainDamping)"}, FIELD(servo.strain_damping)},
+    {{"servo", "stiffness_update_interval", KeyKind::integer, "10", 1, 1e6, false, false, "steps between wall stiffness updates"}, FIELD(servo.stiffness_update_interval)},
+    {{"bonds", "normal_stiffness_pa_m", KeyKind::number, "1.8e13", 0, inf, true, false, "asperity parallel bond: normal stiffness per area, Pa/m (McDowell & Li)"}, FIELD(bonds.normal_stiffness_pa_m)},
+    {{"bonds", "shear_stiffness_pa_m", KeyKind::number, "=bonds.normal_stiffness_pa_m", 0, inf, true, false, "asperity parallel bond: shear stiffness per area, Pa/m"}, FIELD(bonds.shear_stiffness_pa_m)},
+    {{"bonds", "normal_strength_pa", KeyKind::number, "5e7", 0, inf, true, false, "asperity parallel bond: tensile strength on the rim, Pa"}, FIELD(bonds.normal_strength_pa)},
+    {{"bonds", "shear_strength_pa", KeyKind::number, "=bonds.normal_strength_pa", 0, inf, true, false, "asperity parallel bond: shear strength on the rim, Pa"}, FIELD(bonds.shear_strength_pa)},
+    {{"bonds", "radius_factor", KeyKind::number, "1.0", 0, 1, true, false, "asperity parallel bond radius = factor * min(R1, R2)"}, FIELD(bonds.radius_factor)},
+    {{"simulator", "command", KeyKind::text, "\"\"", 0, 0, false, false, "an external engine's command that runs this triaxial test instead of demcal's engine, run in the spec's folder: {spec} (the spec after overrides, TOML), {spec_json} (the same as JSON), {seed}, {key} (the run key), {threads}, and {out}, the folder it writes curve.csv (the columns of `demcal fields`) and summary.json into; empty: demcal's engine"}, FIELD(simulator.command)},
+    {{"simulator", "timeout_s", KeyKind::number, "3600", 0, 1e7, true, false, "a run of the external engine that takes longer is killed and is a failed run, s"}, FIELD(simulator.timeout_s)},
+    {{"simulator", "version_command", KeyKind::text, "\"\"", 0, 0, false, false, "prints the engine's version, whose first line enters the run key; empty: the command's first word with --version"}, FIELD(simulator.version_command)},
+    {{"simulator", "files", KeyKind::text_list, "[]", 0, 0, false, false, "files whose content enters the run key beside those the command names (relative to the spec), e.g. the modules a script imports"}, FIELD(simulator.files)},
+    {{"numerics", "timestep_factor", KeyKind::number, "0.5", 0, 1, true, false, "dt = factor * the law's critical estimate (linear: PWaveTimeStep; hertz_mindlin: Rayleigh time step)"}, FIELD(timestep_factor)},
+    {{"numerics", "verlet_skin_factor", KeyKind::number, "0.1", 0, 2, true, false, "Verlet skin as a fraction of the mean diameter"}, FIELD(verlet_skin_factor)},
 };
 
 // kRules with the contact laws' parameters (declared once, in contact_laws.cpp) after material.law,
@@ -111,15 +113,18 @@ const std::vector<KeyRule>& rules() {
     static std::deque<std::string> text;  // the rows' generated defaults and meanings, at stable addresses
     auto keep = [](std::string t) { return text.emplace_back(std::move(t)).c_str(); };
     std::vector<KeyRule> out;
+    std::string law_names;
+    for (const ContactLawInfo& l : contact_laws()) law_names += std::string(law_names.empty() ? "" : "|") + l.name;
     for (const KeyRule& r : kRules) {
       out.push_back(r);
       const std::string at = std::string(r.section) + "." + r.key;
+      if (at == "material.law") out.back().choices = keep(law_names);
       if (at != "material.law" && at != "fouling.density_scale") continue;
       const bool fines = at == "fouling.density_scale";
       for (const SharedLawParameter& p : shared_law_parameters()) {
         const ContactLawParameter& q = p.row;
-        KeyRule row{fines ? "fouling" : "material", q.key, Kind::number, fines ? keep(std::string("=material.") + q.key) : q.fallback,
-                    q.lo, q.hi, q.lo_open, q.hi_open, fines ? keep("the fines' own value (" + p.meaning + ")") : keep(p.meaning),
+        KeyRule row{{fines ? "fouling" : "material", q.key, KeyKind::number, fines ? keep(std::string("=material.") + q.key) : q.fallback,
+                     q.lo, q.hi, q.lo_open, q.hi_open, fines ? keep("the fines' own value (" + p.meaning + ")") : keep(p.meaning)},
                     nullptr};
         row.law_member = q.member;
         row.fines = fines;
@@ -129,39 +134,6 @@ const std::vector<KeyRule>& rules() {
     return out;
   }();
   return all;
-}
-
-// Sections that other commands validate (calibration), passed through untouched here.
-const char* kForeignSections[] = {"calibration", "study", "heap", "shear_box"};
-
-std::string type_name(const toml::node& n) {
-  if (n.is_integer()) return "integer";
-  if (n.is_floating_point()) return "float";
-  if (n.is_string()) return "string";
-  if (n.is_boolean()) return "boolean";
-  if (n.is_table()) return "table";
-  if (n.is_array()) return "array";
-  return "other";
-}
-
-std::string render(const toml::node& n) {
-  std::ostringstream s;
-  if (n.is_string()) s << '"' << *n.value<std::string>() << '"';
-  else if (n.is_table()) s << "a table";
-  else if (n.is_array()) s << "an array";
-  else if (auto d = n.value<double>()) s << *d;
-  else s << type_name(n);
-  return s.str();
-}
-
-std::string range_text(const KeyRule& r) {
-  if (r.kind == Kind::text) return "a string";
-  if (r.kind == Kind::grading) return "an array of [diameter_m, mass fraction passing] pairs";
-  std::ostringstream s;
-  s << (r.kind == Kind::integer ? "an integer" : "a number");
-  if (std::isfinite(r.hi)) s << " in " << (r.lo_open ? "(" : "[") << r.lo << ", " << r.hi << (r.hi_open ? ")" : "]");
-  else s << (r.lo_open ? " > " : " >= ") << r.lo;
-  return s.str();
 }
 
 const KeyRule* find_rule(const std::string& section, const std::string& key) {
@@ -190,12 +162,13 @@ std::string known_sections() {
     if (out.find("[" + s + "]") == std::string::npos) out += (out.empty() ? "[" : ", [") + s + "]";
   };
   for (const KeyRule& r : rules()) add(r.section);
-  for (const char* f : kForeignSections) add(f);
+  for (const char* f : kOptionSections) add(f);
   return out;
 }
 
+// Sections that other commands read (option_table.hpp), passed through untouched here.
 bool is_foreign_section(const std::string& section) {
-  for (const char* f : kForeignSections)
+  for (const char* f : kOptionSections)
     if (section == f) return true;
   return false;
 }
@@ -219,13 +192,7 @@ void apply_override(toml::table& root, const Override& o, const std::string& sou
   if (!find_rule(section, key))
     throw SpecError("--set " + o.key + ": unknown key for " + source + " (known in [" + section + "]: " +
                     (is_known_section(section) ? known_keys(section) : std::string("no such section")) + ")");
-  toml::table parsed;
-  try {
-    parsed = toml::parse("v = " + o.value);
-  } catch (const toml::parse_error&) {
-    parsed = toml::table{};
-    parsed.insert("v", o.value);  // a bare word is a string
-  }
+  const toml::table parsed = override_value(o.value);
   if (!root.contains(section)) root.insert(section, toml::table{});
   toml::table* t = root[section].as_table();
   if (!t) throw SpecError(source + ": '" + section + "' must be a table");
@@ -236,7 +203,7 @@ void apply_override(toml::table& root, const Override& o, const std::string& sou
 // fraction passing non-decreasing from 0 at the first sieve to 1 at the last; empty is no grading.
 std::vector<std::pair<double, double>> read_grading(const toml::node& value, const std::string& where) {
   const toml::array* rows = value.as_array();
-  if (!rows) throw SpecError(where + ": expected an array of [diameter_m, passing] pairs, got " + type_name(value));
+  if (!rows) throw SpecError(where + ": expected an array of [diameter_m, passing] pairs, got " + toml_type_name(value));
   std::vector<std::pair<double, double>> out;
   for (size_t k = 0; k < rows->size(); ++k) {
     const toml::array* pair = (*rows)[k].as_array();
@@ -282,23 +249,8 @@ void validate(toml::table& root, const std::string& source) {
         throw SpecError(source + ": unknown key '" + section + "." + key + "' (known in [" + section + "]: " +
                         known_keys(section) + ")");
       const std::string where = source + ": key '" + section + "." + key + "'";
-      if (r->kind == Kind::text) {
-        if (!value.is_string()) throw SpecError(where + ": expected a string, got " + type_name(value) + " " + render(value));
-        continue;
-      }
-      if (r->kind == Kind::grading) {
-        read_grading(value, where);
-        continue;
-      }
-      if (!value.is_number())
-        throw SpecError(where + ": expected " + range_text(*r) + " (" + r->meaning + "), got " + type_name(value) + " " + render(value));
-      const double x = *value.value<double>();
-      if (r->kind == Kind::integer && std::floor(x) != x)
-        throw SpecError(where + ": expected an integer, got " + render(value));
-      const bool below = r->lo_open ? !(x > r->lo) : !(x >= r->lo);
-      const bool above = r->hi_open ? !(x < r->hi) : !(x <= r->hi);
-      if (below || above)
-        throw SpecError(where + ": expected " + range_text(*r) + " (" + r->meaning + "), got " + render(value));
+      if (r->kind == KeyKind::grading) read_grading(value, where);
+      else check_value(*r, value, where);
     }
   }
   for (const KeyRule& r : rules()) {
@@ -318,7 +270,7 @@ void validate(toml::table& root, const std::string& source) {
   }
   // Numbers are stored as floats, so that 30 and 30.0 give the same canonical text (and run key).
   for (const KeyRule& r : rules()) {
-    if (r.kind != Kind::number) continue;
+    if (r.kind != KeyKind::number) continue;
     toml::table* t = root[r.section].as_table();
     if (t && t->contains(r.key) && (*t)[r.key].is_integer()) t->insert_or_assign(r.key, *(*t)[r.key].value<double>());
   }
@@ -410,14 +362,9 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
   }
 
   // Checks that involve more than one key.
-  if (s.shape != "sphere" && s.shape != "clump")
-    throw SpecError(source + ": key 'sample.shape': expected \"sphere\" or \"clump\", got \"" + s.shape + "\"");
   const std::string clump_name = text(root, "sample", "clump_template");
   if (s.shape == "sphere" && !clump_name.empty())
     throw SpecError(source + ": key 'sample.clump_template': set, but sample.shape is \"sphere\" (use shape = \"clump\")");
-  s.clump_placement = text(root, "sample", "clump_placement");
-  if (s.clump_placement != "replace" && s.clump_placement != "insert")
-    throw SpecError(source + ": key 'sample.clump_placement': expected \"replace\" or \"insert\", got \"" + s.clump_placement + "\"");
   if (s.shape == "sphere") {
     if (placement_given)
       throw SpecError(source + ": key 'sample.clump_placement': set, but sample.shape is \"sphere\" (use shape = \"clump\")");
@@ -442,8 +389,6 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
       s.clumps.properties.push_back(mass_properties_of(s.clumps.shapes.back()));
     }
   }
-  if (s.clump_choice != "random" && s.clump_choice != "nearest_size")
-    throw SpecError(source + ": key 'sample.clump_choice': expected \"random\" or \"nearest_size\", got \"" + s.clump_choice + "\"");
   if (s.clumps.size() <= 1) {
     if (choice_given)
       throw SpecError(source + ": key 'sample.clump_choice': set, but sample.clump_template names " +
@@ -484,24 +429,33 @@ TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
                     "is set for the ballast's grains and would be far too stiff for fines fouling.size_ratio times smaller; "
                     "use rolling_convention = \"relative\", whose kr follows each contact");
   // Rate scaling with the cell: the cell's side grows as N^(1/3), so the rate at N that keeps the
-  // reference size's wall speed is rate (N0/N)^(1/3). Kept out of the canonical text when off.
+  // reference size's wall speed is rate (N0/N)^(1/3).
   const long rate_reference = static_cast<long>(*root["triaxial"]["rate_reference_particles"].value<double>());
   if (rate_reference > 0)
     s.strain_rate_per_s *= std::cbrt(static_cast<double>(rate_reference) / static_cast<double>(s.particles));
-  else
-    root["triaxial"].as_table()->erase("rate_reference_particles");
-  // A relative-density target is resolved into a compaction friction before any run (the resolved
-  // spec carries the friction, not the target); kept out of the canonical text when off.
-  if (!(s.relative_density > 0)) root["triaxial"].as_table()->erase("relative_density");
-  // A cubic cell keeps the canonical text (and run keys) it had before the height ratio existed.
-  if (s.height_ratio == 1.0) root["sample"].as_table()->erase("height_ratio");
+  // Keys added after runs were stored (the rate reference, a relative-density target, which a study
+  // resolves into a compaction friction before any run, the cell's height ratio) stay out of the
+  // canonical text at their defaults, so that those runs keep their keys.
+  for (const KeyRule& r : rules())
+    if (r.kept_out_at_default &&
+        *root[r.section][r.key].value<double>() == *toml::parse(std::string("v = ") + r.fallback)["v"].value<double>())
+      root[r.section].as_table()->erase(r.key);
   // A clean sample keeps the canonical text (and run keys) it had before [fouling] existed; VCI 0
   // is that clean run, whatever else [fouling] says.
   if (!s.fouling.enabled()) root.erase("fouling");
 
+  // Runs of demcal's own engine keep the canonical text they had before [simulator] existed.
+  if (!s.simulator.enabled()) root.erase("simulator");
+  if (s.simulator.enabled()) {
+    const std::filesystem::path folder = std::filesystem::path(source).parent_path();
+    s.simulator.folder = (folder.empty() ? std::filesystem::current_path() : std::filesystem::absolute(folder)).lexically_normal().string();
+  }
+
   std::ostringstream canonical;
   canonical << root;
   s.canonical_toml = canonical.str();
+  // The engine's version and its scripts' content are part of the experiment.
+  if (s.simulator.enabled()) s.canonical_toml += simulator_identity(s.simulator, source);
   // The template's geometry is part of the experiment: a changed file is a different run.
   for (const ClumpTemplate& t : s.clumps.shapes) {
     std::ostringstream g;
@@ -531,64 +485,13 @@ TriaxialSpec load_spec(const std::string& path, const std::vector<Override>& ove
   return parse_spec(read_spec_file(path), path, overrides);
 }
 
-std::string known_table_keys(std::span<const TableKeyDoc> keys) {
-  std::string out;
-  for (const TableKeyDoc& k : keys) out += (out.empty() ? "" : ", ") + std::string(k.key);
-  return out;
-}
-
-std::string describe_table_keys(const std::string& section, std::span<const TableKeyDoc> keys) {
-  std::ostringstream s;
-  for (const TableKeyDoc& k : keys) s << section << "." << k.key << "  " << k.type << "  default " << k.fallback << "  " << k.meaning << "\n";
-  return s.str();
-}
-
-namespace {
-// Every key of [study]: load_study_defaults accepts these and no others.
-const TableKeyDoc kStudyKeys[] = {
-    {"sizes", "array of integers >= 10", "none (then --sizes)", "cov-study: the particle counts"},
-    {"seeds", "an integer >= 2", "none (then --seeds)", "replicas per size"},
-    {"threshold", "a number in (0, 1)", "0.05", "cov-study: the cov_ci threshold for the critical N"},
-    {"quantities", "array of strings", "[\"E0_pa\", \"q_ult_pa\"]", "cov-study: the quantities the critical N follows"},
-};
-}  // namespace
-
-std::string describe_study_keys() { return describe_table_keys("study", kStudyKeys); }
-
-StudyDefaults load_study_defaults(const std::string& path) {
-  toml::table root = parse_toml(read_spec_file(path), path);
-  StudyDefaults d;
-  const toml::table* t = root["study"].as_table();
-  if (!t) return d;
-  for (auto&& [k, v] : *t) {
-    const std::string key(k.str());
-    const std::string where = path + ": key 'study." + key + "'";
-    if (key == "sizes") {
-      const toml::array* a = v.as_array();
-      if (!a || a->empty()) throw SpecError(where + ": expected a non-empty array of particle counts, e.g. [500, 1000]");
-      for (auto& x : *a) {
-        if (!x.is_integer() || *x.value<long>() < 10) throw SpecError(where + ": expected integers >= 10");
-        d.sizes.push_back(*x.value<long>());
-      }
-    } else if (key == "seeds") {
-      if (!v.is_integer() || *v.value<long>() < 2) throw SpecError(where + ": expected an integer >= 2 (replicas per size)");
-      d.seeds = static_cast<int>(*v.value<long>());
-    } else if (key == "threshold") {
-      if (!v.is_number() || !(*v.value<double>() > 0 && *v.value<double>() < 1))
-        throw SpecError(where + ": expected a number in (0, 1), e.g. 0.05");
-      d.threshold = *v.value<double>();
-    } else if (key == "quantities") {
-      const toml::array* a = v.as_array();
-      if (!a) throw SpecError(where + ": expected an array of quantity names, e.g. [\"E0_pa\", \"q_ult_pa\"]");
-      for (auto& x : *a) {
-        if (!x.is_string()) throw SpecError(where + ": expected strings");
-        d.quantities.push_back(*x.value<std::string>());
-      }
-    } else {
-      throw SpecError(path + ": unknown key 'study." + key + "' (known in [study]: " + known_table_keys(kStudyKeys) + ")");
-    }
-  }
-  return d;
+toml::table read_spec_section(const std::string& spec_path, const std::string& section) {
+  if (spec_path.empty()) return {};
+  const toml::table root = parse_toml(read_spec_file(spec_path), spec_path);
+  const toml::node* n = root.get(section);
+  if (!n) return {};
+  if (!n->is_table()) throw SpecError(spec_path + ": '" + section + "' must be a table ([" + section + "])");
+  return *n->as_table();
 }
 
 std::string spec_key_kind(const std::string& dotted) {
@@ -596,7 +499,7 @@ std::string spec_key_kind(const std::string& dotted) {
   if (dot == std::string::npos) return "";
   const KeyRule* r = find_rule(dotted.substr(0, dot), dotted.substr(dot + 1));
   if (!r) return "";
-  return r->kind == Kind::number ? "number" : r->kind == Kind::integer ? "integer" : r->kind == Kind::grading ? "array" : "string";
+  return r->kind == KeyKind::number ? "number" : r->kind == KeyKind::integer ? "integer" : r->kind == KeyKind::grading ? "array" : "string";
 }
 
 std::string describe_contact_laws() {
@@ -609,14 +512,9 @@ std::string describe_contact_laws() {
 }
 
 std::string describe_spec_keys() {
-  std::ostringstream s;
-  for (const KeyRule& r : rules())
-    s << r.section << "." << r.key << "  " << range_text(r) << "  "
-      << (!r.fallback ? std::string("required")
-                      : r.fallback[0] == '=' ? std::string("default: the value of ") + (r.fallback + 1)
-                                             : std::string("default ") + r.fallback)
-      << "  " << r.meaning << "\n";
-  return s.str();
+  std::string out;
+  for (const KeyRule& r : rules()) out += describe_key(r) + (r.kept_out_at_default ? " (kept out of the run key at its default)" : "") + "\n";
+  return out;
 }
 
 }  // namespace demcal

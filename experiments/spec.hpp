@@ -4,7 +4,6 @@
 // missing keys, wrong types and out-of-range values raise SpecError naming the file, the key and
 // what was expected, before anything runs.
 #include <cstdint>
-#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -37,6 +36,16 @@ struct FoulingSpec {
   double density_kg_m3 = 0;            // before density_scale
   bool enabled() const { return vci > 0; }
   double fine_diameter_m(double coarse_diameter_m) const { return coarse_diameter_m / size_ratio; }
+};
+
+// [simulator]: an external engine runs the triaxial test instead of demcal's (experiments/simulator.hpp).
+struct SimulatorSpec {
+  std::string command;              // the template; empty: demcal's own engine
+  double timeout_s = 3600;
+  std::string version_command;      // empty: the command's first word with --version
+  std::vector<std::string> files;   // more files whose content enters the run key
+  std::string folder;               // the spec's folder: where the command runs and files are found
+  bool enabled() const { return !command.empty(); }
 };
 
 struct TriaxialSpec {
@@ -94,6 +103,9 @@ struct TriaxialSpec {
   // [servo]
   ServoOptions servo;
 
+  // [simulator]
+  SimulatorSpec simulator;
+
   // [numerics]
   double timestep_factor = 0.5;
   double verlet_skin_factor = 0.1;  // skin = factor * mean diameter
@@ -114,27 +126,6 @@ bool fines_have_own_contact_material(const TriaxialSpec& spec);
 TriaxialSpec parse_spec(const std::string& toml_text, const std::string& source,
                         const std::vector<Override>& overrides = {});
 
-// The optional [study] table of a spec: defaults for `demcal cov-study` / `replicate` flags.
-struct StudyDefaults {
-  std::vector<long> sizes;               // particle counts
-  int seeds = 0;                         // replicas per size (0: not given)
-  double threshold = 0.05;               // on cov_ci
-  std::vector<std::string> quantities;   // tracked for the critical N (empty: not given)
-};
-// Reads [study] from a spec file; SpecError names the file and key on anything unexpected.
-StudyDefaults load_study_defaults(const std::string& path);
-
-// A key of an optional table that a command reads ([study], [calibration]): one list per table
-// serves the parser's unknown-key message and `demcal keys`.
-struct TableKeyDoc {
-  const char* key;
-  const char* type;
-  const char* fallback;
-  const char* meaning;
-};
-std::string known_table_keys(std::span<const TableKeyDoc> keys);                                // "a, b, c"
-std::string describe_table_keys(const std::string& section, std::span<const TableKeyDoc> keys);  // one line per key
-
 // The kind of a spec key: "number", "integer", "string", or "" when there is no such key.
 std::string spec_key_kind(const std::string& dotted_key);
 
@@ -142,7 +133,5 @@ std::string spec_key_kind(const std::string& dotted_key);
 std::string describe_spec_keys();
 // One line per contact law of the registry (contact_law.hpp): what it reads, its time step.
 std::string describe_contact_laws();
-// The same for the optional [study] table.
-std::string describe_study_keys();
 
 }  // namespace demcal

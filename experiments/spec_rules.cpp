@@ -17,9 +17,7 @@ bool rolling_requested(const TriaxialSpec& s) {
 // given_material: the [material] keys the spec set itself (before defaults were filled in).
 void check_contact_law(TriaxialSpec& s, const std::string& source, const std::set<std::string>& given_material,
                        toml::table& root) {
-  const ContactLawInfo* law = find_contact_law(s.law);
-  if (!law)
-    throw SpecError(source + ": key 'material.law': expected one of " + contact_law_names() + ", got \"" + s.law + "\"");
+  const ContactLawInfo* law = find_contact_law(s.law);  // one of the registry's names: the schema's choices
   s.contact_law = law->kind;
   toml::table& material = *root["material"].as_table();
   const std::vector<std::string> reads = contact_law_keys(*law);
@@ -49,15 +47,12 @@ void check_rolling(TriaxialSpec& s, const std::string& source, const std::set<st
                       "\"yade_mindlin\" for a constant kr");
     material.erase("rolling_convention");
     material.erase("rolling_stiffness_nm_per_rad");
-  } else if (s.rolling_convention == "yade_mindlin") {
+  } else {  // "yade_mindlin", the schema's other choice
     s.rolling = RollingConvention::yade_mindlin;
     if (given_material.count("rolling_stiffness"))
       throw SpecError(source + ": key 'material.rolling_stiffness': set, but material.rolling_convention is \"yade_mindlin\", "
                       "which reads rolling_stiffness_nm_per_rad (kr in N m/rad)");
     material.erase("rolling_stiffness");
-  } else {
-    throw SpecError(source + ": key 'material.rolling_convention': expected \"relative\" or \"yade_mindlin\", got \"" +
-                    s.rolling_convention + "\"");
   }
 }
 
@@ -70,8 +65,6 @@ constexpr double kGrownSolidFractionLimit = 0.40;
 void check_fouling(const TriaxialSpec& s, const std::string& source) {
   const FoulingSpec& f = s.fouling;
   if (!f.enabled()) return;
-  if (f.placement != "uniform" && f.placement != "bottom")
-    throw SpecError(source + ": key 'fouling.placement': expected \"uniform\" or \"bottom\", got \"" + f.placement + "\"");
   if (s.sizes.fine_mass_fraction > 0)
     throw SpecError(source + ": key 'fouling.vci': fouling a binary mixture (sample.fine_mass_fraction > 0) is not supported: "
                     "which fraction is the skeleton would be ambiguous");

@@ -12,62 +12,12 @@
 #include <vector>
 
 #include "engine.hpp"
+#include "curve_row.hpp"
 #include "run_status.hpp"
 #include "sample.hpp"
 #include "spec.hpp"
 
 namespace demcal {
-
-struct CurveRow {
-  double axial_strain, volumetric_strain, sigma1_pa, sigma3_pa, q_pa, p_pa, phi_mob_deg, void_ratio,
-      coordination, unbalanced_ratio,
-      broken_bond_fraction;  // asperity bonds broken since the sample was made (0 without asperities)
-};
-constexpr int kCurveColumnCount = 11;
-// curve.csv's columns, declared once: name, CurveRow member, unit and meaning (`demcal fields`).
-// curve.csv, run.h5 /curve and their readers take this order.
-struct CurveColumnInfo {
-  const char* name;
-  double CurveRow::*member;  // a member-pointer table, not pointer arithmetic over the struct
-  const char* unit;
-  const char* meaning;
-};
-inline constexpr CurveColumnInfo kCurveColumnInfo[kCurveColumnCount] = {
-    {"axial_strain", &CurveRow::axial_strain, "1", "engineering axial strain since shearing began, compression positive"},
-    {"volumetric_strain", &CurveRow::volumetric_strain, "1", "the cell's volume change since shearing began over its volume, compression positive"},
-    {"sigma1_pa", &CurveRow::sigma1_pa, "Pa", "axial stress: the mean of the two axial walls'"},
-    {"sigma3_pa", &CurveRow::sigma3_pa, "Pa", "lateral stress: the mean of the four lateral walls'"},
-    {"q_pa", &CurveRow::q_pa, "Pa", "deviator stress sigma1 - sigma3"},
-    {"p_pa", &CurveRow::p_pa, "Pa", "mean stress (sigma1 + 2 sigma3)/3"},
-    {"phi_mob_deg", &CurveRow::phi_mob_deg, "deg", "mobilised friction angle asin((sigma1 - sigma3)/(sigma1 + sigma3))"},
-    {"void_ratio", &CurveRow::void_ratio, "1", "the cell's volume less the solids', over the solids'"},
-    {"coordination", &CurveRow::coordination, "1", "particle-particle contacts per particle, 2 Nc / N (walls not counted)"},
-    {"unbalanced_ratio", &CurveRow::unbalanced_ratio, "1", "mean resultant force on a particle over the mean contact force (YADE's unbalancedForce)"},
-    {"broken_bond_fraction", &CurveRow::broken_bond_fraction, "1", "asperity bonds broken since the sample was made (0 without asperities)"}};
-static_assert(sizeof(CurveRow) == kCurveColumnCount * sizeof(double), "every CurveRow member is a column");
-// Names for the column indices of kCurveColumnInfo, in its order (checked below, name by name).
-enum CurveColumn : int {
-  col_axial_strain, col_volumetric_strain, col_sigma1, col_sigma3, col_q, col_p, col_phi_mob, col_void_ratio,
-  col_coordination, col_unbalanced_ratio, col_broken_bond_fraction
-};
-static_assert(col_broken_bond_fraction + 1 == kCurveColumnCount, "one name per column");
-constexpr bool curve_column_is(CurveColumn c, const char* name) {
-  const char* a = kCurveColumnInfo[c].name;
-  while (*a && *a == *name) ++a, ++name;
-  return *a == *name;
-}
-static_assert(curve_column_is(col_axial_strain, "axial_strain") && curve_column_is(col_volumetric_strain, "volumetric_strain") &&
-                  curve_column_is(col_sigma1, "sigma1_pa") && curve_column_is(col_sigma3, "sigma3_pa") && curve_column_is(col_q, "q_pa") &&
-                  curve_column_is(col_p, "p_pa") && curve_column_is(col_phi_mob, "phi_mob_deg") &&
-                  curve_column_is(col_void_ratio, "void_ratio") && curve_column_is(col_coordination, "coordination") &&
-                  curve_column_is(col_unbalanced_ratio, "unbalanced_ratio") &&
-                  curve_column_is(col_broken_bond_fraction, "broken_bond_fraction"),
-              "each column name's index is its enum value");
-// The name of column c.
-inline const char* curve_column_name(int c) { return kCurveColumnInfo[c].name; }
-// Column c of a row, in the order of kCurveColumnInfo.
-inline double curve_value(const CurveRow& r, int c) { return r.*kCurveColumnInfo[c].member; }
-inline double& curve_value(CurveRow& r, int c) { return r.*kCurveColumnInfo[c].member; }
 
 // What a running test tells a terminal. Each test fills the fields of its phase; the rest stay 0.
 struct Progress {

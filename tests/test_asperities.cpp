@@ -272,7 +272,7 @@ TEST(Asperities, BondsTooStiffForTheContactsAreRefusedUpFront) {
   }
   const TriaxialResult r = run_triaxial(load_spec(ballast, a8), 1);
   EXPECT_EQ(r.outcome.status, RunStatus::bad_input) << r.outcome.text();
-  const HeapResult h = run_heap(load_spec(ballast, a8), HeapOptions{}, 1);  // every protocol builds through the check
+  const HeapResult h = run_heap(load_spec(ballast, a8), default_heap_options(), 1);  // every protocol builds through the check
   EXPECT_EQ(h.outcome.status, RunStatus::bad_input);
   EXPECT_NE(h.outcome.reason.find("bonds.normal_stiffness_pa_m"), std::string::npos) << h.outcome.text();
   // McDowell & Li's spec passes, and so does the a8 ballast once the bonds are as soft as the message asks.

@@ -113,7 +113,7 @@ std::string fouled_hash(int threads, std::vector<Override> extra) {
 }
 
 std::string heap_hash(int threads) {
-  HeapOptions o;
+  HeapOptions o = default_heap_options();
   o.release_speed_m_s = 0.5;
   const HeapResult r = run_heap(load_spec(kBallast, {{"sample.particles", "60"}}), o, 2, {}, threads);
   EXPECT_TRUE(r.ok() && r.release_steps > 0) << r.outcome.text();

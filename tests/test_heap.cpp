@@ -55,7 +55,7 @@ TEST(Heap, FlatLayerHasNoFlank) {
 // rest, every grain above the carpet. Nearly frictionless ones spread into a low mound; frictional
 // ones with rolling resistance stand in a steep heap.
 TEST(Heap, SphereHeapComesToRestAndSteepensWithFrictionAndRollingResistance) {
-  HeapOptions o;
+  HeapOptions o = default_heap_options();
   o.release_speed_m_s = 0.2;
   const std::vector<Override> cases[2] = {
       {{"sample.particles", "500"}, {"material.friction_deg", "2"}},

@@ -164,7 +164,7 @@ TEST(HertzMindlin, SpecSelectsTheLawAndRefusesKeysItDoesNotRead) {
   EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade_mindlin\""}, {"material.rolling_stiffness", "0.5"}})
                 .find("reads rolling_stiffness_nm_per_rad"),
             std::string::npos);
-  EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade\""}}).find("expected \"relative\" or \"yade_mindlin\""),
+  EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade\""}}).find("expected one of \"relative\", \"yade_mindlin\""),
             std::string::npos);
   EXPECT_NE(spec_error(kHertz, {{"material.rolling_convention", "\"yade_mindlin\""}, {"material.rolling_stiffness_nm_per_rad", "3000"},
                                 {"material.rolling_friction", "0.3"}, {"fouling.vci", "0.1"}})

@@ -70,7 +70,7 @@ TEST(Protocol, ATallCellKeepsItsAspectUnderASlowCompression) {
   EXPECT_EQ(aspect_warnings(fast), 1);
   // The shear box and the heap build their own boxes: a height ratio there is refused, by name.
   const TriaxialSpec tall_sand = small_spec(300, 0.01, {{"sample.height_ratio", "2"}, {"sample.diameter_m", "0.004"}});
-  const ShearBoxResult box = run_shear_box(tall_sand, ShearBoxOptions{}, 1);
+  const ShearBoxResult box = run_shear_box(tall_sand, default_shear_box_options(), 1);
   EXPECT_EQ(box.outcome.status, RunStatus::bad_input);
   EXPECT_NE(box.outcome.reason.find("sample.height_ratio"), std::string::npos) << box.outcome.reason;
 }

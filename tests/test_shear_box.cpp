@@ -183,7 +183,7 @@ TEST(ShearBox, SameBitsOnOneAndTwoThreads) {
   ASSERT_EQ(one.result.curve.size(), two.result.curve.size());
   for (size_t k = 0; k < one.result.curve.size(); ++k)
     for (int c = 0; c < kShearColumnCount; ++c)
-      ASSERT_EQ(one.result.curve[k].*kShearMembers[c], two.result.curve[k].*kShearMembers[c]) << "row " << k << " " << kShearColumns[c];
+      ASSERT_EQ(one.result.curve[k].*kShearColumnInfo[c].member, two.result.curve[k].*kShearColumnInfo[c].member) << "row " << k << " " << kShearColumnInfo[c].name;
 }
 
 TEST(ShearBox, RefusesBadKeysAndImpossibleBoxes) {

@@ -6,12 +6,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "calibration.hpp"
 #include "heap.hpp"
 #include "shear_box.hpp"
+#include "study_table.hpp"
 
 using namespace demcal;
 
@@ -168,7 +170,7 @@ TEST(Spec, KeysListingMatchesEveryParser) {
     return std::string("no error");
   };
   std::set<std::string> parsed;
-  for (const char* section : {"sample", "material", "triaxial", "servo", "bonds", "fouling", "numerics"}) {
+  for (const char* section : {"sample", "material", "triaxial", "servo", "bonds", "fouling", "simulator", "numerics"}) {
     if (std::string(section) == "sample" || std::string(section) == "material" || std::string(section) == "triaxial") {
       // kGood already has these tables: add the key through --set instead.
       try {
@@ -188,7 +190,104 @@ TEST(Spec, KeysListingMatchesEveryParser) {
   for (const std::string& k : known_from(error_of("calibration", [&] { load_calibration_table(path); }), "calibration"))
     parsed.insert(k);
   EXPECT_EQ(listed, parsed);
-  // 60 keys of the triaxial spec (13 of [fouling]), 4 of [study], 7 of [heap], 7 of [shear_box], 7 of [calibration]
-  EXPECT_EQ(listed.size(), 85u);
+  // 64 keys of the triaxial spec (13 of [fouling], 4 of [simulator]), 4 of [study], 7 of [heap], 7 of [shear_box], 7 of [calibration]
+  EXPECT_EQ(listed.size(), 89u);
   std::filesystem::remove(path);
+}
+
+// Every key `demcal keys` lists is fed back to its parser: at its listed default (or an example) it
+// is accepted, unless another key forbids it (listed below, and then refused), and a value of the
+// wrong type is refused with a message that names the key and what was expected, not as an unknown key.
+TEST(Spec, EveryListedKeyIsReadByItsParser) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "demcal_keys_fed_back").string();
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/lab.csv") << "axial_strain,q_pa\n0.01,1000\n0.02,1500\n";
+  const std::string path = dir + "/spec.toml";
+  struct Listed {
+    std::string section, key, fallback;  // fallback: the listed default's TOML text, "" when none is listed
+    bool numeric;                        // listed as a number or an integer
+  };
+  std::vector<Listed> keys;
+  std::istringstream lines(describe_spec_keys() + describe_study_keys() + describe_heap_keys() + describe_shear_box_keys() +
+                           describe_calibration_keys());
+  for (std::string line; std::getline(lines, line);) {
+    const std::string dotted = line.substr(0, line.find(' '));
+    const auto at = line.find("  default ");
+    std::string fallback;
+    if (at != std::string::npos) fallback = line.substr(at + 10, line.find("  ", at + 10) - at - 10);
+    const std::string range = line.substr(dotted.size() + 2);
+    const bool numeric = range.rfind("a number", 0) == 0 || range.rfind("an integer", 0) == 0;
+    keys.push_back({dotted.substr(0, dotted.find('.')), dotted.substr(dotted.find('.') + 1), fallback, numeric});
+  }
+  // Values for the keys that list no default, and the keys whose default is refused beside kGood
+  // for a reason of another key (each named).
+  const std::map<std::string, std::string> example = {
+      {"study.sizes", "[500, 1000]"},
+      {"study.seeds", "4"},
+      {"calibration.parameters", "[{ name = \"material.friction_deg\", lower = 10.0, upper = 40.0 }]"},
+      {"calibration.targets", "[{ file = \"lab.csv\", confining_pa = 50e3 }]"},
+  };
+  const std::map<std::string, std::string> refused_beside_kgood = {
+      {"sample.clump_choice", "needs several templates"},
+      {"sample.clump_placement", "needs shape = \"clump\""},
+      {"material.poisson_ratio", "is read by hertz_mindlin, not linear"},
+      {"material.rolling_stiffness_nm_per_rad", "is read by yade_mindlin, not relative"},
+  };
+  // [bonds] is read for grains with asperities only.
+  const std::string asperities = DEMCAL_SOURCE_DIR "/experiments/mcdowell/bond_calibration.toml";
+  auto parse_with = [&](const std::string& section, const Override& o) {
+    if (section == "bonds") return load_spec(asperities, {o});
+    return parse_spec(kGood, "<text>", {o});
+  };
+  auto load_section = [&](const std::string& section) {
+    if (section == "study") (void)load_study_defaults(path);
+    else if (section == "heap") (void)load_heap_options(path, {});
+    else if (section == "shear_box") (void)shear_box_canonical_toml(load_shear_box_options(path, {}));
+    else if (section == "calibration") (void)load_calibration_table(path);
+    else (void)load_spec(path);
+  };
+  auto message_of = [&](const std::string& section) {
+    try {
+      load_section(section);
+    } catch (const SpecError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  size_t fed = 0;
+  for (const Listed& k : keys) {
+    const std::string dotted = k.section + "." + k.key;
+    const bool triaxial = k.section != "study" && k.section != "heap" && k.section != "shear_box" && k.section != "calibration";
+    std::string value = example.count(dotted) ? example.at(dotted) : k.fallback;
+    if (value.empty() || value.rfind("the value of", 0) == 0 || value.rfind(":", 0) == 0) value = "";
+    if (refused_beside_kgood.count(dotted)) {
+      EXPECT_THROW(parse_with(k.section, {dotted, value}), SpecError) << dotted << " " << refused_beside_kgood.at(dotted);
+    } else if (!value.empty()) {
+      if (triaxial) {
+        EXPECT_NO_THROW(parse_with(k.section, {dotted, value})) << dotted << " = " << value;
+      } else {
+        std::ofstream(path) << kGood << "\n[" << k.section << "]\n" << k.key << " = " << value << "\n";
+        EXPECT_EQ(message_of(k.section), "") << dotted << " = " << value;
+        ++fed;
+      }
+    }
+    // The wrong type: a string where a number is expected, a number where anything else is.
+    const std::string wrong = k.numeric ? "\"seven\"" : "7";
+    std::string message;
+    if (triaxial) {
+      try {
+        parse_with(k.section, {dotted, wrong});
+      } catch (const SpecError& e) {
+        message = e.what();
+      }
+    } else {
+      std::ofstream(path) << kGood << "\n[" << k.section << "]\n" << k.key << " = " << wrong << "\n";
+      message = message_of(k.section);
+    }
+    EXPECT_NE(message.find(dotted), std::string::npos) << dotted << ": " << message;
+    EXPECT_NE(message.find("expected"), std::string::npos) << dotted << ": " << message;
+    EXPECT_EQ(message.find("unknown key"), std::string::npos) << dotted << ": " << message;
+  }
+  EXPECT_EQ(fed, 25u);  // every option-table key: 4 of [study], 7 of [heap], 7 of [shear_box], 7 of [calibration]
+  std::filesystem::remove_all(dir);
 }

@@ -1,6 +1,6 @@
-add_library(demcal_uq curve_metrics.cpp run_outputs.cpp statistics.cpp replication.cpp study.cpp sweep.cpp run_message.cpp batch.cpp)
+add_library(demcal_uq study_table.cpp curve_metrics.cpp run_outputs.cpp statistics.cpp replication.cpp study.cpp sweep.cpp run_message.cpp batch.cpp)
 target_include_directories(demcal_uq PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(demcal_uq PUBLIC demcal_experiments demcal_database Threads::Threads nlohmann_json::nlohmann_json PRIVATE Ceres::ceres GSL::gsl fmt::fmt)
+target_link_libraries(demcal_uq PUBLIC demcal_experiments demcal_database Threads::Threads nlohmann_json::nlohmann_json PRIVATE Ceres::ceres GSL::gsl fmt::fmt tomlplusplus::tomlplusplus)
 # Studies over MPI (mpi_dispatch.hpp); without it the same interface has no workers.
 if(DEMCAL_MPI)
   target_sources(demcal_uq PRIVATE mpi_dispatch.cpp)

@@ -13,7 +13,9 @@
 
 #include "mpi_dispatch.hpp"
 #include "run_h5.hpp"
+#include "physics_id.hpp"
 #include "run_outputs.hpp"
+#include "simulator.hpp"
 #include "workers.hpp"
 
 namespace demcal {
@@ -101,7 +103,7 @@ StoredRun store_shear_box_run(Registry& registry, const TriaxialSpec& spec, cons
 TaskRun simulate_task(const ReplicaTask& t, int threads_per_run) {
   TaskRun r;
   if (t.shear_box) r.shear = run_shear_box(t.spec, *t.shear_box, t.seed, {}, threads_per_run);
-  else r.triaxial = run_triaxial(t.spec, t.seed, {}, threads_per_run);
+  else r.triaxial = simulate_triaxial(t.spec, t.seed, task_run_key(t, kPhysicsId), {}, threads_per_run);
   return r;
 }
 

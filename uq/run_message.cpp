@@ -5,6 +5,8 @@
 #include <type_traits>
 
 #include "physics_id.hpp"
+#include "registry.hpp"
+#include "simulator.hpp"
 
 namespace demcal {
 
@@ -196,7 +198,7 @@ WireResult run_wire_task(const WireTask& task) {
       throw std::runtime_error("the worker reads the spec " + task.spec_source +
                                " differently (a clump template file missing or changed on the worker's machine?)");
     if (task.shear_box) x.shear = run_shear_box(spec, *task.shear_box, task.seed, {}, task.threads_per_run);
-    else x.result = run_triaxial(spec, task.seed, {}, task.threads_per_run);
+    else x.result = simulate_triaxial(spec, task.seed, run_key(task.spec_toml, task.seed, kPhysicsId), {}, task.threads_per_run);
   } catch (const std::exception& e) {
     x.error = e.what();
   } catch (...) {

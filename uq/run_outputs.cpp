@@ -1,6 +1,5 @@
 #include "run_outputs.hpp"
 
-#include "temporary_path.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -13,35 +12,6 @@
 #include <stdexcept>
 
 namespace demcal {
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = unique_temporary_path(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write " + tmp);
-    out << text;
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed (disk full?)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename " + tmp);
-  }
-}
-
-void write_curve_csv(const std::string& path, const std::vector<CurveRow>& curve) {
-  std::string text;
-  for (int c = 0; c < kCurveColumnCount; ++c) text += std::string(c ? "," : "") + curve_column_name(c);
-  text += "\n";
-  for (const CurveRow& r : curve) {
-    for (int c = 0; c < kCurveColumnCount; ++c) text += fmt::format("{}{:.17g}", c ? "," : "", curve_value(r, c));
-    text += "\n";
-  }
-  write_text_atomically(path, text);
-}
 
 RunScalars run_scalars(const TriaxialResult& result, const CurveMetrics& m) {
   RunScalars s;
@@ -90,29 +60,11 @@ std::string describe_run_outputs() {
     s += fmt::format("{}  {}  {}{}\n", f.name, f.unit, f.study ? "study  " : "", f.meaning);
   s += "fit_status  text  \"ok\", \"failed: <reason>\" or \"not fitted\"\n# curve columns: curve.csv, run.h5 /curve\n";
   for (const CurveColumnInfo& c : kCurveColumnInfo) s += fmt::format("{}  {}  {}\n", c.name, c.unit, c.meaning);
+  s += "# shear-box curve columns: shear_curve.csv, run.h5 /shear_box\n";
+  for (const ShearColumnInfo& c : kShearColumnInfo) s += fmt::format("{}  {}  {}\n", c.name, c.unit, c.meaning);
+  s += "# shear-box metrics: its summary.json (null for a failed run)\n";
+  for (const ShearMetricInfo& c : kShearMetricInfo) s += fmt::format("{}  {}  {}\n", c.name, c.unit, c.meaning);
   return s;
-}
-
-ShearColumns shear_columns(const std::vector<ShearRow>& curve) {
-  ShearColumns out;
-  for (int c = 0; c < kShearColumnCount; ++c) {
-    std::vector<double> values;
-    for (const ShearRow& r : curve) values.push_back(r.*kShearMembers[c]);
-    out.emplace_back(kShearColumns[c], std::move(values));
-  }
-  return out;
-}
-
-std::vector<ShearRow> shear_rows(const ShearColumns& columns) {
-  std::vector<ShearRow> rows;
-  for (int c = 0; c < kShearColumnCount; ++c) {
-    const auto it = std::find_if(columns.begin(), columns.end(), [&](const auto& col) { return col.first == kShearColumns[c]; });
-    if (it == columns.end()) throw std::runtime_error(std::string("shear-box run file: no column '") + kShearColumns[c] + "'");
-    if (c == 0) rows.resize(it->second.size());
-    if (it->second.size() != rows.size()) throw std::runtime_error(std::string("shear-box run file: column '") + kShearColumns[c] + "' has another length");
-    for (size_t k = 0; k < rows.size(); ++k) rows[k].*kShearMembers[c] = it->second[k];
-  }
-  return rows;
 }
 
 std::string shear_summary_json(const ShearBoxResult& r, const ShearBoxOptions& o, uint64_t seed, const std::string& command) {
@@ -131,15 +83,7 @@ std::string shear_summary_json(const ShearBoxResult& r, const ShearBoxOptions& o
   j["height_m"] = number(r.height_m);
   j["split_height_m"] = number(r.split_height_m);
   j["e0"] = number(r.e0);
-  j["tau_peak_pa"] = number(m.tau_peak_pa);
-  j["shear_strain_at_peak"] = number(m.shear_strain_at_peak);
-  j["phi_peak_deg"] = number(m.phi_peak_deg);
-  j["tau_residual_pa"] = number(m.tau_residual_pa);
-  j["phi_residual_deg"] = number(m.phi_residual_deg);
-  j["max_dilation_m"] = number(m.max_dilation_m);
-  j["final_vertical_displacement_m"] = number(m.final_vertical_displacement_m);
-  j["dilation_angle_deg"] = number(m.dilation_angle_deg);
-  j["normal_stress_max_deviation"] = number(m.normal_stress_max_deviation);
+  for (const ShearMetricInfo& f : kShearMetricInfo) j[f.name] = number(m.*f.member);
   j["steps"] = steps;
   j["consolidation_steps"] = r.consolidation_steps;
   j["shear_steps"] = r.shear_steps;
@@ -154,12 +98,6 @@ std::string shear_summary_json(const ShearBoxResult& r, const ShearBoxOptions& o
   j["command"] = command;
   j["status"] = r.outcome.text();
   return j.dump(2) + "\n";
-}
-
-std::string lab_file_label(const std::string& path) {
-  const std::filesystem::path p(path);
-  const std::string folder = p.parent_path().filename().string();
-  return folder.empty() || folder == "." ? p.filename().string() : folder + "/" + p.filename().string();
 }
 
 }  // namespace demcal

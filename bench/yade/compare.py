@@ -86,7 +86,7 @@ def main():
         sets = sum((['--set', x] for x in a.set), [])
         jobs.append((os.path.join(d_out, 'log.txt'), [demcal, 'run', a.spec, '--seed', str(s), '--out', d_out] + sets))
         jobs.append((os.path.join(y_out, 'log.txt'),
-                     ['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'bench', 'yade', 'triaxial.py'), a.spec, str(s), y_out] + a.set))
+                     ['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'simulators', 'yade', 'triaxial.py'), a.spec, str(s), y_out] + a.set))
     t0 = time.time()
     if not a.no_run:
         with cf.ThreadPoolExecutor(a.jobs) as pool:

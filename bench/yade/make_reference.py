@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Makes a reference target curve with YADE: runs bench/yade/triaxial.py on a demcal spec for several
+"""Makes a reference target curve with YADE: runs simulators/yade/triaxial.py on a demcal spec for several
 seeds and writes the mean q and volumetric strain at regular axial-strain points as a lab CSV
 (axial_strain, q_pa, volumetric_strain) that `demcal calibrate --target FILE@PA` reads. The header
 comments record the command, the overrides, the seeds and each seed's e0, so the file says how it
@@ -17,7 +17,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def run_yade(spec, seed, out_dir, sets):
-    cmd = ['yade', '-j1', '-n', '-x', os.path.join(HERE, 'triaxial.py'), spec, str(seed), out_dir] + sets
+    cmd = ['yade', '-j1', '-n', '-x', os.path.join(HERE, '..', '..', 'simulators', 'yade', 'triaxial.py'), spec, str(seed), out_dir] + sets
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0 or not os.path.exists(os.path.join(out_dir, 'curve.csv')):
         sys.exit(f'make_reference: YADE failed for seed {seed}:\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}')

@@ -33,7 +33,7 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     swap = os.path.join(a.demcal, 'demcal_packing_swap')
     demcal = os.path.join(a.demcal, 'demcal')
-    yade = ['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'bench', 'yade', 'triaxial.py')]
+    yade = ['yade', '-j1', '-n', '-x', os.path.join(ROOT, 'simulators', 'yade', 'triaxial.py')]
     sets_flags = [x for s in a.set for x in ('--set', s)]
     seeds = range(1, a.seeds + 1)
     o = lambda *p: os.path.join(a.out, *p)

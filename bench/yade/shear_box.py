@@ -19,7 +19,7 @@
 import json, math, os, sys, time
 
 spec_path, seed, out_dir = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))  # under yade -x, __file__ is yade itself
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), '..', '..', 'simulators', 'yade'))  # demcal_spec; under yade -x, __file__ is yade itself
 from demcal_spec import load  # noqa: E402
 spec, get = load(spec_path, sys.argv[4:])
 if spec.get('sample', {}).get('grading'):

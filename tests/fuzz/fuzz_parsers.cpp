@@ -19,6 +19,7 @@
 #include "calibration.hpp"
 #include "clump_template.hpp"
 #include "heap.hpp"
+#include "study_table.hpp"
 #include "lab_curve.hpp"
 #include "run_message.hpp"
 #include "spec.hpp"

@@ -7,7 +7,7 @@
 # criterion (checked every check_interval_steps), then friction switched and the axial walls
 # driven at the true strain rate (goal2 = -rate) with the lateral walls servo-held at sigma3.
 #
-# Usage: yade -j1 -n -x bench/yade/triaxial.py SPEC SEED OUTDIR [section.key=value ...]
+# Usage: yade -j1 -n -x simulators/yade/triaxial.py SPEC SEED OUTDIR [section.key=value ...]
 # Writes OUTDIR/curve.csv (demcal's columns) and OUTDIR/summary.json (e0, steps, timings).
 # YADE's y axis is the axial direction here (TSC convention); demcal uses z. Only spheres of one
 # size fraction are supported (the Jimenez spec), which is what the comparison needs; sample.shape =
@@ -33,7 +33,7 @@ spread = float(get('sample', 'diameter_spread', 0.0))
 rho = float(get('sample', 'density_kg_m3'))
 solid_fraction = float(get('sample', 'initial_solid_fraction', 0.3))
 if float(get('sample', 'fine_mass_fraction', 0.0)) > 0:
-    raise SystemExit('bench/yade/triaxial.py: binary mixtures are not supported by this script')
+    raise SystemExit('simulators/yade/triaxial.py: binary mixtures are not supported by this script')
 shape = get('sample', 'shape', 'sphere')
 clump_rows = []
 if shape == 'clump':
