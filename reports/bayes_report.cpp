@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "plotting.hpp"
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 
 namespace fs = std::filesystem;
 

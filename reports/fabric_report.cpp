@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "plotting.hpp"
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 #include "vec3.hpp"
 
 namespace demcal {

@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "plotting.hpp"
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 #include "vec3.hpp"
 
 namespace demcal {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 #include "study.hpp"
 
 namespace fs = std::filesystem;

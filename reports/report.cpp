@@ -13,7 +13,7 @@
 
 #include "plotting.hpp"
 #include "run_h5.hpp"
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -61,7 +61,7 @@ std::vector<std::string> replicate_plots(const fs::path& dir, const std::vector<
   for (int k = 0; 0.0025 * k <= end + 1e-12; ++k) grid.push_back(0.0025 * k);
   std::vector<double> q_mean(grid.size(), 0), ev_mean(grid.size(), 0);
   for (const auto& c : all) {
-    auto q = on_grid(c, col_q, grid), ev = on_grid(c, col_volumetric_strain, grid);
+    auto q = on_grid(c, col_q_pa, grid), ev = on_grid(c, col_volumetric_strain, grid);
     for (size_t i = 0; i < grid.size(); ++i) q_mean[i] += q[i] / all.size(), ev_mean[i] += ev[i] / all.size();
   }
   std::string mean = "# axial_strain_pct q_kpa volumetric_strain_pct (mean over seeds)\n";

@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "plotting.hpp"
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 
 namespace demcal {
 
@@ -18,10 +18,10 @@ void write_shear_box_outputs(const std::string& dir, const std::vector<ShearRow>
   for (const char* f : {"shear_curve.csv", "shear.gp", "shear.svg"}) std::filesystem::remove(dir + "/" + f, ec);
   if (!curve.empty()) {
     std::string csv;
-    for (int c = 0; c < kShearColumnCount; ++c) csv += std::string(c ? "," : "") + kShearColumns[c];
+    for (int c = 0; c < kShearColumnCount; ++c) csv += std::string(c ? "," : "") + kShearColumnInfo[c].name;
     csv += "\n";
     for (const ShearRow& r : curve) {
-      for (int c = 0; c < kShearColumnCount; ++c) csv += fmt::format("{}{:.17g}", c ? "," : "", r.*kShearMembers[c]);
+      for (int c = 0; c < kShearColumnCount; ++c) csv += fmt::format("{}{:.17g}", c ? "," : "", r.*kShearColumnInfo[c].member);
       csv += "\n";
     }
     write_text_atomically(dir + "/shear_curve.csv", csv);

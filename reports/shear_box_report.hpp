@@ -1,5 +1,5 @@
 #pragma once
-// Outputs of `demcal shear-box`: shear_curve.csv (one row per curve step, kShearColumns), summary.json
+// Outputs of `demcal shear-box`: shear_curve.csv (one row per curve step, kShearColumnInfo), summary.json
 // (the box, the consolidated sample, peak and residual strength, dilation, timing), run.h5's
 // /shear_box columns, and shear.svg (shear stress and vertical displacement against displacement)
 // drawn by shear.gp with the command that reproduces the run.
@@ -8,7 +8,6 @@
 #include <utility>
 #include <vector>
 
-#include "run_outputs.hpp"  // shear_columns, shear_summary_json
 #include "shear_box.hpp"
 
 namespace demcal {

@@ -9,7 +9,7 @@
 
 #include "plotting.hpp"
 #include "run_h5.hpp"
-#include "run_outputs.hpp"
+#include "run_files.hpp"
 #include "study.hpp"
 
 namespace fs = std::filesystem;
