@@ -88,6 +88,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   const int threads = engine_threads(threads_per_run, spec.particles);
   std::fprintf(stderr, "demcal %s (%s): triaxial test, %ld particles, seed %llu, %d engine thread%s, spec %s\n", DEMCAL_VERSION,
                kPhysicsId, spec.particles, static_cast<unsigned long long>(seed), threads, threads == 1 ? "" : "s", spec_path.c_str());
+  if (spec.simulator.enabled()) std::fprintf(stderr, "simulator: %s (in %s)\n", spec.simulator.command.c_str(), spec.simulator.folder.c_str());
   const fs::path dir(out_dir);
   std::unique_ptr<Registry> registry;
   const std::string key = run_key_for(spec, nullptr, seed, kPhysicsId);
@@ -146,7 +147,8 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
   std::fprintf(stderr, "e0 %.4f  q_peak %.1f Pa at eps_a %.4f  phi_peak %.2f deg  E0 %.4g Pa  q_ult %.4g Pa  E50 %.4g Pa\n",
                result.e0, metrics.q_peak_pa, metrics.axial_strain_at_peak, metrics.phi_peak_deg, metrics.fit.E0_pa,
                metrics.fit.q_ult_pa, metrics.E50_pa);
-  std::fprintf(stderr, "%ld steps (%ld compression, %ld shearing) in %.1f s, %.3g particle-steps/s\n",
+  if (spec.simulator.enabled()) std::fprintf(stderr, "simulated by the external engine in %.1f s\n", result.wall_seconds);
+  else std::fprintf(stderr, "%ld steps (%ld compression, %ld shearing) in %.1f s, %.3g particle-steps/s\n",
                result.compression_steps + result.shear_steps, result.compression_steps, result.shear_steps,
                result.wall_seconds,
                // every sphere, fines included, as summary.json counts them

@@ -223,7 +223,7 @@ TriaxialResult run_external_triaxial(const TriaxialSpec& spec, uint64_t seed, co
   NumericCsv csv;
   try {
     csv = read_numeric_csv((dir / "curve.csv").string(), {"axial_strain", "q_pa", "volumetric_strain"}, optional, "simulator curve",
-                           "the columns of `demcal fields` (axial_strain, q_pa and volumetric_strain at least)");
+                           "expected a header of `demcal fields` curve columns, axial_strain, q_pa and volumetric_strain at least");
   } catch (const SpecError& e) {
     return finish(Outcome::failed(e.what()));
   }
@@ -261,7 +261,6 @@ TriaxialResult run_external_triaxial(const TriaxialSpec& spec, uint64_t seed, co
       return finish(Outcome::failed((dir / "summary.json").string() + ": not valid JSON: " + e.what()));
     }
   }
-  res.warnings.push_back("simulated by the external engine of [simulator]: " + sim.command);
   return finish(Outcome{});
 }
 

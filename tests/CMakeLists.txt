@@ -19,6 +19,7 @@ add_test(NAME batch_mode COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/batch_mode.sh $<TAR
 add_test(NAME predict COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/predict.sh $<TARGET_FILE:demcal>)
 add_test(NAME shear_calibration COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shear_calibration.sh $<TARGET_FILE:demcal>)
 add_test(NAME sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
+add_test(NAME external_simulator COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external_simulator.sh $<TARGET_FILE:demcal> ${PROJECT_SOURCE_DIR})
 
 # Fuzzing the readers: the libFuzzer target's body, replayed with a fixed number of mutations of the
 # seed corpus by a portable driver (scripts/fuzz.sh runs clang's libFuzzer on it for longer).
