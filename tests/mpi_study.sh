@@ -63,9 +63,18 @@ done
 [ "$(sqlite3 "$work/shear_mpi.sqlite" "SELECT COUNT(*) FROM runs WHERE summary_json LIKE '%\"protocol\": \"shear_box\"%'")" = 10 ] ||
   fail "the MPI shear calibration did not store 10 shear-box runs: $(sqlite3 "$work/shear_mpi.sqlite" 'SELECT COUNT(*) FROM runs')"
 
+# An external engine ([simulator], the stand-in of tests/simulators) on the MPI workers: the
+# threaded study's runs.csv.
+standin="$(cd "$(dirname "$0")" && pwd)/simulators/hyperbolic.toml"
+"$demcal" replicate "$standin" --seeds 4 --quiet --threads 2 --db "$work/ext_threads.sqlite" --out "$work/ext_threads" \
+  >"$work/log_ext_t" 2>&1 || fail "threaded external replicate: $(tail -3 "$work/log_ext_t")"
+"$mpiexec" -n 3 "${pre[@]}" "$demcal" replicate "$standin" --seeds 4 --quiet --db "$work/ext_mpi.sqlite" --out "$work/ext_mpi" \
+  >"$work/log_ext_m" 2>&1 || fail "MPI external replicate: $(tail -3 "$work/log_ext_m")"
+cmp -s "$work/ext_threads/runs.csv" "$work/ext_mpi/runs.csv" || fail "the external engine's runs.csv differs between threads and MPI"
+
 # Bad input under mpirun: a clear error and a non-zero exit, no hang, nothing created.
 timeout 60 "$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --set sample.density_kg_m3=-1 --db "$work/bad.sqlite" \
   --out "$work/bad/study" >"$work/log_bad" 2>&1 && fail "a bad spec under MPI exited 0"
 grep -q "density_kg_m3" "$work/log_bad" || fail "the MPI error does not name the key: $(head -3 "$work/log_bad")"
 [ ! -e "$work/bad.sqlite" ] || fail "a bad spec under MPI created the database"
-echo "MPI study: ok (runs.csv, cov.csv, critical.json and a calibration's design and posterior identical to the threaded runs)"
+echo "MPI study: ok (runs.csv, cov.csv, critical.json, a calibration's design and posterior and an external engine's runs identical to the threaded runs)"

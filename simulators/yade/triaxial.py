@@ -24,6 +24,10 @@ from demcal_spec import load  # noqa: E402
 swap_keys = ('packing_out=', 'packing_in=', 'cloud_out=', 'cloud_in=')
 extra = dict(a.split('=', 1) for a in sys.argv[4:] if a.startswith(swap_keys))
 spec, get = load(spec_path, [a for a in sys.argv[4:] if not a.startswith(swap_keys)])
+if float(spec.get('fouling', {}).get('vci', 0.0)) > 0:
+    raise SystemExit(f'{spec_path}: fouling.vci > 0: fines insertion is not in this script')
+if 'bonds' in spec:
+    raise SystemExit(f'{spec_path}: [bonds]: asperity bonds are not in this script')
 if spec.get('sample', {}).get('grading'):
     raise SystemExit(f'{spec_path}: sample.grading is not supported by this script (diameter_m +- diameter_spread only)')
 
@@ -88,6 +92,10 @@ else:
                          '(CohFrictPhys kr = alphaKr ks R1 R2): use rolling_convention = "relative"')
     rolling = alpha_roll > 0 and (eta_roll > 0 or eta_iso > 0)
 rate = float(get('triaxial', 'strain_rate_per_s'))
+# triaxial.rate_reference_particles N0: the rate given is the rate at N0 spheres, (N0/N)^(1/3) at N, as demcal.
+rate_reference = int(get('triaxial', 'rate_reference_particles', 0))
+if rate_reference > 0:
+    rate *= (rate_reference / n) ** (1.0 / 3.0)
 final_strain = float(get('triaxial', 'final_axial_strain'))
 criterion = float(get('triaxial', 'stability_criterion', 0.001))
 tolerance = float(get('triaxial', 'stress_tolerance', 0.01))
