@@ -112,7 +112,7 @@ struct GrainRequest {
 
 int db_command(const std::string& path);
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
-                const std::string& db_path, int threads_per_run, double fabric_step, bool no_plot);
+                const std::string& db_path, int threads_per_run, double fabric_step, bool no_plot, bool quiet);
 int report_command(const std::string& dir);
 int heap_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
                  bool plot, int threads_per_run);

@@ -53,6 +53,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   bool run_no_plot = false;
   run->add_flag("--no-plot", run_no_plot, "with --fabric: skip the plots (no gnuplot needed)");
+  bool run_quiet = false;
+  run->add_flag("--quiet", run_quiet, "no progress line (there is none when stderr is not a terminal)");
 
   std::string heap_spec = DEMCAL_DEFAULT_HEAP_SPEC, heap_out = "out/heap";
   uint64_t heap_seed = 1;
@@ -219,7 +221,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadInput;
   }
   try {
-    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db, run_threads, run_fabric, run_no_plot);
+    if (*run) return run_command(spec_path, seed, sets, out_dir, run_db, run_threads, run_fabric, run_no_plot, run_quiet);
     if (*replicate) return study_command("replicate", rep, command_line(argc, argv));
     if (*cov_study) return study_command("cov-study", cov, command_line(argc, argv));
     if (*sweep) return sweep_command(swp, command_line(argc, argv));

@@ -72,7 +72,7 @@ namespace {
 // fabric_step > 0 (`--fabric`): snapshots of the contact network every fabric_step of axial strain
 // (experiments/fabric_recorder.hpp); the run then always simulates, since stored runs keep no contacts.
 int run_command(const std::string& spec_path, uint64_t seed, const std::vector<std::string>& sets, const std::string& out_dir,
-                const std::string& db_path, int threads_per_run, double fabric_step, bool no_plot) {
+                const std::string& db_path, int threads_per_run, double fabric_step, bool no_plot, bool quiet) {
   std::vector<Override> overrides;
   for (const std::string& s : sets) overrides.push_back(parse_override(s));
   const TriaxialSpec spec = load_spec(spec_path, overrides);  // throws SpecError before anything runs
@@ -109,7 +109,7 @@ int run_command(const std::string& spec_path, uint64_t seed, const std::vector<s
       return stored->outcome.ok() ? 0 : kExitRunFailed;
     }
   }
-  ProgressFn progress = terminal_progress();
+  ProgressFn progress = quiet ? ProgressFn{} : terminal_progress();
   FabricRecorder fabric(fabric_step, FabricOptions{.fine_radius_below_m = fine_radius_threshold_m(spec)});
   if (fabric_step > 0 && spec.simulator.enabled())
     throw SpecError(spec_path + ": --fabric records demcal's own contact network; the spec's [simulator] runs another engine");

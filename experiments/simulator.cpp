@@ -22,6 +22,7 @@
 #include <toml++/toml.h>
 
 #include "numeric_csv.hpp"
+#include "vec3.hpp"
 
 extern char** environ;
 
@@ -238,7 +239,7 @@ TriaxialResult run_external_triaxial(const TriaxialSpec& spec, uint64_t seed, co
     if (std::isnan(row.sigma1_pa)) row.sigma1_pa = row.sigma3_pa + row.q_pa;
     if (std::isnan(row.p_pa)) row.p_pa = (row.sigma1_pa + 2.0 * row.sigma3_pa) / 3.0;
     if (std::isnan(row.phi_mob_deg))
-      row.phi_mob_deg = std::asin((row.sigma1_pa - row.sigma3_pa) / (row.sigma1_pa + row.sigma3_pa)) * 180.0 / M_PI;
+      row.phi_mob_deg = std::asin((row.sigma1_pa - row.sigma3_pa) / (row.sigma1_pa + row.sigma3_pa)) * 180.0 / kPi;
     if (std::isnan(row.broken_bond_fraction)) row.broken_bond_fraction = 0;
     if (!std::isfinite(row.axial_strain) || !std::isfinite(row.q_pa) || !std::isfinite(row.volumetric_strain))
       return finish(Outcome::failed((dir / "curve.csv").string() + ":" + std::to_string(csv.line_numbers[k]) +

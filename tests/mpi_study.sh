@@ -70,7 +70,7 @@ standin="$(cd "$(dirname "$0")" && pwd)/simulators/hyperbolic.toml"
   >"$work/log_ext_t" 2>&1 || fail "threaded external replicate: $(tail -3 "$work/log_ext_t")"
 "$mpiexec" -n 3 "${pre[@]}" "$demcal" replicate "$standin" --seeds 4 --quiet --db "$work/ext_mpi.sqlite" --out "$work/ext_mpi" \
   >"$work/log_ext_m" 2>&1 || fail "MPI external replicate: $(tail -3 "$work/log_ext_m")"
-cmp -s "$work/ext_threads/runs.csv" "$work/ext_mpi/runs.csv" || fail "the external engine's runs.csv differs between threads and MPI"
+cmp -s "$work/ext_threads/runs.csv" "$work/ext_mpi/runs.csv" || fail "the external engine's runs.csv differs between threads and MPI: $(diff "$work/ext_threads/runs.csv" "$work/ext_mpi/runs.csv")"
 
 # Bad input under mpirun: a clear error and a non-zero exit, no hang, nothing created.
 timeout 60 "$mpiexec" -n 3 "${pre[@]}" "$demcal" "${args[@]}" --set sample.density_kg_m3=-1 --db "$work/bad.sqlite" \
