@@ -114,8 +114,11 @@ fs::path fresh_folder(const std::string& stem) {
   return p;
 }
 
+std::atomic<bool> commands_allowed{true};
+
 // The engine's version: the first line its version command prints, once per command and folder.
 std::string engine_version(const SimulatorSpec& s) {
+  if (!commands_allowed) return "not asked (commands are not allowed in this process)";
   std::string command = s.version_command;
   if (command.empty()) command = s.command.substr(0, s.command.find_first_of(" \t")) + " --version";
   static std::mutex guard;
@@ -159,6 +162,8 @@ std::string substitute(std::string text, const std::map<std::string, std::string
 }
 
 }  // namespace
+
+void allow_simulator_commands(bool allowed) { commands_allowed = allowed; }
 
 std::string simulator_identity(const SimulatorSpec& s, const std::string& source) {
   std::string text = "\n# simulator engine version: " + engine_version(s) + "\n# simulator files (xxh3):";

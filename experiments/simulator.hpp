@@ -19,6 +19,11 @@
 
 namespace demcal {
 
+// Text from an untrusted source (the fuzzer's) must not start the commands a spec names: with
+// commands not allowed, simulator_identity runs no version command (it says so in its text). Allowed
+// unless a process says otherwise.
+void allow_simulator_commands(bool allowed);
+
 // What a spec's [simulator] resolves to, appended to its canonical text as comments.
 // SpecError naming [simulator] when the version command fails or a listed file is missing.
 std::string simulator_identity(const SimulatorSpec& simulator, const std::string& spec_source);

@@ -22,6 +22,7 @@
 #include "study_table.hpp"
 #include "lab_curve.hpp"
 #include "run_message.hpp"
+#include "simulator.hpp"
 #include "spec.hpp"
 
 namespace {
@@ -41,6 +42,7 @@ void fuzz_spec(std::string text) {
     overrides.push_back(demcal::parse_override(text.substr(last + 7)));
     text.resize(last);
   }
+  demcal::allow_simulator_commands(false);  // a [simulator] table the fuzzer writes names commands it must not run
   demcal::parse_spec(text, "<fuzz>", overrides);
 }
 
