@@ -12,7 +12,8 @@ out="${1:-bench/out/yade_simulator_gate}"
 mkdir -p "$out"
 demcal="${DEMCAL:-./build/demcal}"
 for engine in yade demcal; do
-  spec=experiments/jimenez/dense_calibration$([ "$engine" = yade ] && echo _yade).toml
+  spec=experiments/jimenez/dense_calibration.toml
+  if [ "$engine" = yade ]; then spec=experiments/jimenez/dense_calibration_yade.toml; fi
   start=$(date +%s)
   "$demcal" calibrate "$spec" --out "$out/$engine" --db "$out/$engine.sqlite" "${@:2}" > "$out/$engine.log" 2>&1
   echo "$engine: $(grep -m1 ' DEM runs (' "$out/$engine.log"), $(( $(date +%s) - start )) s wall"
