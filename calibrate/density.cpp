@@ -15,10 +15,30 @@
 #include <map>
 #include <thread>
 
+#include "physics_id.hpp"
+#include "replication.hpp"
+#include "simulator.hpp"
 #include "triaxial.hpp"
 #include "workers.hpp"
 
 namespace demcal {
+
+namespace {
+// The protocol has no compression-only run, so an external engine's packing is its own triaxial
+// test stopped just past the start of shearing; its e0 (summary.json, else the first row's void
+// ratio) is the packing's void ratio, as demcal's compression gives it.
+constexpr const char* kExternalStateStrain = "1e-4";
+
+double external_void_ratio(const TriaxialSpec& base, double phi, uint64_t seed, std::string& why) {
+  const TriaxialSpec spec = parse_spec(base.canonical_toml, base.source,
+                                       {{"triaxial.compaction_friction_deg", fmt::format("{:.17g}", phi)},
+                                        {"triaxial.final_axial_strain", kExternalStateStrain}});
+  const TriaxialResult r = simulate_triaxial(spec, seed, run_key_for(spec, nullptr, seed, kPhysicsId));
+  if (!r.ok()) why = r.outcome.reason;
+  else if (!std::isfinite(r.e0)) why = "the simulator gave no void ratio (summary.json e0 or the curve's void_ratio column)";
+  return why.empty() ? r.e0 : NAN;
+}
+}  // namespace
 
 SampleStats void_ratio_after_compression(const TriaxialSpec& base, double phi, const std::vector<uint64_t>& seeds,
                                          int threads, std::string* failure) {
@@ -30,6 +50,10 @@ SampleStats void_ratio_after_compression(const TriaxialSpec& base, double phi, c
   std::vector<std::thread> pool = start_workers(seeds.size(), threads, [&](size_t k) {
     Model model;
     try {
+      if (spec.simulator.enabled()) {
+        e[k] = external_void_ratio(base, phi, seeds[k], why[k]);
+        return;
+      }
       State s = prepare_sample(spec, seeds[k], model);
       why[k] = compress_isotropically(spec, model, s);
       if (why[k].empty()) e[k] = void_ratio(s);

@@ -1,5 +1,7 @@
 #include "prediction.hpp"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 
 #include "numeric_csv.hpp"
@@ -25,8 +27,9 @@ PosteriorDraws read_posterior_samples(const std::string& given) {
     const double chain = t.rows[r][0];
     const std::string where = path + ":" + std::to_string(t.line_numbers[r]);
     // Chains are written one after the other, numbered from 1.
-    if (chain != static_cast<double>(d.chains.size()) && chain != static_cast<double>(d.chains.size() + 1))
-      throw SpecError(where + ": chain " + std::to_string(chain) + " out of order (expected chains 1, 2, ... one after the other)");
+    const bool same = !d.chains.empty() && chain == static_cast<double>(d.chains.size());
+    if (!same && chain != static_cast<double>(d.chains.size() + 1))
+      throw SpecError(where + ": chain " + fmt::format("{:g}", chain) + " out of order (expected chains 1, 2, ... one after the other)");
     if (chain == static_cast<double>(d.chains.size() + 1)) d.chains.emplace_back();
     d.chains.back().emplace_back(t.rows[r].begin() + 1, t.rows[r].end());
   }

@@ -66,6 +66,24 @@ assert abs(float(e["q50"]) / 22e6 - 1) < 0.05, e  # the target's own draw of the
 assert f["identification"] == "identified" and e["identification"] == "identified"
 EOF
 
+# Each test at its own state: the search for the compaction friction compacts the external engine's
+# packings (the stand-in's e0 is 0.60 + 0.002 x compaction friction, scatter 0.005), not demcal's.
+"$demcal" calibrate-density "$spec" --void-ratio 0.66 --db "$work/db.sqlite" --out "$work/dens" >"$work/log_dens" 2>&1 ||
+  fail "calibrate-density: $(cat "$work/log_dens")"
+python3 -c "
+import json, sys; d = json.load(open('$work/dens/density.json'))
+assert d['status'] == 'ok' and abs(d['e_min']['mean'] - 0.60) < 0.02 and abs(d['e_max']['mean'] - 0.78) < 0.02, d
+assert abs(d['phi_iso_deg'] - 30) < 6, d" || fail "the state search on the external engine: $(cat "$work/dens/density.json")"
+"$demcal" predict "$spec" --posterior "$work/cal/posterior_samples.csv" --runs 2 --target "$work/lab.csv@50e3@e0=0.70" \
+  --db "$work/db.sqlite" --out "$work/pred" >"$work/log_pred" 2>&1 || fail "predict at a state: $(tail -5 "$work/log_pred")"
+python3 -c "
+import json, sqlite3
+keys = [k for r in json.load(open('$work/pred/prediction.json'))['runs'] for k in r['run_keys']]
+db = sqlite3.connect('$work/db.sqlite')
+e0 = [db.execute('SELECT e0 FROM runs WHERE run_key = ?', (k,)).fetchone()[0] for k in keys]
+assert len(e0) == 2 and all(abs(e - 0.70) < 0.03 for e in e0), e0" ||
+  fail "predict's runs at e0 = 0.70: $(ls -R "$work/pred" | head; tail -5 "$work/log_pred")"
+
 # A broken engine: the calibration finishes; each kind of failure is a failed run, named.
 "$demcal" calibrate "$work/sims/broken.toml" --param material.friction_deg:10:40 --param material.young_pa:1e7:1e8:log \
   --target "$work/lab.csv@50e3" --target-replicas 6 --db "$work/broken.sqlite" --out "$work/calb" >"$work/log_calb" 2>&1 ||

@@ -375,4 +375,10 @@ TEST(Prediction, DrawsArePickedEvenlyThroughInterleavedChainsAndReadBackFromTheC
     std::fclose(f);
   }
   EXPECT_THROW(read_posterior_samples(path), SpecError);
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs("chain,iteration,material.friction_deg,log_post\n0,1,30,0\n", f);  // chains are numbered from 1
+    std::fclose(f);
+  }
+  EXPECT_THROW(read_posterior_samples(path), SpecError);
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """A stand-in external engine for demcal's [simulator] protocol: a hyperbolic q(eps) whose
 strength follows the friction angle and whose stiffness follows Young's modulus, and a dilatancy
-that follows the friction, each with a seeded packing-like scatter. Milliseconds per run.
+that follows the friction, each with a seeded packing-like scatter; its void ratio rises with the
+compaction friction as a packing's does (0.60 at 0 degrees to 0.78 at 90). Milliseconds per run.
 
   hyperbolic.py SPEC SEED OUT     (writes OUT/curve.csv and OUT/summary.json)
   hyperbolic.py --version
@@ -29,7 +30,7 @@ kp = (1 + math.sin(phi)) / (1 - math.sin(phi))
 q_ult = sigma3 * (kp - 1) * (1 + 0.03 * rng.gauss(0, 1))
 e_initial = 0.5 * young * (1 + 0.05 * rng.gauss(0, 1))
 dilation = math.sin(phi) * (1 + 0.05 * rng.gauss(0, 1))
-e0 = 0.66 + 0.005 * rng.gauss(0, 1)
+e0 = 0.60 + 0.002 * spec["triaxial"].get("compaction_friction_deg", 0.0) + 0.005 * rng.gauss(0, 1)
 rows = ["axial_strain,volumetric_strain,q_pa,void_ratio"]
 n = int(round(final / step))
 for k in range(n + 1):
