@@ -7,7 +7,9 @@
 # - a broken engine (tests/simulators/broken.py: exits 1, hangs past its timeout, or writes a curve
 #   without q_pa, by parameter): the calibration finishes with those runs failed and named;
 # - YADE through simulators/yade/triaxial.py, when yade is installed (else skipped, saying so):
-#   spheres with either law and clumps, each run ok, with a plausible e0 and a rising q.
+#   spheres with either law and clumps, each run ok, with a plausible e0 and a rising q;
+# - LAMMPS through simulators/lammps/triaxial.py, when lmp is installed (else skipped): a run, and
+#   a shape the deck lacks refused as a failed run that names it.
 #   external_simulator.sh DEMCAL SOURCE_DIR
 set -u
 demcal="$1" src="$2"
@@ -94,28 +96,46 @@ for why in "the simulator exited with status 1: broken.py: friction" "ran past s
 done
 grep -q "failed (in design.csv, left out of the fit)" "$work/calb/report.md" || fail "the report does not count the failed runs"
 
-if ! command -v yade >/dev/null; then
-  echo "skipped: the YADE part (yade is not installed; apt-get install yade)"
-  exit 0
-fi
 # YADE: the Jimenez dense calibration samples (linear, Hertz-Mindlin) at 300 spheres to 1 %, and clumps.
-yade_cmd='simulator.command="yade -j1 -n -x ../../simulators/yade/triaxial.py {spec} {seed} {out}"'
-small=(--set sample.particles=300 --set triaxial.final_axial_strain=0.01 --set "$yade_cmd"
-       --set 'simulator.files=["../../simulators/yade/demcal_spec.py"]')
-cases=("linear|dense_calibration.toml|"
-       "hertz|hertz_calibration.toml|"
-       "clump|dense_calibration.toml|--set sample.shape=\"clump\" --set sample.clump_template=\"kumara_clump4\" --set sample.particles=150")
-for c in "${cases[@]}"; do
-  IFS='|' read -r name file extra <<<"$c"
-  eval "set -- $extra"
-  "$demcal" run "$src/experiments/jimenez/$file" "${small[@]}" "$@" --out "$work/yade_$name" \
-    --db "$work/yade.sqlite" >"$work/log_yade_$name" 2>&1 || fail "YADE $name: $(tail -5 "$work/log_yade_$name")"
-  python3 - "$work/yade_$name/summary.json" "$work/yade_$name/curve.csv" <<'EOF' || fail "YADE $name: $(cat "$work/yade_$name/summary.json")"
+check_run() {  # NAME SUMMARY CURVE: the run ok, a plausible e0, q rising from the start
+  python3 - "$2" "$3" <<'EOF' || fail "$1: $(cat "$2")"
 import csv, json, sys
 s = json.load(open(sys.argv[1]))
 rows = list(csv.DictReader(open(sys.argv[2])))
 assert s["status"] == "ok" and 0.3 < s["e0"] < 1.2, s
 assert float(rows[-1]["q_pa"]) > float(rows[1]["q_pa"]) > 0, rows[-1]
 EOF
-done
+}
+if command -v yade >/dev/null; then
+  yade_cmd='simulator.command="yade -j1 -n -x ../../simulators/yade/triaxial.py {spec} {seed} {out}"'
+  small=(--set sample.particles=300 --set triaxial.final_axial_strain=0.01 --set "$yade_cmd"
+         --set 'simulator.files=["../../simulators/yade/demcal_spec.py"]')
+  cases=("linear|dense_calibration.toml|"
+         "hertz|hertz_calibration.toml|"
+         "clump|dense_calibration.toml|--set sample.shape=\"clump\" --set sample.clump_template=\"kumara_clump4\" --set sample.particles=150")
+  for c in "${cases[@]}"; do
+    IFS='|' read -r name file extra <<<"$c"
+    eval "set -- $extra"
+    "$demcal" run "$src/experiments/jimenez/$file" "${small[@]}" "$@" --out "$work/yade_$name" \
+      --db "$work/yade.sqlite" >"$work/log_yade_$name" 2>&1 || fail "YADE $name: $(tail -5 "$work/log_yade_$name")"
+    check_run "YADE $name" "$work/yade_$name/summary.json" "$work/yade_$name/curve.csv"
+  done
+else
+  echo "skipped: the YADE part (yade is not installed; apt-get install yade)"
+fi
+
+# LAMMPS through the example deck (simulators/lammps/triaxial.py): 300 spheres to 1 %, and a shape
+# the deck does not have refused by name, as a failed run.
+if command -v lmp >/dev/null; then
+  lspec="$src/experiments/jimenez/dense_calibration_lammps.toml"
+  "$demcal" run "$lspec" --set sample.particles=300 --set triaxial.final_axial_strain=0.01 --out "$work/lammps" \
+    --db "$work/lammps.sqlite" >"$work/log_lammps" 2>&1 || fail "LAMMPS: $(tail -5 "$work/log_lammps")"
+  check_run "LAMMPS" "$work/lammps/summary.json" "$work/lammps/curve.csv"
+  "$demcal" run "$lspec" --set sample.particles=150 --set sample.shape=\"clump\" --set sample.clump_template=\"kumara_clump4\" \
+    --out "$work/lammps_clump" --db "$work/lammps.sqlite" >"$work/log_lammps_clump" 2>&1 && fail "LAMMPS with clumps: the run did not fail"
+  grep -q "sample.shape = 'clump': not in simulators/lammps/triaxial.py" "$work/log_lammps_clump" ||
+    fail "LAMMPS with clumps: $(tail -5 "$work/log_lammps_clump")"
+else
+  echo "skipped: the LAMMPS part (lmp is not installed; apt-get install lammps)"
+fi
 echo "ok"
