@@ -89,8 +89,6 @@ struct SharedLawParameter {
   std::string meaning;
 };
 std::vector<SharedLawParameter> shared_law_parameters();
-// "\"linear\", \"hertz_mindlin\"": for messages.
-std::string contact_law_names();
 
 // YADE's PWaveTimeStep: R sqrt(rho / E).
 double pwave_time_step_s(double radius_m, double density_kg_m3, double young_pa);

@@ -89,10 +89,4 @@ std::vector<SharedLawParameter> shared_law_parameters() {
   return out;
 }
 
-std::string contact_law_names() {
-  std::string out;
-  for (const ContactLawInfo& l : kContactLaws) out += (out.empty() ? "\"" : ", \"") + std::string(l.name) + "\"";
-  return out;
-}
-
 }  // namespace demcal

@@ -15,7 +15,7 @@
 // (predict_at_conditions) and its 90 % predictive interval must hold the new test's summaries as
 // often as the binomial band allows.
 //   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--conditions]
-//              [--rounds N] [--batch N]   (the sequential design's limits, for studies of them)
+//              [--heteroscedastic] [--rounds N] [--batch N]   (the sequential design's limits, for studies of them)
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
 // --report-only: print the coverage and exit 0 whatever it is, for the sanitizer job, where a few
 // truths exercise the code and are too few for the gate.)
@@ -40,16 +40,23 @@ using namespace demcal;
 
 namespace {
 
+// --heteroscedastic: the packing noise grows across the box with friction (a looser, weaker
+// sample scatters less than a dense, strong one), the shift's sd from 2 % at 20 degrees to 6 % at
+// 40 and the points' from 0.5 % to 1.5 %, so the replicates at the box centre measure it right
+// only there.
+bool heteroscedastic = false;
+
 std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream, double s3 = 100e3, double modulus_exponent = 0) {
   const double phi = (20 + 20 * u[0]) * kPi / 180, young = (10e6 + 30e6 * u[1]) * std::pow(s3 / 100e3, modulus_exponent);
   const double qf = 2 * s3 * std::sin(phi) / (1 - std::sin(phi));
+  const double noise_scale = heteroscedastic ? 0.5 + u[0] : 1.0;
   std::mt19937_64 rng(stream);
   std::normal_distribution<double> g(0, 1);
-  const double shift = std::exp(0.04 * g(rng));
+  const double shift = std::exp(0.04 * noise_scale * g(rng));
   std::vector<double> eps, q;
   for (int i = 1; i <= 16; ++i) {
     eps.push_back(0.005 * i);
-    q.push_back(shift * std::exp(0.01 * g(rng)) * eps.back() / (1 / young + eps.back() / qf));
+    q.push_back(shift * std::exp(0.01 * noise_scale * g(rng)) * eps.back() / (1 / young + eps.back() / qf));
   }
   return curve_summaries(eps, q, {});
 }
@@ -90,11 +97,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-emulator-variance")) plain = true;
     else if (!std::strcmp(argv[i], "--report-only")) report_only = true;
     else if (!std::strcmp(argv[i], "--conditions")) conditions = true;
+    else if (!std::strcmp(argv[i], "--heteroscedastic")) heteroscedastic = true;
     else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions] [--rounds N] [--batch N]\n");
+                           "[--conditions] [--heteroscedastic] [--rounds N] [--batch N]\n");
       return 2;
     }
   }
@@ -171,7 +179,7 @@ int main(int argc, char** argv) {
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
   std::printf("%s%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
-              conditions ? " with confining stress as a control input" : "",
+              conditions ? " with confining stress as a control input" : heteroscedastic ? " with noise that varies over the box" : "",
               student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
               truths, static_cast<double>(runs) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
