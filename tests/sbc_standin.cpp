@@ -40,10 +40,9 @@ using namespace demcal;
 
 namespace {
 
-// --heteroscedastic: the packing noise grows across the box with friction (a looser, weaker
-// sample scatters less than a dense, strong one), the shift's sd from 2 % at 20 degrees to 6 % at
-// 40 and the points' from 0.5 % to 1.5 %, so the replicates at the box centre measure it right
-// only there.
+// --heteroscedastic: the packing noise grows across the box with friction, the shift's sd from 2 %
+// at 20 degrees to 6 % at 40 and the points' from 0.5 % to 1.5 %, so that the replicates at the
+// box centre measure it right only there.
 bool heteroscedastic = false;
 
 std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream, double s3 = 100e3, double modulus_exponent = 0) {
@@ -115,6 +114,7 @@ int main(int argc, char** argv) {
   std::mt19937_64 prior(2024);
   std::uniform_real_distribution<double> u01(0, 1);
   int cover90[2] = {0, 0}, cover50[2] = {0, 0}, joint90 = 0;
+  int half_truths[2] = {0, 0}, half_cover90[2][2] = {{0, 0}, {0, 0}};  // by the truth's friction half of the box, per parameter
   std::vector<int> ranks[2];
   double width[2] = {0, 0};
   int predicted90[2][2] = {{0, 0}, {0, 0}};  // per new condition, per summary
@@ -163,11 +163,13 @@ int main(int argc, char** argv) {
       auto q = [&](double p) { return v[static_cast<size_t>(p * (v.size() - 1))]; };
       const bool in90 = res.posterior[j].q05 <= truth[j] && truth[j] <= res.posterior[j].q95;
       cover90[j] += in90, all = all && in90;
+      half_cover90[truth[0] >= 0.5][j] += in90;
       cover50[j] += q(0.25) <= truth[j] && truth[j] <= q(0.75);
       width[j] += (res.posterior[j].q95 - res.posterior[j].q05) / truths;
       ranks[j].push_back(static_cast<int>(std::lower_bound(v.begin(), v.end(), truth[j]) - v.begin()) * 10 / static_cast<int>(v.size() + 1));
     }
     joint90 += all;
+    half_truths[truth[0] >= 0.5] += 1;
     if (conditions)
       for (size_t c = 0; c < kNewStresses.size(); ++c) {
         const ConditionPrediction pred = predict_at_conditions(res, {stress_condition(kNewStresses[c])}, 400, 500 + t);
@@ -200,6 +202,10 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   std::printf("  joint 90 %% coverage (both at once) %.3f\n", static_cast<double>(joint90) / truths);
+  for (int h = 0; h < 2; ++h)
+    std::printf("  truths with friction in the %s half of the box (%d): 90 %% coverage friction %.3f, modulus %.3f\n",
+                h ? "upper" : "lower", half_truths[h], static_cast<double>(half_cover90[h][0]) / std::max(1, half_truths[h]),
+                static_cast<double>(half_cover90[h][1]) / std::max(1, half_truths[h]));
   if (conditions)
     for (size_t c = 0; c < kNewStresses.size(); ++c)
       for (size_t k = 0; k < 2; ++k) {
