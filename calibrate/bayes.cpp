@@ -32,6 +32,8 @@ bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error, size_
                             replicates, condition_blocks, per_block, condition_blocks + per_block + 2, per_block + 2));
   if (condition_blocks > 0 && noise_model == NoiseModel::student_t)
     return fail("the Student-t noise model is not offered with control inputs (the blocks share one pooled S)");
+  if (condition_blocks > 0 && noise_varies)
+    return fail("a noise that varies over the box is not offered with control inputs (the blocks share one pooled S)");
   if (condition_blocks > 0 && target_replicas > 1)
     return fail("a target that is the mean curve of several specimens is not offered with control inputs");
   const size_t inputs = d + condition_inputs;
@@ -138,23 +140,35 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
 
   Posterior post;
   for (int round = 0;; ++round) {
-    res.likelihood =
-        EmulatedLikelihood(fit_emulators(pr, res.design, noise), like_noise, noise.blocks, block_dof, nugget, observed, pr.block_conditions);
+    std::vector<GaussianProcess> emulators = fit_emulators(pr, res.design, noise);
+    NoiseShape shape;
+    if (o.noise_varies) {
+      shape = fit_noise_shape(emulators, d);
+      emulators = fit_emulators(pr, res.design, noise, shape);
+    }
+    res.likelihood = EmulatedLikelihood(std::move(emulators), like_noise, noise.blocks, block_dof, nugget, observed,
+                                        pr.block_conditions, shape);
     res.likelihood.set_emulator_variance(o.emulator_variance_in_likelihood);
     post = sample_posterior(res.likelihood, res.design, d, o.chains, o.seed * 7919 + round);
     res.quantile_history.push_back(quantiles_of(post.chains, d));
     double max_ratio = 0;
     for (const auto& u : hpd_draws(post.chains, 0.9)) {
       const auto t = res.likelihood.at(u);
-      for (size_t j = 0; j < p; ++j) max_ratio = std::max(max_ratio, t.variance[j] / nugget[j]);
+      const double factor = res.likelihood.noise_shape().factor(u);
+      for (size_t j = 0; j < p; ++j) max_ratio = std::max(max_ratio, t.variance[j] / (nugget[j] * factor));
     }
     res.max_variance_ratio_hpd = max_ratio;
     std::string q;
     for (size_t j = 0; j < d; ++j)
       q += fmt::format(" u{}: {:.3f} [{:.3f}, {:.3f}]", j, res.quantile_history.back()[3 * j + 1], res.quantile_history.back()[3 * j],
                        res.quantile_history.back()[3 * j + 2]);
-    say(fmt::format("fit {} ({} runs): posterior median [90 %]{}; emulator variance / noise over the 90 % HPD at most {:.2f}", round,
-                    res.runs, q, max_ratio));
+    std::string shape_text;
+    if (o.noise_varies) {
+      shape_text = "; noise slope";
+      for (double b : res.likelihood.noise_shape().slope) shape_text += fmt::format(" {:+.2f}", b);
+    }
+    say(fmt::format("fit {} ({} runs): posterior median [90 %]{}; emulator variance / noise over the 90 % HPD at most {:.2f}{}", round,
+                    res.runs, q, max_ratio, shape_text));
     if (round >= 1) {
       const auto& now = res.quantile_history.back();
       const auto& before = res.quantile_history[res.quantile_history.size() - 2];

@@ -35,6 +35,7 @@
 //     90 % highest-density draws is below a tenth of the noise, or the rounds or runs run out.
 // The simulator is a callback, so the DEM (bayes_dem.hpp) and analytic stand-ins (the coverage tests)
 // run through this same code. Everything is deterministic in the options' seed.
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -47,6 +48,17 @@
 namespace demcal {
 
 struct DesignPoint;
+
+// How the packing noise changes over the box (BayesOptions::noise_varies): the noise covariance at
+// u is S x factor(u), S the replicates' at the centre. An empty slope: S everywhere.
+struct NoiseShape {
+  std::vector<double> slope;  // per parameter, of log factor in the normalised space
+  double factor(const std::vector<double>& u) const {
+    double eta = 0;
+    for (size_t k = 0; k < slope.size(); ++k) eta += slope[k] * (u[k] - 0.5);
+    return std::exp(eta);
+  }
+};
 
 struct BayesOptions {
   int replicates = 20;         // runs at the box centre: the packing noise
@@ -66,6 +78,10 @@ struct BayesOptions {
   // The emulator's variance widens the likelihood (the conservative choice, BAYES.md 4.4); off, it
   // only places the sequential runs (as approxposterior does). For the coverage study.
   bool emulator_variance_in_likelihood = true;
+  // The noise as S x g(u) with log g linear over the box, its slope fit each round to the design
+  // runs' leave-one-out residuals (bayes_noise_shape.cpp); off, S holds everywhere. Without control
+  // inputs only.
+  bool noise_varies = false;
   ChainOptions chains;
   uint64_t seed = 1;           // design and chains
   // Negative control for the coverage tests only: the packing noise is left out of the likelihood
@@ -138,7 +154,7 @@ class EmulatedLikelihood {
   EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise_scale,
                      std::vector<std::vector<size_t>> blocks, std::vector<double> dof,
                      std::vector<double> nugget_variance, std::vector<double> observed,
-                     std::vector<std::vector<double>> block_conditions = {});
+                     std::vector<std::vector<double>> block_conditions = {}, NoiseShape noise_shape = {});
   struct Terms {
     double log_likelihood = 0;
     double variance_ratio = 0;  // sum_j v_j(u) / S_jj: how much the emulator is unsure here
@@ -154,6 +170,7 @@ class EmulatedLikelihood {
   const std::vector<GaussianProcess>& emulators() const { return emulators_; }
   const std::vector<std::vector<double>>& block_conditions() const { return conditions_; }
   void set_emulator_variance(bool on) { emulator_variance_ = on; }
+  const NoiseShape& noise_shape() const { return noise_shape_; }
 
  private:
   bool emulator_variance_ = true;
@@ -163,6 +180,7 @@ class EmulatedLikelihood {
   std::vector<double> dof_;
   std::vector<double> nugget_, observed_;
   std::vector<std::vector<double>> conditions_;
+  NoiseShape noise_shape_;
   Terms at_conditions(const std::vector<double>& u) const;
 };
 

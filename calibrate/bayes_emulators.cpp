@@ -147,7 +147,8 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
   return n;
 }
 
-std::vector<GaussianProcess> fit_emulators(const BayesProblem& pr, const std::vector<DesignPoint>& design, const Noise& noise) {
+std::vector<GaussianProcess> fit_emulators(const BayesProblem& pr, const std::vector<DesignPoint>& design, const Noise& noise,
+                                           const NoiseShape& shape) {
   if (pr.has_conditions()) return fit_condition_emulators(pr, design, noise);
   const size_t p = pr.observed.size();
   std::vector<std::vector<double>> x;
@@ -156,7 +157,8 @@ std::vector<GaussianProcess> fit_emulators(const BayesProblem& pr, const std::ve
   for (const DesignPoint& d : design)
     if (d.request.round != "replicate" && usable(d.result)) {
       x.push_back(d.request.unit);
-      for (size_t j = 0; j < p; ++j) y[j].push_back(d.result.summaries[j]), nugget[j].push_back(noise.sample(j, j));
+      const double factor = shape.factor(d.request.unit);
+      for (size_t j = 0; j < p; ++j) y[j].push_back(d.result.summaries[j]), nugget[j].push_back(noise.sample(j, j) * factor);
     }
   // The replicates enter as their mean, with the noise of a mean.
   x.push_back(std::vector<double>(pr.dimension, 0.5));

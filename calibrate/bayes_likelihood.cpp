@@ -17,9 +17,10 @@ namespace demcal {
 EmulatedLikelihood::EmulatedLikelihood(std::vector<GaussianProcess> emulators, Eigen::MatrixXd noise,
                                        std::vector<std::vector<size_t>> blocks, std::vector<double> dof,
                                        std::vector<double> nugget, std::vector<double> observed,
-                                       std::vector<std::vector<double>> block_conditions)
+                                       std::vector<std::vector<double>> block_conditions, NoiseShape noise_shape)
     : emulators_(std::move(emulators)), noise_(std::move(noise)), blocks_(std::move(blocks)), dof_(std::move(dof)),
-      nugget_(std::move(nugget)), observed_(std::move(observed)), conditions_(std::move(block_conditions)) {}
+      nugget_(std::move(nugget)), observed_(std::move(observed)), conditions_(std::move(block_conditions)),
+      noise_shape_(std::move(noise_shape)) {}
 
 namespace {
 // The quadratic form r^T C^-1 r and log det C of a normal's covariance, by Cholesky; false when C
@@ -106,13 +107,14 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
   const size_t p = emulators_.size();
   Terms t;
   t.mean.resize(p), t.variance.resize(p);
-  Eigen::MatrixXd c = noise_;
+  const double factor = noise_shape_.factor(u);
+  Eigen::MatrixXd c = noise_ * factor;
   Eigen::VectorXd r(p);
   for (size_t j = 0; j < p; ++j) {
     emulators_[j].predict(u.data(), t.mean[j], t.variance[j]);
     if (emulator_variance_) c(j, j) += t.variance[j];
     r(j) = observed_[j] - t.mean[j];
-    t.variance_ratio += t.variance[j] / nugget_[j];
+    t.variance_ratio += t.variance[j] / (nugget_[j] * factor);
   }
   double min_p = 1;
   for (size_t b = 0; b < blocks_.size(); ++b) {

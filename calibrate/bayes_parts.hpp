@@ -30,7 +30,11 @@ struct Noise {
 Noise measure_pooled_noise(const BayesProblem& problem, const std::vector<DesignPoint>& replicates);
 Noise measure_noise(const BayesProblem& problem, const std::vector<DesignPoint>& replicates, BayesOptions::NoiseModel model);
 // One emulator per summary (or, with control inputs, per summary kind over (u, x)) on the usable runs.
-std::vector<GaussianProcess> fit_emulators(const BayesProblem& problem, const std::vector<DesignPoint>& design, const Noise& noise);
+// With a noise shape, each single-seed run's nugget is S_jj x its factor.
+std::vector<GaussianProcess> fit_emulators(const BayesProblem& problem, const std::vector<DesignPoint>& design, const Noise& noise,
+                                           const NoiseShape& shape = {});
+// The noise shape that the emulators' leave-one-out residuals show (bayes_noise_shape.cpp).
+NoiseShape fit_noise_shape(const std::vector<GaussianProcess>& emulators, size_t dimension);
 
 struct Posterior {
   ChainResult chains;

@@ -15,7 +15,7 @@
 // (predict_at_conditions) and its 90 % predictive interval must hold the new test's summaries as
 // often as the binomial band allows.
 //   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--conditions]
-//              [--heteroscedastic] [--rounds N] [--batch N]   (the sequential design's limits, for studies of them)
+//              [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N]   (the sequential design's limits, for studies of them)
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
 // --report-only: print the coverage and exit 0 whatever it is, for the sanitizer job, where a few
 // truths exercise the code and are too few for the gate.)
@@ -87,7 +87,7 @@ Band binomial_band(double p, int k) {
 
 int main(int argc, char** argv) {
   int truths = 200;
-  bool negative = false, student = false, plain = false, report_only = false, conditions = false;
+  bool negative = false, student = false, plain = false, report_only = false, conditions = false, noise_varies = false;
   int rounds = -1, batch = -1;  // -1: BayesOptions' defaults
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
@@ -97,11 +97,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--report-only")) report_only = true;
     else if (!std::strcmp(argv[i], "--conditions")) conditions = true;
     else if (!std::strcmp(argv[i], "--heteroscedastic")) heteroscedastic = true;
+    else if (!std::strcmp(argv[i], "--noise-varies")) noise_varies = true;
     else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions] [--heteroscedastic] [--rounds N] [--batch N]\n");
+                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N]\n");
       return 2;
     }
   }
@@ -149,6 +150,7 @@ int main(int argc, char** argv) {
     o.ignore_noise = negative;
     if (student) o.noise_model = BayesOptions::NoiseModel::student_t;
     o.emulator_variance_in_likelihood = !plain;
+    o.noise_varies = noise_varies;
     if (conditions) o.use_condition_defaults(kStresses.size());  // what `demcal calibrate --emulate-conditions` uses
     if (rounds >= 0) o.max_rounds = rounds;
     if (batch > 0) o.batch_runs = batch;
@@ -180,8 +182,9 @@ int main(int argc, char** argv) {
   const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
-  std::printf("%s%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+  std::printf("%s%s%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
               conditions ? " with confining stress as a control input" : heteroscedastic ? " with noise that varies over the box" : "",
+              noise_varies ? " (noise model: S x g(u) over the box)" : "",
               student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
               truths, static_cast<double>(runs) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "bayes.hpp"
+#include "bayes_parts.hpp"
 #include "emulator.hpp"
 #include "mcmc.hpp"
 #include "openturns_setup.hpp"
@@ -297,6 +298,35 @@ TEST(Bayes, APosteriorStillMovingAtTheRoundLimitIsNotConverged) {
   mark_unsettled(done);
   EXPECT_TRUE(done.converged);
   EXPECT_EQ(done.posterior[0].identification.text(), "identified");
+}
+
+// Design runs whose noise variance grows as e^(2 (u0 - 0.5)) over the box: fit with the centre's
+// noise, their residuals give back that slope (BayesOptions::noise_varies), and none along u1.
+TEST(Bayes, TheNoiseShapeIsReadFromTheResiduals) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u01(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  const double sd = 0.05;
+  std::vector<GaussianProcess> gps;
+  for (int summary = 0; summary < 2; ++summary) {
+    std::vector<std::vector<double>> x;
+    std::vector<double> y, nugget;
+    for (int i = 0; i < 150; ++i) {
+      const std::vector<double> u = {u01(rng), u01(rng)};
+      x.push_back(u);
+      y.push_back(1 + u[0] + 0.5 * u[1] * u[1] + sd * std::exp(u[0] - 0.5) * g(rng));
+      nugget.push_back(sd * sd);
+    }
+    x.push_back({0.5, 0.5});  // the replicates' mean, last, as fit_emulators puts it
+    y.push_back(1.5 + 0.125 + sd / std::sqrt(20.0) * g(rng));
+    nugget.push_back(sd * sd / 20);
+    gps.push_back(GaussianProcess::fit(x, y, nugget));
+  }
+  const NoiseShape shape = bayes_parts::fit_noise_shape(gps, 2);
+  ASSERT_EQ(shape.slope.size(), 2u);
+  EXPECT_NEAR(shape.slope[0], 2.0, 0.8);  // 1.8 standard errors of a slope from 300 residuals (0.44); found 2.39
+  EXPECT_NEAR(shape.slope[1], 0.0, 0.8);  // found 0.56
+  EXPECT_NEAR(shape.factor({0.5, 0.9}), std::exp(0.4 * shape.slope[1]), 1e-12);
 }
 
 TEST(Bayes, CurveSummaries) {
