@@ -4,14 +4,13 @@
 // z_i^2 ~ (g(u_i) / g_assumed(u_i)) chi^2_1 when the noise at u_i is g(u_i) S and the emulator's own
 // error is small against it, so log of that ratio = alpha + beta . (u - 0.5) is fit by maximum
 // likelihood (a gamma regression with a log link, convex), pooled over the summaries, with NLopt.
-// Where the emulator's own error is not small the ratio is pulled towards 1, so the fit is repeated
-// on emulators rebuilt (hyperparameters fixed) with the shape found, until beta stops moving; beta
-// is the shape kept (S stays the replicates' at the centre, where g = 1).
+// beta is the shape kept (S stays the replicates' at the centre, where g = 1). Where the emulator's
+// own error is not small the ratio is pulled towards 1; repeating the fit on emulators rebuilt with
+// the shape found was measured and covered worse (docs/validation/calibration-coverage.md).
 #include "bayes_parts.hpp"
 
 #include <nlopt.hpp>
 
-#include <algorithm>
 #include <cmath>
 
 namespace demcal::bayes_parts {
@@ -76,26 +75,7 @@ std::vector<double> residual_slope(const std::vector<GaussianProcess>& emulators
 }  // namespace
 
 NoiseShape fit_noise_shape(const std::vector<GaussianProcess>& emulators, size_t dimension) {
-  NoiseShape shape;
-  shape.slope.assign(dimension, 0.0);
-  std::vector<GaussianProcess> gps = emulators;
-  for (int pass = 0; pass < 5; ++pass) {
-    const std::vector<double> step = residual_slope(gps, dimension);
-    double largest = 0;
-    for (size_t k = 0; k < dimension; ++k) {
-      shape.slope[k] = std::clamp(shape.slope[k] + step[k], -4.0, 4.0);
-      largest = std::max(largest, std::abs(step[k]));
-    }
-    if (largest < 0.05) break;
-    for (size_t j = 0; j < gps.size(); ++j) {
-      const std::vector<std::vector<double>> x = emulators[j].inputs();
-      std::vector<double> nugget = emulators[j].noise_variances();
-      for (size_t i = 0; i + 1 < x.size(); ++i) nugget[i] *= shape.factor(x[i]);  // the last: the replicates' mean
-      gps[j] = GaussianProcess::with_hyperparameters(x, emulators[j].outputs(), nugget, emulators[j].hyperparameters(),
-                                                     emulators[j].has_trend());
-    }
-  }
-  return shape;
+  return {residual_slope(emulators, dimension)};
 }
 
 }  // namespace demcal::bayes_parts

@@ -325,7 +325,7 @@ TEST(Bayes, TheNoiseShapeIsReadFromTheResiduals) {
   const NoiseShape shape = bayes_parts::fit_noise_shape(gps, 2);
   ASSERT_EQ(shape.slope.size(), 2u);
   EXPECT_NEAR(shape.slope[0], 2.0, 0.8);  // 1.8 standard errors of a slope from 300 residuals (0.44); found 2.39
-  EXPECT_NEAR(shape.slope[1], 0.0, 0.8);  // found 0.56
+  EXPECT_NEAR(shape.slope[1], 0.0, 0.8);  // found 0.57
   EXPECT_NEAR(shape.factor({0.5, 0.9}), std::exp(0.4 * shape.slope[1]), 1e-12);
 }
 
