@@ -6,7 +6,8 @@
 # TMD16, TMD18, TMD20 at 50, 200 and 400 kPa), each at its own relative density in its engine's own
 # packing range (FILE@P@relative_density=ID0: e_min and e_max are that engine's compactions), one
 # calibration over the three conditions (--emulate-conditions), friction, rolling limit and E.
-# Reduced so that YADE's side runs in about half an hour on 2 cores: 500 spheres, to 20 % strain.
+# Reduced to 500 spheres and 20 % strain; YADE's side is about 180 runs and compactions of 30-60 s
+# each alone (the measured figures in docs/validation/external-engine.md add --rounds 2 --predictive-runs 4).
 #   bench/karlsruhe/yade_gate.sh [OUT] [extra calibrate flags]   (DEMCAL=path for another binary)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
