@@ -16,6 +16,7 @@ Compaction: random spheres at the spec's solid fraction, pressed isotropically t
 compaction friction until the pressure is within stress_tolerance and the unbalanced force ratio
 (mean net force over mean contact force, YADE's unbalancedForce) is below stability_criterion.
 """
+import itertools
 import json
 import math
 import os
@@ -47,34 +48,27 @@ def cloud(n, d, spread, side, height, rng):
     cell = d * (1 + spread)
     dims = [max(1, int(side / cell)), max(1, int(side / cell)), max(1, int(height / cell))]
     size = [side / dims[0], side / dims[1], height / dims[2]]
+    lengths = (side, side, height)
     grid = {}
     placed = []
+
+    def cell_of(p):
+        return tuple(int(p[k] / size[k]) % dims[k] for k in range(3))
+
+    def neighbours(c):
+        for offset in itertools.product((-1, 0, 1), repeat=3):
+            yield from grid.get(tuple((c[k] + offset[k]) % dims[k] for k in range(3)), ())
+
+    def overlaps(p, di, q, dj):
+        r2 = sum(min(abs(p[k] - q[k]), lengths[k] - abs(p[k] - q[k])) ** 2 for k in range(3))  # nearest image
+        return r2 < (0.5 * (di + dj)) ** 2
+
     for di in diameters:
         for _ in range(100000):
-            p = [rng.random() * side, rng.random() * side, rng.random() * height]
-            c = [int(p[k] / size[k]) % dims[k] for k in range(3)]
-            ok = True
-            for ix in (-1, 0, 1):
-                for iy in (-1, 0, 1):
-                    for iz in (-1, 0, 1):
-                        for j in grid.get(((c[0] + ix) % dims[0], (c[1] + iy) % dims[1], (c[2] + iz) % dims[2]), ()):
-                            q, dj = placed[j]
-                            r2 = 0.0
-                            for k, length in enumerate((side, side, height)):
-                                delta = abs(p[k] - q[k])
-                                delta = min(delta, length - delta)
-                                r2 += delta * delta
-                            if r2 < (0.5 * (di + dj)) ** 2:
-                                ok = False
-                                break
-                        if not ok:
-                            break
-                    if not ok:
-                        break
-                if not ok:
-                    break
-            if ok:
-                grid.setdefault(tuple(c), []).append(len(placed))
+            p = [rng.random() * length for length in lengths]
+            c = cell_of(p)
+            if not any(overlaps(p, di, *placed[j]) for j in neighbours(c)):
+                grid.setdefault(c, []).append(len(placed))
                 placed.append((p, di))
                 break
         else:
@@ -133,7 +127,7 @@ def main():
     m_min = rho * math.pi / 6 * (d * (1 - spread)) ** 3
     dt = dt_factor * 0.5 * math.sqrt(m_min / kn)  # half the contact's oscillation time scale, times the factor
     # Normal viscous damping at the ratio demcal's local damping has (a stand-in, not the same law).
-    gamma_n = 2 * damping * math.sqrt(kn / (0.5 * m_min)) / 1.0
+    gamma_n = 2 * damping * math.sqrt(kn / (0.5 * m_min))
     side = (n * math.pi / 6 * d ** 3 * (1 + spread ** 2) / solid_fraction / height_ratio) ** (1.0 / 3.0)
     height = height_ratio * side
     placed = cloud(n, d, spread, side, height, random.Random(seed))
