@@ -15,9 +15,7 @@
 
 namespace demcal::bayes_parts {
 
-namespace {
-// The slope of log(noise / the noise the emulators assume) over the box, from their residuals.
-std::vector<double> residual_slope(const std::vector<GaussianProcess>& emulators, size_t dimension) {
+NoiseShape fit_noise_shape(const std::vector<GaussianProcess>& emulators, size_t dimension) {
   std::vector<std::vector<double>> x;  // u - 0.5 of each design run
   std::vector<double> z2;              // its squared standardised residual, one per summary
   for (const GaussianProcess& gp : emulators) {
@@ -31,8 +29,9 @@ std::vector<double> residual_slope(const std::vector<GaussianProcess>& emulators
       z2.push_back(z[i] * z[i]);
     }
   }
-  std::vector<double> slope(dimension, 0.0);
-  if (z2.size() < 2 * (dimension + 1)) return slope;
+  NoiseShape shape;
+  shape.slope.assign(dimension, 0.0);
+  if (z2.size() < 2 * (dimension + 1)) return shape;
   struct Data {
     const std::vector<std::vector<double>>& x;
     const std::vector<double>& z2;
@@ -67,15 +66,10 @@ std::vector<double> residual_slope(const std::vector<GaussianProcess>& emulators
   try {
     opt.optimize(w, f);
   } catch (const std::exception&) {
-    return slope;  // no slope rather than a wrong one
+    return shape;  // no slope rather than a wrong one
   }
-  for (size_t k = 0; k < dimension; ++k) slope[k] = w[k + 1];
-  return slope;
-}
-}  // namespace
-
-NoiseShape fit_noise_shape(const std::vector<GaussianProcess>& emulators, size_t dimension) {
-  return {residual_slope(emulators, dimension)};
+  for (size_t k = 0; k < dimension; ++k) shape.slope[k] = w[k + 1];
+  return shape;
 }
 
 }  // namespace demcal::bayes_parts
