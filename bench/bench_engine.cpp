@@ -4,6 +4,7 @@
 //   demcal_bench dense N STEPS DATA_FILE [THREADS]
 //   demcal_bench threads N STEPS T1,T2,... PAIRS
 //   demcal_bench protocol N STRAIN THREADS
+//   demcal_bench shear SPEC STRAIN SEED [KEY=VALUE ...]
 //   demcal_bench voidfill N SIZE_RATIO SEED
 //   demcal_bench replay DATA_FILE WARMUP STEPS [--resort]
 //
@@ -21,6 +22,11 @@
 //
 // protocol: the whole triaxial test of the Jimenez spec at N spheres to the axial STRAIN on THREADS
 // engine threads. Prints one JSON line: wall time per phase and per engine stage.
+//
+// shear: any triaxial spec (with the overrides) run on one thread to the axial STRAIN; prints one
+// JSON line: grains and spheres, the shear phase's sphere-steps per second and its time per engine
+// stage (a clump's rotation and the placing of its members are "integrate"). For clump grains
+// against plain spheres at the same sphere count (bench/clump_rate.py).
 //
 // voidfill: the Jimenez skeleton at N spheres compressed to sigma3, then fines of D/SIZE_RATIO
 // inserted by random sequential addition (fouling's method, 2000 tries each) until one finds no
@@ -223,6 +229,30 @@ int protocol(long n, double strain, int threads) {
   return r.ok() ? 0 : 1;
 }
 
+int shear(const std::string& spec_path, double strain, uint64_t seed, const std::vector<Override>& overrides) {
+  std::vector<Override> all = overrides;
+  all.push_back({"triaxial.final_axial_strain", std::to_string(strain)});
+  const TriaxialSpec spec = load_spec(spec_path, all);
+  stage_seconds() = StageSeconds{};
+  StageSeconds at_shear_start;
+  bool started = false;
+  // The observer sees the first curve row at zero strain, after compression: the stages from there on are the shear phase's.
+  const ShearObserver observer = [&](const Model&, const State&, const CurveRow&) {
+    if (!started) at_shear_start = stage_seconds(), started = true;
+  };
+  const TriaxialResult r = run_triaxial(spec, seed, {}, 1, observer);
+  const StageSeconds& t = stage_seconds();
+  const StageSeconds& a = at_shear_start;
+  const double rate = r.shear_wall_seconds > 0 ? static_cast<double>(r.spheres) * r.shear_steps / r.shear_wall_seconds : 0;
+  std::printf("{\"spec\": \"%s\", \"seed\": %llu, \"grains\": %zu, \"spheres\": %zu, \"status\": \"%s\", \"dt_s\": %.4g, "
+              "\"shear_steps\": %ld, \"shear_neighbor_builds\": %ld, \"shear_wall_seconds\": %.3f, \"shear_sphere_steps_per_s\": %.4g, "
+              "\"shear_stage_seconds\": {\"neighbors\": %.4f, \"forces\": %.4f, \"bonds\": %.4f, \"walls\": %.4f, \"integrate\": %.4f}}\n",
+              spec_path.c_str(), static_cast<unsigned long long>(seed), r.particles, r.spheres, r.outcome.text().c_str(), r.dt_s,
+              r.shear_steps, r.shear_neighbor_builds, r.shear_wall_seconds, rate, t.neighbors - a.neighbors, t.forces - a.forces,
+              t.bonds - a.bonds, t.walls - a.walls, t.integrate - a.integrate);
+  return r.ok() ? 0 : 1;
+}
+
 int voidfill(long n, double size_ratio, uint64_t seed) {
   const TriaxialSpec spec = load_spec(DEMCAL_SOURCE_DIR "/experiments/jimenez/clean_ballast.toml",
                                       {{"sample.particles", std::to_string(n)}});
@@ -333,12 +363,23 @@ int main(int argc, char** argv) {
     if (!counts.empty() && counts.back() >= 1) return threads_mode(std::atol(argv[2]), std::atol(argv[3]), counts, std::atoi(argv[5]));
   }
   if (mode == "protocol" && argc == 5) return protocol(std::atol(argv[2]), std::atof(argv[3]), std::atoi(argv[4]));
+  if (mode == "shear" && argc >= 5) {
+    try {
+      std::vector<Override> overrides;
+      for (int k = 5; k < argc; ++k) overrides.push_back(parse_override(argv[k]));
+      return shear(argv[2], std::atof(argv[3]), std::strtoull(argv[4], nullptr, 10), overrides);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "demcal_bench shear: %s\n", e.what());
+      return 2;
+    }
+  }
   if (mode == "voidfill" && argc == 5) return voidfill(std::atol(argv[2]), std::atof(argv[3]), std::strtoull(argv[4], nullptr, 10));
   if (mode == "replay" && (argc == 5 || (argc == 6 && std::string(argv[5]) == "--resort")))
     return replay(argv[2], std::atol(argv[3]), std::atol(argv[4]), argc == 6);
   std::fprintf(stderr,
                "usage: demcal_bench dense N STEPS DATA_FILE [THREADS]\n       demcal_bench threads N STEPS T1,T2,... PAIRS\n"
-               "       demcal_bench protocol N STRAIN THREADS\n       demcal_bench voidfill N SIZE_RATIO SEED\n"
+               "       demcal_bench protocol N STRAIN THREADS\n       demcal_bench shear SPEC STRAIN SEED [KEY=VALUE ...]\n"
+               "       demcal_bench voidfill N SIZE_RATIO SEED\n"
                "       demcal_bench replay DATA_FILE WARMUP STEPS [--resort]\n");
   return 2;
 }

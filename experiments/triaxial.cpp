@@ -206,6 +206,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
     return res;
   }
   prepared.threads = std::max(1, threads_per_run);
+  res.spheres = s.size();
   const Model skeleton = std::move(prepared);  // fixed from here on; a fouled sample gets its own
   res.dt_s = skeleton.dt_s;
   double mean_d = 0;
@@ -248,6 +249,7 @@ TriaxialResult run_triaxial(const TriaxialSpec& spec, uint64_t seed, const Progr
       return res;
     }
     res.fines = fines.fines;
+    res.spheres = s.size();
     res.vci = fines.vci;
     res.dt_s = fines.model.dt_s;
     const double fines_inertial = spec.strain_rate_per_s * fines.fine_mean_diameter_m *

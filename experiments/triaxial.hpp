@@ -42,7 +42,8 @@ std::string relative_density_refusal(const TriaxialSpec& spec);
 struct TriaxialResult {
   Outcome outcome;  // ok, failed (numerical), or bad_input (SampleError)
   std::vector<CurveRow> curve;
-  size_t particles = 0;
+  size_t particles = 0;        // grains (a clump is one)
+  size_t spheres = 0;          // spheres the engine moves: a clump's members, and any fines
   double e0 = 0;               // void ratio at the end of isotropic compression
   long compression_steps = 0;
   long shear_steps = 0;

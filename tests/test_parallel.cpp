@@ -35,6 +35,7 @@ void expect_same_result(const TriaxialResult& a, const TriaxialResult& b) {
   ASSERT_EQ(a.curve.size(), b.curve.size());
   EXPECT_EQ(0, std::memcmp(a.curve.data(), b.curve.data(), a.curve.size() * sizeof(CurveRow)));
   EXPECT_EQ(a.particles, b.particles);
+  EXPECT_EQ(a.spheres, b.spheres);
   EXPECT_EQ(std::memcmp(&a.e0, &b.e0, sizeof a.e0), 0);
   EXPECT_EQ(a.compression_steps, b.compression_steps);
   EXPECT_EQ(a.shear_steps, b.shear_steps);

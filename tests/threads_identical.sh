@@ -13,7 +13,7 @@ check() {  # name spec args...
   for t in 1 2 3 4; do
     "$demcal" run "$spec" "$@" --threads-per-run $t --out "$work/$name/t$t" >"$work/$name.log$t" 2>&1 ||
       fail "$name at $t threads: $(tail -3 "$work/$name.log$t")"
-    grep -v '"wall_seconds"\|"particle_steps_per_s"\|"shear_particle_steps_per_s"' "$work/$name/t$t/summary.json" >"$work/$name/t$t/physics.json"
+    grep -v '"wall_seconds"\|"particle_steps_per_s"\|"shear_particle_steps_per_s"\|"shear_sphere_steps_per_s"' "$work/$name/t$t/summary.json" >"$work/$name/t$t/physics.json"
     [ "$(wc -l < "$work/$name/t$t/curve.csv")" -gt 3 ] || fail "$name at $t threads: a curve of $(wc -l < "$work/$name/t$t/curve.csv") lines"
     if [ $t -gt 1 ]; then
       cmp -s "$work/$name/t1/curve.csv" "$work/$name/t$t/curve.csv" || fail "$name: curve.csv differs between 1 and $t threads"

@@ -83,10 +83,10 @@ class Reader {
   size_t at_ = 0;
 };
 
-// Version 2 carries shear-box tasks and results: a version-1 file (a batch plan of an older build)
-// is refused by its magic rather than misread.
+// Version 2 carries shear-box tasks and results, result version 3 a triaxial run's sphere count: a
+// file of an older version (a batch plan of an older build) is refused by its magic rather than misread.
 constexpr uint32_t kTaskMagic = 0x64637432;    // "dct2"
-constexpr uint32_t kResultMagic = 0x64637232;  // "dcr2"
+constexpr uint32_t kResultMagic = 0x64637233;  // "dcr3": TriaxialResult::spheres
 
 void check_magic(Reader& r, uint32_t magic, const char* what) {
   if (r.get<uint32_t>() != magic) throw std::runtime_error(std::string("run message: not a ") + what);
@@ -116,7 +116,7 @@ WireTask decode_task(const std::vector<char>& bytes) {
 
 // Every member of TriaxialResult, in declaration order. A new member must be added here and in
 // decode_result; the size check below is the reminder.
-static_assert(sizeof(TriaxialResult) == sizeof(Outcome) + sizeof(std::vector<CurveRow>) + sizeof(size_t) + sizeof(double) +
+static_assert(sizeof(TriaxialResult) == sizeof(Outcome) + sizeof(std::vector<CurveRow>) + 2 * sizeof(size_t) + sizeof(double) +
                                             3 * sizeof(long) + 4 * sizeof(double) + sizeof(size_t) + sizeof(double) +
                                             sizeof(std::vector<std::string>),
               "TriaxialResult changed: encode its new member in run_message.cpp");
@@ -135,7 +135,7 @@ std::vector<char> encode_result(const WireResult& x) {
   w.put(r.outcome);
   w.put(static_cast<uint64_t>(r.curve.size()));
   for (const CurveRow& row : r.curve) w.put(row);
-  w.put(static_cast<uint64_t>(r.particles)), w.put(r.e0), w.put(r.compression_steps), w.put(r.shear_steps),
+  w.put(static_cast<uint64_t>(r.particles)), w.put(static_cast<uint64_t>(r.spheres)), w.put(r.e0), w.put(r.compression_steps), w.put(r.shear_steps),
       w.put(r.shear_neighbor_builds), w.put(r.dt_s), w.put(r.wall_seconds), w.put(r.shear_wall_seconds),
       w.put(r.inertial_number), w.put(static_cast<uint64_t>(r.fines)), w.put(r.vci);
   w.put(r.warnings);
@@ -170,7 +170,7 @@ WireResult decode_result(const std::vector<char>& bytes) {
   r.outcome = rd.outcome();
   r.curve.resize(rd.count(sizeof(CurveRow)));
   for (CurveRow& row : r.curve) row = rd.get<CurveRow>();
-  r.particles = rd.get<uint64_t>(), r.e0 = rd.get<double>(), r.compression_steps = rd.get<long>(),
+  r.particles = rd.get<uint64_t>(), r.spheres = rd.get<uint64_t>(), r.e0 = rd.get<double>(), r.compression_steps = rd.get<long>(),
   r.shear_steps = rd.get<long>(), r.shear_neighbor_builds = rd.get<long>(), r.dt_s = rd.get<double>(),
   r.wall_seconds = rd.get<double>(), r.shear_wall_seconds = rd.get<double>(), r.inertial_number = rd.get<double>();
   r.fines = rd.get<uint64_t>(), r.vci = rd.get<double>();

@@ -34,9 +34,12 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
   const double spheres = static_cast<double>(r.particles + r.fines);
   const double rate = r.wall_seconds > 0 ? spheres * steps / r.wall_seconds : NAN;
   const double shear_rate = r.shear_wall_seconds > 0 ? spheres * r.shear_steps / r.shear_wall_seconds : NAN;
+  // A clump is one particle of many spheres: the engine's work goes with the spheres.
+  const double shear_sphere_rate = r.shear_wall_seconds > 0 ? static_cast<double>(r.spheres) * r.shear_steps / r.shear_wall_seconds : NAN;
   const RunScalars scalars = run_scalars(r, m);
   nlohmann::ordered_json j;  // NaN and infinities are written as null
   j["particles"] = r.particles;
+  j["spheres"] = r.spheres;
   j["seed"] = seed;
   for (const RunScalarField& f : kRunScalarFields) j[f.name] = scalars.*f.member;
   j["fit_status"] = scalars.fit_status;
@@ -48,6 +51,7 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
   j["wall_seconds"] = r.wall_seconds;
   j["particle_steps_per_s"] = rate;
   j["shear_particle_steps_per_s"] = shear_rate;
+  j["shear_sphere_steps_per_s"] = shear_sphere_rate;
   j["inertial_number"] = r.inertial_number;
   j["warnings"] = r.warnings;
   j["status"] = r.outcome.text();
