@@ -8,6 +8,8 @@ spell of the shared machine hits both; the ratio is of the medians. Also prints 
 shear time goes, by engine stage.
 
   /usr/bin/python3 bench/clump_rate.py --rounds 3 --out bench/out/clump_rate
+  /usr/bin/python3 bench/clump_rate.py --rounds 3 --spec experiments/jimenez/dense_calibration.toml --set sample.particles=500 \
+      --clump-set 'sample.shape="clump"' --clump-set 'sample.clump_template="kumara_clump4"' --out bench/out/clump_rate4
 """
 import argparse
 import json
@@ -49,6 +51,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--set", action="append", default=[], help="KEY=VALUE for both runs")
+    ap.add_argument("--clump-set", action="append", default=[],
+                    help="KEY=VALUE for the clump run only (a sphere spec made clumps: sample.shape=\"clump\" ...)")
     ap.add_argument("--bench", default=os.path.join(ROOT, "build", "demcal_bench"))
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
@@ -57,7 +61,7 @@ def main():
     sphere_spec(os.path.join(ROOT, args.spec), spheres_path)
     clumps, spheres = [], []
     for k in range(args.rounds):
-        clumps.append(run(args.bench, args.spec, args.strain, args.seed, args.set))
+        clumps.append(run(args.bench, args.spec, args.strain, args.seed, args.set + args.clump_set))
         n = clumps[0]["spheres"]
         spheres.append(run(args.bench, spheres_path, args.strain, args.seed, args.set + [f"sample.particles={n}"]))
         print(f"round {k + 1}/{args.rounds}: clumps {clumps[-1]['shear_sphere_steps_per_s']:.3g}, "
