@@ -260,6 +260,7 @@ TriaxialResult run_external_triaxial(const TriaxialSpec& spec, uint64_t seed, co
       const nlohmann::json j = nlohmann::json::parse(read_file(dir / "summary.json"));
       if (j.contains("e0") && j["e0"].is_number()) res.e0 = j["e0"].get<double>();
       if (j.contains("particles") && j["particles"].is_number_integer()) res.particles = j["particles"].get<size_t>();
+      if (j.contains("spheres") && j["spheres"].is_number_integer()) res.spheres = j["spheres"].get<size_t>();
       if (j.contains("compression_steps") && j["compression_steps"].is_number()) res.compression_steps = j["compression_steps"].get<long>();
       if (j.contains("shear_steps") && j["shear_steps"].is_number()) res.shear_steps = j["shear_steps"].get<long>();
       if (j.contains("dt_s") && j["dt_s"].is_number()) res.dt_s = j["dt_s"].get<double>();

@@ -34,8 +34,10 @@ std::string summary_json(const TriaxialResult& r, const CurveMetrics& m, uint64_
   const double spheres = static_cast<double>(r.particles + r.fines);
   const double rate = r.wall_seconds > 0 ? spheres * steps / r.wall_seconds : NAN;
   const double shear_rate = r.shear_wall_seconds > 0 ? spheres * r.shear_steps / r.shear_wall_seconds : NAN;
-  // A clump is one particle of many spheres: the engine's work goes with the spheres.
-  const double shear_sphere_rate = r.shear_wall_seconds > 0 ? static_cast<double>(r.spheres) * r.shear_steps / r.shear_wall_seconds : NAN;
+  // A clump is one particle of many spheres: the engine's work goes with the spheres (0: an
+  // external engine that did not say).
+  const double shear_sphere_rate =
+      r.shear_wall_seconds > 0 && r.spheres > 0 ? static_cast<double>(r.spheres) * r.shear_steps / r.shear_wall_seconds : NAN;
   const RunScalars scalars = run_scalars(r, m);
   nlohmann::ordered_json j;  // NaN and infinities are written as null
   j["particles"] = r.particles;
