@@ -31,16 +31,17 @@ DENSE_TRUTH = {"material.friction_deg": 27.0, "material.young_pa": 22e6}
 DENSE_SETS = ("material.friction_deg=27", "material.young_pa=22e6")
 
 
-def calibrate(kind, target, cal, pool):
+def calibrate(kind, target, cal, pool, first_seed=None):
     if os.path.exists(os.path.join(cal, "bayes", "posterior_summary.csv")):
         return
+    extra = ["--pool", str(pool)] + (["--first-seed", str(first_seed)] if first_seed is not None else [])
     if kind == "loose":
-        subprocess.run(["bench/calibration/loose_yade.sh", cal, target, "--pool", str(pool)], cwd=ROOT, check=True,
+        subprocess.run(["bench/calibration/loose_yade.sh", cal, target, *extra], cwd=ROOT, check=True,
                        env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
         return
     os.makedirs(cal, exist_ok=True)
-    subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", "--pool",
-                    str(pool), "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
+    subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", *extra,
+                    "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 

@@ -17,27 +17,15 @@ import csv
 import itertools
 import os
 import statistics
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from loose_yade_coverage import LOOSE_SETS, ROOT, SPEC, TRUTH, make_target  # noqa: E402
-from pooled_coverage import DENSE_SETS, DENSE_TRUTH  # noqa: E402
+from loose_yade_coverage import LOOSE_SETS, TRUTH, make_target  # noqa: E402
+from pooled_coverage import DENSE_SETS, DENSE_TRUTH, calibrate  # noqa: E402
 
 
-def calibrate(kind, target, cal, pool, first_seed):
-    summary = os.path.join(cal, "bayes", "posterior_summary.csv")
-    if not os.path.exists(summary):
-        extra = ["--pool", str(pool), "--first-seed", str(first_seed)]
-        if kind == "loose":
-            subprocess.run(["bench/calibration/loose_yade.sh", cal, target, *extra], cwd=ROOT, check=True,
-                           env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
-        else:
-            os.makedirs(cal, exist_ok=True)
-            subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3",
-                            *extra, "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
-                           cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    with open(summary) as f:
+def summary(cal):
+    with open(os.path.join(cal, "bayes", "posterior_summary.csv")) as f:
         return {row["parameter"]: row for row in csv.DictReader(f)}
 
 
@@ -63,7 +51,9 @@ def main():
     rows = {}
     for n, seed in enumerate(seeds):
         print(f"calibration {n + 1}/{len(seeds)}: --first-seed {seed} --pool {args.pool}", file=sys.stderr, flush=True)
-        rows[seed] = calibrate(args.kind, target, os.path.join(out, f"cal_{seed}"), args.pool, seed)
+        cal = os.path.join(out, f"cal_{seed}")
+        calibrate(args.kind, target, cal, args.pool, seed)
+        rows[seed] = summary(cal)
 
     scale = {"material.friction_deg": 1.0, "material.young_pa": 1e6}
     print(f"target: YADE seeds {args.base + 1}-{args.base + 6} ({args.kind}); --pool {args.pool}\n")
