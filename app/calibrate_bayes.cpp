@@ -37,6 +37,7 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   o.initial_runs = c.initial_runs;
   if (c.rounds >= 0) o.max_rounds = c.rounds;
   if (c.batch_runs >= 0) o.batch_runs = c.batch_runs;
+  else o.batch_runs = std::max(o.batch_runs, c.workers);
   o.max_runs = c.max_runs;
   o.target_replicas = problem.target_replicas;
   o.seed = c.first_seed;

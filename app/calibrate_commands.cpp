@@ -114,6 +114,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   BayesCommandOptions b = o.bayes;
   if (bayes) {
     b.first_seed = o.first_seed, b.parallelism = {o.threads, o.threads_per_run}, b.out_dir = o.out_dir, b.command = command;
+    b.workers = mpi_workers() > 0 ? mpi_workers() : runs_at_once(b.parallelism);
     b.replicates = o.replicates > 0 ? o.replicates : table.replicates;
     // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
     const long given = o.budget > 0 ? o.budget : table.budget_given ? table.budget : 0;

@@ -92,4 +92,21 @@ for q in ('q05', 'q50', 'q95'):
 assert summary['calibrations'] == '2' and float(summary['width90_over_single']) > 0, summary
 assert '2 calibrations pooled' in open(f'{p}/report.md').read()
 PY
+# The batch follows the workers: without --batch a round holds as many runs as the threads make at
+# once, when that is more than 5 (the header says so before anything runs); --batch still rules.
+# --rounds 0 on database a: every run is stored, nothing is simulated.
+args3=()
+for ((k = 0; k < ${#args[@]}; ++k)); do
+  case "${args[$k]}" in
+    --batch) k=$((k + 1)) ;;
+    --rounds) args3+=(--rounds 0); k=$((k + 1)) ;;
+    *) args3+=("${args[$k]}") ;;
+  esac
+done
+for case in "7::7" "2::5" "7:3:3"; do
+  IFS=: read -r threads batch want <<< "$case"
+  "$demcal" "${args3[@]}" ${batch:+--batch "$batch"} --threads "$threads" --db "$work/a/db.sqlite" --out "$work/w$threads$batch" > "$work/log_w" 2>&1 ||
+    fail "--threads $threads ${batch:+--batch $batch}: $(tail -3 "$work/log_w")"
+  grep -q "up to 0 rounds of $want\$" "$work/log_w" || fail "--threads $threads ${batch:+--batch $batch}: expected rounds of $want: $(grep 'up to' "$work/log_w")"
+done
 echo "bayes resume: ok ($stored of $total runs stored before the kill among the replicates; $stored2 of $total2 in the adaptive rounds)"

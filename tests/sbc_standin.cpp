@@ -15,7 +15,9 @@
 // (predict_at_conditions) and its 90 % predictive interval must hold the new test's summaries as
 // often as the binomial band allows.
 //   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--conditions]
-//              [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N]   (the sequential design's limits, for studies of them)
+//              [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N]
+// (--rounds and --batch: the sequential design's limits, for studies of them; --truth-seed: another
+// set of truths and noise draws than the default 2024's, to tell a method's fault from a draw.)
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
 // --report-only: print the coverage and exit 0 whatever it is, for the sanitizer job, where a few
 // truths exercise the code and are too few for the gate.)
@@ -27,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <string>
@@ -44,6 +47,7 @@ namespace {
 // at 20 degrees to 6 % at 40 and the points' from 0.5 % to 1.5 %, so that the replicates at the
 // box centre measure it right only there.
 bool heteroscedastic = false;
+uint64_t stream_salt = 0;  // --truth-seed: another set of truths and noise draws (0 for the default 2024)
 
 std::vector<double> noisy_summaries(const std::vector<double>& u, uint64_t stream, double s3 = 100e3, double modulus_exponent = 0) {
   const double phi = (20 + 20 * u[0]) * kPi / 180, young = (10e6 + 30e6 * u[1]) * std::pow(s3 / 100e3, modulus_exponent);
@@ -67,7 +71,7 @@ constexpr double kExponent = 0.5;
 double stress_condition(double s3) { return std::log(s3 / 50e3) / std::log(8.0); }
 
 uint64_t stream_of(int truth, long seed_index) {  // splitmix64 of (truth, run)
-  uint64_t z = static_cast<uint64_t>(truth) * 0x100000000ULL + static_cast<uint64_t>(seed_index + 7) + 0x9E3779B97F4A7C15ULL;
+  uint64_t z = static_cast<uint64_t>(truth) * 0x100000000ULL + static_cast<uint64_t>(seed_index + 7) + 0x9E3779B97F4A7C15ULL + stream_salt;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
@@ -89,6 +93,7 @@ int main(int argc, char** argv) {
   int truths = 200;
   bool negative = false, student = false, plain = false, report_only = false, conditions = false, noise_varies = false;
   int rounds = -1, batch = -1;  // -1: BayesOptions' defaults
+  uint64_t truth_seed = 2024;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--negative-control")) negative = true;
@@ -100,9 +105,10 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--noise-varies")) noise_varies = true;
     else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--truth-seed") && i + 1 < argc) truth_seed = std::strtoull(argv[++i], nullptr, 10);
     else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N]\n");
+                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N]\n");
       return 2;
     }
   }
@@ -112,14 +118,15 @@ int main(int argc, char** argv) {
   }
   OT::Log::Show(OT::Log::NONE);
   const auto start = std::chrono::steady_clock::now();
-  std::mt19937_64 prior(2024);
+  stream_salt = truth_seed == 2024 ? 0 : truth_seed * 0x2545F4914F6CDD1DULL;
+  std::mt19937_64 prior(truth_seed);
   std::uniform_real_distribution<double> u01(0, 1);
   int cover90[2] = {0, 0}, cover50[2] = {0, 0}, joint90 = 0;
   int half_truths[2] = {0, 0}, half_cover90[2][2] = {{0, 0}, {0, 0}};  // by the truth's friction half of the box, per parameter
   std::vector<int> ranks[2];
   double width[2] = {0, 0};
   int predicted90[2][2] = {{0, 0}, {0, 0}};  // per new condition, per summary
-  long runs = 0;
+  long runs = 0, rounds_run = 0;
   for (int t = 0; t < truths; ++t) {
     const std::vector<double> truth = {u01(prior), u01(prior)};
     BayesProblem pr;
@@ -156,6 +163,7 @@ int main(int argc, char** argv) {
     if (batch > 0) o.batch_runs = batch;
     const BayesResult res = bayes_calibrate(pr, sim, o);
     runs += res.runs;
+    rounds_run += res.adaptive_rounds;
     bool all = true;
     for (int j = 0; j < 2; ++j) {
       std::vector<double> v;
@@ -182,11 +190,11 @@ int main(int argc, char** argv) {
   const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
-  std::printf("%s%s%s%s: %d truths, %.1f runs per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+  std::printf("%s%s%s%s: %d truths, %.1f runs and %.2f adaptive rounds per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
               conditions ? " with confining stress as a control input" : heteroscedastic ? " with noise that varies over the box" : "",
               noise_varies ? " (noise model: S x g(u) over the box)" : "",
               student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
-              truths, static_cast<double>(runs) / truths,
+              truths, static_cast<double>(runs) / truths, static_cast<double>(rounds_run) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   for (int j = 0; j < 2; ++j) {
     const double c90 = static_cast<double>(cover90[j]) / truths, c50 = static_cast<double>(cover50[j]) / truths;

@@ -15,11 +15,13 @@ k = 1 is the single calibration of the default first seed.
 
   /usr/bin/python3 bench/calibration/pooled_coverage.py --bases 500,600,700 --pool 3 --out bench/out/pooled_cov
 
-Targets and calibrations already in --out are reused. About 1 min of YADE and K x 75 s of demcal per
+--least-squares also runs least squares on each target (3 replicas, budget 60, the same database) and
+counts its 95 % intervals beside. Targets and calibrations already in --out are reused. About 1 min of YADE and K x 75 s of demcal per
 target on 2 cores. Needs yade and build/demcal.
 """
 import argparse
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -45,6 +47,21 @@ def calibrate(kind, target, cal, pool, first_seed=None):
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+def least_squares(kind, target, cal):
+    """Least squares on the same target and database (3 replicas, budget 60, as loose_yade.sh); its best.json."""
+    best = os.path.join(cal, "least_squares", "best.json")
+    if not os.path.exists(best):
+        args = [os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--method", "least-squares", "--seeds", "3",
+                "--budget", "60", "--target", f"{target}@50e3", "--db", os.path.join(cal, "demcal.sqlite"),
+                "--out", os.path.join(cal, "least_squares")]
+        if kind == "loose":
+            args += ["--set", "triaxial.compaction_friction_deg=20", "--param", "material.friction_deg:10:40",
+                     "--param", "material.young_pa:5e6:2e8:log", "--target-replicas", "6"]
+        subprocess.run(args, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    with open(best) as f:
+        return json.load(f)
+
+
 def quantile(values, q):
     """Linear interpolation between order statistics, as the calibration's own summary."""
     v = sorted(values)
@@ -66,12 +83,15 @@ def main():
     ap.add_argument("--pool", type=int, default=3)
     ap.add_argument("--kind", choices=("loose", "dense"), default="loose")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--least-squares", action="store_true",
+                    help="also least squares on each target (3 replicas, budget 60), its 95 %% intervals counted beside")
     args = ap.parse_args()
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     bases = [int(b) for b in args.bases.split(",")]
     truth = TRUTH if args.kind == "loose" else DENSE_TRUTH
     results = []  # (base, {k: {parameter: (q05, q50, q95)}})
+    fits = {}  # base: least squares' best.json
     for n, base in enumerate(bases):
         target = os.path.join(out, f"yade_{args.kind}_50kpa_seeds{base + 1}.csv")
         cal = os.path.join(out, f"cal_{base + 1}")
@@ -86,6 +106,8 @@ def main():
             pick = lambda v: [v[(2 * i + 1) * len(v) // (2 * fewest)] for i in range(fewest)]  # noqa: E731
             by_k[k] = {p: tuple(quantile(sum((pick(e[p]) for e in each[:k]), []), q) for q in (0.05, 0.5, 0.95)) for p in truth}
         results.append((base, by_k))
+        if args.least_squares:
+            fits[base] = least_squares(args.kind, target, cal)
 
     with open(os.path.join(out, "coverage.csv"), "w") as f:
         f.write("seeds,calibrations,parameter,truth,q05,q50,q95,covered\n")
@@ -103,6 +125,28 @@ def main():
             width = sum(by_k[k][p][2] - by_k[k][p][0] for _, by_k in results) / len(results)
             cells += [f"{inside} of {len(results)}", f"{width / (1e6 if p == 'material.young_pa' else 1):.2f}"]
         print(f"| {k} | " + " | ".join(cells) + " |")
+    if fits:
+        # Least squares: best +- its Student-t 95 % halfwidth; a parameter it calls not identified
+        # has no interval to count (it is counted apart, as the honesty the gate keeps).
+        with open(os.path.join(out, "least_squares.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["seeds", "parameter", "truth", "best", "halfwidth95", "identification", "covered"])
+            for base, b in fits.items():
+                for p, t in truth.items():
+                    best, hw = b["parameters"][p], b["interval_95_halfwidths"][p]
+                    w.writerow([f"{base + 1}-{base + 6}", p, t, best, hw, b["identification"][p], int(hw is not None and abs(best - t) <= hw)])
+        print("| least squares | friction: 95 % intervals covering | not identified | mean 95 % width (deg) | "
+              "E: covering | not identified | mean width (MPa) |")
+        print("|---|---|---|---|---|---|---|")
+        cells = []
+        for p, t in truth.items():
+            hws = [(b["parameters"][p], b["interval_95_halfwidths"][p], b["identification"][p]) for b in fits.values()]
+            given = [(x, hw) for x, hw, _ in hws if hw is not None]
+            inside = sum(abs(x - t) <= hw for x, hw in given)
+            unidentified = sum(not ident.startswith("identified") for _, _, ident in hws)
+            width = sum(2 * hw for _, hw in given) / max(1, len(given))
+            cells += [f"{inside} of {len(fits)}", str(unidentified), f"{width / (1e6 if p == 'material.young_pa' else 1):.2f}"]
+        print("| 3 replicas, budget 60 | " + " | ".join(cells) + " |")
     return 0
 
 
