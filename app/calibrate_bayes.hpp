@@ -19,8 +19,9 @@ constexpr uint64_t kPoolSeedStride = 1000;
 struct BayesCommandOptions {
   int replicates = 20, initial_runs = 0, predictive_runs = 10;
   int rounds = -1, batch_runs = -1;  // -1: the method's defaults (3 rounds of 5; with conditions, 6 of 2 per target)
-  // Runs the pool or the MPI ranks make at once; with no --batch a round is at least this large, so
-  // that no worker waits (0: not known, the method's default).
+  // --batch workers: the runs the threads or MPI workers make at once; a round is then at least this
+  // large, so that none waits. 0: the batch is batch_runs or the method's default, whatever the
+  // worker count (so that the results do not depend on it).
   int workers = 0;
   long max_runs = 0;  // requests (each runs every target, or one with conditions); 0: the rounds limit only
   bool emulate_conditions = false;  // control inputs: each run one target at its own conditions (bayes_dem.hpp)

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -50,6 +51,15 @@ namespace fs = std::filesystem;
 namespace demcal::cli {
 
 namespace {
+// --batch N: a whole number of runs, at least 1 (`workers` is read before this).
+int parse_batch(const std::string& text) {
+  int n = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
+  if (ec != std::errc() || end != text.data() + text.size() || n < 1)
+    throw SpecError("--batch " + text + ": expected a whole number of runs per round (1 or more) or `workers`");
+  return n;
+}
+
 
 // A spec that names triaxial.relative_density (calibrate, predict): the overrides that replace it by
 // the compaction friction giving it, found as `demcal calibrate-density` finds it (its default seeds
@@ -114,7 +124,8 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   BayesCommandOptions b = o.bayes;
   if (bayes) {
     b.first_seed = o.first_seed, b.parallelism = {o.threads, o.threads_per_run}, b.out_dir = o.out_dir, b.command = command;
-    b.workers = mpi_workers() > 0 ? mpi_workers() : runs_at_once(b.parallelism);
+    if (o.batch == "workers") b.workers = mpi_workers() > 0 ? mpi_workers() : runs_at_once(b.parallelism);
+    else if (!o.batch.empty()) b.batch_runs = parse_batch(o.batch);
     b.replicates = o.replicates > 0 ? o.replicates : table.replicates;
     // A budget (flag or [calibration]) caps the runs; each run simulates every target once.
     const long given = o.budget > 0 ? o.budget : table.budget_given ? table.budget : 0;

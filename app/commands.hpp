@@ -81,6 +81,7 @@ struct CalibrateOptions {
   std::string db_path, out_dir = "out/calibrate";
   std::string method;         // empty: [calibration] method, else bayes
   int replicates = 0;         // bayes; 0: [calibration] replicates, else 20
+  std::string batch;          // bayes --batch: a count or "workers"; empty: the method's default
   BayesCommandOptions bayes;  // --method bayes only
 };
 

@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
                           "beside the parameters, and every DEM run simulates one target: one calibration over a material's tests "
                           "at the cost of one simulation per run");
   calibrate_cmd->add_option("--rounds", cal.bayes.rounds, "bayes: adaptive rounds at most (default 3; with --emulate-conditions 6)")->check(CLI::NonNegativeNumber);
-  calibrate_cmd->add_option("--batch", cal.bayes.batch_runs, "bayes: runs per adaptive round (default 5, with --emulate-conditions 2 per target; at least the runs the threads or MPI ranks make at once, so that none waits)")->check(CLI::NonNegativeNumber);
+  calibrate_cmd->add_option("--batch", cal.batch, "bayes: runs per adaptive round, a count (default 5; with --emulate-conditions 2 per target) or `workers`: as many as the threads or MPI workers make at once, and at least the default, so that none waits (the design then depends on the worker count)");
   calibrate_cmd->add_option("--predictive-runs", cal.bayes.predictive_runs, "bayes: DEM runs at posterior draws for the predictive band")->capture_default_str();
   calibrate_cmd->add_option("--pool", cal.bayes.pool, "bayes: K independent calibrations (first seeds --first-seed + 1000 k, each its own replicates, design and emulators, in OUT/calibration_k), their posteriors pooled as an equal mixture in OUT, so that the interval carries the calibration's own draw")->capture_default_str();
   DensityOptions dens;

@@ -92,8 +92,8 @@ for q in ('q05', 'q50', 'q95'):
 assert summary['calibrations'] == '2' and float(summary['width90_over_single']) > 0, summary
 assert '2 calibrations pooled' in open(f'{p}/report.md').read()
 PY
-# The batch follows the workers: without --batch a round holds as many runs as the threads make at
-# once, when that is more than 5 (the header says so before anything runs); --batch still rules.
+# --batch workers: a round holds as many runs as the threads make at once, when that is more than 5
+# (the header says so before anything runs); without it the batch is 5 whatever the threads.
 # --rounds 0 on database a: every run is stored, nothing is simulated.
 args3=()
 for ((k = 0; k < ${#args[@]}; ++k)); do
@@ -103,7 +103,7 @@ for ((k = 0; k < ${#args[@]}; ++k)); do
     *) args3+=("${args[$k]}") ;;
   esac
 done
-for case in "7::7" "2::5" "7:3:3"; do
+for case in "7:workers:7" "2:workers:5" "7::5" "7:3:3"; do
   IFS=: read -r threads batch want <<< "$case"
   "$demcal" "${args3[@]}" ${batch:+--batch "$batch"} --threads "$threads" --db "$work/a/db.sqlite" --out "$work/w$threads$batch" > "$work/log_w" 2>&1 ||
     fail "--threads $threads ${batch:+--batch $batch}: $(tail -3 "$work/log_w")"

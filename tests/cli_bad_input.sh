@@ -47,6 +47,7 @@ expect_bad "--replicates: for --method bayes" calibrate --method least-squares -
 expect_bad "--pool 11: expected 1 to 10" calibrate --method bayes --pool 11 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
 expect_bad "--pool: pools Bayesian calibrations" calibrate --method least-squares --pool 2 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
 expect_bad "more than the 1000 between" calibrate "$src/experiments/jimenez/clean_ballast.toml" --method bayes --pool 2 --rounds 300 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
+expect_bad "--batch 3.5: expected a whole number of runs per round" calibrate --method bayes --batch 3.5 --param material.friction_deg:15:40 --target "$work/good_lab.csv@50e3" --out "$work/o6"
 [ -e "$work/o6" ] && fail "an output folder was created for bad Bayesian options"
 expect_bad "shipped: " shape no_such_shape
 printf "x_m,y_m,z_m,radius_m\n0,0,0,0.01\n0,0,0.01\n" > "$work/bad_shape.csv"
