@@ -16,7 +16,7 @@ Measured parts (all here, in one run):
   c: `demcal ingest` of a batch plan's results, seconds per stored run;
   f: a calibration log's fit lines.
 
-  bench/mpi_model.py [--demcal build/demcal] [--out bench/out/mpi_model]
+  bench/mpi_model.py [--demcal build/demcal] [--out bench/out/mpi_model] [--calibration LOG DB] [--as-ran DESIGN_CSV DB ...]
 
 Checks the model against what 1 and 2 MPI workers measure here (a replicate study of 300-sphere
 runs), then prints the predicted efficiency at W = 8, 64, 256 for a replicate study, a cov-study
@@ -77,6 +77,21 @@ def task_times(db):
         return [r[0] for r in con.execute("SELECT wall_seconds FROM runs ORDER BY rowid")]
 
 
+def as_ran(design, db):
+    """A calibration's phases (design.csv's round column, in order) with each run's wall time from its database."""
+    import csv
+    with sqlite3.connect(db) as con:
+        wall = dict(con.execute("SELECT run_key, wall_seconds FROM runs"))
+    phases, names = [], []
+    with open(design) as f:
+        for row in csv.DictReader(f):
+            if not names or names[-1] != row["round"]:
+                names.append(row["round"])
+                phases.append([])
+            phases[-1].append(sum(wall[k] for k in row["run_keys"].split(";") if k))
+    return phases, names
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--demcal", default=os.path.join(ROOT, "build", "demcal"))
@@ -84,6 +99,9 @@ def main():
     ap.add_argument("--calibration", nargs=2, metavar=("LOG", "DB"), default=None,
                     help="a `demcal calibrate --method bayes` log and its database, for the fit and task times "
                          "(default: the README's main job, run here)")
+    ap.add_argument("--as-ran", nargs=2, action="append", default=[], metavar=("DESIGN_CSV", "DB"),
+                    help="a calibration's design.csv and database: one more row with its phases and its runs' own times, "
+                         "in their order (e.g. the main job at --batch 5 and at --batch 32); repeatable")
     a = ap.parse_args()
     shutil.rmtree(a.out, ignore_errors=True)
     os.makedirs(a.out)
@@ -141,11 +159,17 @@ def main():
         # replicates, the initial design, three rounds of 5; no fit after the replicates.
         "Bayesian calibration, the main job (20 + 20 + 3 x 5 runs)": ([draw(20), draw(20), draw(5), draw(5), draw(5)], [0.0] + fits[:4]),
     }
+    for design, db in a.as_ran:
+        phases, names = as_ran(design, db)
+        studies[f"Bayesian calibration as it ran, {' + '.join(str(len(p)) for p in phases)} runs ({os.path.basename(os.path.dirname(os.path.abspath(design)))})"] = (
+            phases, [0.0] + (fits + [fits[-1]] * len(phases))[:len(phases) - 1])
     table = []
     for name, (phases, f) in studies.items():
         row = {"study": name}
         for w in (2, 8, 64, 256):
             row[f"W{w}"] = efficiency(phases, w, m, c, f)
+            row[f"W{w}_wall_s"] = simulate(phases, w, m, c, f)
+            row[f"W{w}_runs"] = sum(len(p) for p in phases)
             # What limits it: the same without the writer's cost, and without the fits.
             row[f"W{w}_no_commit"] = efficiency(phases, w, m, 0.0, f)
             row[f"W{w}_no_fit"] = efficiency(phases, w, m, c, ())
@@ -158,6 +182,10 @@ def main():
     for k in checks:
         print(f"check, {k['workers']} worker(s), {k['tasks']} runs ({k['task_seconds']:.1f} s of tasks): measured {k['measured_s']:.2f} s, "
               f"model {k['predicted_s']:.2f} s ({k['predicted_s'] / k['measured_s'] - 1:+.1%})")
+    print("| study | runs | wall at W = 8 / 64 / 256 (s) |")
+    print("|---|---|---|")
+    for r in table:
+        print(f"| {r['study']} | {r['W8_runs']} | " + " / ".join(f"{r[f'W{w}_wall_s']:.1f}" for w in (8, 64, 256)) + " |")
     print("| study | W = 2 | 8 | 64 | 256 | at 256 without the commit | at 256 without the fits |")
     print("|---|---|---|---|---|---|---|")
     for r in table:
