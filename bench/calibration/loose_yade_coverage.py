@@ -26,11 +26,11 @@ SPEC = "experiments/jimenez/dense_calibration.toml"
 LOOSE_SETS = ("material.friction_deg=30", "material.young_pa=60e6", "triaxial.compaction_friction_deg=20")
 
 
-def make_target(base, path, sets=LOOSE_SETS):
+def make_target(base, path, sets=LOOSE_SETS, max_strain=0.05):
     if os.path.exists(path):
         return
     seeds = ",".join(str(base + k) for k in range(1, 7))
-    command = ["/usr/bin/python3", "bench/yade/make_reference.py", SPEC, path, "--seeds", seeds, "--max-strain", "0.05",
+    command = ["/usr/bin/python3", "bench/yade/make_reference.py", SPEC, path, "--seeds", seeds, "--max-strain", str(max_strain),
                "--jobs", "2"]
     for s in sets:
         command += ["--set", s]

@@ -9,6 +9,8 @@ compacted at 20 degrees), then calibrated once by `demcal calibrate --pool K`
 experiments/jimenez/dense_calibration.toml at its truth (friction 27 degrees, E = 22 MPa, as
 reference/yade_dense_50kpa.csv), calibrated by `demcal calibrate` on that spec's own [calibration]
 table with --target in place of its reference and --pool K.
+--kind dense20: the same, sheared to 20 % axial strain (YADE's runs and demcal's end at 20.5 %), so
+that the volumetric summary is read past the peak, where the dense sample dilates.
 From the same runs it counts, for k = 1 .. K, how often the nominal 90 % interval of the first k
 calibrations pooled (an equal mixture of their posterior draws) holds the truth, and the mean width.
 k = 1 is the single calibration of the default first seed.
@@ -31,6 +33,7 @@ from loose_yade_coverage import LOOSE_SETS, ROOT, SPEC, TRUTH, make_target  # no
 
 DENSE_TRUTH = {"material.friction_deg": 27.0, "material.young_pa": 22e6}
 DENSE_SETS = ("material.friction_deg=27", "material.young_pa=22e6")
+MAX_STRAIN = {"loose": 0.05, "dense": 0.05, "dense20": 0.2}  # the targets' last point
 
 
 def calibrate(kind, target, cal, pool, first_seed=None):
@@ -42,6 +45,8 @@ def calibrate(kind, target, cal, pool, first_seed=None):
                        env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
         return
     os.makedirs(cal, exist_ok=True)
+    if kind == "dense20":
+        extra += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005:g}"]
     subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", *extra,
                     "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -54,6 +59,8 @@ def least_squares(kind, target, cal):
         args = [os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--method", "least-squares", "--seeds", "3",
                 "--budget", "60", "--target", f"{target}@50e3", "--db", os.path.join(cal, "demcal.sqlite"),
                 "--out", os.path.join(cal, "least_squares")]
+        if kind == "dense20":
+            args += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005:g}"]
         if kind == "loose":
             args += ["--set", "triaxial.compaction_friction_deg=20", "--param", "material.friction_deg:10:40",
                      "--param", "material.young_pa:5e6:2e8:log", "--target-replicas", "6"]
@@ -81,7 +88,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bases", required=True, help="comma-separated seed bases B (YADE seeds B+1..B+6 per target)")
     ap.add_argument("--pool", type=int, default=3)
-    ap.add_argument("--kind", choices=("loose", "dense"), default="loose")
+    ap.add_argument("--kind", choices=("loose", "dense", "dense20"), default="loose")
     ap.add_argument("--out", required=True)
     ap.add_argument("--least-squares", action="store_true",
                     help="also least squares on each target (3 replicas, budget 60), its 95 %% intervals counted beside")
@@ -96,7 +103,7 @@ def main():
         target = os.path.join(out, f"yade_{args.kind}_50kpa_seeds{base + 1}.csv")
         cal = os.path.join(out, f"cal_{base + 1}")
         print(f"target {n + 1}/{len(bases)}: YADE seeds {base + 1}-{base + 6}", file=sys.stderr, flush=True)
-        make_target(base, target, LOOSE_SETS if args.kind == "loose" else DENSE_SETS)
+        make_target(base, target, LOOSE_SETS if args.kind == "loose" else DENSE_SETS, MAX_STRAIN[args.kind])
         calibrate(args.kind, target, cal, args.pool)
         each = [draws(os.path.join(cal, "bayes", f"calibration_{k + 1}", "posterior_samples.csv"), truth) for k in range(args.pool)]
         by_k = {}
