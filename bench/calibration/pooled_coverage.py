@@ -46,7 +46,8 @@ def calibrate(kind, target, cal, pool, first_seed=None):
         return
     os.makedirs(cal, exist_ok=True)
     if kind == "dense20":
-        extra += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005:g}"]
+        # As make_reference.py writes it (Python repr), so that both engines stop at the same strain.
+        extra += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005}"]
     subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", *extra,
                     "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -60,7 +61,7 @@ def least_squares(kind, target, cal):
                 "--budget", "60", "--target", f"{target}@50e3", "--db", os.path.join(cal, "demcal.sqlite"),
                 "--out", os.path.join(cal, "least_squares")]
         if kind == "dense20":
-            args += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005:g}"]
+            args += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005}"]
         if kind == "loose":
             args += ["--set", "triaxial.compaction_friction_deg=20", "--param", "material.friction_deg:10:40",
                      "--param", "material.young_pa:5e6:2e8:log", "--target-replicas", "6"]
