@@ -13,9 +13,13 @@ calibration uses the same replicate and design seeds, but each target's last str
 little and sets the runs' final strain, so no run is shared: every truth is a whole, independent
 calibration (about 55 runs and 3 target runs; 1540 runs for 30 truths, 18 minutes on 2 cores).
 
+With --own-seeds each calibration draws its own replicates and design (first seed 1001 + 10000 (k + 1)),
+so that the count carries the calibration's own draw as the cross-engine gate does; --pool K pools K
+calibrations per truth (calibrate --pool K).
+
 Usage (from the repository root, after building):
   /usr/bin/python3 bench/calibration/dem_coverage.py [--truths 30] [--particles 500] [--out bench/out/dem_coverage]
-      [--demcal build/demcal]
+      [--demcal build/demcal] [--own-seeds] [--pool K] [--need 23]
 """
 import argparse, csv, math, os, random, subprocess, sys
 
@@ -35,6 +39,10 @@ def main():
     ap.add_argument('--first', type=int, default=0, help='first truth index (to extend a study)')
     ap.add_argument('--specimens', type=int, default=3, help='runs averaged into each target')
     ap.add_argument('--demcal', default='./build/demcal', help='the demcal binary')
+    ap.add_argument('--own-seeds', action='store_true',
+                    help='each calibration at its own first seed (1001 + 10000 (k + 1) for truth k): its own replicates and design')
+    ap.add_argument('--pool', type=int, default=1, help='calibrations pooled per truth (calibrate --pool K)')
+    ap.add_argument('--need', type=int, default=23, help='the gate: intervals of 30 that must cover (scaled to the truths run)')
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     db = os.path.join(a.out, 'demcal.sqlite')
@@ -74,6 +82,10 @@ def main():
                     f.write(f"{eps:.6g},{mean(i, 'q_pa'):.6g},{mean(i, 'volumetric_strain'):.6g}\n")
         cal = [a.demcal, 'calibrate', SPEC] + sets + ['--method', 'bayes', '--predictive-runs', '0', '--target', f'{target}@50e3',
                                                             '--target-replicas', str(a.specimens), '--db', db, '--out', os.path.join(tdir, 'bayes')]
+        if a.own_seeds:
+            cal += ['--first-seed', str(1001 + 10000 * (k + 1))]
+        if a.pool > 1:
+            cal += ['--pool', str(a.pool)]
         for name, lo, hi, log in BOX:
             cal += ['--param', f'{name}:{lo:g}:{hi:g}' + (':log' if log else '')]
         done = subprocess.run(cal, capture_output=True, text=True)
@@ -90,8 +102,14 @@ def main():
             row[name + '_q05'], row[name + '_q95'] = float(s['q05']), float(s['q95'])
             row[name + '_covered'] = int(float(s['q05']) <= xi <= float(s['q95']))
             row[name + '_rank_decile'] = min(9, sum(1 for d in v if d < xi) * 10 // (len(v) + 1))
-            row[name + '_verdict'] = s['identification']
-        row['dem_runs'] = int(summary[BOX[0][0]]['dem_runs'])
+            row[name + '_verdict'] = s['identification'] if a.pool == 1 else f"identified in {s['identified_in']} of {a.pool}"
+        singles = [os.path.join(tdir, 'bayes', f'calibration_{j + 1}', 'posterior_summary.csv') for j in range(a.pool)] if a.pool > 1 else \
+            [os.path.join(tdir, 'bayes', 'posterior_summary.csv')]
+        row['dem_runs'] = sum(int(next(csv.DictReader(open(f)))['dem_runs']) for f in singles)
+        if a.pool > 1:  # the first calibration alone is the unpooled one at that first seed
+            first = {r['parameter']: r for r in csv.DictReader(open(singles[0]))}
+            for name, xi in zip((b[0] for b in BOX), x):
+                row[name + '_single_covered'] = int(float(first[name]['q05']) <= xi <= float(first[name]['q95']))
         rows.append(row)
         print(f"truth {k}: " + ', '.join(f"{n} {row[n]:.4g} in [{row[n + '_q05']:.4g}, {row[n + '_q95']:.4g}] "
                                          f"{'yes' if row[n + '_covered'] else 'NO'}" for n, *_ in BOX), flush=True)
@@ -105,8 +123,10 @@ def main():
     for name, *_ in BOX:
         cov = sum(r[name + '_covered'] for r in rows)
         hist = [sum(1 for r in rows if r[name + '_rank_decile'] == b) for b in range(10)]
-        need = math.ceil(23 / 30 * n)
+        need = math.ceil(a.need / 30 * n)
         print(f'{name}: {cov} of {n} nominal 90 % intervals cover the truth (gate: at least {need}); rank deciles {hist}')
+        if a.pool > 1:
+            print(f"{name}, the first calibration alone: {sum(r[name + '_single_covered'] for r in rows)} of {n}")
     print(f"mean DEM runs per calibration {sum(r['dem_runs'] for r in rows) / n:.1f}")
 
 
