@@ -170,7 +170,7 @@ CalibrationResult calibrate(Objective& objective, const CalibrationProblem& pr, 
   // Global: a maximin Latin hypercube over the unit box with a quarter of the evaluations (at least
   // 2d + 1): it samples the whole box, every parameter at as many levels as points. (DIRECT-L spent
   // this share on its first sweep, the centre and two points per axis: a cross that, on a noisy
-  // objective, said little about the corners; issue 11.) The local stage gets the rest.
+  // objective, said little about the corners.) The local stage gets the rest.
   const size_t n_global = std::min(drv.max_evals, std::max<size_t>(2 * d + 1, static_cast<size_t>(opt.global_share * drv.max_evals)));
   objective.set_stage("global");
   std::vector<double> u(d, 0.5);

@@ -192,7 +192,7 @@ RunFile read_run_h5(const std::string& path) {
   H5Aclose(attr);
   hid_t group = check_id(H5Gopen2(file, "curve", H5P_DEFAULT), path, "opening /curve");
   for (int c = 0; c < kCurveColumnCount; ++c) {
-    // Files written before the broken_bond_fraction column (issue 5) lack it: their runs had no bonds.
+    // Files written before the broken_bond_fraction column lack it: their runs had no bonds.
     if (std::string(curve_column_name(c)) == "broken_bond_fraction" && H5Lexists(group, curve_column_name(c), H5P_DEFAULT) <= 0) continue;
     hid_t ds = check_id(H5Dopen2(group, curve_column_name(c), H5P_DEFAULT), path, "opening a curve dataset");
     hid_t space = H5Dget_space(ds);

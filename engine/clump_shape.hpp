@@ -1,5 +1,5 @@
 #pragma once
-// Rigid clump templates (issue 5): a clump is a union of spheres in its own frame. Its mass
+// Rigid clump templates: a clump is a union of spheres in its own frame. Its mass
 // properties come from the union, overlaps counted once, never from the sum of the spheres: the
 // indicator of the union is integrated by the midpoint rule on voxel grids shifted by random
 // offsets (a randomised quadrature: each shift is unbiased), and the spread over the shifts gives

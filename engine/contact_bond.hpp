@@ -1,5 +1,5 @@
 #pragma once
-// Contact law option for breakable asperities (issue 5): the parallel bond of Potyondy & Cundall
+// Contact law option for breakable asperities: the parallel bond of Potyondy & Cundall
 // (2004), a cemented disc of radius Rb = radius_factor * min(R1, R2) between two spheres that
 // carries force and moment in parallel with the contact, elastic until it breaks:
 //   area A = pi Rb^2, I = pi Rb^4 / 4, J = pi Rb^4 / 2,

@@ -1,5 +1,5 @@
 #pragma once
-// Rotation of a rigid body with principal moments I1, I2, I3 (the clumps of issue 5): the
+// Rotation of a rigid body with principal moments I1, I2, I3 (the clumps): the
 // orientation is a unit quaternion (body -> world), the state variable is the angular momentum
 // in the body frame. Free rotation is advanced by the NO_SQUISH splitting of Miller et al.
 // (J. Chem. Phys. 116, 8649, 2002): rotations about the body axes 3, 2, 1, 2, 3 by half, half,

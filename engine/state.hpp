@@ -94,7 +94,7 @@ struct StepStats {
   long contacts_pw = 0;  // particle-wall contacts
 };
 
-// Rigid clumps (issue 5): their member spheres stay in the particle arrays (so contacts, walls and
+// Rigid clumps: their member spheres stay in the particle arrays (so contacts, walls and
 // neighbour lists are unchanged), but are moved with their clump rather than integrated one by one.
 struct Clumps {
   std::vector<uint32_t> member_start;     // CSR over clumps, size clumps + 1
@@ -116,7 +116,7 @@ struct BondState {
   bool broken = false;
 };
 
-// Breakable asperities (issue 5): an asperity is a free sphere bonded to a member sphere of its
+// Breakable asperities: an asperity is a free sphere bonded to a member sphere of its
 // clump (its host). While the bond holds, the pair also has the ordinary linear contact, which acts
 // in compression only (PFC's parallel bond); once broken, the asperity is a free particle.
 struct Bonds {

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Batch mode (issue 12): a study's --plan, its shards run as independent workers (one killed
+# Batch mode: a study's --plan, its shards run as independent workers (one killed
 # mid-run and resubmitted), ingest as the single writer, then the study command again: every run
 # comes from the database, and runs.csv, cov.csv and critical.json equal the threaded study's.
 #   batch_mode.sh DEMCAL

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# A worker rank killed (SIGKILL) in the middle of an MPI study, then the same command again
-# (issue 12): Open MPI ends the job with a non-zero status; the database passes integrity_check and
+# A worker rank killed (SIGKILL) in the middle of an MPI study, then the same command again:
+# Open MPI ends the job with a non-zero status; the database passes integrity_check and
 # every row has its curve file; the rerun simulates exactly the runs that were not committed; and
 # its runs.csv, cov.csv and critical.json equal an uninterrupted threaded study's.
 #   mpi_kill_resume.sh DEMCAL MPIEXEC [PREFLAGS...]

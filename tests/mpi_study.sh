@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Studies over MPI (issue 12): `mpiexec -n 3 demcal cov-study` (rank 0 the scheduler and writer,
+# Studies over MPI: `mpiexec -n 3 demcal cov-study` (rank 0 the scheduler and writer,
 # two workers) gives runs.csv, cov.csv and critical.json byte-identical to the threaded run, with
 # engine threads per run on the workers; a rerun under MPI reuses every stored run; a Bayesian
 # calibration under MPI gives the threaded one's design and posterior, with triaxial and with

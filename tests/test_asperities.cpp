@@ -1,4 +1,4 @@
-// Breakable asperities on clumps (issue 5): templates mark them and find their hosts; samples bond
+// Breakable asperities on clumps: templates mark them and find their hosts; samples bond
 // every asperity to its host member; a free bonded clump keeps its momenta and its shape; a hanging
 // asperity carries its weight on the bond, or breaks and falls when the bond is too weak; in a
 // triaxial test weak bonds break and strong ones do not.

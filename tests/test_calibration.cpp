@@ -102,13 +102,13 @@ TEST(Calibration, ObjectiveIsZeroAtTheTargetsOwnParametersAndSeeds) {
   fs::remove_all(d);
 }
 
-// History: the first calibration (issue 4, measured 2026-12-14) failed this recovery at N = 200 to
-// 5 % strain (34.9 deg / 13.5 MPa for the truth 25 deg / 30 MPa, the objective at the truth far
-// above its minimum): sample noise lets friction and stiffness trade off. The dense 1000-sphere
-// problem below passes; the loose-sample failure that remains is issue 11's.
+// At N = 200 to 5 % strain this recovery fails (34.9 deg / 13.5 MPa for the truth 25 deg / 30 MPa,
+// measured 2026-12-14, the objective at the truth far above its minimum): sample noise lets
+// friction and stiffness trade off. The dense 1000-sphere problem below passes; a loose sample
+// still fails it (docs/validation/calibration-coverage.md, "Least squares").
 // Parameter recovery: a target made by demcal at 25 degrees and 30 MPa from six seeds, calibrated
-// with three other seeds from the box centre (27.5 degrees, 32 MPa) within the issue's cost target
-// (60 simulations, 1000 spheres). About 2.5 minutes on 2 cores.
+// with three other seeds from the box centre (27.5 degrees, 32 MPa) within 60 simulations of 1000
+// spheres. About 2.5 minutes on 2 cores.
 TEST(Calibration, RecoversFrictionAndModulusFromAnotherSeedsTarget) {
   const fs::path d = fresh("recovery");
   Registry reg((d / "db.sqlite").string());

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One run on 1, 2, 3 and 4 engine threads (issue 12): curve.csv and summary.json (less its timing
+# One run on 1, 2, 3 and 4 engine threads: curve.csv and summary.json (less its timing
 # fields) byte-identical, on the Jimenez spec with spheres, clumps and rolling resistance, on
 # McDowell's grains with breakable asperity bonds, and with the Hertz-Mindlin law.
 #   threads_identical.sh DEMCAL SOURCE_DIR

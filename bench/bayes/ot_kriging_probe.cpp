@@ -1,4 +1,4 @@
-// Probe for issue 11: does OpenTURNS 1.20's KrigingAlgorithm with per-point noise (setNoise) give
+// Probe: does OpenTURNS 1.20's KrigingAlgorithm with per-point noise (setNoise) give
 // the textbook noisy-GP posterior? A zero-mean GP with a squared-exponential kernel of fixed
 // hyperparameters, 8 noisy observations of sin(6x) with per-point noise variances, compared at 5
 // points with the posterior computed by hand (Eigen):

@@ -1,4 +1,4 @@
-// Probe for issue 11: does OpenTURNS 1.20's RandomWalkMetropolisHastings, on a log-posterior given as
+// Probe: does OpenTURNS 1.20's RandomWalkMetropolisHastings, on a log-posterior given as
 // a function (as demcal's emulator likelihood will be), sample the analytic posterior of a Gaussian
 // linear model? y_i = a + b t_i + e_i, sigma = 0.1 known, priors N(0, 10^2): the posterior is
 // Gaussian with precision X^T X / sigma^2 + I / 100. Compares means and sds (20,000 draws after a

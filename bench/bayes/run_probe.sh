@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds and runs the OpenTURNS probes of issue 11 (needs libopenturns-dev and libeigen3-dev):
+# Builds and runs the OpenTURNS probes of the Bayesian method's design (needs libopenturns-dev and libeigen3-dev):
 # noisy kriging against the textbook GP posterior, Metropolis-Hastings against an analytic posterior.
 set -euo pipefail
 cd "$(dirname "$0")"

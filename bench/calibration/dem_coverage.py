@@ -1,13 +1,13 @@
 #!/usr/bin/python3
-"""Simulation-based calibration of `demcal calibrate --method bayes` on the DEM itself (issue 11's
-acceptance gate, BAYES.md 3): K truths drawn from the prior box, each made into a lab CSV by demcal
+"""Simulation-based calibration of `demcal calibrate --method bayes` on the DEM itself (the
+acceptance gate of BAYES.md 3): K truths drawn from the prior box, each made into a lab CSV by demcal
 runs at the truth with their own seeds, each calibrated by the whole Bayesian method; counts how
 many nominal 90 % intervals cover the truth (the gate: at least 23 of 30 per parameter) and writes the
 ranks of the truths among the posterior draws (a U-shaped histogram means overconfidence).
 
 The reduced cell: the dense calibration spec of the README made loose (compaction friction 20
 degrees) at 500 spheres, sigma3 = 50 kPa, friction in [10, 40] degrees and E in [5, 200] MPa on a log
-scale (issue 11's loose problem); each target is the mean curve of 3 specimens (runs of 3 seeds at
+scale (the loose problem); each target is the mean curve of 3 specimens (runs of 3 seeds at
 the truth; --target-replicas 3), since one 500-sphere loose specimen scatters q_peak by 14 %. Every
 calibration uses the same replicate and design seeds, but each target's last strain point differs a
 little and sets the runs' final strain, so no run is shared: every truth is a whole, independent

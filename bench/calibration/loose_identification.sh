@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The loose-sample problem of issue 11, with a demcal-made target: does the least-squares calibration's
+# The loose-sample problem, with a demcal-made target: does the least-squares calibration's
 # "not identified" verdict flag what it cannot pin? Target: the mean of 3 runs (seeds 201-203) of the
 # dense calibration spec made loose (compaction friction 20 degrees) at friction 27 degrees, E = 40 MPa;
 # calibration: friction in [10, 40], E in [5, 200] MPa (log), 3 replicas (seeds 1001-1003), budget 30.

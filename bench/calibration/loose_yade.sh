@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Issue 11's cross-engine check on a loose sample: a target YADE made (experiments/jimenez/reference/
+# The cross-engine check on a loose sample: a target YADE made (experiments/jimenez/reference/
 # yade_loose_50kpa.csv, the mean of 6 YADE runs of the dense calibration spec made loose, compaction
 # friction 20 degrees, at friction 30 degrees and E = 60 MPa: values not the README example's), calibrated
-# by both methods on issue 11's box (friction in [10, 40] degrees, E in [5, 200] MPa, log), 1000
+# by both methods on the loose box (friction in [10, 40] degrees, E in [5, 200] MPa, log), 1000
 # spheres: the Bayesian method (default options) and least squares (3 replicas, budget 60).
 # Usage: bench/calibration/loose_yade.sh [OUT_DIR] [TARGET.csv] (default bench/out/loose_yade and that
 # target; another target made the same way, from other YADE seeds, tests another draw of the target).

@@ -4,7 +4,7 @@
 Each target is the mean curve of 6 fresh YADE runs (seeds B+1..B+6) of the dense calibration spec
 made loose (compaction friction 20 degrees) at friction 30 degrees and E = 60 MPa, made by
 bench/yade/make_reference.py exactly as experiments/jimenez/reference/yade_loose_50kpa_seeds101.csv
-was. Each is then calibrated by bench/calibration/loose_yade.sh with METHODS=bayes (issue 11's box,
+was. Each is then calibrated by bench/calibration/loose_yade.sh with METHODS=bayes (the loose box,
 1000 spheres, --target-replicas 6). The count is of the nominal 90 % intervals that hold the truth.
 
   /usr/bin/python3 bench/calibration/loose_yade_coverage.py --bases 500,600,...,1600 --out bench/out/loose_cov

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Calibrate on one density series of the Karlsruhe fine sand, predict the others from their
-relative density alone (issue 11's prediction gate).
+relative density alone (the prediction gate).
 
 The 25 drained triaxial tests of ../shared/reference/lab_karlsruhe/ (five densities x sigma3 = 50
 to 400 kPa) are read from the shared folder, never copied. Spheres cannot reach the sand's void
