@@ -23,6 +23,7 @@ runs), then prints the predicted efficiency at W = 8, 64, 256 for a replicate st
 and a Bayesian calibration, with what limits each. About 5 minutes on 2 cores.
 """
 import argparse
+import csv
 import heapq
 import json
 import os
@@ -79,17 +80,16 @@ def task_times(db):
 
 def as_ran(design, db):
     """A calibration's phases (design.csv's round column, in order) with each run's wall time from its database."""
-    import csv
     with sqlite3.connect(db) as con:
         wall = dict(con.execute("SELECT run_key, wall_seconds FROM runs"))
-    phases, names = [], []
+    phases, last_round = [], None
     with open(design) as f:
         for row in csv.DictReader(f):
-            if not names or names[-1] != row["round"]:
-                names.append(row["round"])
+            if row["round"] != last_round:
+                last_round = row["round"]
                 phases.append([])
             phases[-1].append(sum(wall[k] for k in row["run_keys"].split(";") if k))
-    return phases, names
+    return phases
 
 
 def main():
@@ -160,7 +160,7 @@ def main():
         "Bayesian calibration, the main job (20 + 20 + 3 x 5 runs)": ([draw(20), draw(20), draw(5), draw(5), draw(5)], [0.0] + fits[:4]),
     }
     for design, db in a.as_ran:
-        phases, names = as_ran(design, db)
+        phases = as_ran(design, db)
         studies[f"Bayesian calibration as it ran, {' + '.join(str(len(p)) for p in phases)} runs ({os.path.basename(os.path.dirname(os.path.abspath(design)))})"] = (
             phases, [0.0] + (fits + [fits[-1]] * len(phases))[:len(phases) - 1])
     table = []

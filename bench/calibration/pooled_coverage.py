@@ -36,6 +36,17 @@ DENSE_SETS = ("material.friction_deg=27", "material.young_pa=22e6")
 MAX_STRAIN = {"loose": 0.05, "dense": 0.05, "dense20": 0.2}  # the targets' last point
 
 
+def kind_args(kind):
+    """What a kind adds to the spec's own problem, for demcal calibrate by either method."""
+    if kind == "dense20":
+        # As make_reference.py writes it (Python repr), so that both engines stop at the same strain.
+        return ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005}"]
+    if kind == "loose":  # loose_yade.sh's problem
+        return ["--set", "triaxial.compaction_friction_deg=20", "--param", "material.friction_deg:10:40",
+                "--param", "material.young_pa:5e6:2e8:log", "--target-replicas", "6"]
+    return []
+
+
 def calibrate(kind, target, cal, pool, first_seed=None):
     if os.path.exists(os.path.join(cal, "bayes", "posterior_summary.csv")):
         return
@@ -45,10 +56,7 @@ def calibrate(kind, target, cal, pool, first_seed=None):
                        env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
         return
     os.makedirs(cal, exist_ok=True)
-    if kind == "dense20":
-        # As make_reference.py writes it (Python repr), so that both engines stop at the same strain.
-        extra += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005}"]
-    subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", *extra,
+    subprocess.run([os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--target", f"{target}@50e3", *extra, *kind_args(kind),
                     "--db", os.path.join(cal, "demcal.sqlite"), "--out", os.path.join(cal, "bayes")],
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
@@ -59,12 +67,7 @@ def least_squares(kind, target, cal):
     if not os.path.exists(best):
         args = [os.environ.get("DEMCAL", "./build/demcal"), "calibrate", SPEC, "--method", "least-squares", "--seeds", "3",
                 "--budget", "60", "--target", f"{target}@50e3", "--db", os.path.join(cal, "demcal.sqlite"),
-                "--out", os.path.join(cal, "least_squares")]
-        if kind == "dense20":
-            args += ["--set", f"triaxial.final_axial_strain={MAX_STRAIN[kind] + 0.005}"]
-        if kind == "loose":
-            args += ["--set", "triaxial.compaction_friction_deg=20", "--param", "material.friction_deg:10:40",
-                     "--param", "material.young_pa:5e6:2e8:log", "--target-replicas", "6"]
+                "--out", os.path.join(cal, "least_squares"), *kind_args(kind)]
         subprocess.run(args, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(best) as f:
         return json.load(f)
