@@ -173,7 +173,14 @@ class EmulatedLikelihood {
   const NoiseShape& noise_shape() const { return noise_shape_; }
 
  private:
+  // Two summaries' emulators err together: one run's noise enters both through their kriging
+  // weights. Per pair of summaries, their noise correlation times sqrt(nugget_i nugget_j) per run.
+  struct SharedNoise {
+    size_t i = 0, j = 0;
+    Eigen::VectorXd per_run;
+  };
   bool emulator_variance_ = true;
+  std::vector<SharedNoise> shared_noise_;
   std::vector<GaussianProcess> emulators_;
   Eigen::MatrixXd noise_;
   std::vector<std::vector<size_t>> blocks_;

@@ -20,7 +20,22 @@ EmulatedLikelihood::EmulatedLikelihood(std::vector<GaussianProcess> emulators, E
                                        std::vector<std::vector<double>> block_conditions, NoiseShape noise_shape)
     : emulators_(std::move(emulators)), noise_(std::move(noise)), blocks_(std::move(blocks)), dof_(std::move(dof)),
       nugget_(std::move(nugget)), observed_(std::move(observed)), conditions_(std::move(block_conditions)),
-      noise_shape_(std::move(noise_shape)) {}
+      noise_shape_(std::move(noise_shape)) {
+  // Every emulator is fitted on the same runs, in the same order (fit_emulators), so run r's noise
+  // is shared by summaries i and j with the noise covariance's correlation.
+  const size_t kinds = emulators_.size();
+  for (size_t i = 0; i < kinds; ++i)
+    for (size_t j = i + 1; j < kinds; ++j) {
+      const double rho = noise_(i, j) / std::sqrt(noise_(i, i) * noise_(j, j));
+      if (!(std::abs(rho) > 0)) continue;
+      const std::vector<double>& a = emulators_[i].noise_variances();
+      const std::vector<double>& b = emulators_[j].noise_variances();
+      if (a.size() != b.size()) throw std::logic_error("emulators fitted on different runs cannot share their noise");
+      SharedNoise s{i, j, Eigen::VectorXd(static_cast<Eigen::Index>(a.size()))};
+      for (size_t r = 0; r < a.size(); ++r) s.per_run(static_cast<Eigen::Index>(r)) = rho * std::sqrt(a[r] * b[r]);
+      shared_noise_.push_back(std::move(s));
+    }
+}
 
 namespace {
 // The quadratic form r^T C^-1 r and log det C of a normal's covariance, by Cholesky; false when C
@@ -79,8 +94,9 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
   Eigen::MatrixXd c = noise_;
   Eigen::VectorXd r(p), m;
   Eigen::MatrixXd v;
+  std::vector<Eigen::MatrixXd> weights(kinds);
   for (size_t k = 0; k < kinds; ++k) {
-    emulators_[k].predict_joint(points, m, v);
+    emulators_[k].predict_joint(points, m, v, weights[k]);
     for (size_t b = 0; b < blocks; ++b) {
       const size_t j = b * kinds + k;
       t.mean[j] = m(b), t.variance[j] = v(b, b);
@@ -91,6 +107,15 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
         for (size_t b2 = 0; b2 < blocks; ++b2) c(j, b2 * kinds + k) += v(b, b2);
     }
   }
+  if (emulator_variance_)
+    for (const SharedNoise& s : shared_noise_) {
+      const Eigen::MatrixXd shared = weights[s.i].transpose() * s.per_run.asDiagonal() * weights[s.j];  // blocks x blocks
+      for (size_t b = 0; b < blocks; ++b)
+        for (size_t b2 = 0; b2 < blocks; ++b2) {
+          c(b * kinds + s.i, b2 * kinds + s.j) += shared(b, b2);
+          c(b2 * kinds + s.j, b * kinds + s.i) += shared(b, b2);
+        }
+    }
   double q = 0, log_det = 0;
   if (!normal_form(c, r, q, log_det)) {
     t.log_likelihood = -INFINITY;
@@ -110,12 +135,18 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
   const double factor = noise_shape_.factor(u);
   Eigen::MatrixXd c = noise_ * factor;
   Eigen::VectorXd r(p);
+  std::vector<Eigen::VectorXd> weights(p);
   for (size_t j = 0; j < p; ++j) {
-    emulators_[j].predict(u.data(), t.mean[j], t.variance[j]);
+    emulators_[j].predict(u.data(), t.mean[j], t.variance[j], weights[j]);
     if (emulator_variance_) c(j, j) += t.variance[j];
     r(j) = observed_[j] - t.mean[j];
     t.variance_ratio += t.variance[j] / (nugget_[j] * factor);
   }
+  if (emulator_variance_)
+    for (const SharedNoise& s : shared_noise_) {
+      const double shared = weights[s.i].dot(s.per_run.cwiseProduct(weights[s.j]));
+      c(s.i, s.j) += shared, c(s.j, s.i) += shared;
+    }
   double min_p = 1;
   for (size_t b = 0; b < blocks_.size(); ++b) {
     const std::vector<size_t>& idx = blocks_[b];

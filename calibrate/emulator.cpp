@@ -147,7 +147,13 @@ void GaussianProcess::factorise(const std::vector<double>& noise_variance, bool 
   }
 }
 
-void GaussianProcess::predict(const double* u, double& mean, double& variance) const {
+void GaussianProcess::predict(const double* u, double& mean, double& variance) const { predict_at(u, mean, variance, nullptr); }
+
+void GaussianProcess::predict(const double* u, double& mean, double& variance, Eigen::VectorXd& weights) const {
+  predict_at(u, mean, variance, &weights);
+}
+
+void GaussianProcess::predict_at(const double* u, double& mean, double& variance, Eigen::VectorXd* weights) const {
   const Eigen::Index n = x_.rows(), d = x_.cols();
   Eigen::VectorXd k(n);
   std::vector<double> row(d);
@@ -165,7 +171,11 @@ void GaussianProcess::predict(const double* u, double& mean, double& variance) c
     m += f.dot(beta_);
     // The trend is estimated from the same data: its uncertainty adds to the variance.
     const Eigen::VectorXd r = f - cinv_f_.transpose() * k;
-    v += r.dot(trend_llt_.solve(r));
+    const Eigen::VectorXd trend_weights = trend_llt_.solve(r);
+    v += r.dot(trend_weights);
+    if (weights) *weights = cinv_k + cinv_f_ * trend_weights;
+  } else if (weights) {
+    *weights = cinv_k;
   }
   mean = fit_.output_mean + fit_.output_sd * m;
   variance = std::max(0.0, v) * fit_.output_sd * fit_.output_sd;
@@ -173,6 +183,16 @@ void GaussianProcess::predict(const double* u, double& mean, double& variance) c
 
 void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean,
                                     Eigen::MatrixXd& covariance) const {
+  predict_joint_at(points, mean, covariance, nullptr);
+}
+
+void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean,
+                                    Eigen::MatrixXd& covariance, Eigen::MatrixXd& weights) const {
+  predict_joint_at(points, mean, covariance, &weights);
+}
+
+void GaussianProcess::predict_joint_at(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean,
+                                       Eigen::MatrixXd& covariance, Eigen::MatrixXd* weights) const {
   const Eigen::Index n = x_.rows(), d = x_.cols(), m = static_cast<Eigen::Index>(points.size());
   Eigen::MatrixXd k(n, m);
   for (Eigen::Index i = 0; i < n; ++i)
@@ -184,6 +204,7 @@ void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& poin
   for (Eigen::Index a = 0; a < m; ++a)
     for (Eigen::Index b = 0; b <= a; ++b) covariance(a, b) = covariance(b, a) = kernel(points[a].data(), points[b].data());
   covariance -= w.transpose().lazyProduct(w);
+  if (weights) *weights = llt_.matrixU().solve(w);  // C^-1 k
   if (trend_) {
     Eigen::MatrixXd f(d + 1, m);
     for (Eigen::Index a = 0; a < m; ++a) {
@@ -192,7 +213,9 @@ void GaussianProcess::predict_joint(const std::vector<std::vector<double>>& poin
     }
     mean += f.transpose().lazyProduct(beta_);
     const Eigen::MatrixXd r = f - cinv_f_.transpose().lazyProduct(k);
-    covariance += r.transpose().lazyProduct(trend_llt_.solve(r));
+    const Eigen::MatrixXd trend_weights = trend_llt_.solve(r);
+    covariance += r.transpose().lazyProduct(trend_weights);
+    if (weights) *weights += cinv_f_ * trend_weights;
   }
   const Eigen::MatrixXd products = covariance;  // symmetric up to the products' rounding: made exactly so
   covariance = 0.5 * (products + products.transpose());

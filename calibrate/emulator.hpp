@@ -31,10 +31,16 @@ class GaussianProcess {
 
   // Posterior mean and variance of the latent (noise-free) summary at u, in y's units.
   void predict(const double* u, double& mean, double& variance) const;
+  // The same, and the kriging weights w (one per data point): the mean is linear in the data,
+  // mean = output_mean + sum_r w_r (y_r - output_mean), so w says how each point's noise enters it.
+  void predict(const double* u, double& mean, double& variance, Eigen::VectorXd& weights) const;
   double mean(const double* u) const;
   // The same at several points jointly: the means and the full covariance of the latent summary
   // there (what the emulator's error shares between points close to each other).
   void predict_joint(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean, Eigen::MatrixXd& covariance) const;
+  // The same, and the kriging weights: column a holds the weights of the mean at points[a].
+  void predict_joint(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean, Eigen::MatrixXd& covariance,
+                     Eigen::MatrixXd& weights) const;
   // Leave-one-out standardised residuals of the noisy observations (each point predicted from the
   // others, noise included), hyperparameters and trend held fixed.
   std::vector<double> leave_one_out_z() const;
@@ -50,6 +56,9 @@ class GaussianProcess {
 
  private:
   double kernel(const double* a, const double* b) const;  // normalised output units
+  void predict_at(const double* u, double& mean, double& variance, Eigen::VectorXd* weights) const;
+  void predict_joint_at(const std::vector<std::vector<double>>& points, Eigen::VectorXd& mean, Eigen::MatrixXd& covariance,
+                        Eigen::MatrixXd* weights) const;
   void factorise(const std::vector<double>& noise_variance, bool trend, const Eigen::VectorXd& beta);
 
   GaussianProcessFit fit_;

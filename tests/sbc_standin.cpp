@@ -15,7 +15,7 @@
 // (predict_at_conditions) and its 90 % predictive interval must hold the new test's summaries as
 // often as the binomial band allows.
 //   demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--conditions]
-//              [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N]
+//              [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N] [--noise-map]
 // (--rounds and --batch: the sequential design's limits, for studies of them; --truth-seed: another
 // set of truths and noise draws than the default 2024's, to tell a method's fault from a draw.)
 // (--student-t: the Student-t noise model instead of the default inflated normal; it over-covers.
@@ -77,6 +77,26 @@ uint64_t stream_of(int truth, long seed_index) {  // splitmix64 of (truth, run)
   return z ^ (z >> 31);
 }
 
+// --noise-map: one run's noise at nine points of the box (2000 draws each): the summaries' sd, their
+// correlation, and the sd of log E50 - log q_peak, the combination that reads the modulus once the
+// shared shift cancels. The replicates measure it at the centre only.
+void print_noise_map() {
+  std::printf("u_friction u_modulus  sd(log q_peak) sd(log E50) correlation sd(log E50 - log q_peak)\n");
+  for (double a : {0.1, 0.5, 0.9})
+    for (double b : {0.1, 0.5, 0.9}) {
+      const int n = 2000;
+      double s[2] = {0, 0}, ss[2] = {0, 0}, sx = 0, sd2 = 0, sdd = 0;
+      for (int k = 0; k < n; ++k) {
+        const std::vector<double> v = noisy_summaries({a, b}, stream_of(99999, k));
+        for (int j = 0; j < 2; ++j) s[j] += v[j], ss[j] += v[j] * v[j];
+        sx += v[0] * v[1], sd2 += v[1] - v[0], sdd += (v[1] - v[0]) * (v[1] - v[0]);
+      }
+      const double m0 = s[0] / n, m1 = s[1] / n, c = sx / n - m0 * m1;
+      const double v0 = ss[0] / n - m0 * m0, v1 = ss[1] / n - m1 * m1, vd = sdd / n - (sd2 / n) * (sd2 / n);
+      std::printf("%10.1f %9.1f  %14.4f %11.4f %11.3f %24.4f\n", a, b, std::sqrt(v0), std::sqrt(v1), c / std::sqrt(v0 * v1), std::sqrt(vd));
+    }
+}
+
 struct Band {
   double low, high;
 };
@@ -106,9 +126,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--truth-seed") && i + 1 < argc) truth_seed = std::strtoull(argv[++i], nullptr, 10);
-    else {
+    else if (!std::strcmp(argv[i], "--noise-map")) {
+      print_noise_map();
+      return 0;
+    } else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N]\n");
+                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N] [--noise-map]\n");
       return 2;
     }
   }

@@ -145,6 +145,115 @@ TEST(Emulator, AFitDoesNotDependOnWhereTheHeapPutsItsBuffers) {
   }
 }
 
+TEST(Emulator, KrigingWeightsAreTheMeansDerivativeInTheData) {
+  // The mean is linear in the data: raising y_r by delta moves it by w_r delta, at one point and
+  // jointly, with and without the trend (whose estimate is itself linear in the data).
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u01(0, 1);
+  std::vector<std::vector<double>> x;
+  std::vector<double> y, nv;
+  for (int i = 0; i < 12; ++i) {
+    const double a = u01(rng), b = u01(rng);
+    x.push_back({a, b}), y.push_back(std::sin(3 * a) + b), nv.push_back(0.01 * (1 + a));
+  }
+  GaussianProcessFit hp;
+  hp.scales = {0.4, 0.7}, hp.amplitude = 1.2, hp.output_mean = 0.3, hp.output_sd = 0.8;
+  const std::vector<std::vector<double>> at = {{0.2, 0.9}, {0.55, 0.4}, {1.0, 0.0}};
+  for (bool trend : {false, true}) {
+    const GaussianProcess gp = GaussianProcess::with_hyperparameters(x, y, nv, hp, trend);
+    Eigen::VectorXd joint_mean;
+    Eigen::MatrixXd joint_cov, joint_w;
+    gp.predict_joint(at, joint_mean, joint_cov, joint_w);
+    ASSERT_EQ(joint_w.rows(), 12);
+    ASSERT_EQ(joint_w.cols(), 3);
+    for (size_t a = 0; a < at.size(); ++a) {
+      double m = 0, v = 0;
+      Eigen::VectorXd w;
+      gp.predict(at[a].data(), m, v, w);
+      ASSERT_EQ(w.size(), 12);
+      for (int r = 0; r < 12; ++r) {
+        std::vector<double> y2 = y;
+        y2[r] += 0.5;
+        const GaussianProcess moved = GaussianProcess::with_hyperparameters(x, y2, nv, hp, trend);
+        const double derivative = (moved.mean(at[a].data()) - m) / 0.5;
+        EXPECT_NEAR(w(r), derivative, 1e-9) << "trend " << trend << " point " << a << " run " << r;
+        EXPECT_NEAR(joint_w(r, static_cast<Eigen::Index>(a)), w(r), 1e-9);
+      }
+      if (trend) EXPECT_NEAR(w.sum(), 1.0, 1e-9);  // the constant of the trend is reproduced
+    }
+  }
+}
+
+TEST(Emulator, TwoSummariesWithCorrelatedNoiseErrTogether) {
+  // Two emulators on the same runs, their noise correlated 0.9 per run: over many draws of the
+  // noise, the covariance of their means at a point is what the likelihood adds between them,
+  // rho * sum_r w1_r w2_r sqrt(N1_r N2_r), and the difference of the two emulators is then far
+  // less uncertain than the sum of their variances says.
+  std::vector<std::vector<double>> x;
+  std::vector<double> n1, n2;
+  for (int i = 0; i < 15; ++i) x.push_back({(i + 0.5) / 15.0}), n1.push_back(0.04), n2.push_back(0.01 * (1 + i % 3));
+  GaussianProcessFit hp;
+  hp.scales = {0.3}, hp.amplitude = 1.0, hp.output_mean = 0, hp.output_sd = 1;
+  const double rho = 0.9, u = 0.37;
+  std::vector<double> y0(15, 0.0);
+  double m = 0, v = 0;
+  Eigen::VectorXd w1, w2;
+  GaussianProcess::with_hyperparameters(x, y0, n1, hp, true).predict(&u, m, v, w1);
+  GaussianProcess::with_hyperparameters(x, y0, n2, hp, true).predict(&u, m, v, w2);
+  double predicted = 0;
+  for (int r = 0; r < 15; ++r) predicted += rho * w1(r) * w2(r) * std::sqrt(n1[r] * n2[r]);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> z(0, 1);
+  const int draws = 4000;
+  double s1 = 0, s2 = 0, s12 = 0;
+  for (int k = 0; k < draws; ++k) {
+    std::vector<double> y1(15), y2(15);
+    for (int r = 0; r < 15; ++r) {
+      const double a = z(rng), b = rho * a + std::sqrt(1 - rho * rho) * z(rng);
+      const double f = std::sin(4 * x[r][0]);
+      y1[r] = f + std::sqrt(n1[r]) * a, y2[r] = 2 * f + std::sqrt(n2[r]) * b;
+    }
+    const double a = GaussianProcess::with_hyperparameters(x, y1, n1, hp, true).mean(&u);
+    const double b = GaussianProcess::with_hyperparameters(x, y2, n2, hp, true).mean(&u);
+    s1 += a, s2 += b, s12 += a * b;
+  }
+  const double covariance = s12 / draws - (s1 / draws) * (s2 / draws);
+  EXPECT_GT(predicted, 0);
+  EXPECT_NEAR(covariance, predicted, 0.1 * predicted);  // about 5 standard errors of the estimate
+}
+
+TEST(Bayes, TheLikelihoodCarriesTheEmulatorsSharedError) {
+  // Two summaries in one block, noise correlation -0.6 (and none in a second run of the same
+  // check): the likelihood's normal has the noise plus both emulator variances and, between them,
+  // rho * sum_r w1_r w2_r sqrt(N1_r N2_r).
+  std::vector<std::vector<double>> x;
+  std::vector<double> y1, y2, n1, n2;
+  for (int i = 0; i < 9; ++i) {
+    const double a = (i % 3) / 2.0, b = (i / 3) / 2.0;
+    x.push_back({a, b}), y1.push_back(a + b), y2.push_back(a - b), n1.push_back(0.04), n2.push_back(0.09);
+  }
+  GaussianProcessFit hp;
+  hp.scales = {0.5, 0.5}, hp.amplitude = 1.0, hp.output_mean = 0, hp.output_sd = 1;
+  const std::vector<double> u = {0.3, 0.6}, observed = {1.0, -0.2};
+  for (double rho : {-0.6, 0.0}) {
+    std::vector<GaussianProcess> gps = {GaussianProcess::with_hyperparameters(x, y1, n1, hp, true),
+                                        GaussianProcess::with_hyperparameters(x, y2, n2, hp, true)};
+    double m1 = 0, v1 = 0, m2 = 0, v2 = 0;
+    Eigen::VectorXd w1, w2;
+    gps[0].predict(u.data(), m1, v1, w1);
+    gps[1].predict(u.data(), m2, v2, w2);
+    Eigen::Matrix2d noise;
+    noise << 0.04, rho * 0.06, rho * 0.06, 0.09;
+    const EmulatedLikelihood like(gps, noise, {{0, 1}}, {0.0}, {0.04, 0.09}, observed);
+    Eigen::Matrix2d c = noise;
+    c(0, 0) += v1, c(1, 1) += v2;
+    c(0, 1) = c(1, 0) = noise(0, 1) + rho * w1.dot(w2) * 0.06;
+    const Eigen::Vector2d r(observed[0] - m1, observed[1] - m2);
+    const double expected = -0.5 * (r.dot(c.inverse() * r) + std::log(c.determinant()) + 2 * std::log(2 * kPi));
+    EXPECT_NEAR(like.at(u).log_likelihood, expected, 1e-10) << rho;
+  }
+}
+
 TEST(Emulator, BadDataIsRefused) {
   EXPECT_THROW(GaussianProcess::fit({{0.1}, {0.2}}, {1, 2}, {0.1, 0.1}), std::invalid_argument);  // too few
   EXPECT_THROW(GaussianProcess::fit({{0.1}, {0.2}, {0.3}}, {1, 2, 3}, {0.1, 0.0, 0.1}), std::invalid_argument);
