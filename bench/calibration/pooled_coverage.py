@@ -47,10 +47,11 @@ def kind_args(kind):
     return []
 
 
-def calibrate(kind, target, cal, pool, first_seed=None):
+def calibrate(kind, target, cal, pool, first_seed=None, predictive_runs=10):
     if os.path.exists(os.path.join(cal, "bayes", "posterior_summary.csv")):
         return
-    extra = ["--pool", str(pool)] + (["--first-seed", str(first_seed)] if first_seed is not None else [])
+    extra = ["--pool", str(pool), "--predictive-runs", str(predictive_runs)] + \
+        (["--first-seed", str(first_seed)] if first_seed is not None else [])
     if kind == "loose":
         subprocess.run(["bench/calibration/loose_yade.sh", cal, target, *extra], cwd=ROOT, check=True,
                        env=dict(os.environ, METHODS="bayes"), stdout=subprocess.DEVNULL)
@@ -94,6 +95,8 @@ def main():
     ap.add_argument("--pool", type=int, default=3)
     ap.add_argument("--kind", choices=("loose", "dense", "dense20"), default="loose")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--predictive-runs", type=int, default=10,
+                    help="each calibration's runs at posterior draws (0 saves them: they do not enter the posterior)")
     ap.add_argument("--least-squares", action="store_true",
                     help="also least squares on each target (3 replicas, budget 60), its 95 %% intervals counted beside")
     args = ap.parse_args()
@@ -108,7 +111,7 @@ def main():
         cal = os.path.join(out, f"cal_{base + 1}")
         print(f"target {n + 1}/{len(bases)}: YADE seeds {base + 1}-{base + 6}", file=sys.stderr, flush=True)
         make_target(base, target, LOOSE_SETS if args.kind == "loose" else DENSE_SETS, MAX_STRAIN[args.kind])
-        calibrate(args.kind, target, cal, args.pool)
+        calibrate(args.kind, target, cal, args.pool, predictive_runs=args.predictive_runs)
         each = [draws(os.path.join(cal, "bayes", f"calibration_{k + 1}", "posterior_samples.csv"), truth) for k in range(args.pool)]
         by_k = {}
         for k in range(1, args.pool + 1):
