@@ -13,7 +13,7 @@ that demcal's noise model gives with the scatter of the estimate that YADE's noi
 prints beside them what the calibrations showed (the sd of the friction medians over the targets,
 and their mean posterior sd).
 
-  DEMCAL=build/demcal /usr/bin/python3 bench/calibration/target_scatter.py --gate bench/out/gate30/dense \\
+  DEMCAL=build/demcal /usr/bin/python3 bench/calibration/target_scatter.py --gate bench/out/gate30new/dense \\
       --out bench/out/target_scatter        # about 2 min on 2 cores (the 40 replicates)
 """
 import argparse
