@@ -34,6 +34,7 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
   BayesOptions o;
   if (c.emulate_conditions) o.use_condition_defaults(problem.targets.size());
   o.replicates = c.replicates;
+  o.posterior_replicates = c.posterior_replicates;
   o.initial_runs = c.initial_runs;
   if (c.rounds >= 0) o.max_rounds = c.rounds;
   if (c.batch_runs >= 0) o.batch_runs = c.batch_runs;
@@ -54,7 +55,7 @@ BayesOptions bayes_options(const CalibrationProblem& problem, const BayesCommand
     // Every run of a calibration has a seed first_seed + index * targets + target; the design and
     // adaptive indices must stay below the stride, or calibration k + 1 would reuse its runs.
     const long most_requests = o.max_runs > 0 ? o.max_runs
-                                              : o.replicates + o.initial_design_runs(problem.parameters.size()) +
+                                              : o.replicates + o.posterior_replicates + o.initial_design_runs(problem.parameters.size()) +
                                                     static_cast<long>(o.max_rounds) * o.batch_runs;
     const uint64_t seeds = static_cast<uint64_t>(most_requests) * problem.targets.size();
     if (seeds >= kPoolSeedStride)
@@ -81,6 +82,10 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
     throw SpecError(fmt::format("--target-replicas {}: a target that is the mean curve of {} specimens needs at least as many "
                                 "replicate runs to measure what such a mean does, and --replicates is {}",
                                 problem.target_replicas, specimens, o.replicates));
+  if (o.posterior_replicates > 0 && specimens > o.posterior_replicates)
+    throw SpecError(fmt::format("--target-replicas {}: a target that is the mean curve of {} specimens needs at least as many "
+                                "replicate runs where the noise is measured, and --posterior-replicates is {}",
+                                problem.target_replicas, specimens, o.posterior_replicates));
   o.mean_curve_offset = [&](const std::vector<DesignPoint>& replicates) {
     std::vector<double> out;
     for (size_t t = 0; t < problem.targets.size(); ++t) {
@@ -106,10 +111,12 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   };
   const size_t condition_inputs = bp.has_conditions() ? bp.block_conditions.front().size() : 0;
   const int initial_runs = o.initial_design_runs(problem.parameters.size() + condition_inputs);
-  std::fprintf(stderr, "demcal bayes: %zu parameters, %zu targets (%zu summaries)%s, %d replicates, %d initial runs, up to %d rounds of %d\n",
+  std::fprintf(stderr, "demcal bayes: %zu parameters, %zu targets (%zu summaries)%s, %d replicates%s, %d initial runs, up to %d rounds of %d\n",
                problem.parameters.size(), problem.targets.size(), bp.observed.size(),
                bp.has_conditions() ? fmt::format(", {} conditions as emulator inputs (one target per run)", condition_inputs).c_str() : "",
-               o.replicates, initial_runs, o.max_rounds, o.batch_runs);
+               o.replicates,
+               o.posterior_replicates > 0 ? fmt::format(" and {} more at the first posterior's median", o.posterior_replicates).c_str() : "",
+               initial_runs, o.max_rounds, o.batch_runs);
   if (tty)
     sim.set_progress([&](size_t done, size_t total, double eta) {
       std::fprintf(stderr, "\r\033[K  runs %zu of %zu, %.0f s left", done, total, eta);
@@ -182,7 +189,7 @@ int calibrate_bayes(const CalibrationProblem& problem, Registry& registry, const
   rep.dem_runs = res.runs, rep.simulations = design_simulations;
   rep.predictive_simulations = sim.simulations_run() + sim.simulations_cached() - design_simulations;
   for (const DesignPoint& d : res.design) rep.failed_runs += !d.result.ok;
-  rep.replicates = o.replicates, rep.replicates_ok = res.replicates_ok;
+  rep.replicates = o.replicates, rep.replicates_ok = res.replicates_ok, rep.posterior_replicates = o.posterior_replicates;
   rep.initial_runs = initial_runs;
   if (bp.has_conditions()) rep.conditions_md = target_conditions_markdown(target_conditions(problem), problem.targets.size());
   rep.adaptive_rounds = res.adaptive_rounds;

@@ -18,6 +18,7 @@ constexpr uint64_t kPoolSeedStride = 1000;
 
 struct BayesCommandOptions {
   int replicates = 20, initial_runs = 0, predictive_runs = 10;
+  int posterior_replicates = 0;  // runs at the first posterior's median that measure the noise again there (BayesOptions)
   int rounds = -1, batch_runs = -1;  // -1: the method's defaults (3 rounds of 5; with conditions, 6 of 2 per target)
   // --batch workers: the runs the threads or MPI workers make at once; a round is then at least this
   // large, so that none waits. 0: the batch is batch_runs or the method's default, whatever the

@@ -60,7 +60,6 @@ int parse_batch(const std::string& text) {
   return n;
 }
 
-
 // A spec that names triaxial.relative_density (calibrate, predict): the overrides that replace it by
 // the compaction friction giving it, found as `demcal calibrate-density` finds it (its default seeds
 // 1 to 3, so that both share their stored compressions). The density search runs at the spec's own

@@ -143,6 +143,7 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--out", cal.out_dir, "output folder")->capture_default_str();
   calibrate_cmd->add_option("--method", cal.method, "bayes (emulator + MCMC: posterior_summary.csv, design.csv, sobol.csv, report.md) or least-squares (maximin design + Ceres, linearised intervals: best.json, evaluations.csv); default: [calibration] method, else " + calibration_key_default("method"));
   calibrate_cmd->add_option("--replicates", cal.replicates, "bayes: runs at the box centre that measure the packing noise (default: [calibration] replicates, else " + calibration_key_default("replicates") + ")");
+  calibrate_cmd->add_option("--posterior-replicates", cal.bayes.posterior_replicates, "bayes: runs at the first posterior's median (after the initial design) that measure the packing noise again where the likelihood reads it; the centre's replicates then only place that first posterior (0: the noise is the centre's)")->capture_default_str()->check(CLI::NonNegativeNumber);
   calibrate_cmd->add_option("--initial-runs", cal.bayes.initial_runs, "bayes: maximin design size (default 10 per parameter, and per condition with --emulate-conditions)");
   calibrate_cmd->add_flag("--emulate-conditions", cal.bayes.emulate_conditions,
                           "bayes: the emulators take each test's confining stress and void ratio (or relative density) as inputs "

@@ -9,6 +9,7 @@
 #include <random>
 #include <stdexcept>
 #include <map>
+#include <optional>
 
 #include "bayes_parts.hpp"
 #include "openturns_setup.hpp"
@@ -34,6 +35,14 @@ bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error, size_
     return fail("the Student-t noise model is not offered with control inputs (the blocks share one pooled S)");
   if (condition_blocks > 0 && noise_varies)
     return fail("a noise that varies over the box is not offered with control inputs (the blocks share one pooled S)");
+  if (condition_blocks > 0 && posterior_replicates > 0)
+    return fail("noise measured at the posterior is not offered with control inputs (the blocks share one pooled S)");
+  if (noise_varies && posterior_replicates > 0)
+    return fail("a noise that varies over the box (S x g(u) about the centre) and the noise measured at the posterior are two ways to "
+                "the same end: choose one");
+  if (posterior_replicates < 0 || (posterior_replicates > 0 && posterior_replicates < static_cast<int>(per_block) + 3))
+    return fail(fmt::format("posterior replicates: {} runs cannot estimate the noise covariance of {} summaries per target "
+                            "(0, or at least {})", posterior_replicates, per_block, per_block + 3));
   if (condition_blocks > 0 && target_replicas > 1)
     return fail("a target that is the mean curve of several specimens is not offered with control inputs");
   const size_t inputs = d + condition_inputs;
@@ -44,7 +53,7 @@ bool BayesOptions::IsValid(size_t d, size_t per_block, std::string* error, size_
   if (!(target_replicas >= 1)) return fail("target replicas: expected a number >= 1");
   if (chains.chains < 2 || chains.pilot < 10 || chains.draws < 10)
     return fail("chains: at least 2 chains, with 10 or more pilot steps and draws");
-  const long first = replicates + initial_design_runs(inputs);
+  const long first = replicates + initial_design_runs(inputs) + posterior_replicates;
   if (max_runs != 0 && max_runs < first)
     return fail(fmt::format("runs: a budget of {} runs does not pay for the {} replicates and initial design", max_runs, first));
   return true;
@@ -106,7 +115,7 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   for (int i = 0; i < o.replicates; ++i)
     centre.push_back({std::vector<double>(d, 0.5), pr.has_conditions() ? static_cast<int>(i % condition_blocks) : -1});
   run(centre, "replicate");
-  const Noise noise = pr.has_conditions() ? measure_pooled_noise(pr, res.design) : measure_noise(pr, res.design, o.noise_model);
+  Noise noise = pr.has_conditions() ? measure_pooled_noise(pr, res.design) : measure_noise(pr, res.design, o.noise_model);
   res.replicates_ok = noise.count;
   res.inflation = noise.inflation;
   res.dof = noise.dof;
@@ -123,28 +132,35 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
 
   // A mean-curve target is compared with what a mean curve of as many runs gives (the emulators
   // model one run's summaries).
-  std::vector<double> observed = pr.observed;
-  if (o.mean_curve_offset && o.target_replicas > 1) {
-    std::vector<DesignPoint> usable_replicates;
-    for (size_t i = 0; i < static_cast<size_t>(o.replicates); ++i)
-      if (usable(res.design[i].result)) usable_replicates.push_back(res.design[i]);
-    res.mean_curve_offset = o.mean_curve_offset(usable_replicates);
-    if (res.mean_curve_offset.size() != p) throw std::runtime_error("mean_curve_offset: one offset per summary expected");
-    for (size_t j = 0; j < p; ++j) observed[j] -= res.mean_curve_offset[j];
-  }
-  Eigen::MatrixXd like_noise = noise.scale / o.target_replicas;
-  std::vector<double> block_dof = noise.block_dof;
-  if (o.ignore_noise) like_noise = Eigen::MatrixXd::Identity(p, p) * 1e-12, block_dof.assign(block_dof.size(), 0.0);
-  std::vector<double> nugget(p);
-  for (size_t j = 0; j < p; ++j) nugget[j] = noise.sample(j, j);
+  std::vector<double> observed;
+  Eigen::MatrixXd like_noise;
+  std::vector<double> block_dof, nugget(p);
+  // What the likelihood takes from a replicate group: its `count` runs from design index `from` on.
+  auto use_noise = [&](size_t from, size_t count) {
+    observed = pr.observed;
+    if (o.mean_curve_offset && o.target_replicas > 1) {
+      std::vector<DesignPoint> usable_replicates;
+      for (size_t i = from; i < from + count; ++i)
+        if (usable(res.design[i].result)) usable_replicates.push_back(res.design[i]);
+      res.mean_curve_offset = o.mean_curve_offset(usable_replicates);
+      if (res.mean_curve_offset.size() != p) throw std::runtime_error("mean_curve_offset: one offset per summary expected");
+      for (size_t j = 0; j < p; ++j) observed[j] -= res.mean_curve_offset[j];
+    }
+    like_noise = noise.scale / o.target_replicas;
+    block_dof = noise.block_dof;
+    if (o.ignore_noise) like_noise = Eigen::MatrixXd::Identity(p, p) * 1e-12, block_dof.assign(block_dof.size(), 0.0);
+    for (size_t j = 0; j < p; ++j) nugget[j] = noise.sample(j, j);
+  };
+  use_noise(0, static_cast<size_t>(o.replicates));
+  std::optional<Noise> centre_noise;  // set once the noise is measured again at the posterior
 
   Posterior post;
   for (int round = 0;; ++round) {
-    std::vector<GaussianProcess> emulators = fit_emulators(pr, res.design, noise);
+    std::vector<GaussianProcess> emulators = fit_emulators(pr, res.design, noise, {}, centre_noise ? &*centre_noise : nullptr);
     NoiseShape shape;
     if (o.noise_varies) {
       shape = fit_noise_shape(emulators, d);
-      emulators = fit_emulators(pr, res.design, noise, shape);
+      emulators = fit_emulators(pr, res.design, noise, shape, centre_noise ? &*centre_noise : nullptr);
     }
     res.likelihood = EmulatedLikelihood(std::move(emulators), like_noise, noise.blocks, block_dof, nugget, observed,
                                         pr.block_conditions, shape);
@@ -169,6 +185,24 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
     }
     say(fmt::format("fit {} ({} runs): posterior median [90 %]{}; emulator variance / noise over the 90 % HPD at most {:.2f}{}", round,
                     res.runs, q, max_ratio, shape_text));
+    if (o.posterior_replicates > 0 && !centre_noise) {
+      // The noise again where the posterior is; the fit is redone on it before any round is judged.
+      std::vector<double> median(d);
+      for (size_t j = 0; j < d; ++j) median[j] = res.quantile_history.back()[3 * j + 1];
+      const size_t from = res.design.size();
+      run(std::vector<Pick>(static_cast<size_t>(o.posterior_replicates), Pick{median, -1}), "replicate at posterior");
+      const std::vector<DesignPoint> here(res.design.begin() + static_cast<long>(from), res.design.end());
+      centre_noise = std::move(noise);
+      noise = measure_noise(pr, here, o.noise_model);
+      noise.location = median;
+      res.replicates_ok = noise.count;
+      res.inflation = noise.inflation;
+      res.dof = noise.dof;
+      use_noise(from, here.size());
+      res.quantile_history.pop_back();
+      --round;
+      continue;
+    }
     if (round >= 1) {
       const auto& now = res.quantile_history.back();
       const auto& before = res.quantile_history[res.quantile_history.size() - 2];

@@ -9,7 +9,10 @@
 //     inflated by (R - 1) / (R - p_b - 2) (the inverse-Wishart mean). The Student t, with the
 //     emulator variance on top, over-covers the stand-in (90 % intervals cover 0.965 and 0.945 of
 //     200 truths, outside the binomial band); the inflated normal covers 0.930 and 0.935, inside it
-//     (docs/validation/calibration-coverage.md).
+//     (docs/validation/calibration-coverage.md). With posterior_replicates, R' more runs at the first
+//     posterior's median (after the initial design) measure S again where the likelihood reads it
+//     (BAYES.md 4.2), for a noise that changes over the box; the centre's replicates then only place
+//     that first posterior.
 //  2. Design: a maximin Latin hypercube of about 10 runs per parameter, a fresh seed each.
 //  3. Emulators: one Gaussian process per summary (emulator.hpp) with the noise S_jj as each
 //     single-seed run's nugget (S_jj / R for the replicates' mean).
@@ -82,6 +85,11 @@ struct BayesOptions {
   // runs' leave-one-out residuals (bayes_noise_shape.cpp); off, S holds everywhere. Without control
   // inputs only.
   bool noise_varies = false;
+  // Runs at the first posterior's median (after the initial design) that measure the noise again
+  // there, where the likelihood reads it: S, its inflation and the mean-curve offset are then these
+  // runs', and the box centre's replicates only place the first posterior. 0: S stays the centre's.
+  // Without control inputs only.
+  int posterior_replicates = 0;
   ChainOptions chains;
   uint64_t seed = 1;           // design and chains
   // Negative control for the coverage tests only: the packing noise is left out of the likelihood
@@ -120,7 +128,7 @@ struct BayesProblem {
 struct RunRequest {
   std::vector<double> unit;
   long seed_index = 0;  // distinct per run: the simulator maps it to a seed
-  std::string round;    // "replicate", "initial", "adaptive 1", ...
+  std::string round;    // "replicate", "initial", "replicate at posterior", "adaptive 1", ...
   int block = -1;       // with control inputs, the one block (test) this run simulates; -1: every block
 };
 struct RunResult {

@@ -32,7 +32,7 @@ std::vector<GaussianProcess> fit_condition_emulators(const BayesProblem& pr, con
   std::vector<std::vector<double>> x;
   std::vector<std::vector<double>> y(kinds), nugget(kinds);
   for (const DesignPoint& d : design)
-    if (d.request.round != "replicate" && usable(d.result)) {
+    if (!is_replicate(d.request) && usable(d.result)) {
       const size_t b = static_cast<size_t>(d.request.block);
       x.push_back(with_conditions(d.request.unit, pr.block_conditions[b]));
       for (size_t k = 0; k < kinds; ++k) y[k].push_back(d.result.summaries[k]), nugget[k].push_back(noise.sample(b * kinds + k, b * kinds + k));
@@ -148,21 +148,24 @@ Noise measure_noise(const BayesProblem& pr, const std::vector<DesignPoint>& repl
 }
 
 std::vector<GaussianProcess> fit_emulators(const BayesProblem& pr, const std::vector<DesignPoint>& design, const Noise& noise,
-                                           const NoiseShape& shape) {
+                                           const NoiseShape& shape, const Noise* earlier) {
   if (pr.has_conditions()) return fit_condition_emulators(pr, design, noise);
   const size_t p = pr.observed.size();
   std::vector<std::vector<double>> x;
   std::vector<std::vector<double>> y(p);
   std::vector<std::vector<double>> nugget(p);
   for (const DesignPoint& d : design)
-    if (d.request.round != "replicate" && usable(d.result)) {
+    if (!is_replicate(d.request) && usable(d.result)) {
       x.push_back(d.request.unit);
       const double factor = shape.factor(d.request.unit);
       for (size_t j = 0; j < p; ++j) y[j].push_back(d.result.summaries[j]), nugget[j].push_back(noise.sample(j, j) * factor);
     }
   // The replicates enter as their mean, with the noise of a mean.
-  x.push_back(std::vector<double>(pr.dimension, 0.5));
-  for (size_t j = 0; j < p; ++j) y[j].push_back(noise.replicate_mean[j]), nugget[j].push_back(noise.sample(j, j) / noise.count);
+  for (const Noise* group : {earlier, &noise}) {
+    if (!group) continue;
+    x.push_back(group->location.empty() ? std::vector<double>(pr.dimension, 0.5) : group->location);
+    for (size_t j = 0; j < p; ++j) y[j].push_back(group->replicate_mean[j]), nugget[j].push_back(group->sample(j, j) / group->count);
+  }
   std::vector<GaussianProcess> gps;
   for (size_t j = 0; j < p; ++j) gps.push_back(GaussianProcess::fit(x, y[j], nugget[j]));
   return gps;

@@ -65,6 +65,8 @@ bool usable(const RunResult& r) {
   return true;
 }
 
+bool is_replicate(const RunRequest& r) { return r.round == "replicate" || r.round == "replicate at posterior"; }
+
 }  // namespace bayes_parts
 
 using bayes_parts::with_conditions;
@@ -94,9 +96,13 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
   Eigen::MatrixXd c = noise_;
   Eigen::VectorXd r(p), m;
   Eigen::MatrixXd v;
+  const bool shared = emulator_variance_ && !shared_noise_.empty();  // the weights cost a vector per kind
   std::vector<Eigen::MatrixXd> weights(kinds);
   for (size_t k = 0; k < kinds; ++k) {
-    emulators_[k].predict_joint(points, m, v, weights[k]);
+    if (shared)
+      emulators_[k].predict_joint(points, m, v, weights[k]);
+    else
+      emulators_[k].predict_joint(points, m, v);
     for (size_t b = 0; b < blocks; ++b) {
       const size_t j = b * kinds + k;
       t.mean[j] = m(b), t.variance[j] = v(b, b);
@@ -107,13 +113,13 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
         for (size_t b2 = 0; b2 < blocks; ++b2) c(j, b2 * kinds + k) += v(b, b2);
     }
   }
-  if (emulator_variance_)
+  if (shared)
     for (const SharedNoise& s : shared_noise_) {
-      const Eigen::MatrixXd shared = weights[s.i].transpose() * s.per_run.asDiagonal() * weights[s.j];  // blocks x blocks
+      const Eigen::MatrixXd between = weights[s.i].transpose() * s.per_run.asDiagonal() * weights[s.j];  // blocks x blocks
       for (size_t b = 0; b < blocks; ++b)
         for (size_t b2 = 0; b2 < blocks; ++b2) {
-          c(b * kinds + s.i, b2 * kinds + s.j) += shared(b, b2);
-          c(b2 * kinds + s.j, b * kinds + s.i) += shared(b, b2);
+          c(b * kinds + s.i, b2 * kinds + s.j) += between(b, b2);
+          c(b2 * kinds + s.j, b * kinds + s.i) += between(b, b2);
         }
     }
   double q = 0, log_det = 0;
@@ -135,17 +141,21 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
   const double factor = noise_shape_.factor(u);
   Eigen::MatrixXd c = noise_ * factor;
   Eigen::VectorXd r(p);
+  const bool shared = emulator_variance_ && !shared_noise_.empty();  // the weights cost a vector per summary
   std::vector<Eigen::VectorXd> weights(p);
   for (size_t j = 0; j < p; ++j) {
-    emulators_[j].predict(u.data(), t.mean[j], t.variance[j], weights[j]);
+    if (shared)
+      emulators_[j].predict(u.data(), t.mean[j], t.variance[j], weights[j]);
+    else
+      emulators_[j].predict(u.data(), t.mean[j], t.variance[j]);
     if (emulator_variance_) c(j, j) += t.variance[j];
     r(j) = observed_[j] - t.mean[j];
     t.variance_ratio += t.variance[j] / (nugget_[j] * factor);
   }
-  if (emulator_variance_)
+  if (shared)
     for (const SharedNoise& s : shared_noise_) {
-      const double shared = weights[s.i].dot(s.per_run.cwiseProduct(weights[s.j]));
-      c(s.i, s.j) += shared, c(s.j, s.i) += shared;
+      const double between = weights[s.i].dot(s.per_run.cwiseProduct(weights[s.j]));
+      c(s.i, s.j) += between, c(s.j, s.i) += between;
     }
   double min_p = 1;
   for (size_t b = 0; b < blocks_.size(); ++b) {

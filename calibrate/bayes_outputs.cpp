@@ -186,6 +186,7 @@ std::string posterior_json(const CalibrationProblem& pr, const BayesProblem& bp,
   j["dem_runs"] = dem_runs;
   j["simulations"] = simulations;
   j["replicates"] = o.replicates;
+  j["posterior_replicates"] = o.posterior_replicates;
   j["replicates_ok"] = r.replicates_ok;
   j["adaptive_rounds"] = r.adaptive_rounds;
   j["stop"] = r.stop_reason;

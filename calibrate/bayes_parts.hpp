@@ -14,6 +14,9 @@ namespace demcal::bayes_parts {
 std::vector<double> with_conditions(const std::vector<double>& u, const std::vector<double>& x);
 // A run whose every summary is finite.
 bool usable(const RunResult& r);
+// A replicate run (at the box centre or at the first posterior's median): it enters the emulators
+// through its group's mean, not one by one.
+bool is_replicate(const RunRequest& r);
 
 struct Noise {
   Eigen::MatrixXd sample;    // S, block-diagonal
@@ -22,6 +25,7 @@ struct Noise {
   std::vector<std::vector<size_t>> blocks;
   std::vector<double> block_dof;
   std::vector<double> replicate_mean;
+  std::vector<double> location;     // the replicates' point in [0, 1]^d (empty: the box centre)
   int count = 0;
   double sample_dof = 0;            // of S: R - 1, or pooled over blocks R - B
   std::vector<int> block_count;     // with control inputs: usable replicates per block
@@ -30,9 +34,11 @@ struct Noise {
 Noise measure_pooled_noise(const BayesProblem& problem, const std::vector<DesignPoint>& replicates);
 Noise measure_noise(const BayesProblem& problem, const std::vector<DesignPoint>& replicates, BayesOptions::NoiseModel model);
 // One emulator per summary (or, with control inputs, per summary kind over (u, x)) on the usable runs.
-// With a noise shape, each single-seed run's nugget is S_jj x its factor.
+// With a noise shape, each single-seed run's nugget is S_jj x its factor. Each replicate group enters
+// as its mean at its location with its own noise of a mean: `noise`'s, and `earlier`'s when the noise
+// was measured again elsewhere.
 std::vector<GaussianProcess> fit_emulators(const BayesProblem& problem, const std::vector<DesignPoint>& design, const Noise& noise,
-                                           const NoiseShape& shape = {});
+                                           const NoiseShape& shape = {}, const Noise* earlier = nullptr);
 // The noise shape that the emulators' leave-one-out residuals show (bayes_noise_shape.cpp).
 NoiseShape fit_noise_shape(const std::vector<GaussianProcess>& emulators, size_t dimension);
 

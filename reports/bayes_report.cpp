@@ -167,9 +167,15 @@ std::vector<std::string> write_bayes_report(const std::string& dir_s, const Baye
     md += fmt::format("| `{}` | [{}, {}]{} | {} +- {} | [{}, {}] | {} | {} | {:.3f} | {:.0f} | {} |\n", p.name, g(p.lower), g(p.upper),
                       p.log_scale ? " log" : "", g(p.mean), g(p.sd), g(p.q05), g(p.q95), g(p.q50), g(p.map), p.rhat, p.ess,
                       p.identification);
-  md += fmt::format("\nDEM runs: {} ({} replicates at the box centre, {} usable; a maximin design of {}; {} adaptive rounds), "
+  const std::string replicates_text =
+      r.posterior_replicates > 0
+          ? fmt::format("{} replicates at the box centre, a maximin design of {}, then {} replicates at the first posterior's median "
+                        "that measured the noise, {} usable",
+                        r.replicates, r.initial_runs, r.posterior_replicates, r.replicates_ok)
+          : fmt::format("{} replicates at the box centre, {} usable; a maximin design of {}", r.replicates, r.replicates_ok, r.initial_runs);
+  md += fmt::format("\nDEM runs: {} ({}; {} adaptive rounds), "
                     "{} simulations{}; {} posterior predictive simulations. Stop: {}.\n",
-                    r.dem_runs, r.replicates, r.replicates_ok, r.initial_runs, r.adaptive_rounds, r.simulations,
+                    r.dem_runs, replicates_text, r.adaptive_rounds, r.simulations,
                     r.failed_runs ? fmt::format(", {} failed (in design.csv, left out of the fit)", r.failed_runs) : "",
                     r.predictive_simulations, r.stop_reason);
   md += fmt::format("MCMC: {} chains of {} draws after a pilot each (posterior_samples.csv).\n\n", r.chains, r.draws_per_chain);

@@ -45,6 +45,7 @@ struct BayesReport {
   std::string conditions_md;   // the paragraph on control inputs (bayes_dem.hpp), or empty
   std::string summaries_note;  // how the emulated values were made comparable with the lab's, or empty
   long dem_runs = 0, simulations = 0, predictive_simulations = 0, failed_runs = 0;
+  int posterior_replicates = 0;  // replicates at the first posterior's median, which then measured the noise (0: none)
   int replicates = 0, replicates_ok = 0, initial_runs = 0, adaptive_rounds = 0, chains = 0, draws_per_chain = 0;
   double loo_fraction_within_3 = 0, max_variance_ratio_hpd = 0, fit_p = 1;
   bool model_error = false;

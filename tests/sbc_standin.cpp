@@ -24,6 +24,7 @@
 // The negative control leaves the packing noise out of the likelihood; it must fail the same gate
 // (exit 0 when it does), which shows the gate can fail.
 #include <gsl/gsl_cdf.h>
+#include <gsl/gsl_statistics_double.h>
 #include <openturns/OT.hxx>
 
 #include <chrono>
@@ -85,17 +86,18 @@ void print_noise_map() {
   for (double a : {0.1, 0.5, 0.9})
     for (double b : {0.1, 0.5, 0.9}) {
       const int n = 2000;
-      double s[2] = {0, 0}, ss[2] = {0, 0}, sx = 0, sd2 = 0, sdd = 0;
+      std::vector<double> q_peak(n), e50(n);
       for (int k = 0; k < n; ++k) {
         const std::vector<double> v = noisy_summaries({a, b}, stream_of(99999, k));
-        for (int j = 0; j < 2; ++j) s[j] += v[j], ss[j] += v[j] * v[j];
-        sx += v[0] * v[1], sd2 += v[1] - v[0], sdd += (v[1] - v[0]) * (v[1] - v[0]);
+        q_peak[k] = v[0], e50[k] = v[1];
       }
-      const double m0 = s[0] / n, m1 = s[1] / n, c = sx / n - m0 * m1;
-      const double v0 = ss[0] / n - m0 * m0, v1 = ss[1] / n - m1 * m1, vd = sdd / n - (sd2 / n) * (sd2 / n);
+      const double v0 = gsl_stats_variance(q_peak.data(), 1, n), v1 = gsl_stats_variance(e50.data(), 1, n);
+      const double c = gsl_stats_covariance(q_peak.data(), 1, e50.data(), 1, n), vd = v0 + v1 - 2 * c;
       std::printf("%10.1f %9.1f  %14.4f %11.4f %11.3f %24.4f\n", a, b, std::sqrt(v0), std::sqrt(v1), c / std::sqrt(v0 * v1), std::sqrt(vd));
     }
 }
+
+std::string fmt_posterior_replicates(int n) { return " (the noise measured again on " + std::to_string(n) + " runs at the first posterior's median)"; }
 
 struct Band {
   double low, high;
@@ -112,7 +114,7 @@ Band binomial_band(double p, int k) {
 int main(int argc, char** argv) {
   int truths = 200;
   bool negative = false, student = false, plain = false, report_only = false, conditions = false, noise_varies = false;
-  int rounds = -1, batch = -1;  // -1: BayesOptions' defaults
+  int rounds = -1, batch = -1, posterior_replicates = 0, replicates = -1;  // -1: BayesOptions' defaults
   uint64_t truth_seed = 2024;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
@@ -125,13 +127,15 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--noise-varies")) noise_varies = true;
     else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--posterior-replicates") && i + 1 < argc) posterior_replicates = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--replicates") && i + 1 < argc) replicates = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--truth-seed") && i + 1 < argc) truth_seed = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--noise-map")) {
       print_noise_map();
       return 0;
     } else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--truth-seed N] [--noise-map]\n");
+                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--replicates N] [--posterior-replicates N] [--truth-seed N] [--noise-map]\n");
       return 2;
     }
   }
@@ -184,6 +188,8 @@ int main(int argc, char** argv) {
     if (conditions) o.use_condition_defaults(kStresses.size());  // what `demcal calibrate --emulate-conditions` uses
     if (rounds >= 0) o.max_rounds = rounds;
     if (batch > 0) o.batch_runs = batch;
+    if (replicates > 0) o.replicates = replicates;
+    o.posterior_replicates = posterior_replicates;
     const BayesResult res = bayes_calibrate(pr, sim, o);
     runs += res.runs;
     rounds_run += res.adaptive_rounds;
@@ -213,9 +219,10 @@ int main(int argc, char** argv) {
   const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
-  std::printf("%s%s%s%s: %d truths, %.1f runs and %.2f adaptive rounds per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
+  std::printf("%s%s%s%s%s: %d truths, %.1f runs and %.2f adaptive rounds per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
               conditions ? " with confining stress as a control input" : heteroscedastic ? " with noise that varies over the box" : "",
               noise_varies ? " (noise model: S x g(u) over the box)" : "",
+              posterior_replicates > 0 ? fmt_posterior_replicates(posterior_replicates).c_str() : "",
               student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
               truths, static_cast<double>(runs) / truths, static_cast<double>(rounds_run) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());

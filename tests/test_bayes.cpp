@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 #include <string>
@@ -179,7 +180,9 @@ TEST(Emulator, KrigingWeightsAreTheMeansDerivativeInTheData) {
         EXPECT_NEAR(w(r), derivative, 1e-9) << "trend " << trend << " point " << a << " run " << r;
         EXPECT_NEAR(joint_w(r, static_cast<Eigen::Index>(a)), w(r), 1e-9);
       }
-      if (trend) EXPECT_NEAR(w.sum(), 1.0, 1e-9);  // the constant of the trend is reproduced
+      if (trend) {
+        EXPECT_NEAR(w.sum(), 1.0, 1e-9);  // the constant of the trend is reproduced
+      }
     }
   }
 }
@@ -407,6 +410,72 @@ TEST(Bayes, APosteriorStillMovingAtTheRoundLimitIsNotConverged) {
   mark_unsettled(done);
   EXPECT_TRUE(done.converged);
   EXPECT_EQ(done.posterior[0].identification.text(), "identified");
+}
+
+// A simulator whose packing noise is five times smaller where the truth is (u = 0.2) than at the
+// box centre. With posterior_replicates the noise is measured again at the first posterior's median:
+// those runs are there, S is theirs, and the posterior narrows to what that noise allows.
+TEST(Bayes, TheNoiseIsMeasuredAgainAtTheFirstPosteriorsMedian) {
+  auto noise_sd = [](double u) { return 0.01 + 0.133 * std::abs(u - 0.2); };  // 0.01 at the truth, 0.05 at the centre
+  const BatchSimulator sim = [&](const std::vector<RunRequest>& req) {
+    std::vector<RunResult> out;
+    for (const RunRequest& r : req) {
+      std::mt19937_64 rng(9000 + static_cast<uint64_t>(r.seed_index));
+      std::normal_distribution<double> g(0, 1);
+      const double u = r.unit[0], shift = g(rng), own = g(rng);
+      out.push_back({true, "ok", {u + noise_sd(u) * shift, 2 * u + noise_sd(u) * (0.6 * shift + 0.8 * own)}});
+    }
+    return out;
+  };
+  BayesProblem pr;
+  pr.dimension = 1;
+  pr.summary_names = {"a", "b"};
+  pr.summary_block = {0, 0};
+  pr.observed = {0.2 + 0.004, 0.4 - 0.003};
+  BayesOptions centre;
+  centre.seed = 3;
+  BayesOptions moved = centre;
+  moved.posterior_replicates = 15;
+  const BayesResult c = bayes_calibrate(pr, sim, centre), m = bayes_calibrate(pr, sim, moved);
+
+  std::vector<const DesignPoint*> there;
+  for (const DesignPoint& d : m.design)
+    if (d.request.round == "replicate at posterior") there.push_back(&d);
+  ASSERT_EQ(there.size(), 15u);
+  const double at = there.front()->request.unit[0];
+  EXPECT_NEAR(at, 0.2, 0.05);  // the first posterior's median, on the centre's noise
+  for (const DesignPoint* d : there) EXPECT_EQ(d->request.unit[0], at);
+  double mean[2] = {0, 0}, cov[2][2] = {{0, 0}, {0, 0}};
+  for (const DesignPoint* d : there)
+    for (int i = 0; i < 2; ++i) mean[i] += d->result.summaries[i] / 15;
+  for (const DesignPoint* d : there)
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) cov[i][j] += (d->result.summaries[i] - mean[i]) * (d->result.summaries[j] - mean[j]) / 14;
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) EXPECT_NEAR(m.noise_covariance[i][j], cov[i][j], 1e-15);
+  EXPECT_EQ(m.replicates_ok, 15);
+  std::map<std::string, int> by_round;
+  for (const DesignPoint& d : m.design) by_round[d.request.round.substr(0, 8)] += 1;
+  EXPECT_EQ(by_round["replicat"], 20 + 15);
+  EXPECT_EQ(by_round["initial"], 10);
+  EXPECT_EQ(m.runs, static_cast<long>(m.design.size()));
+  EXPECT_LT(m.noise_covariance[0][0], 0.1 * c.noise_covariance[0][0]);  // 0.012^2 against 0.05^2, about
+  const double width_centre = c.posterior[0].q95 - c.posterior[0].q05, width_moved = m.posterior[0].q95 - m.posterior[0].q05;
+  EXPECT_LT(width_moved, 0.5 * width_centre) << width_moved << " against " << width_centre;
+  EXPECT_LE(m.posterior[0].q05, 0.2);
+  EXPECT_GE(m.posterior[0].q95, 0.2);
+
+  std::string error;
+  BayesOptions bad = moved;
+  bad.posterior_replicates = 4;  // 2 summaries need 5
+  EXPECT_FALSE(bad.IsValid(1, 2, &error));
+  EXPECT_NE(error.find("posterior replicates: 4 runs"), std::string::npos) << error;
+  bad = moved, bad.noise_varies = true;
+  EXPECT_FALSE(bad.IsValid(1, 2, &error));
+  EXPECT_FALSE(moved.IsValid(1, 2, &error, 3, 1));  // not with control inputs
+  bad = moved, bad.max_runs = 44;                   // 20 + 10 + 15 = 45 before any round
+  EXPECT_FALSE(bad.IsValid(1, 2, &error));
+  EXPECT_TRUE(moved.IsValid(1, 2, &error));
 }
 
 // Design runs whose noise variance grows as e^(2 (u0 - 0.5)) over the box: fit with the centre's

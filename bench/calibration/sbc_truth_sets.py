@@ -9,6 +9,9 @@ method's fault from a set's draw.
   /usr/bin/python3 bench/calibration/sbc_truth_sets.py --batches 5,32 --truth-seeds 2024,1,7,8,9,10,11,12 \\
       --out bench/out/sbc_batch          # about 2 min per set and batch on one core; 2 at a time
 
+--sbc-args passes more flags to every demcal_sbc run (a variant of the method or of the stand-in, e.g.
+--sbc-args="--posterior-replicates 20" or --sbc-args=--heteroscedastic, with the = since the value starts
+with a dash); give each variant its own --out.
 Sets already in --out (b{batch}_s{seed}.txt) are read, not run again. Needs build/tests/demcal_sbc.
 """
 import argparse
@@ -24,11 +27,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 NAMES = ("friction", "modulus")
 
 
-def run_set(sbc, out, batch, seed):
+def run_set(sbc, out, batch, seed, extra):
     path = os.path.join(out, f"b{batch}_s{seed}.txt")
     if not os.path.exists(path):
         with open(path + ".tmp", "w") as f:
-            subprocess.run([sbc, "--truths", "200", "--batch", str(batch), "--truth-seed", str(seed)], stdout=f,
+            subprocess.run([sbc, "--truths", "200", "--batch", str(batch), "--truth-seed", str(seed), *extra], stdout=f,
                            stderr=subprocess.STDOUT, env=dict(os.environ, OMP_NUM_THREADS="1"))
         os.replace(path + ".tmp", path)
     return path
@@ -44,6 +47,9 @@ def parse(path):
         hist = re.search(rf"{name}\s+rank histogram:((?: \d+)+)", text)
         out[name] = {"c90": float(m.group(1)), "c50": float(m.group(2)), "p": float(m.group(3)), "width": float(m.group(4)),
                      "hist": [int(x) for x in hist.group(1).split()]}
+    for half in ("lower", "upper"):
+        m = re.search(rf"friction in the {half} half of the box \((\d+)\): 90 % coverage friction ([\d.]+), modulus ([\d.]+)", text)
+        out[half] = (int(m.group(1)), float(m.group(2)), float(m.group(3)))
     return out
 
 
@@ -61,12 +67,13 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--sbc", default=os.path.join(ROOT, "build", "tests", "demcal_sbc"))
+    ap.add_argument("--sbc-args", default="", help="more demcal_sbc flags for every set, space-separated")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     batches = [int(b) for b in a.batches.split(",")]
     seeds = [int(s) for s in a.truth_seeds.split(",")]
     with cf.ThreadPoolExecutor(a.jobs) as ex:
-        paths = {(b, s): ex.submit(run_set, a.sbc, a.out, b, s) for b in batches for s in seeds}
+        paths = {(b, s): ex.submit(run_set, a.sbc, a.out, b, s, a.sbc_args.split()) for b in batches for s in seeds}
         sets = {k: parse(f.result()) for k, f in paths.items()}
 
     print("| batch | sets passing the gate | runs per calibration | adaptive rounds | " +
@@ -87,6 +94,13 @@ def main():
             cells.append(f"{c90:.3f} [{b90[0]:.3f}, {b90[1]:.3f}] / {c50:.3f} [{b50[0]:.3f}, {b50[1]:.3f}], p {p:.2g}")
         print(f"| {b} | " + " | ".join(cells) + " |")
     print(f"\n{len(seeds)} sets of 200 truths each ({', '.join(map(str, seeds))}); pooled bands: exact binomial 95 %.")
+    # Where the noise varies over the box, one S for the whole box errs in opposite directions on
+    # the two halves; the pooled coverage hides that.
+    print("\n| batch | 90 % coverage, truths in the lower / upper friction half: friction | modulus |\n|---|---|---|")
+    for b in batches:
+        rows = [sets[(b, s)] for s in seeds]
+        cov = {h: [sum(r[h][0] * r[h][k] for r in rows) / sum(r[h][0] for r in rows) for k in (1, 2)] for h in ("lower", "upper")}
+        print(f"| {b} | {cov['lower'][0]:.3f} / {cov['upper'][0]:.3f} | {cov['lower'][1]:.3f} / {cov['upper'][1]:.3f} |")
     print("\n| batch | set | " + " | ".join(f"{n} 90 % / 50 % / p" for n in NAMES) + " | gate |")
     print("|---|---|" + "---|" * len(NAMES) + "---|")
     for b in batches:

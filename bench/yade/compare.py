@@ -12,7 +12,11 @@ Usage (from the repository root, after building and `scripts/install-deps.sh --b
                                 [--jobs 2] [--out bench/out/compare] [--set section.key=value ...]
 Besides the table of quantities it prints the whole curve strain by strain (q and eps_v of each engine
 with 95 % t intervals, their difference with its Welch band and p) and writes OUT/parity.csv, the
-mean curves and the band of their difference on a 200-point strain grid.
+mean curves and the band of their difference on a 200-point strain grid. Last, the per-run noise of
+the Bayesian calibration's summaries (log q_peak, log E50, end eps_v; calibrate/summaries.hpp) in each
+engine, with the F-test of their ratio: what a calibration's replicates measure in demcal and what a
+YADE target's runs scatter by. --summary-to STRAIN reads those on each curve up to that strain only,
+as a calibration reads a target that ends there.
 """
 import argparse, concurrent.futures as cf, csv, glob, json, math, os, subprocess, sys, time
 
@@ -47,6 +51,43 @@ def metrics(curve):
     return out
 
 
+def table_of_summaries(paths, summary_to, step=0.0025):
+    """Per run: log q_peak, log E50, end eps_v. With summary_to, on the curve read at the strains a
+    target made by bench/yade/make_reference.py has (step, 2 step, .. summary_to), as a calibration
+    reads a run against that target; otherwise on the whole curve."""
+    rows = []
+    for p in paths:
+        c = read_curve(p)
+        if summary_to is not None:
+            points = np.arange(1, int(round(summary_to / step)) + 1) * step
+            c = {'eps': points, 'q': np.interp(points, c['eps'], c['q']), 'ev': np.interp(points, c['eps'], c['ev'])}
+        q, eps = c['q'], c['eps']
+        k = int(np.argmax(q))
+        half = q[k] / 2
+        j = next(i for i in range(k + 1) if q[i] >= half)  # from the origin through the points
+        e_prev, q_prev = (eps[j - 1], q[j - 1]) if j > 0 else (0.0, 0.0)
+        t = (half - q_prev) / (q[j] - q_prev) if q[j] > q_prev else 1.0
+        rows.append([math.log(q[k]), math.log(half / (e_prev + t * (eps[j] - e_prev))), c['ev'][-1]])
+    return np.array(rows)
+
+
+def noise_table(d, y, summary_to):
+    names = ('log q_peak', 'log E50', 'end eps_v')
+    upto = f', curves read to {summary_to:g} axial strain' if summary_to is not None else ''
+    print(f'\nper-run noise of the calibration summaries (demcal n={len(d)}, YADE n={len(y)}{upto})\n')
+    print('| summary | sd demcal | sd YADE | ratio YADE / demcal (95 % F interval) | F-test p (two-sided) |\n|---|---|---|---|---|')
+    for j, name in enumerate(names):
+        sd_d, sd_y = d[:, j].std(ddof=1), y[:, j].std(ddof=1)
+        f = (sd_y / sd_d) ** 2
+        dfy, dfd = len(y) - 1, len(d) - 1
+        p = 2 * min(stats.f.sf(f, dfy, dfd), stats.f.cdf(f, dfy, dfd))
+        lo, hi = math.sqrt(f / stats.f.ppf(0.975, dfy, dfd)), math.sqrt(f / stats.f.ppf(0.025, dfy, dfd))
+        print(f'| {name} | {sd_d:.4g} | {sd_y:.4g} | {sd_y / sd_d:.2f} [{lo:.2f}, {hi:.2f}] | {p:.2g} |')
+    cd, cy = np.corrcoef(d.T), np.corrcoef(y.T)
+    print('\ncorrelations (demcal / YADE): ' + ', '.join(
+        f'{names[i]}-{names[j]} {cd[i, j]:+.2f} / {cy[i, j]:+.2f}' for i in range(3) for j in range(i + 1, 3)))
+
+
 def interval(values):
     v = np.asarray(values, float)
     n = len(v)
@@ -72,6 +113,7 @@ def main():
     ap.add_argument('--out', default='bench/out/compare')
     ap.add_argument('--set', action='append', default=[])
     ap.add_argument('--no-run', action='store_true', help='only compare the runs already in --out')
+    ap.add_argument('--summary-to', type=float, default=None, help='read the noise table on each curve up to this axial strain')
     ap.add_argument('--reference', default=os.path.join(ROOT, '..', 'shared', 'reference', 'yade_jimenez_base'))
     ap.add_argument('--demcal', default=os.path.join(ROOT, 'build', 'demcal'), help='the demcal binary to compare')
     a = ap.parse_args()
@@ -169,6 +211,9 @@ def main():
         vd, vy = on_grid(cd, 'volumetric_strain').mean(axis=0), on_grid(cy, 'volumetric_strain').mean(axis=0)
         for i in range(len(grid)):
             f.write(f'{grid[i]:.6g},{qd[i]:.6g},{qy[i]:.6g},{dq[i]:.6g},{bq[i]:.6g},{vd[i]:.6g},{vy[i]:.6g},{dv[i]:.6g},{bv[i]:.6g}\n')
+
+    noise_table(table_of_summaries(sources['demcal'], a.summary_to), table_of_summaries(sources['YADE (this run)'], a.summary_to),
+                a.summary_to)
 
     def rate(pattern, key):
         vals = []
