@@ -116,9 +116,6 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
     centre.push_back({std::vector<double>(d, 0.5), pr.has_conditions() ? static_cast<int>(i % condition_blocks) : -1});
   run(centre, "replicate");
   Noise noise = pr.has_conditions() ? measure_pooled_noise(pr, res.design) : measure_noise(pr, res.design, o.noise_model);
-  res.replicates_ok = noise.count;
-  res.inflation = noise.inflation;
-  res.dof = noise.dof;
   std::vector<Pick> initial;
   for (std::vector<double> u : maximin_lhs(o.initial_design_runs(d + condition_inputs), pr.has_conditions() ? d + 1 : d, o.seed)) {
     int block = -1;
@@ -137,6 +134,9 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
   std::vector<double> block_dof, nugget(p);
   // What the likelihood takes from a replicate group: its `count` runs from design index `from` on.
   auto use_noise = [&](size_t from, size_t count) {
+    res.replicates_ok = noise.count;
+    res.inflation = noise.inflation;
+    res.dof = noise.dof;
     observed = pr.observed;
     if (o.mean_curve_offset && o.target_replicas > 1) {
       std::vector<DesignPoint> usable_replicates;
@@ -190,14 +190,11 @@ BayesResult bayes_calibrate(const BayesProblem& pr, const BatchSimulator& simula
       std::vector<double> median(d);
       for (size_t j = 0; j < d; ++j) median[j] = res.quantile_history.back()[3 * j + 1];
       const size_t from = res.design.size();
-      run(std::vector<Pick>(static_cast<size_t>(o.posterior_replicates), Pick{median, -1}), "replicate at posterior");
+      run(std::vector<Pick>(static_cast<size_t>(o.posterior_replicates), Pick{median, -1}), kPosteriorReplicateRound);
       const std::vector<DesignPoint> here(res.design.begin() + static_cast<long>(from), res.design.end());
       centre_noise = std::move(noise);
       noise = measure_noise(pr, here, o.noise_model);
       noise.location = median;
-      res.replicates_ok = noise.count;
-      res.inflation = noise.inflation;
-      res.dof = noise.dof;
       use_noise(from, here.size());
       res.quantile_history.pop_back();
       --round;

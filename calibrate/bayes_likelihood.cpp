@@ -65,7 +65,7 @@ bool usable(const RunResult& r) {
   return true;
 }
 
-bool is_replicate(const RunRequest& r) { return r.round == "replicate" || r.round == "replicate at posterior"; }
+bool is_replicate(const RunRequest& r) { return r.round == "replicate" || r.round == kPosteriorReplicateRound; }
 
 }  // namespace bayes_parts
 
@@ -97,7 +97,7 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at_conditions(const std::vector<do
   Eigen::VectorXd r(p), m;
   Eigen::MatrixXd v;
   const bool shared = emulator_variance_ && !shared_noise_.empty();  // the weights cost a vector per kind
-  std::vector<Eigen::MatrixXd> weights(kinds);
+  std::vector<Eigen::MatrixXd> weights(shared ? kinds : 0);
   for (size_t k = 0; k < kinds; ++k) {
     if (shared)
       emulators_[k].predict_joint(points, m, v, weights[k]);
@@ -142,7 +142,7 @@ EmulatedLikelihood::Terms EmulatedLikelihood::at(const std::vector<double>& u) c
   Eigen::MatrixXd c = noise_ * factor;
   Eigen::VectorXd r(p);
   const bool shared = emulator_variance_ && !shared_noise_.empty();  // the weights cost a vector per summary
-  std::vector<Eigen::VectorXd> weights(p);
+  std::vector<Eigen::VectorXd> weights(shared ? p : 0);
   for (size_t j = 0; j < p; ++j) {
     if (shared)
       emulators_[j].predict(u.data(), t.mean[j], t.variance[j], weights[j]);

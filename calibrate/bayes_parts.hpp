@@ -17,6 +17,7 @@ bool usable(const RunResult& r);
 // A replicate run (at the box centre or at the first posterior's median): it enters the emulators
 // through its group's mean, not one by one.
 bool is_replicate(const RunRequest& r);
+inline constexpr const char* kPosteriorReplicateRound = "replicate at posterior";
 
 struct Noise {
   Eigen::MatrixXd sample;    // S, block-diagonal

@@ -97,8 +97,6 @@ void print_noise_map() {
     }
 }
 
-std::string fmt_posterior_replicates(int n) { return " (the noise measured again on " + std::to_string(n) + " runs at the first posterior's median)"; }
-
 struct Band {
   double low, high;
 };
@@ -114,7 +112,7 @@ Band binomial_band(double p, int k) {
 int main(int argc, char** argv) {
   int truths = 200;
   bool negative = false, student = false, plain = false, report_only = false, conditions = false, noise_varies = false;
-  int rounds = -1, batch = -1, posterior_replicates = 0, replicates = -1;  // -1: BayesOptions' defaults
+  int rounds = -1, batch = -1, posterior_replicates = 0;  // -1: BayesOptions' defaults
   uint64_t truth_seed = 2024;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--truths") && i + 1 < argc) truths = std::atoi(argv[++i]);
@@ -128,14 +126,13 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) rounds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--batch") && i + 1 < argc) batch = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--posterior-replicates") && i + 1 < argc) posterior_replicates = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--replicates") && i + 1 < argc) replicates = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--truth-seed") && i + 1 < argc) truth_seed = std::strtoull(argv[++i], nullptr, 10);
     else if (!std::strcmp(argv[i], "--noise-map")) {
       print_noise_map();
       return 0;
     } else {
       std::fprintf(stderr, "usage: demcal_sbc [--truths K] [--negative-control] [--student-t] [--no-emulator-variance] [--report-only] "
-                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--replicates N] [--posterior-replicates N] [--truth-seed N] [--noise-map]\n");
+                           "[--conditions] [--heteroscedastic] [--noise-varies] [--rounds N] [--batch N] [--posterior-replicates N] [--truth-seed N] [--noise-map]\n");
       return 2;
     }
   }
@@ -188,7 +185,6 @@ int main(int argc, char** argv) {
     if (conditions) o.use_condition_defaults(kStresses.size());  // what `demcal calibrate --emulate-conditions` uses
     if (rounds >= 0) o.max_rounds = rounds;
     if (batch > 0) o.batch_runs = batch;
-    if (replicates > 0) o.replicates = replicates;
     o.posterior_replicates = posterior_replicates;
     const BayesResult res = bayes_calibrate(pr, sim, o);
     runs += res.runs;
@@ -219,10 +215,12 @@ int main(int argc, char** argv) {
   const Band b90 = binomial_band(0.9, truths), b50 = binomial_band(0.5, truths);
   bool pass = true;
   const char* names[2] = {"friction", "modulus"};
+  const std::string moved =
+      posterior_replicates > 0 ? " (the noise measured again on " + std::to_string(posterior_replicates) + " runs at the first posterior's median)" : "";
   std::printf("%s%s%s%s%s: %d truths, %.1f runs and %.2f adaptive rounds per calibration, %.0f s\n", negative ? "negative control (noise ignored)" : "demcal bayes",
               conditions ? " with confining stress as a control input" : heteroscedastic ? " with noise that varies over the box" : "",
               noise_varies ? " (noise model: S x g(u) over the box)" : "",
-              posterior_replicates > 0 ? fmt_posterior_replicates(posterior_replicates).c_str() : "",
+              moved.c_str(),
               student ? " (Student-t noise model)" : plain ? " (emulator variance left out of the likelihood)" : "",
               truths, static_cast<double>(runs) / truths, static_cast<double>(rounds_run) / truths,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());

@@ -47,9 +47,9 @@ def parse(path):
         hist = re.search(rf"{name}\s+rank histogram:((?: \d+)+)", text)
         out[name] = {"c90": float(m.group(1)), "c50": float(m.group(2)), "p": float(m.group(3)), "width": float(m.group(4)),
                      "hist": [int(x) for x in hist.group(1).split()]}
-    for half in ("lower", "upper"):
+    for half in ("lower", "upper"):  # absent from the output of older builds: counted as no truths
         m = re.search(rf"friction in the {half} half of the box \((\d+)\): 90 % coverage friction ([\d.]+), modulus ([\d.]+)", text)
-        out[half] = (int(m.group(1)), float(m.group(2)), float(m.group(3)))
+        out[half] = (int(m.group(1)), float(m.group(2)), float(m.group(3))) if m else (0, 0.0, 0.0)
     return out
 
 
@@ -99,7 +99,7 @@ def main():
     print("\n| batch | 90 % coverage, truths in the lower / upper friction half: friction | modulus |\n|---|---|---|")
     for b in batches:
         rows = [sets[(b, s)] for s in seeds]
-        cov = {h: [sum(r[h][0] * r[h][k] for r in rows) / sum(r[h][0] for r in rows) for k in (1, 2)] for h in ("lower", "upper")}
+        cov = {h: [sum(r[h][0] * r[h][k] for r in rows) / max(1, sum(r[h][0] for r in rows)) for k in (1, 2)] for h in ("lower", "upper")}
         print(f"| {b} | {cov['lower'][0]:.3f} / {cov['upper'][0]:.3f} | {cov['lower'][1]:.3f} / {cov['upper'][1]:.3f} |")
     print("\n| batch | set | " + " | ".join(f"{n} 90 % / 50 % / p" for n in NAMES) + " | gate |")
     print("|---|---|" + "---|" * len(NAMES) + "---|")

@@ -36,14 +36,21 @@ def read_curve(path):
     return out
 
 
+def secant_e50(eps, q):
+    """q_peak / 2 over the strain where q first reaches it, along straight lines from the origin
+    through the points (as calibrate/summaries.cpp reads it)."""
+    k = int(np.argmax(q))
+    half = q[k] / 2
+    j = next(i for i in range(k + 1) if q[i] >= half)
+    e_prev, q_prev = (eps[j - 1], q[j - 1]) if j > 0 else (0.0, 0.0)
+    t = (half - q_prev) / (q[j] - q_prev) if q[j] > q_prev else 1.0
+    return half / (e_prev + t * (eps[j] - e_prev))
+
+
 def metrics(curve):
     eps, q = curve['eps'], curve['q']
     k = int(np.argmax(q))
-    out = {'e0': curve['e'][0], 'q_peak': q[k]}
-    half = q[k] / 2
-    j = next(i for i in range(1, k + 1) if q[i] >= half)
-    t = (half - q[j - 1]) / (q[j] - q[j - 1]) if q[j] > q[j - 1] else 1.0
-    out['E50'] = half / (eps[j - 1] + t * (eps[j] - eps[j - 1]))
+    out = {'e0': curve['e'][0], 'q_peak': q[k], 'E50': secant_e50(eps, q)}
     model = lambda x, e0, qu: x / (1 / e0 + x / qu)
     (e0, qu), _ = optimize.curve_fit(model, eps, q, p0=(2 * q[k] / max(eps[k], 1e-3) * 5, q[k]), maxfev=20000)
     out['E0'], out['q_ult'] = e0, qu
@@ -61,13 +68,7 @@ def table_of_summaries(paths, summary_to, step=0.0025):
         if summary_to is not None:
             points = np.arange(1, int(round(summary_to / step)) + 1) * step
             c = {'eps': points, 'q': np.interp(points, c['eps'], c['q']), 'ev': np.interp(points, c['eps'], c['ev'])}
-        q, eps = c['q'], c['eps']
-        k = int(np.argmax(q))
-        half = q[k] / 2
-        j = next(i for i in range(k + 1) if q[i] >= half)  # from the origin through the points
-        e_prev, q_prev = (eps[j - 1], q[j - 1]) if j > 0 else (0.0, 0.0)
-        t = (half - q_prev) / (q[j] - q_prev) if q[j] > q_prev else 1.0
-        rows.append([math.log(q[k]), math.log(half / (e_prev + t * (eps[j] - e_prev))), c['ev'][-1]])
+        rows.append([math.log(c['q'].max()), math.log(secant_e50(c['eps'], c['q'])), c['ev'][-1]])
     return np.array(rows)
 
 
