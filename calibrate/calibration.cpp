@@ -261,6 +261,85 @@ class LinearisedResiduals : public ceres::CostFunction {
   std::vector<double> r0_, j_;
 };
 
+// The least-squares problem linearised at one point, in the normalised box: the two covariances of
+// the estimate (calibration.hpp) and the Gauss-Newton step to the linearisation's own minimum.
+struct Linearisation {
+  bool ok = false;
+  std::string message;          // why not ok
+  Eigen::MatrixXd C;             // (J^T J)^-1, Ceres' pseudo-inverse where J is rank-deficient
+  Eigen::MatrixXd fit;          // s^2 C
+  Eigen::MatrixXd packing;      // A S A^T (1/R + 1/target_replicas), A = C J^T; NaN with one replica
+  Eigen::VectorXd newton_step;  // -C J^T r0: to the linearised problem's minimum
+  double t = NAN;               // t(0.975, R - 1), or t(0.975, m - p) with one replica
+  double noise_rms = 0;         // the replicas' noise on the mean residual vector, rms over its entries
+};
+
+Linearisation linearise(const Eigen::MatrixXd& J, const Evaluation& at, double target_replicas) {
+  Linearisation lin;
+  const size_t m = static_cast<size_t>(J.rows()), p = static_cast<size_t>(J.cols());
+  const auto P = static_cast<Eigen::Index>(p);
+  std::vector<double> j_row_major(m * p);
+  for (size_t i = 0; i < m; ++i)
+    for (size_t j = 0; j < p; ++j) j_row_major[i * p + j] = J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  std::vector<double> u(p, 0.0);  // a linear model: its covariance does not depend on where it is centred
+  ceres::Problem problem;
+  problem.AddResidualBlock(new LinearisedResiduals(at.residuals, j_row_major, p), nullptr, u.data());
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.null_space_rank = -1;  // drop directions the data do not constrain rather than fail
+  options.num_threads = 1;
+  ceres::Covariance covariance(options);
+  std::vector<std::pair<const double*, const double*>> blocks = {{u.data(), u.data()}};
+  if (!covariance.Compute(blocks, &problem)) {
+    lin.message = "Ceres could not compute the covariance (singular Jacobian)";
+    return lin;
+  }
+  std::vector<double> c(p * p);
+  covariance.GetCovarianceBlock(u.data(), u.data(), c.data());
+  lin.C = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(c.data(), P, P);
+
+  const Eigen::VectorXd r0 = Eigen::Map<const Eigen::VectorXd>(at.residuals.data(), static_cast<Eigen::Index>(m));
+  lin.fit = lin.C * (r0.squaredNorm() / static_cast<double>(m - p));
+  lin.newton_step = -lin.C * (J.transpose() * r0);
+
+  // Packing noise: the replicas' residual vectors about their mean, through A = (J^T J)^-1 J^T.
+  const size_t reps = at.replica_residuals.size();
+  lin.packing = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(p), NAN);
+  if (reps >= 2) {
+    Eigen::MatrixXd D(m, reps);
+    for (size_t r = 0; r < reps; ++r)
+      for (size_t i = 0; i < m; ++i) D(i, r) = at.replica_residuals[r][i] - at.residuals[i];
+    const Eigen::MatrixXd S = D * D.transpose() / static_cast<double>(reps - 1);
+    const Eigen::MatrixXd A = lin.C * J.transpose();
+    lin.packing = A * S * A.transpose() * (1.0 / static_cast<double>(reps) + 1.0 / target_replicas);
+    lin.noise_rms = std::sqrt(D.squaredNorm() / static_cast<double>(reps - 1) / static_cast<double>(reps) / static_cast<double>(m));
+  }
+  lin.t = student_t_quantile(0.95, reps >= 2 ? static_cast<int>(reps - 1) : static_cast<int>(m - p));
+  lin.ok = true;
+  return lin;
+}
+
+// The share of a finite-difference Jacobian column's squared size that is packing noise. The
+// column is the mean of the replicas' own differences (the residuals are linear in the curve; the
+// seeds are common to both points), and like any mean of R draws it carries their spread over R.
+// NaN with one replica.
+double column_noise_share(const Evaluation& base, const Evaluation& probe, double h, const Eigen::VectorXd& column) {
+  const size_t reps = base.replica_residuals.size();
+  if (reps < 2 || probe.replica_residuals.size() != reps) return NAN;
+  double noise = 0;
+  for (size_t i = 0; i < base.residuals.size(); ++i) {
+    double mean = 0, sum2 = 0;
+    for (size_t r = 0; r < reps; ++r) {
+      const double d = (probe.replica_residuals[r][i] - base.replica_residuals[r][i]) / h;
+      mean += d, sum2 += d * d;
+    }
+    mean /= static_cast<double>(reps);
+    noise += (sum2 - static_cast<double>(reps) * mean * mean) / static_cast<double>(reps - 1) / static_cast<double>(reps);
+  }
+  const double size = column.squaredNorm();
+  return size > 0 ? noise / size : NAN;
+}
+
 std::vector<double> physical_at(const CalibrationProblem& pr, const std::vector<double>& u) {
   std::vector<double> x(u.size());
   for (size_t i = 0; i < u.size(); ++i) x[i] = from_unit(pr.parameters[i], u[i]);
@@ -286,83 +365,54 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
   }
   std::vector<double> u(p);
   for (size_t i = 0; i < p; ++i) u[i] = to_unit(pr.parameters[i], best[i]);
-  std::vector<double> curve_change_rms(p, NAN);  // of the residual vector over each Jacobian step
+  std::vector<double> curve_change_rms(p, NAN);  // of the residual vector, per unit of the normalised box
+  const size_t reps = at_best.replica_residuals.size();
+  out.jacobian_steps.assign(p, NAN);
+  out.jacobian_noise_shares.assign(p, NAN);
 
-  // Jacobian in the normalised space: forward differences pointing into the box, the local stage's
-  // own step, so that when the optimum is the local stage's last point every run is stored already.
+  // Jacobian in the normalised space: forward differences pointing into the box. The first step is
+  // the local stage's own, so that when the optimum is its last point every run is stored already.
+  // A DEM curve is chaotic past its first few per cent of strain, and over a small step a column can
+  // be mostly packing noise: Ceres' covariance takes it for signal (for a noise share s the interval
+  // narrows by sqrt(1 - s), regression dilution) and the Gauss-Newton step shortens. So the step is
+  // doubled, up to kMaxJacobianStep, while the replicas put kJacobianNoiseShareLimit or more of the
+  // column down to noise; the signal grows with the step and the noise does not.
   Eigen::MatrixXd J(m, p);
-  for (size_t j = 0; j < p; ++j) {
-    std::vector<double> v = u;
-    const double h = u[j] + step_unit <= 1.0 ? step_unit : -step_unit;
-    v[j] = u[j] + h;
-    const Evaluation ev = objective.evaluate(physical_at(pr, v));
-    out.simulations = objective.simulations_run() - simulations_before;
-    if (ev.residuals.size() != m) {
-      out.message = "a point of the finite-difference Jacobian is infeasible";
-      return out;
+  for (size_t j = 0; j < p; ++j)
+    for (double step = step_unit;; step *= 2) {
+      std::vector<double> v = u;
+      const double h = u[j] + step <= 1.0 ? step : -step;
+      v[j] = u[j] + h;
+      const Evaluation ev = objective.evaluate(physical_at(pr, v));
+      out.simulations = objective.simulations_run() - simulations_before;
+      if (ev.residuals.size() != m) {
+        out.message = "a point of the finite-difference Jacobian is infeasible";
+        return out;
+      }
+      for (size_t i = 0; i < m; ++i) J(i, j) = (ev.residuals[i] - at_best.residuals[i]) / h;
+      out.jacobian_steps[j] = step;
+      out.jacobian_noise_shares[j] = column_noise_share(at_best, ev, h, J.col(static_cast<Eigen::Index>(j)));
+      double change2 = 0;
+      for (size_t i = 0; i < m; ++i) change2 += (ev.residuals[i] - at_best.residuals[i]) * (ev.residuals[i] - at_best.residuals[i]);
+      curve_change_rms[j] = std::sqrt(change2 / static_cast<double>(m)) / step;
+      if (!(out.jacobian_noise_shares[j] >= kJacobianNoiseShareLimit) || 2 * step > kMaxJacobianStep + 1e-12) break;
     }
-    for (size_t i = 0; i < m; ++i) J(i, j) = (ev.residuals[i] - at_best.residuals[i]) / h;
-    double change2 = 0;
-    for (size_t i = 0; i < m; ++i) change2 += (ev.residuals[i] - at_best.residuals[i]) * (ev.residuals[i] - at_best.residuals[i]);
-    curve_change_rms[j] = std::sqrt(change2 / static_cast<double>(m));
-  }
-  std::vector<double> j_row_major(m * p);
-  for (size_t i = 0; i < m; ++i)
-    for (size_t j = 0; j < p; ++j) j_row_major[i * p + j] = J(i, j);
-
-  ceres::Problem problem;
-  problem.AddResidualBlock(new LinearisedResiduals(at_best.residuals, j_row_major, p), nullptr, u.data());
-  ceres::Covariance::Options options;
-  options.algorithm_type = ceres::DENSE_SVD;
-  options.null_space_rank = -1;  // drop directions the data do not constrain rather than fail
-  options.num_threads = 1;
-  ceres::Covariance covariance(options);
-  std::vector<std::pair<const double*, const double*>> blocks = {{u.data(), u.data()}};
-  if (!covariance.Compute(blocks, &problem)) {
-    out.message = "Ceres could not compute the covariance (singular Jacobian)";
+  const Linearisation lin = linearise(J, at_best, pr.target_replicas);
+  if (!lin.ok) {
+    out.message = lin.message;
     return out;
   }
-  Eigen::MatrixXd C(p, p);  // (J^T J)^-1 in the normalised space
-  std::vector<double> c(p * p);
-  covariance.GetCovarianceBlock(u.data(), u.data(), c.data());
-  for (size_t i = 0; i < p; ++i)
-    for (size_t j = 0; j < p; ++j) C(i, j) = c[i * p + j];
-
-  double rss = 0;
-  for (double r : at_best.residuals) rss += r * r;
-  const Eigen::MatrixXd fit = C * (rss / static_cast<double>(m - p));
-
-  // Packing noise: the replicas' residual vectors about their mean, propagated through the
-  // least-squares solution A = (J^T J)^-1 J^T.
-  const size_t reps = at_best.replica_residuals.size();
-  Eigen::MatrixXd packing = Eigen::MatrixXd::Constant(p, p, NAN);
-  if (reps >= 2) {
-    Eigen::MatrixXd D(m, reps);
-    for (size_t r = 0; r < reps; ++r)
-      for (size_t i = 0; i < m; ++i) D(i, r) = at_best.replica_residuals[r][i] - at_best.residuals[i];
-    const Eigen::MatrixXd S = D * D.transpose() / static_cast<double>(reps - 1);
-    const Eigen::MatrixXd A = C * J.transpose();
-    packing = A * S * A.transpose() * (1.0 / static_cast<double>(reps) + 1.0 / pr.target_replicas);
-  }
-  // The replicas' noise on the mean residual vector, rms over its entries (0 with one replica).
-  double noise_rms = 0;
-  for (size_t i = 0; i < m && reps >= 2; ++i) {
-    double v = 0;
-    for (size_t r = 0; r < reps; ++r) v += std::pow(at_best.replica_residuals[r][i] - at_best.residuals[i], 2);
-    noise_rms += v / static_cast<double>(reps - 1) / static_cast<double>(reps) / static_cast<double>(m);
-  }
-  noise_rms = std::sqrt(noise_rms);
-  const double t = student_t_quantile(0.95, reps >= 2 ? static_cast<int>(reps - 1) : static_cast<int>(m - p));
+  const Eigen::MatrixXd& C = lin.C;
 
   out.correlation.assign(p, std::vector<double>(p, NAN));
   for (size_t i = 0; i < p; ++i) {
     const Parameter& par = pr.parameters[i];
     const double dx_du = std::abs(par.log_scale ? best[i] * std::log(par.upper / par.lower) : (par.upper - par.lower));
-    const double se_fit = dx_du * std::sqrt(std::max(0.0, fit(i, i)));
-    const double se_packing = reps >= 2 ? dx_du * std::sqrt(std::max(0.0, packing(i, i))) : NAN;
+    const double se_fit = dx_du * std::sqrt(std::max(0.0, lin.fit(i, i)));
+    const double se_packing = reps >= 2 ? dx_du * std::sqrt(std::max(0.0, lin.packing(i, i))) : NAN;
     out.standard_errors.push_back(se_fit);
     out.packing_standard_errors.push_back(se_packing);
-    out.interval_halfwidths.push_back(t * std::sqrt(se_fit * se_fit + (reps >= 2 ? se_packing * se_packing : 0.0)));
+    out.interval_halfwidths.push_back(lin.t * std::sqrt(se_fit * se_fit + (reps >= 2 ? se_packing * se_packing : 0.0)));
     // Identified? The interval against the normalised box, the curve's sensitivity against its noise.
     const double halfwidth_unit = out.interval_halfwidths.back() / dx_du;
     Identification id;
@@ -374,11 +424,29 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
                                       "{:.5g}, so the fit may lie outside the box (widen it)",
                                       best[i] - hw, best[i] + hw, best[i] - hw < par.lower ? "lower" : "upper",
                                       best[i] - hw < par.lower ? par.lower : par.upper);
-    else if (!(curve_change_rms[i] / step_unit > noise_rms))
+    else if (!(curve_change_rms[i] > lin.noise_rms))
       id.not_identified = fmt::format(
           "across the whole box the linearised curve moves by {:.3g} (rms of the normalised "
           "residuals), no more than the replicas' noise on the mean curve, {:.3g}",
-          curve_change_rms[i] / step_unit, noise_rms);
+          curve_change_rms[i], lin.noise_rms);
+    else if (out.jacobian_noise_shares[i] >= 1)
+      id.not_identified = fmt::format(
+          "its finite-difference Jacobian, over a step of {:.2g} of the box, is no larger than the packing noise it carries "
+          "(the replicas' own differences put {:.0f} % of its squared size down to noise), so the linearised interval is not about the curve",
+          out.jacobian_steps[i], 100 * out.jacobian_noise_shares[i]);
+    else if (out.jacobian_noise_shares[i] >= kJacobianNoiseShareLimit)
+      id.notes.push_back(fmt::format("its Jacobian is {:.0f} % packing noise even over a step of {:.2g} of the box, which narrows "
+                                     "the interval by about a factor sqrt(1 - {:.2f}) = {:.2f}",
+                                     100 * out.jacobian_noise_shares[i], out.jacobian_steps[i], out.jacobian_noise_shares[i],
+                                     std::sqrt(1 - out.jacobian_noise_shares[i])));
+    // At the least-squares minimum J^T r0 = 0 but for the packings' draw, so the step is that draw,
+    // inside t x the packing standard error 95 % of the time (the misfit, orthogonal to J there,
+    // adds nothing); longer, the minimum lies elsewhere, whatever stopped the search here.
+    out.newton_steps.push_back(from_unit(par, u[i] + lin.newton_step(static_cast<Eigen::Index>(i))) - best[i]);
+    if (const double reach = lin.t * se_packing; std::abs(out.newton_steps.back()) > reach)  // false with one replica (NaN)
+      id.not_converged = fmt::format("the Gauss-Newton step from the estimate, {:+.4g}, is longer than the packing noise allows "
+                                     "at a minimum, {:.4g} (t x its packing standard error), so the least-squares minimum lies elsewhere (raise --budget)",
+                                     out.newton_steps.back(), reach);
     out.identification.push_back(id);
     for (size_t j = 0; j < p; ++j) {
       const double d = std::sqrt(C(i, i) * C(j, j));
@@ -433,13 +501,21 @@ std::string best_json(const CalibrationProblem& pr, const CalibrationResult& r, 
       "packing noise: the replicas' residual covariance through (J^T J)^-1 J^T, times 1/replicas + 1/target_replicas";
   j["interval_95_halfwidths"] = per_parameter(u.interval_halfwidths);
   j["interval_95_kind"] = "t(0.975, replicas - 1) x sqrt(fit^2 + packing^2)";
+  j["gauss_newton_steps"] = per_parameter(u.newton_steps);
+  j["gauss_newton_steps_kind"] = "-(J^T J)^-1 J^T r at the estimate, to the linearised problem's minimum; longer than t x the packing standard error: not converged";
+  j["jacobian_steps"] = per_parameter(u.jacobian_steps);
+  j["jacobian_steps_kind"] = "forward-difference step of each column, in the normalised box: doubled from the local stage's while the column is noisy";
+  j["jacobian_noise_shares"] = per_parameter(u.jacobian_noise_shares);
+  j["jacobian_noise_shares_kind"] = "of each Jacobian column's squared norm, the part the replicas' own differences put down to packing noise: "
+                                    "1 or more, not identified; s below 1 narrows the interval by sqrt(1 - s), which is not corrected";
   nlohmann::ordered_json identification = nlohmann::ordered_json::object();
   for (size_t i = 0; i < pr.parameters.size(); ++i)
     identification[pr.parameters[i].name] = i < u.identification.size() ? u.identification[i].text() : "not available";
   j["identification"] = identification;
   j["identification_kind"] = "not identified when the 95 % interval spans more than half the box or crosses one of its bounds, or when, linearised across "
-                             "the whole box, the fitted curve moves less than the replicas' noise on the mean curve, or when the local "
-                             "stage did not converge: the interval then means nothing";
+                             "the whole box, the fitted curve moves less than the replicas' noise on the mean curve, or when its Jacobian column is as much "
+                             "packing noise as signal; not converged when the local "
+                             "stage did not converge or the Gauss-Newton step at the estimate is longer than the packing noise allows: the interval then means nothing";
   j["correlation"] = corr;
   j["objective"] = b.objective;
   j["objective_replica_sd"] = b.replica_sd;

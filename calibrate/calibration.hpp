@@ -52,14 +52,16 @@ struct CalibrationResult {
 // (at least 2d + 1), then Ceres trust-region Gauss-Newton (Powell's dogleg, radius 0.2 of the box at first) on
 // the residual vector from the best point, clamped to the box, forward differences of kJacobianStep,
 // stopping when an iteration gains less than a tenth of the objective's replica noise.
-// budget counts simulations, including the d evaluations parameter_uncertainty needs afterwards:
-// each evaluation costs seeds x targets of them.
+// budget counts simulations, including the d evaluations parameter_uncertainty needs afterwards
+// (it may add up to 2d more, where a Jacobian column is noisy and its step is doubled): each
+// evaluation costs seeds x targets of them.
 CalibrationResult calibrate(Objective& objective, const CalibrationProblem& problem, long budget_simulations,
                             const std::function<void(size_t k, size_t max, const Evaluation&, const Evaluation& best)>& progress = {},
                             const LeastSquaresOptions& options = {});
 
 // Parameter uncertainty at the optimum from the Jacobian J of the residual vector (forward
-// differences of step_unit in the normalised space, into the box).
+// differences of step_unit in the normalised space, into the box, each column's step doubled up to
+// kMaxJacobianStep while the replicas say the column is kJacobianNoiseShareLimit or more noise).
 // Two kinds, reported side by side:
 // - fit: s^2 (J^T J)^-1 (Ceres Covariance, dense SVD), s^2 = |r|^2 / (m - p): how well the curve
 //   pins the parameters given the misfit, treating residuals as independent;
@@ -74,18 +76,32 @@ struct ParameterUncertainty {
   std::vector<double> standard_errors;             // fit kind, physical units
   std::vector<double> packing_standard_errors;     // packing kind, physical units (NaN if R < 2)
   std::vector<double> interval_halfwidths;         // 95 %, physical units
+  // Per Jacobian column, the share s of its squared norm that the replicas' own differences put
+  // down to packing noise (NaN with one replica), at the column's step (normalised; doubled from
+  // step_unit up to kMaxJacobianStep while s >= kJacobianNoiseShareLimit). At 1 or more the column is
+  // no larger than its noise and the parameter is not identified; below 1 the interval is narrowed
+  // by sqrt(1 - s) (regression dilution), which is noted, not corrected.
+  std::vector<double> jacobian_noise_shares, jacobian_steps;
+  // From the estimate to the minimum of the linearised problem, -(J^T J)^-1 J^T r0, physical units.
+  // At a minimum it is the packing noise's draw, within t x the packing standard error 95 % of the
+  // time; longer, the estimate is not the least-squares minimum and that parameter is "not converged".
+  std::vector<double> newton_steps;
   std::vector<std::vector<double>> correlation;    // p x p, of the fit covariance
   // Per parameter: identified, or not identified (with why) when the 95 % interval spans more than
   // half the box (kUnidentifiedBoxFraction, in the normalised space), when it crosses a bound of the
   // box (the box, not the data, then holds the estimate in), or when, linearised across the
   // whole box, the fitted curve moves less than the replicas' noise on the mean curve (the curve
   // cannot tell that parameter's values apart; the interval there would look tight, since Ceres'
-  // pseudo-inverse gives a zero Jacobian column zero variance, and mean nothing).
+  // pseudo-inverse gives a zero Jacobian column zero variance, and mean nothing), or when its
+  // Jacobian column is no larger than its packing noise (jacobian_noise_shares). "Not converged"
+  // when the Gauss-Newton step from the estimate is longer than the packing noise allows (newton_steps).
   std::vector<Identification> identification;
   long simulations = 0;                            // run for the Jacobian (not from the registry)
   bool identified(size_t i) const { return i < identification.size() && identification[i].identified(); }
 };
 constexpr double kUnidentifiedBoxFraction = 0.5;
+constexpr double kJacobianNoiseShareLimit = 0.25;  // noise a third of the signal: the interval narrowed by 13 %
+constexpr double kMaxJacobianStep = 0.2;           // of the normalised box: the linearisation's reach
 ParameterUncertainty parameter_uncertainty(Objective& objective, const CalibrationProblem& problem,
                                            const std::vector<double>& best_physical, double step_unit = kJacobianStep);
 

@@ -82,10 +82,12 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
   for (size_t i = 0; i < r.parameter_names.size(); ++i) {
     const std::string linear = g(r.best[i] - r.interval_halfwidths[i]) + " to " + g(r.best[i] + r.interval_halfwidths[i]);
     std::string interval = linear;
-    if (i >= r.not_identified.size()) interval = "not available";
-    else if (!r.not_identified[i].empty())  // the verdict first; the linearised numbers only beside it
-      interval = "**not identified** (" + r.not_identified[i] +
-                 "; the linearised interval would be " + linear + ")";
+    if (i >= r.verdicts.size()) interval = "not available";
+    else if (const std::string& v = r.verdicts[i]; !v.empty()) {  // the verdict first; the linearised numbers only beside it
+      const size_t colon = v.find(": ");
+      interval = colon == std::string::npos ? "**" + v + "** (" : "**" + v.substr(0, colon) + "** (" + v.substr(colon + 2) + "; ";
+      interval += "the linearised interval would be " + linear + ")";
+    }
     md += fmt::format("| {} | {} | {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]), interval, g(r.standard_errors[i]),
                       g(r.packing_standard_errors[i]));
   }

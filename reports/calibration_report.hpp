@@ -25,8 +25,9 @@ struct CalibrationReport {
   std::vector<std::string> parameter_names;
   std::vector<double> best, standard_errors;       // fit kind; NaN: not available
   std::vector<double> packing_standard_errors, interval_halfwidths;  // packing kind; 95 % interval
-  // Per parameter (none: not available): empty when identified, else why not.
-  std::vector<std::string> not_identified;
+  // Per parameter (none: not available): empty when identified, else the verdict and why
+  // ("not identified: ..." or "not converged: ...", Identification::text()).
+  std::vector<std::string> verdicts;
   int replicas = 0;
   double target_replicas = 1;
   std::vector<std::vector<double>> correlation;

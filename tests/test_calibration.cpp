@@ -126,6 +126,8 @@ TEST(Calibration, RecoversFrictionAndModulusFromAnotherSeedsTarget) {
       std::printf("%zu %s %g %g -> %g\n", k, r.stages[k].c_str(), r.evaluations[k].parameters[0], r.evaluations[k].parameters[1], r.evaluations[k].objective);
     std::printf("interval halfwidths %g %g (fit se %g %g, packing se %g %g)\n", u.interval_halfwidths[0], u.interval_halfwidths[1],
                 u.standard_errors[0], u.standard_errors[1], u.packing_standard_errors[0], u.packing_standard_errors[1]);
+    std::printf("Jacobian steps %g %g, noise shares %g %g, Gauss-Newton steps %g %g\n", u.jacobian_steps[0], u.jacobian_steps[1],
+                u.jacobian_noise_shares[0], u.jacobian_noise_shares[1], u.newton_steps[0], u.newton_steps[1]);
   }
   EXPECT_LE(f.simulations_run(), 60);
   EXPECT_TRUE(r.converged) << r.status;
@@ -134,6 +136,26 @@ TEST(Calibration, RecoversFrictionAndModulusFromAnotherSeedsTarget) {
   ASSERT_TRUE(u.ok) << u.message;
   EXPECT_LE(std::abs(best.parameters[0] - 25.0), u.interval_halfwidths[0]) << "the 95 % interval misses the true friction";
   EXPECT_LE(std::abs(best.parameters[1] - 30e6), u.interval_halfwidths[1]) << "the 95 % interval misses the true modulus";
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_TRUE(u.identified(i)) << u.identification[i].text();
+    EXPECT_LT(u.jacobian_noise_shares[i], kJacobianNoiseShareLimit);
+    EXPECT_LE(std::abs(u.newton_steps[i]), 4.303 * u.packing_standard_errors[i]);  // at the minimum, as far as the noise tells
+  }
+
+  // Away from the minimum, at twice the true modulus, the Gauss-Newton step points back towards it,
+  // further than the packing noise allows at a minimum: the modulus is "not converged" there,
+  // whatever stopped a search at it.
+  const ParameterUncertainty away = parameter_uncertainty(f, p, {best.parameters[0], 60e6});
+  ASSERT_TRUE(away.ok) << away.message;
+  if (std::getenv("DEMCAL_DEBUG"))
+    std::printf("at 60 MPa: Gauss-Newton steps %g %g, half-widths %g %g, Jacobian steps %g %g, noise shares %g %g\n", away.newton_steps[0],
+                away.newton_steps[1], away.interval_halfwidths[0], away.interval_halfwidths[1], away.jacobian_steps[0],
+                away.jacobian_steps[1], away.jacobian_noise_shares[0], away.jacobian_noise_shares[1]);
+  EXPECT_LT(away.newton_steps[1], -4.303 * away.packing_standard_errors[1]);  // t(0.975, 2)
+  EXPECT_LT(std::abs(60e6 + away.newton_steps[1] - 30e6), 0.5 * 30e6);  // most of the way back
+  EXPECT_EQ(away.identification[1].verdict(), Verdict::not_converged) << away.identification[1].text();
+  EXPECT_EQ(away.identification[1].text().rfind("not converged: the Gauss-Newton step from the estimate, -", 0), 0u)
+      << away.identification[1].text();
   fs::remove_all(d);
 }
 
@@ -165,19 +187,19 @@ TEST(Calibration, StandardErrorsFromTheResidualJacobian) {
 
 // A parameter the curve cannot see is reported "not identified", never with a tight interval: the
 // rolling spring does nothing while rolling_friction is 0, so its Jacobian column is exactly zero
-// (Ceres' pseudo-inverse would give it a zero variance). Friction, which the curve does see, is.
+// (Ceres' pseudo-inverse would give it a zero variance). (Friction is not asserted: at 200 spheres its
+// interval spans more of the box than the rule allows; the Recovery test identifies it at 1000.)
 TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
   const fs::path d = fresh("identification");
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {11, 12});
-  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6});  // t(0.975, 5) = 2.57: friction is pinned
+  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6});
   p.parameters[1] = parse_parameter("material.rolling_stiffness:0.1:1");
   check_problem(p);
   Objective f(p, reg, {2}, "test");
   const ParameterUncertainty u = parameter_uncertainty(f, p, {25, 0.5});
   ASSERT_TRUE(u.ok) << u.message;
   ASSERT_EQ(u.identification.size(), 2u);
-  EXPECT_TRUE(u.identified(0)) << u.identification[0].text();
   EXPECT_FALSE(u.identified(1));
   EXPECT_EQ(u.identification[1].verdict(), Verdict::not_identified);
   EXPECT_EQ(u.identification[1].text().rfind("not identified: across the whole box", 0), 0u) << u.identification[1].text();
@@ -185,17 +207,22 @@ TEST(Calibration, AParameterTheCurveCannotSeeIsNotIdentified) {
 }
 
 // An estimate the box holds in is not identified: with the friction's lower bound just under the
-// best point, its 95 % interval crosses the bound (the best fit may lie outside the box), while
-// the same problem in the wide box identifies it (the test above).
+// best point, its 95 % interval crosses the bound (the best fit may lie outside the box). The box
+// reaches far up and 12 replicas narrow the interval, so that it spans less than half the box and
+// this rule, not the width's, is the one that fires.
 TEST(Calibration, AnIntervalCrossingTheBoxIsNotIdentified) {
   const fs::path d = fresh("bound");
   Registry reg((d / "db.sqlite").string());
   const LabCurve target = synthetic_target(25, 30e6, {11, 12});
-  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6});
-  p.parameters[0] = parse_parameter("material.friction_deg:24.9:40");
+  CalibrationProblem p = friction_and_modulus(target, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12});
+  p.target_replicas = 2;  // the target is the mean of two runs
+  p.parameters[0] = parse_parameter("material.friction_deg:24.9:89");
   Objective f(p, reg, {2}, "test");
   const ParameterUncertainty u = parameter_uncertainty(f, p, {25, 30e6});
   ASSERT_TRUE(u.ok) << u.message;
+  if (std::getenv("DEMCAL_DEBUG"))
+    std::printf("bound: half-width %g (fit se %g, packing se %g), step %g, share %g\n", u.interval_halfwidths[0], u.standard_errors[0],
+                u.packing_standard_errors[0], u.jacobian_steps[0], u.jacobian_noise_shares[0]);
   ASSERT_GT(u.interval_halfwidths[0], 0.1);  // else the interval would not reach the bound
   EXPECT_FALSE(u.identified(0));
   EXPECT_NE(u.identification[0].text().find("crosses the box's lower bound, 24.9"), std::string::npos) << u.identification[0].text();
