@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--seeds", cal.seeds, "replicas per evaluation, the same seeds every time (default: [calibration] seeds, else " + calibration_key_default("seeds") + ")");
   calibrate_cmd->add_option("--target-replicas", cal.target_replicas, "how many specimens or runs each target curve is the mean curve of: it sets the target's noise and, with --method bayes, what such a mean does to its peak (default: [calibration] target_replicas, else " + calibration_key_default("target_replicas") + ")");
   calibrate_cmd->add_option("--first-seed", cal.first_seed, "seed of the first replica")->capture_default_str();
-  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else " + calibration_key_default("budget") + " with least squares and no cap with bayes)");
+  calibrate_cmd->add_option("--budget", cal.budget, "simulations at most (default: [calibration] budget, else " + calibration_key_default("budget") + " with least squares and no cap with bayes; least squares' uncertainty may add 2 evaluations a parameter where its Jacobian is noisy)");
   calibrate_cmd->add_option("--threads", cal.threads, "runs at once (default: the cores over --threads-per-run)");
   calibrate_cmd->add_option("--threads-per-run", cal.threads_per_run, "engine threads of each run (results do not depend on it)")
       ->capture_default_str()->check(CLI::PositiveNumber);

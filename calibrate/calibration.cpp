@@ -445,7 +445,7 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
     out.newton_steps.push_back(from_unit(par, u[i] + lin.newton_step(static_cast<Eigen::Index>(i))) - best[i]);
     if (const double reach = lin.t * se_packing; std::abs(out.newton_steps.back()) > reach)  // false with one replica (NaN)
       id.not_converged = fmt::format("the Gauss-Newton step from the estimate, {:+.4g}, is longer than the packing noise allows "
-                                     "at a minimum, {:.4g} (t x its packing standard error), so the least-squares minimum lies elsewhere (raise --budget)",
+                                     "at a minimum, {:.4g} (t x its packing standard error), so the least-squares minimum lies elsewhere (the search stopped short of it)",
                                      out.newton_steps.back(), reach);
     out.identification.push_back(id);
     for (size_t j = 0; j < p; ++j) {

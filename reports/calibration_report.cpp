@@ -78,18 +78,22 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
                     r.spec_path, r.physics_id, r.db_path, r.objective_history.size(), r.simulations, r.status);
   md += fmt::format("Reproduce (stored runs are reused, missing ones simulated):\n\n```sh\n{}\n```\n\n", r.command);
   md += "Redraw the plots: `gnuplot calibration_plots.gp` in this folder.\n\n## Best parameters\n\n";
-  md += "| parameter | value | 95 % interval | standard error, fit | standard error, packing noise |\n|---|---|---|---|---|\n";
+  md += "| parameter | value | 95 % interval | standard error, fit | standard error, packing noise | Jacobian step (of the box) | its noise share |\n"
+        "|---|---|---|---|---|---|---|\n";
   for (size_t i = 0; i < r.parameter_names.size(); ++i) {
     const std::string linear = g(r.best[i] - r.interval_halfwidths[i]) + " to " + g(r.best[i] + r.interval_halfwidths[i]);
     std::string interval = linear;
     if (i >= r.verdicts.size()) interval = "not available";
-    else if (const std::string& v = r.verdicts[i]; !v.empty()) {  // the verdict first; the linearised numbers only beside it
+    else if (const std::string& v = r.verdicts[i]; v.rfind("identified; ", 0) == 0)  // identified, with notes
+      interval = linear + " (" + v.substr(12) + ")";
+    else if (!v.empty()) {  // the verdict first; the linearised numbers only beside it
       const size_t colon = v.find(": ");
       interval = colon == std::string::npos ? "**" + v + "** (" : "**" + v.substr(0, colon) + "** (" + v.substr(colon + 2) + "; ";
       interval += "the linearised interval would be " + linear + ")";
     }
-    md += fmt::format("| {} | {} | {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]), interval, g(r.standard_errors[i]),
-                      g(r.packing_standard_errors[i]));
+    auto at = [&](const std::vector<double>& v) { return i < v.size() ? g(v[i]) : std::string("-"); };
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", r.parameter_names[i], g(r.best[i]), interval, g(r.standard_errors[i]),
+                      g(r.packing_standard_errors[i]), at(r.jacobian_steps), at(r.jacobian_noise_shares));
   }
   if (r.parameter_names.size() > 1 && !r.correlation.empty()) {
     md += "\nCorrelation of the estimates:\n\n|  |";
@@ -113,7 +117,12 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
       "least-squares solution (J^T J)^-1 J^T, with variance 1/{} + 1/{:g} (replicas, and the specimens or runs "
       "the target is the mean of).\n\n"
       "The interval is t(0.975, replicas - 1) x sqrt(fit^2 + packing^2). It says nothing about model error: "
-      "if the model cannot reproduce the target at any parameters, the residual at the optimum shows it.\n\n",
+      "if the model cannot reproduce the target at any parameters, the residual at the optimum shows it.\n\n"
+      "The Jacobian is a forward difference. Its noise share is the part of each column that the replicas' own "
+      "differences put down to packing noise; the step is doubled from the local stage's (up to 0.2 of the box) "
+      "while that share is 0.25 or more, since a noisy column narrows the interval (by sqrt(1 - share)). At a "
+      "share of 1 or more the parameter is not identified; it is not converged when the Gauss-Newton step from "
+      "the estimate is longer than t x its packing standard error.\n\n",
       g(r.objective), g(r.objective_replica_sd), r.uncertainty_note, r.replicas, r.replicas, r.target_replicas);
   md += r.target_states_md + "## Plots\n\n";
   for (const std::string& p : plots) md += fmt::format("![{}]({})\n\n", p, p);

@@ -25,9 +25,10 @@ struct CalibrationReport {
   std::vector<std::string> parameter_names;
   std::vector<double> best, standard_errors;       // fit kind; NaN: not available
   std::vector<double> packing_standard_errors, interval_halfwidths;  // packing kind; 95 % interval
-  // Per parameter (none: not available): empty when identified, else the verdict and why
-  // ("not identified: ..." or "not converged: ...", Identification::text()).
+  // Per parameter (none: not available): empty when identified without notes, else the verdict,
+  // why and the notes (Identification::text(): "identified; ...", "not identified: ...", ...).
   std::vector<std::string> verdicts;
+  std::vector<double> jacobian_steps, jacobian_noise_shares;  // per parameter (empty: not available)
   int replicas = 0;
   double target_replicas = 1;
   std::vector<std::vector<double>> correlation;
