@@ -174,7 +174,7 @@ int calibrate_command(const CalibrateOptions& o, const std::string& command) {
   rep.standard_errors = unc.ok ? unc.standard_errors : none;
   rep.packing_standard_errors = unc.ok ? unc.packing_standard_errors : none;
   rep.interval_halfwidths = unc.ok ? unc.interval_halfwidths : none;
-  for (const Identification& id : unc.identification) rep.verdicts.push_back(id.identified() && id.notes.empty() ? "" : id.text());
+  for (const Identification& id : unc.identification) rep.verdicts.push_back({id.name(), id.reasons(), id.notes_text()});
   if (unc.ok) rep.jacobian_steps = unc.jacobian_steps, rep.jacobian_noise_shares = unc.jacobian_noise_shares;
   for (size_t i = 0; i < unc.identification.size(); ++i)
     if (!unc.identified(i))

@@ -365,7 +365,6 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
   }
   std::vector<double> u(p);
   for (size_t i = 0; i < p; ++i) u[i] = to_unit(pr.parameters[i], best[i]);
-  std::vector<double> curve_change_rms(p, NAN);  // of the residual vector, per unit of the normalised box
   const size_t reps = at_best.replica_residuals.size();
   out.jacobian_steps.assign(p, NAN);
   out.jacobian_noise_shares.assign(p, NAN);
@@ -392,9 +391,6 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
       for (size_t i = 0; i < m; ++i) J(i, j) = (ev.residuals[i] - at_best.residuals[i]) / h;
       out.jacobian_steps[j] = step;
       out.jacobian_noise_shares[j] = column_noise_share(at_best, ev, h, J.col(static_cast<Eigen::Index>(j)));
-      double change2 = 0;
-      for (size_t i = 0; i < m; ++i) change2 += (ev.residuals[i] - at_best.residuals[i]) * (ev.residuals[i] - at_best.residuals[i]);
-      curve_change_rms[j] = std::sqrt(change2 / static_cast<double>(m)) / step;
       if (!(out.jacobian_noise_shares[j] >= kJacobianNoiseShareLimit) || 2 * step > kMaxJacobianStep + 1e-12) break;
     }
   const Linearisation lin = linearise(J, at_best, pr.target_replicas);
@@ -424,11 +420,12 @@ ParameterUncertainty parameter_uncertainty(Objective& objective, const Calibrati
                                       "{:.5g}, so the fit may lie outside the box (widen it)",
                                       best[i] - hw, best[i] + hw, best[i] - hw < par.lower ? "lower" : "upper",
                                       best[i] - hw < par.lower ? par.lower : par.upper);
-    else if (!(curve_change_rms[i] > lin.noise_rms))
+    else if (const double moves = J.col(static_cast<Eigen::Index>(i)).norm() / std::sqrt(static_cast<double>(m)); !(moves > lin.noise_rms))
+      // The linearised curve's change across the whole box: the column's rms, per unit of the box.
       id.not_identified = fmt::format(
           "across the whole box the linearised curve moves by {:.3g} (rms of the normalised "
           "residuals), no more than the replicas' noise on the mean curve, {:.3g}",
-          curve_change_rms[i], lin.noise_rms);
+          moves, lin.noise_rms);
     else if (out.jacobian_noise_shares[i] >= 1)
       id.not_identified = fmt::format(
           "its finite-difference Jacobian, over a step of {:.2g} of the box, is no larger than the packing noise it carries "

@@ -82,7 +82,8 @@ struct ParameterUncertainty {
   // no larger than its noise and the parameter is not identified; below 1 the interval is narrowed
   // by sqrt(1 - s) (regression dilution), which is noted, not corrected.
   std::vector<double> jacobian_noise_shares, jacobian_steps;
-  // From the estimate to the minimum of the linearised problem, -(J^T J)^-1 J^T r0, physical units.
+  // From the estimate to the minimum of the linearised problem, -(J^T J)^-1 J^T r0, physical units,
+  // ending at the box's face if it would leave the box (a shorter step: the check errs towards "converged").
   // At a minimum it is the packing noise's draw, within t x the packing standard error 95 % of the
   // time; longer, the estimate is not the least-squares minimum and that parameter is "not converged".
   std::vector<double> newton_steps;

@@ -17,13 +17,26 @@ struct Identification {
     return !not_converged.empty() ? Verdict::not_converged : !not_identified.empty() ? Verdict::not_identified : Verdict::identified;
   }
   bool identified() const { return verdict() == Verdict::identified; }
+  const char* name() const {
+    return verdict() == Verdict::not_converged ? "not converged" : verdict() == Verdict::not_identified ? "not identified" : "identified";
+  }
+  // Why the verdict, after its name: "<why>" or "<why not converged>; not identified: <why>"; empty
+  // when identified.
+  std::string reasons() const {
+    if (not_converged.empty()) return not_identified;
+    return not_identified.empty() ? not_converged : not_converged + "; not identified: " + not_identified;
+  }
+  std::string notes_text() const {
+    std::string t;
+    for (const std::string& n : notes) t += (t.empty() ? "" : "; ") + n;
+    return t;
+  }
   // "identified", "not identified: <why>" or "not converged: <why>[; not identified: <why>]", then
   // the notes, joined by "; ".
   std::string text() const {
-    std::string t = not_converged.empty() ? "" : "not converged: " + not_converged;
-    if (!not_identified.empty()) t += (t.empty() ? "" : "; ") + ("not identified: " + not_identified);
-    if (t.empty()) t = "identified";
-    for (const std::string& n : notes) t += "; " + n;
+    std::string t = name();
+    if (const std::string r = reasons(); !r.empty()) t += ": " + r;
+    if (!notes.empty()) t += "; " + notes_text();
     return t;
   }
 };

@@ -83,12 +83,14 @@ std::vector<std::string> write_calibration_report(const std::string& dir_s, cons
   for (size_t i = 0; i < r.parameter_names.size(); ++i) {
     const std::string linear = g(r.best[i] - r.interval_halfwidths[i]) + " to " + g(r.best[i] + r.interval_halfwidths[i]);
     std::string interval = linear;
-    if (i >= r.verdicts.size()) interval = "not available";
-    else if (const std::string& v = r.verdicts[i]; v.rfind("identified; ", 0) == 0)  // identified, with notes
-      interval = linear + " (" + v.substr(12) + ")";
-    else if (!v.empty()) {  // the verdict first; the linearised numbers only beside it
-      const size_t colon = v.find(": ");
-      interval = colon == std::string::npos ? "**" + v + "** (" : "**" + v.substr(0, colon) + "** (" + v.substr(colon + 2) + "; ";
+    if (i >= r.verdicts.size()) {
+      interval = "not available";
+    } else if (const CalibrationReport::Verdict& v = r.verdicts[i]; v.name == "identified") {
+      if (!v.notes.empty()) interval += " (" + v.notes + ")";
+    } else {  // the verdict first; the linearised numbers only beside it
+      interval = "**" + v.name + "** (";
+      for (const std::string* part : {&v.reasons, &v.notes})
+        if (!part->empty()) interval += *part + "; ";
       interval += "the linearised interval would be " + linear + ")";
     }
     auto at = [&](const std::vector<double>& v) { return i < v.size() ? g(v[i]) : std::string("-"); };

@@ -25,9 +25,12 @@ struct CalibrationReport {
   std::vector<std::string> parameter_names;
   std::vector<double> best, standard_errors;       // fit kind; NaN: not available
   std::vector<double> packing_standard_errors, interval_halfwidths;  // packing kind; 95 % interval
-  // Per parameter (none: not available): empty when identified without notes, else the verdict,
-  // why and the notes (Identification::text(): "identified; ...", "not identified: ...", ...).
-  std::vector<std::string> verdicts;
+  // Per parameter (none: not available): the verdict's name ("identified", "not identified", "not
+  // converged"), why, and the notes (Identification's parts).
+  struct Verdict {
+    std::string name, reasons, notes;
+  };
+  std::vector<Verdict> verdicts;
   std::vector<double> jacobian_steps, jacobian_noise_shares;  // per parameter (empty: not available)
   int replicas = 0;
   double target_replicas = 1;
