@@ -38,6 +38,9 @@
 // instrumentation requests: for cache-miss counts per particle-step that do not depend on the
 // machine's noise (valgrind --tool=callgrind --cache-sim=yes --instr-atstart=no; natively the
 // requests do nothing). Prints one JSON line with the native rate.
+//
+// DEMCAL_SCALAR=1 in the environment switches the force stage's AVX2 pair kernel off, for every
+// mode: the scalar path, timed against the kernel (bench/ab_replay.py) with the same hashes.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -61,6 +64,7 @@
 #include "spec.hpp"
 #include "fouling.hpp"
 #include "triaxial.hpp"
+#include "linear_pairs_simd.hpp"
 #include "vec3.hpp"
 
 using namespace demcal;
@@ -349,6 +353,8 @@ int replay(const std::string& data_file, long warmup, long steps, bool resort) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* scalar = std::getenv("DEMCAL_SCALAR");
+  if (scalar && std::string(scalar) == "1") demcal::set_simd_pair_kernel(false);
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "dense" && (argc == 5 || argc == 6))
     return dense(std::atol(argv[2]), std::atol(argv[3]), argv[4], argc == 6 ? std::atoi(argv[5]) : 1);

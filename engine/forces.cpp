@@ -25,6 +25,7 @@
 #include "contact_linear.hpp"
 #include "contact_rolling.hpp"
 #include "engine.hpp"
+#include "linear_pairs_simd.hpp"
 #include "sphere_advance.hpp"
 
 namespace demcal {
@@ -158,6 +159,14 @@ constexpr uint32_t kPrefetchPairs = 32;
   __builtin_prefetch(&a.torque[ahead], 1);
 }
 
+// With the pairs computed ahead (the AVX2 kernel), only the partner's sums remain to fetch.
+[[gnu::always_inline]] inline void prefetch_partner_sums(const ForceArrays& a, uint32_t k) {
+  if (k + kPrefetchPairs >= a.pairs) return;
+  const uint32_t ahead = a.partner[k + kPrefetchPairs];
+  __builtin_prefetch(&a.force[ahead], 1);
+  __builtin_prefetch(&a.torque[ahead], 1);
+}
+
 // Listed pair k = (i, partner[k]): false when it does not touch (its history is then cleared);
 // else its forces, with its shear spring and rolling moment updated in their slots.
 // Forced inline: it is the inner loop's body, and GCC's size limit otherwise makes it a call (with
@@ -218,8 +227,46 @@ inline Vec3 wall_rolling_moments(const Law& law, const ForceArrays& a, size_t i)
   return total;
 }
 
+// Whether a pass may take the linear law's pairs from the AVX2 kernel (linear_pairs_simd.hpp):
+// spheres of one material, no rolling resistance, and a CPU that has it.
+template <class Law, bool kClasses>
+bool batched_pairs(const ForceArrays& a) {
+  if constexpr (std::is_same_v<Law, LinearContact> && !kClasses) return !a.rolling && simd_pair_kernel_enabled();
+  return false;
+}
+
+LinearPairInputs linear_pair_inputs(const LinearContact& law, const ForceArrays& a) {
+  return {a.pos, a.vel, a.ang, a.rad, a.partner, a.shear, a.pairs, law.law.young_pa, law.law.stiffness_ratio, a.tan_phi, a.dt};
+}
+
+// The rows from `first` whose pair slots fit one batch: returns the end row (first itself when row
+// `first` alone is longer than a batch), and when it has rows, the batch's pairs computed.
+size_t compute_batch(const LinearPairInputs& in, const ForceArrays& a, size_t first, size_t end_limit, PairBatch& batch) {
+  const uint32_t k0 = a.start[first];
+  size_t end = first;
+  while (end < end_limit && a.start[end + 1] - k0 <= kPairBatchSlots) ++end;
+  if (end == first) return first;
+  for (size_t r = first; r < end; ++r)
+    for (uint32_t k = a.start[r]; k < a.start[r + 1]; ++k) batch.row[k - k0] = static_cast<uint32_t>(r);
+  linear_pairs_avx2(in, k0, a.start[end] - k0, batch);
+  return end;
+}
+
+// Pair slot k's result from the batch that starts at slot k0; false when it does not touch.
+inline bool batched_result(const PairBatch& batch, uint32_t k0, uint32_t k, PairResult& c) {
+  const uint32_t b = k - k0;
+  if (!batch.touching[b]) return false;
+  c.force_on_i = {batch.force_on_i[0][b], batch.force_on_i[1][b], batch.force_on_i[2][b]};
+  c.torque_i = {batch.torque_i[0][b], batch.torque_i[1][b], batch.torque_i[2][b]};
+  c.torque_j = {batch.torque_j[0][b], batch.torque_j[1][b], batch.torque_j[2][b]};
+  c.normal_force_n = batch.normal_force_n[b];
+  return true;
+}
+
 // With advance_spheres, each free sphere is advanced once its row has completed its force (no later
-// row lists it), and the largest squared move is returned; else 0.
+// row lists it), and the largest squared move is returned; else 0. With the AVX2 kernel the pairs
+// of a run of rows are computed first and then added row by row, in the scalar loop's order: a
+// row's pairs read only spheres at or after its own, which no earlier row's advance has moved.
 template <class Law, bool kClasses>
 double scatter_pass(const Law& law, const Model& model, State& s, bool with_stats, bool advance_spheres) {
   const ForceArrays a(model, s);
@@ -229,12 +276,25 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   double max_disp2 = 0;
   ContactSums sums;
   for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
+  const bool batched = batched_pairs<Law, kClasses>(a);
+  PairBatch batch;
+  LinearPairInputs in{};
+  if constexpr (std::is_same_v<Law, LinearContact>) in = linear_pair_inputs(law, a);
+  size_t batch_end = 0;  // rows before it have their pairs in batch
+  uint32_t k0 = 0;
   for (size_t i = 0; i < a.n; ++i) {
+    if (batched && i >= batch_end) k0 = a.start[i], batch_end = compute_batch(in, a, i, a.n, batch);
+    const bool from_batch = i < batch_end;
     Vec3 fi{}, ti{};
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
-      prefetch_partner(a, k);
       PairResult c;
-      if (!pair_contact<Law, kClasses>(law, model, a, i, k, c)) continue;
+      if (from_batch) {
+        prefetch_partner_sums(a, k);
+        if (!batched_result(batch, k0, k, c)) continue;
+      } else {
+        prefetch_partner(a, k);
+        if (!pair_contact<Law, kClasses>(law, model, a, i, k, c)) continue;
+      }
       const uint32_t j = a.partner[k];
       fi += c.force_on_i;
       ti += c.torque_i;
@@ -276,6 +336,9 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
   const int blocks = model.threads;
   nl.block_wall_touchers.resize(static_cast<size_t>(blocks));
   std::vector<double> block_max_disp2(static_cast<size_t>(blocks), 0.0);
+  const bool batched = batched_pairs<Law, kClasses>(a);
+  LinearPairInputs in{};
+  if constexpr (std::is_same_v<Law, LinearContact>) in = linear_pair_inputs(law, a);
 
   // Pass 1: row blocks. A block's rows scatter into the block's own particles, except into gathered
   // ones (which rows of earlier blocks list), whose pair shares are buffered instead.
@@ -287,14 +350,26 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
     for (size_t i = first; i < end; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
     // The block's gathered particles, walked along with the rows.
     const uint32_t* next_gathered = std::lower_bound(nl.gathered.data(), nl.gathered.data() + nl.gathered.size(), first);
+    // As in scatter_pass: a row's pairs read only spheres that pass 1 advances after its row, or
+    // pass 2 (the gathered ones), so a run of rows may be computed before any is added.
+    PairBatch batch;
+    size_t batch_end = first;
+    uint32_t k0 = 0;
     for (size_t i = first; i < end; ++i) {
       const bool i_gathered = next_gathered != nl.gathered.data() + nl.gathered.size() && *next_gathered == i;
       if (i_gathered) ++next_gathered;
+      if (batched && i >= batch_end) k0 = a.start[i], batch_end = compute_batch(in, a, i, end, batch);
+      const bool from_batch = i < batch_end;
       Vec3 fi{}, ti{};
       for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
-        prefetch_partner(a, k);
         PairResult c;
-        touching[k] = pair_contact<Law, kClasses>(law, model, a, i, k, c);
+        if (from_batch) {
+          prefetch_partner_sums(a, k);
+          touching[k] = batched_result(batch, k0, k, c);
+        } else {
+          prefetch_partner(a, k);
+          touching[k] = pair_contact<Law, kClasses>(law, model, a, i, k, c);
+        }
         if (!touching[k]) continue;
         if (with_stats) pair_fn[k] = c.normal_force_n;
         fi += c.force_on_i;

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp test_hertz_mindlin.cpp test_parallel.cpp test_fouling.cpp test_materials.cpp test_fabric.cpp test_grain.cpp test_shear_box.cpp test_clump_library.cpp test_model_comparison.cpp test_condition_emulator.cpp)
+add_executable(demcal_tests test_contact.cpp test_dynamics.cpp test_protocol.cpp test_spec.cpp test_outputs.cpp test_study.cpp test_lab_curve.cpp test_calibration.cpp test_density.cpp test_rolling.cpp test_clump_shape.cpp test_rigid_rotation.cpp test_clumps.cpp test_bond.cpp test_asperities.cpp test_heap.cpp test_golden.cpp test_bayes.cpp test_hertz_mindlin.cpp test_parallel.cpp test_fouling.cpp test_materials.cpp test_fabric.cpp test_grain.cpp test_shear_box.cpp test_clump_library.cpp test_model_comparison.cpp test_condition_emulator.cpp test_pair_kernel.cpp)
 target_link_libraries(demcal_tests PRIVATE demcal_uq demcal_database demcal_reports demcal_calibrate OT GSL::gsl PkgConfig::XXHASH SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(demcal_tests PRIVATE DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 demcal_flags(demcal_tests)

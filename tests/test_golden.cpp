@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "heap.hpp"
+#include "linear_pairs_simd.hpp"
 #include "physics_id.hpp"
 #include "shear_box.hpp"
 #include "triaxial.hpp"
@@ -192,4 +193,20 @@ TEST(Golden, EveryThreadCountGivesThePinnedHashes) {
     const std::map<std::string, std::string> now = golden_runs(threads);
     for (const GoldenHash& g : kGoldenHashes) EXPECT_EQ(now.at(g.run), g.xxh3_128) << g.run << " at " << threads << " threads";
   }
+}
+
+// The force stage's AVX2 pair kernel (linear_pairs_simd.hpp) is chosen at run time, so a machine
+// without AVX2 takes the scalar path: both must give the pinned bits. On a machine without AVX2
+// the tests above already ran the scalar path.
+TEST(Golden, TheScalarPairPathGivesThePinnedHashes) {
+  if (!simd_pair_kernel_enabled()) GTEST_SKIP() << "no AVX2 here: the tests above ran the scalar path";
+  set_simd_pair_kernel(false);
+  std::string changed;
+  for (int threads : {1, 2}) {
+    const std::map<std::string, std::string> now = golden_runs(threads);
+    for (const GoldenHash& g : kGoldenHashes)
+      if (now.at(g.run) != g.xxh3_128) changed += " " + std::string(g.run) + " at " + std::to_string(threads) + " threads";
+  }
+  set_simd_pair_kernel(true);
+  EXPECT_TRUE(changed.empty()) << "the scalar pair path differs from the pinned hashes:" << changed;
 }
