@@ -39,8 +39,9 @@
 // machine's noise (valgrind --tool=callgrind --cache-sim=yes --instr-atstart=no; natively the
 // requests do nothing). Prints one JSON line with the native rate.
 //
-// DEMCAL_SCALAR=1 in the environment switches the force stage's AVX2 pair kernel off, for every
-// mode: the scalar path, timed against the kernel (bench/ab_replay.py) with the same hashes.
+// DEMCAL_PAIR_KERNEL=scalar|avx2|avx512 in the environment chooses the force stage's pair kernel
+// (default: the widest the CPU has), for every mode, so that the kernels can be timed against each
+// other (bench/ab_replay.py) with the same hashes. The JSON line names the kernel.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -164,13 +165,13 @@ int dense(long n, long steps, const std::string& data_file, int threads) {
   const Timing t = time_steps(model, s, steps);
   const double rss = peak_rss_bytes();
   std::printf(
-      "{\"engine\": \"demcal\", \"threads\": %d, \"state_hash\": \"%016llx\", \"particles\": %zu, \"steps\": %ld, "
+      "{\"engine\": \"demcal\", \"pair_kernel\": \"%s\", \"threads\": %d, \"state_hash\": \"%016llx\", \"particles\": %zu, \"steps\": %ld, "
       "\"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"best_chunk_particle_steps_per_s\": %.4g, "
       "\"coordination\": %.3f, \"pairs_listed\": %zu, \"rebuilds\": %ld, \"dt_s\": %.6g, \"skin_m\": %.4g, "
       "\"peak_rss_bytes\": %.0f, \"rss_bytes_per_particle\": %.0f, "
       "\"walls_m\": [%.17g, %.17g, %.17g, %.17g, %.17g, %.17g], \"young_pa\": %.6g, \"mean_radius_m\": %.6g, "
       "\"stage_seconds\": {\"neighbors\": %.4f, \"forces\": %.4f, \"walls\": %.4f, \"integrate\": %.4f}}\n",
-      threads, state_hash(s), s.size(), steps, t.seconds, t.rate, t.best_chunk_rate, coordination,
+      demcal::pair_kernel_name(demcal::pair_kernel()), threads, state_hash(s), s.size(), steps, t.seconds, t.rate, t.best_chunk_rate, coordination,
       s.neighbors.partner.size(), t.rebuilds, model.dt_s, model.skin_m, rss, rss / s.size(), s.walls.position_m[0],
       s.walls.position_m[1], s.walls.position_m[2], s.walls.position_m[3], s.walls.position_m[4], s.walls.position_m[5],
       model.law.young_pa, 0.5 * spec.sizes.diameter_m, t.stages.neighbors, t.stages.forces, t.stages.walls,
@@ -342,10 +343,10 @@ int replay(const std::string& data_file, long warmup, long steps, bool resort) {
   CALLGRIND_STOP_INSTRUMENTATION;
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   step(model, s, true);
-  std::printf("{\"engine\": \"demcal\", \"mode\": \"replay\", \"particles\": %zu, \"warmup\": %ld, \"steps\": %ld, "
+  std::printf("{\"engine\": \"demcal\", \"pair_kernel\": \"%s\", \"mode\": \"replay\", \"particles\": %zu, \"warmup\": %ld, \"steps\": %ld, "
               "\"pairs_listed\": %zu, \"coordination\": %.3f, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, "
               "\"state_hash\": \"%016llx\"}\n",
-              s.size(), warmup, steps, s.neighbors.partner.size(), coordination_number(s), seconds,
+              demcal::pair_kernel_name(demcal::pair_kernel()), s.size(), warmup, steps, s.neighbors.partner.size(), coordination_number(s), seconds,
               static_cast<double>(s.size()) * steps / seconds, state_hash(s));
   return 0;
 }
@@ -353,8 +354,16 @@ int replay(const std::string& data_file, long warmup, long steps, bool resort) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* scalar = std::getenv("DEMCAL_SCALAR");
-  if (scalar && std::string(scalar) == "1") demcal::set_simd_pair_kernel(false);
+  if (const char* kernel = std::getenv("DEMCAL_PAIR_KERNEL")) {
+    const std::string name = kernel;
+    bool known = false;
+    for (demcal::PairKernel k : {demcal::PairKernel::scalar, demcal::PairKernel::avx2, demcal::PairKernel::avx512})
+      if (name == demcal::pair_kernel_name(k)) demcal::set_pair_kernel(k), known = true;
+    if (!known) {
+      std::fprintf(stderr, "DEMCAL_PAIR_KERNEL=%s: expected scalar, avx2 or avx512\n", kernel);
+      return 2;
+    }
+  }
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "dense" && (argc == 5 || argc == 6))
     return dense(std::atol(argv[2]), std::atol(argv[3]), argv[4], argc == 6 ? std::atoi(argv[5]) : 1);

@@ -159,7 +159,7 @@ constexpr uint32_t kPrefetchPairs = 32;
   __builtin_prefetch(&a.torque[ahead], 1);
 }
 
-// With the pairs computed ahead (the AVX2 kernel), only the partner's sums remain to fetch.
+// With the pairs computed ahead (a SIMD kernel), only the partner's sums remain to fetch.
 [[gnu::always_inline]] inline void prefetch_partner_sums(const ForceArrays& a, uint32_t k) {
   if (k + kPrefetchPairs >= a.pairs) return;
   const uint32_t ahead = a.partner[k + kPrefetchPairs];
@@ -227,11 +227,11 @@ inline Vec3 wall_rolling_moments(const Law& law, const ForceArrays& a, size_t i)
   return total;
 }
 
-// Whether a pass may take the linear law's pairs from the AVX2 kernel (linear_pairs_simd.hpp):
-// spheres of one material, no rolling resistance, and a CPU that has it.
+// Whether a pass may take the linear law's pairs from a SIMD kernel (linear_pairs_simd.hpp):
+// spheres of one material, no rolling resistance, and a kernel in use.
 template <class Law, bool kClasses>
 bool batched_pairs(const ForceArrays& a) {
-  if constexpr (std::is_same_v<Law, LinearContact> && !kClasses) return !a.rolling && simd_pair_kernel_enabled();
+  if constexpr (std::is_same_v<Law, LinearContact> && !kClasses) return !a.rolling && pair_kernel() != PairKernel::scalar;
   return false;
 }
 
@@ -248,7 +248,7 @@ size_t compute_batch(const LinearPairInputs& in, const ForceArrays& a, size_t fi
   if (end == first) return first;
   for (size_t r = first; r < end; ++r)
     for (uint32_t k = a.start[r]; k < a.start[r + 1]; ++k) batch.row[k - k0] = static_cast<uint32_t>(r);
-  linear_pairs_avx2(in, k0, a.start[end] - k0, batch);
+  linear_pairs(in, k0, a.start[end] - k0, batch);
   return end;
 }
 
@@ -264,7 +264,7 @@ inline bool batched_result(const PairBatch& batch, uint32_t k0, uint32_t k, Pair
 }
 
 // With advance_spheres, each free sphere is advanced once its row has completed its force (no later
-// row lists it), and the largest squared move is returned; else 0. With the AVX2 kernel the pairs
+// row lists it), and the largest squared move is returned; else 0. With a SIMD kernel the pairs
 // of a run of rows are computed first and then added row by row, in the scalar loop's order: a
 // row's pairs read only spheres at or after its own, which no earlier row's advance has moved.
 template <class Law, bool kClasses>
@@ -309,7 +309,7 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
     }
     a.force[i] += fi;
     a.torque[i] += ti;
-    if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(max_disp2, advance(i));
+    if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(max_disp2, batched ? advance_sphere_simd(advance, i) : advance(i));
   }
   sums.store(s, with_stats);
   return max_disp2;
@@ -393,7 +393,7 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
       } else {
         a.force[i] += fi;
         a.torque[i] += ti;
-        if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(block_max_disp2[static_cast<size_t>(b)], advance(i));
+        if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(block_max_disp2[static_cast<size_t>(b)], batched ? advance_sphere_simd(advance, i) : advance(i));
       }
     }
   }
@@ -418,7 +418,7 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
       }
       a.force[j] = f + a.force[j];
       a.torque[j] = t + a.torque[j];
-      if (advance_spheres && (!clumped || s.clump_of[j] < 0)) take_max(thread_max, advance(j));
+      if (advance_spheres && (!clumped || s.clump_of[j] < 0)) take_max(thread_max, batched ? advance_sphere_simd(advance, j) : advance(j));
     }
 #pragma omp critical(demcal_force_stage_max)
     take_max(max_disp2, thread_max);

@@ -1,10 +1,16 @@
-// AVX2 kernel of the linear law over listed pairs (linear_pairs_simd.hpp). Compiled for any x86-64:
-// only the functions marked target("avx2") use the instructions, and the force stage calls them
-// only after the CPU said it has them. No fused multiply-add anywhere (AVX2 does not imply FMA, and
-// the build has -ffp-contract=off), so each lane rounds as the scalar code does.
+// SIMD kernels of the linear law over listed pairs (linear_pairs_simd.hpp). Compiled for any
+// x86-64: only the code inside a target region uses its instructions, and the force stage reaches
+// it only after the CPU said it has them. The group arithmetic is written once
+// (linear_pairs_lanes.inc) on lane operations defined per instruction set below. No fused
+// multiply-add anywhere (the build has -ffp-contract=off and no intrinsic here fuses), so each lane
+// rounds as the scalar code does.
 #include "linear_pairs_simd.hpp"
 
 #include <atomic>
+#include <stdexcept>
+#include <string>
+
+#include "sphere_advance.hpp"
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -13,156 +19,194 @@
 namespace demcal {
 
 namespace {
-bool cpu_has_avx2() {
+PairKernel detect_best() {
 #if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
+  if (__builtin_cpu_supports("avx512f")) return PairKernel::avx512;
+  if (__builtin_cpu_supports("avx2")) return PairKernel::avx2;
 #endif
+  return PairKernel::scalar;
 }
-std::atomic<bool> kernel_on{cpu_has_avx2()};
+const PairKernel kBest = detect_best();
+std::atomic<PairKernel> active{kBest};
 }  // namespace
 
-bool simd_pair_kernel_enabled() { return kernel_on.load(std::memory_order_relaxed); }
-void set_simd_pair_kernel(bool on) { kernel_on.store(on && cpu_has_avx2(), std::memory_order_relaxed); }
+const char* pair_kernel_name(PairKernel k) {
+  switch (k) {
+    case PairKernel::scalar: return "scalar";
+    case PairKernel::avx2: return "avx2";
+    case PairKernel::avx512: return "avx512";
+  }
+  return "?";
+}
+
+PairKernel best_pair_kernel() { return kBest; }
+PairKernel pair_kernel() { return active.load(std::memory_order_relaxed); }
+
+void set_pair_kernel(PairKernel k) {
+  if (static_cast<int>(k) > static_cast<int>(kBest))
+    throw std::invalid_argument(std::string("pair kernel ") + pair_kernel_name(k) + " needs instructions this CPU lacks (best: " +
+                                pair_kernel_name(kBest) + ")");
+  active.store(k, std::memory_order_relaxed);
+}
 
 #if defined(__x86_64__)
-namespace {
 
-#define DEMCAL_AVX2 __attribute__((target("avx2"), always_inline)) inline
+#define DEMCAL_LANES inline __attribute__((always_inline))
 
-struct V3 {
-  __m256d x, y, z;
-};
-
-DEMCAL_AVX2 __m256d add(__m256d a, __m256d b) { return _mm256_add_pd(a, b); }
-DEMCAL_AVX2 __m256d sub(__m256d a, __m256d b) { return _mm256_sub_pd(a, b); }
-DEMCAL_AVX2 __m256d mul(__m256d a, __m256d b) { return _mm256_mul_pd(a, b); }
-DEMCAL_AVX2 V3 add(V3 a, V3 b) { return {add(a.x, b.x), add(a.y, b.y), add(a.z, b.z)}; }
-DEMCAL_AVX2 V3 sub(V3 a, V3 b) { return {sub(a.x, b.x), sub(a.y, b.y), sub(a.z, b.z)}; }
-DEMCAL_AVX2 V3 scale(__m256d s, V3 a) { return {mul(s, a.x), mul(s, a.y), mul(s, a.z)}; }
-// (a.x b.x + a.y b.y) + a.z b.z, as vec3.hpp's dot.
-DEMCAL_AVX2 __m256d dot(V3 a, V3 b) { return add(add(mul(a.x, b.x), mul(a.y, b.y)), mul(a.z, b.z)); }
-DEMCAL_AVX2 V3 cross(V3 a, V3 b) {
-  return {sub(mul(a.y, b.z), mul(a.z, b.y)), sub(mul(a.z, b.x), mul(a.x, b.z)), sub(mul(a.x, b.y), mul(a.y, b.x))};
-}
-
-// Four Vec3 at indices idx[0..3] as x, y and z across the lanes (a masked load reads no byte past
-// the third double, so the last element of an array is safe).
-DEMCAL_AVX2 V3 load(const Vec3* base, const uint32_t idx[4]) {
-  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
-  const __m256d r0 = _mm256_maskload_pd(&base[idx[0]].x, xyz), r1 = _mm256_maskload_pd(&base[idx[1]].x, xyz);
-  const __m256d r2 = _mm256_maskload_pd(&base[idx[2]].x, xyz), r3 = _mm256_maskload_pd(&base[idx[3]].x, xyz);
-  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-  return {_mm256_permute2f128_pd(t0, t2, 0x20), _mm256_permute2f128_pd(t1, t3, 0x20), _mm256_permute2f128_pd(t0, t2, 0x31)};
-}
-
-// The inverse of load, for the lanes below `lanes` only.
-DEMCAL_AVX2 void store(Vec3* base, const uint32_t idx[4], V3 v, uint32_t lanes) {
-  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
-  const __m256d t0 = _mm256_unpacklo_pd(v.x, v.y), t1 = _mm256_unpackhi_pd(v.x, v.y);
-  const __m256d t2 = _mm256_unpacklo_pd(v.z, v.z), t3 = _mm256_unpackhi_pd(v.z, v.z);
-  const __m256d r[4] = {_mm256_permute2f128_pd(t0, t2, 0x20), _mm256_permute2f128_pd(t1, t3, 0x20),
-                        _mm256_permute2f128_pd(t0, t2, 0x31), _mm256_permute2f128_pd(t1, t3, 0x31)};
-  for (uint32_t l = 0; l < lanes; ++l) _mm256_maskstore_pd(&base[idx[l]].x, xyz, r[l]);
-}
-
-DEMCAL_AVX2 __m256d gather(const double* base, const uint32_t idx[4]) {
+// ---- AVX2: four lanes, masks as all-ones lanes.
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2_lanes {
+constexpr uint32_t kLanes = 4;
+using D = __m256d;
+using M = __m256d;
+DEMCAL_LANES D add(D a, D b) { return _mm256_add_pd(a, b); }
+DEMCAL_LANES D sub(D a, D b) { return _mm256_sub_pd(a, b); }
+DEMCAL_LANES D mul(D a, D b) { return _mm256_mul_pd(a, b); }
+DEMCAL_LANES D div(D a, D b) { return _mm256_div_pd(a, b); }
+DEMCAL_LANES D sqrt(D a) { return _mm256_sqrt_pd(a); }
+DEMCAL_LANES D set1(double x) { return _mm256_set1_pd(x); }
+DEMCAL_LANES D negate(D a) { return _mm256_xor_pd(a, _mm256_set1_pd(-0.0)); }  // the sign bit, as scalar -x
+DEMCAL_LANES M not_greater_equal(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NGE_UQ); }
+DEMCAL_LANES M greater(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
+DEMCAL_LANES M equal(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_EQ_OQ); }
+DEMCAL_LANES M both(M a, M b) { return _mm256_and_pd(a, b); }
+DEMCAL_LANES D select(M m, D if_false, D if_true) { return _mm256_blendv_pd(if_false, if_true, m); }
+DEMCAL_LANES D keep(M m, D a) { return _mm256_and_pd(a, m); }  // a where m, else +0
+DEMCAL_LANES uint32_t lane_bits(M m) { return static_cast<uint32_t>(_mm256_movemask_pd(m)); }
+DEMCAL_LANES void put(double* out, D v) { _mm256_store_pd(out, v); }
+DEMCAL_LANES D load_d(const double* base, const uint32_t* idx) {
   return _mm256_setr_pd(base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]]);
 }
-
-DEMCAL_AVX2 void put(double* out, __m256d v) { _mm256_store_pd(out, v); }
-
-// One group of four slots, lanes of them real (the rest repeat the last real slot and store no
-// spring). Lane by lane this is pair_contact's linear path: linear_pair_force, update_shear_force,
-// pair_result.
-__attribute__((target("avx2"))) void group(const LinearPairInputs& in, const uint32_t k[4], const uint32_t i[4],
-                                           uint32_t lanes, PairBatch& out, uint32_t at) {
-  uint32_t j[4];
-  for (int l = 0; l < 4; ++l) j[l] = in.partner[k[l]];
-  const V3 pi = load(in.pos, i), pj = load(in.pos, j);
-  const __m256d ri = gather(in.rad, i), rj = gather(in.rad, j);
-  const V3 d = sub(pj, pi);
-  const __m256d rr = add(ri, rj);
-  const __m256d dist2 = dot(d, d);
-  // Touching unless dist2 >= rr^2, as the scalar test (a NaN distance counts as touching there too).
-  const __m256d touch = _mm256_cmp_pd(dist2, mul(rr, rr), _CMP_NGE_UQ);
-  const V3 old_shear = load(in.shear, k);
-
-  const __m256d dist = _mm256_sqrt_pd(dist2);
-  const __m256d kn = _mm256_div_pd(mul(mul(mul(_mm256_set1_pd(2.0), _mm256_set1_pd(in.young_pa)), ri), rj), add(ri, rj));
-  const __m256d ks = mul(_mm256_set1_pd(in.stiffness_ratio), kn);
-  const V3 n = scale(_mm256_div_pd(_mm256_set1_pd(1.0), dist), d);
-  const __m256d overlap = sub(add(ri, rj), dist);
-  const __m256d fn = mul(kn, overlap);
-
-  // update_shear_force: onto the contact plane, the twist, the increment, the Coulomb cap.
-  const V3 wi = load(in.ang, i), wj = load(in.ang, j);
-  const __m256d dt = _mm256_set1_pd(in.dt);
-  V3 s = sub(old_shear, scale(dot(old_shear, n), n));
-  const V3 twist = scale(mul(mul(_mm256_set1_pd(0.5), dt), dot(n, add(wi, wj))), n);
-  s = sub(s, cross(s, twist));
-  const __m256d sign = _mm256_set1_pd(-0.0);
-  const V3 vi = load(in.vel, i), vj = load(in.vel, j);
-  const V3 vrel = sub(add(vj, cross(wj, scale(_mm256_xor_pd(rj, sign), n))), add(vi, cross(wi, scale(ri, n))));
-  const V3 vt = sub(vrel, scale(dot(vrel, n), n));
-  s = sub(s, scale(mul(ks, dt), vt));
-  const __m256d max_fs = mul(fn, _mm256_set1_pd(in.tan_phi));
-  const __m256d fs2 = dot(s, s);
-  const __m256d capped = _mm256_cmp_pd(fs2, mul(max_fs, max_fs), _CMP_GT_OQ);
-  const V3 s_cap = scale(_mm256_div_pd(max_fs, _mm256_sqrt_pd(fs2)), s);
-  s = {_mm256_blendv_pd(s.x, s_cap.x, capped), _mm256_blendv_pd(s.y, s_cap.y, capped), _mm256_blendv_pd(s.z, s_cap.z, capped)};
-
-  // A pair that does not touch loses its spring, written only if it had one (so a -0 stays -0).
-  const __m256d zero = _mm256_setzero_pd();
-  const __m256d had_none = _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(old_shear.x, zero, _CMP_EQ_OQ), _mm256_cmp_pd(old_shear.y, zero, _CMP_EQ_OQ)),
-                                         _mm256_cmp_pd(old_shear.z, zero, _CMP_EQ_OQ));
-  const V3 kept = {_mm256_and_pd(old_shear.x, had_none), _mm256_and_pd(old_shear.y, had_none), _mm256_and_pd(old_shear.z, had_none)};
-  const V3 new_shear = {_mm256_blendv_pd(kept.x, s.x, touch), _mm256_blendv_pd(kept.y, s.y, touch), _mm256_blendv_pd(kept.z, s.z, touch)};
-  store(in.shear, k, new_shear, lanes);
-
-  // pair_result: the force on i, and the torques with lever arms R - overlap/2.
-  const V3 f = sub(scale(_mm256_xor_pd(fn, sign), n), s);
-  const V3 nf = cross(n, f);
-  const __m256d half_overlap = mul(_mm256_set1_pd(0.5), overlap);
-  const V3 ti = scale(sub(ri, half_overlap), nf), tj = scale(sub(rj, half_overlap), nf);
-  put(&out.force_on_i[0][at], f.x), put(&out.force_on_i[1][at], f.y), put(&out.force_on_i[2][at], f.z);
-  put(&out.torque_i[0][at], ti.x), put(&out.torque_i[1][at], ti.y), put(&out.torque_i[2][at], ti.z);
-  put(&out.torque_j[0][at], tj.x), put(&out.torque_j[1][at], tj.y), put(&out.torque_j[2][at], tj.z);
-  put(&out.normal_force_n[at], fn);
-  const int touching = _mm256_movemask_pd(touch);
-  for (int l = 0; l < 4; ++l) out.touching[at + l] = static_cast<uint8_t>((touching >> l) & 1);
+// Four Vec3 at idx[] as x, y and z across the lanes; a masked load reads no byte past the third
+// double, so the last element of an array is safe.
+DEMCAL_LANES void load_rows(const Vec3* base, const uint32_t* idx, D& x, D& y, D& z) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
+  const D r0 = _mm256_maskload_pd(&base[idx[0]].x, xyz), r1 = _mm256_maskload_pd(&base[idx[1]].x, xyz);
+  const D r2 = _mm256_maskload_pd(&base[idx[2]].x, xyz), r3 = _mm256_maskload_pd(&base[idx[3]].x, xyz);
+  const D t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+  const D t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  x = _mm256_permute2f128_pd(t0, t2, 0x20), y = _mm256_permute2f128_pd(t1, t3, 0x20), z = _mm256_permute2f128_pd(t0, t2, 0x31);
 }
+// The inverse, for the lanes below `lanes` only.
+DEMCAL_LANES void store_rows(Vec3* base, const uint32_t* idx, D x, D y, D z, uint32_t lanes) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
+  const D t0 = _mm256_unpacklo_pd(x, y), t1 = _mm256_unpackhi_pd(x, y);
+  const D t2 = _mm256_unpacklo_pd(z, z), t3 = _mm256_unpackhi_pd(z, z);
+  const D r[4] = {_mm256_permute2f128_pd(t0, t2, 0x20), _mm256_permute2f128_pd(t1, t3, 0x20),
+                  _mm256_permute2f128_pd(t0, t2, 0x31), _mm256_permute2f128_pd(t1, t3, 0x31)};
+  for (uint32_t l = 0; l < lanes; ++l) _mm256_maskstore_pd(&base[idx[l]].x, xyz, r[l]);
+}
+#define DEMCAL_LOAD_V3 V3 v; load_rows(base, idx, v.x, v.y, v.z); return v;
+#define DEMCAL_STORE_V3 store_rows(base, idx, v.x, v.y, v.z, lanes);
+#include "linear_pairs_lanes.inc"
 
-}  // namespace
+// SphereAdvance::operator() with x, y and z in three lanes.
+DEMCAL_LANES D load3(const Vec3& v) { return _mm256_set_m128d(_mm_load_sd(&v.z), _mm_loadu_pd(&v.x)); }
+DEMCAL_LANES void store3(Vec3& v, D x) {
+  _mm_storeu_pd(&v.x, _mm256_castpd256_pd128(x));
+  _mm_store_sd(&v.z, _mm256_extractf128_pd(x, 1));
+}
+// damp() of sphere_advance.hpp: acc *= 1 - lambda sign(acc (vel + half_dt acc)), the sign +1, -1
+// or 0 (0 for NaN) as (x > 0) - (x < 0) gives it.
+DEMCAL_LANES D damp(D acc, D vel, D lambda, D half_dt) {
+  const D x = mul(acc, add(vel, mul(half_dt, acc)));
+  const D one = set1(1.0), zero = set1(0.0);
+  const D sign = sub(_mm256_and_pd(greater(x, zero), one), _mm256_and_pd(_mm256_cmp_pd(x, zero, _CMP_LT_OQ), one));
+  return mul(acc, sub(one, mul(lambda, sign)));
+}
+double advance(const SphereAdvance& s, size_t i) {
+  const D dt = set1(s.dt), half_dt = set1(s.half_dt), lambda = set1(s.lambda);
+  D a = mul(set1(s.inv_mass[i]), load3(s.force[i]));
+  if (s.gravity && s.inv_mass[i] != 0.0) a = add(a, _mm256_setr_pd(s.g.x, s.g.y, s.g.z, 0.0));
+  D vel = load3(s.vel[i]);
+  a = damp(a, vel, lambda, half_dt);
+  vel = add(vel, mul(dt, a));
+  store3(s.vel[i], vel);
+  const D pos = add(load3(s.pos[i]), mul(dt, vel));
+  store3(s.pos[i], pos);
+  const D ang = load3(s.ang[i]);
+  const D alpha = damp(mul(set1(s.inv_inertia[i]), load3(s.torque[i])), ang, lambda, half_dt);
+  store3(s.ang[i], add(ang, mul(dt, alpha)));
+  alignas(32) double d2[4];
+  const D d = sub(pos, load3(s.at_build[i]));
+  _mm256_store_pd(d2, mul(d, d));
+  return (d2[0] + d2[1]) + d2[2];
+}
+}  // namespace avx2_lanes
+#pragma GCC pop_options
 
-// Groups start at multiples of four from `at` = 0, so the outputs' stores are aligned.
-__attribute__((target("avx2"))) void linear_pairs_avx2(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
-  constexpr uint32_t kPrefetchPairs = 32;  // as the scalar loop (forces.cpp)
-  for (uint32_t at = 0; at < count; at += 4) {
-    const uint32_t lanes = count - at < 4 ? count - at : 4;
-    uint32_t k[4], i[4];
-    for (uint32_t l = 0; l < 4; ++l) {
-      const uint32_t real = l < lanes ? l : lanes - 1;
-      k[l] = k0 + at + real;
-      i[l] = out.row[at + real];
-    }
-    if (k0 + at + kPrefetchPairs + 3 < in.pairs) {
-      for (uint32_t l = 0; l < 4; ++l) {
-        const uint32_t ahead = in.partner[k0 + at + kPrefetchPairs + l];
-        __builtin_prefetch(&in.pos[ahead]);
-        __builtin_prefetch(&in.rad[ahead]);
-        __builtin_prefetch(&in.vel[ahead]);
-        __builtin_prefetch(&in.ang[ahead]);
-      }
-    }
-    group(in, k, i, lanes, out, at);
+// ---- AVX-512: eight lanes, masks as bits.
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+namespace avx512_lanes {
+constexpr uint32_t kLanes = 8;
+using D = __m512d;
+using M = __mmask8;
+DEMCAL_LANES D add(D a, D b) { return _mm512_add_pd(a, b); }
+DEMCAL_LANES D sub(D a, D b) { return _mm512_sub_pd(a, b); }
+DEMCAL_LANES D mul(D a, D b) { return _mm512_mul_pd(a, b); }
+DEMCAL_LANES D div(D a, D b) { return _mm512_div_pd(a, b); }
+DEMCAL_LANES D sqrt(D a) { return _mm512_sqrt_pd(a); }
+DEMCAL_LANES D set1(double x) { return _mm512_set1_pd(x); }
+DEMCAL_LANES D negate(D a) {  // the sign bit, as scalar -x
+  return _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ull))));
+}
+DEMCAL_LANES M not_greater_equal(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_NGE_UQ); }
+DEMCAL_LANES M greater(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
+DEMCAL_LANES M equal(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_EQ_OQ); }
+DEMCAL_LANES M both(M a, M b) { return static_cast<M>(a & b); }
+DEMCAL_LANES D select(M m, D if_false, D if_true) { return _mm512_mask_blend_pd(m, if_false, if_true); }
+DEMCAL_LANES D keep(M m, D a) { return _mm512_maskz_mov_pd(m, a); }
+DEMCAL_LANES uint32_t lane_bits(M m) { return m; }
+DEMCAL_LANES void put(double* out, D v) { _mm512_store_pd(out, v); }
+DEMCAL_LANES D load_d(const double* base, const uint32_t* idx) {
+  return _mm512_setr_pd(base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]], base[idx[4]], base[idx[5]], base[idx[6]], base[idx[7]]);
+}
+// Eight Vec3 at idx[] as x, y and z across the lanes: eight masked loads of x, y, z (no byte past
+// the third double), paired into four registers, then transposed.
+DEMCAL_LANES void load_rows(const Vec3* base, const uint32_t* idx, D& x, D& y, D& z) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
+  D r[4];
+  for (int q = 0; q < 4; ++q)
+    r[q] = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_maskload_pd(&base[idx[q]].x, xyz)), _mm256_maskload_pd(&base[idx[q + 4]].x, xyz), 1);
+  // r[q] = rows q and q + 4. Within each 128-bit lane: t0 (x, x | z, z) of rows 0, 1; t1 (y, y | w, w).
+  const D t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]);
+  const D t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]);
+  const __m512i first = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13), second = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  x = _mm512_permutex2var_pd(t0, first, t2);
+  y = _mm512_permutex2var_pd(t1, first, t3);
+  z = _mm512_permutex2var_pd(t0, second, t2);
+}
+// The inverse, for the lanes below `lanes` only.
+DEMCAL_LANES void store_rows(Vec3* base, const uint32_t* idx, D x, D y, D z, uint32_t lanes) {
+  const __m256i xyz = _mm256_setr_epi64x(-1, -1, -1, 0);
+  const D a = _mm512_unpacklo_pd(x, y), b = _mm512_unpackhi_pd(x, y);  // rows 0, 2, 4, 6 and 1, 3, 5, 7: (x, y)
+  const D c = _mm512_unpacklo_pd(z, z), d = _mm512_unpackhi_pd(z, z);  // the same rows: (z, z)
+  const __m512i low = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11), high = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+  const D rows[4] = {_mm512_permutex2var_pd(a, low, c), _mm512_permutex2var_pd(b, low, d),    // rows 0, 2 and 1, 3
+                     _mm512_permutex2var_pd(a, high, c), _mm512_permutex2var_pd(b, high, d)};  // rows 4, 6 and 5, 7
+  for (uint32_t l = 0; l < lanes; ++l) {
+    const D& pair = rows[(l / 4) * 2 + (l % 2)];
+    const __m256d row = (l / 2) % 2 == 0 ? _mm512_castpd512_pd256(pair) : _mm512_extractf64x4_pd(pair, 1);
+    _mm256_maskstore_pd(&base[idx[l]].x, xyz, row);
   }
 }
+#define DEMCAL_LOAD_V3 V3 v; load_rows(base, idx, v.x, v.y, v.z); return v;
+#define DEMCAL_STORE_V3 store_rows(base, idx, v.x, v.y, v.z, lanes);
+#include "linear_pairs_lanes.inc"
+}  // namespace avx512_lanes
+#pragma GCC pop_options
+
+void linear_pairs(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
+  if (pair_kernel() == PairKernel::avx512) avx512_lanes::pairs(in, k0, count, out);
+  else avx2_lanes::pairs(in, k0, count, out);
+}
+double advance_sphere_simd(const SphereAdvance& advance, size_t i) { return avx2_lanes::advance(advance, i); }
 
 #else
-void linear_pairs_avx2(const LinearPairInputs&, uint32_t, uint32_t, PairBatch&) {}
+void linear_pairs(const LinearPairInputs&, uint32_t, uint32_t, PairBatch&) { throw std::logic_error("no SIMD pair kernel on this CPU"); }
+double advance_sphere_simd(const SphereAdvance&, size_t) { throw std::logic_error("no SIMD pair kernel on this CPU"); }
 #endif
 
 }  // namespace demcal

@@ -1,15 +1,18 @@
 #pragma once
-// The linear law's listed pairs four at a time (AVX2), for spheres of one material without rolling
-// resistance: the force stage's commonest case. Each lane does the operations of
-// linear_pair_force and pair_result (contact_linear.hpp, contact_kinematics.hpp) in the same order,
-// without fused multiply-adds, so every pair's forces and spring carry the scalar code's bits; the
-// force stage then adds them in its own order (forces.cpp). A binary built for any x86-64 chooses
-// this kernel at run time, only where the CPU has AVX2.
+// The linear law's listed pairs several at a time (AVX2: four, AVX-512: eight), for spheres of one
+// material without rolling resistance: the force stage's commonest case. Each lane does the
+// operations of linear_pair_force and pair_result (contact_linear.hpp, contact_kinematics.hpp) in
+// the same order, without fused multiply-adds, so every pair's forces and spring carry the scalar
+// code's bits; the force stage then adds them in its own order (forces.cpp). A binary built for any
+// x86-64 chooses the widest kernel the CPU has, at run time.
+#include <cstddef>
 #include <cstdint>
 
 #include "vec3.hpp"
 
 namespace demcal {
+
+struct SphereAdvance;  // sphere_advance.hpp
 
 // What the kernel reads, taken from the State and the Model's law.
 struct LinearPairInputs {
@@ -24,26 +27,34 @@ struct LinearPairInputs {
 };
 
 // The results of a batch of consecutive pair slots [k0, k0 + count), index k - k0. row[k - k0] is
-// the slot's sphere i; the caller fills it. Room for kPairBatchSlots plus a partial group of four.
+// the slot's sphere i; the caller fills it. Room for kPairBatchSlots plus a partial group.
 inline constexpr uint32_t kPairBatchSlots = 256;
 struct PairBatch {
-  static constexpr uint32_t kRoom = kPairBatchSlots + 4;
-  alignas(32) double force_on_i[3][kRoom];
-  alignas(32) double torque_i[3][kRoom];
-  alignas(32) double torque_j[3][kRoom];
-  alignas(32) double normal_force_n[kRoom];
-  alignas(32) uint32_t row[kRoom];
+  static constexpr uint32_t kRoom = kPairBatchSlots + 8;  // a multiple of 8: each row stays 64-byte aligned
+  alignas(64) double force_on_i[3][kRoom];
+  alignas(64) double torque_i[3][kRoom];
+  alignas(64) double torque_j[3][kRoom];
+  alignas(64) double normal_force_n[kRoom];
+  alignas(64) uint32_t row[kRoom];
   uint8_t touching[kRoom];
 };
 
-// Whether the force stage uses the kernel: the CPU has AVX2, and it is not switched off.
-bool simd_pair_kernel_enabled();
-// Switches the kernel off or back on (for this process): the tests compare the two paths' bits,
-// and the bench times them.
-void set_simd_pair_kernel(bool on);
+// The pair kernels, narrowest first. Every one gives the same bits.
+enum class PairKernel { scalar, avx2, avx512 };
+const char* pair_kernel_name(PairKernel kernel);
+// The widest this CPU has; the force stage uses it unless set_pair_kernel chose another.
+PairKernel best_pair_kernel();
+PairKernel pair_kernel();
+// For this process (the tests compare the kernels' bits, the bench times them); throws
+// std::invalid_argument for a kernel wider than best_pair_kernel().
+void set_pair_kernel(PairKernel kernel);
 
-// Fills out for slots [k0, k0 + count), count <= kPairBatchSlots, and updates their springs. Only
-// call when simd_pair_kernel_enabled().
-void linear_pairs_avx2(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out);
+// Fills out for slots [k0, k0 + count), count <= kPairBatchSlots, and updates their springs, with
+// the kernel in use. Only call when pair_kernel() is not scalar.
+void linear_pairs(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out);
+
+// SphereAdvance::operator() with x, y and z in three AVX2 lanes (the same operations on each
+// component), for the passes that use a kernel. Only call when pair_kernel() is not scalar.
+double advance_sphere_simd(const SphereAdvance& advance, size_t i);
 
 }  // namespace demcal

@@ -195,18 +195,23 @@ TEST(Golden, EveryThreadCountGivesThePinnedHashes) {
   }
 }
 
-// The force stage's AVX2 pair kernel (linear_pairs_simd.hpp) is chosen at run time, so a machine
-// without AVX2 takes the scalar path: both must give the pinned bits. On a machine without AVX2
-// the tests above already ran the scalar path.
-TEST(Golden, TheScalarPairPathGivesThePinnedHashes) {
-  if (!simd_pair_kernel_enabled()) GTEST_SKIP() << "no AVX2 here: the tests above ran the scalar path";
-  set_simd_pair_kernel(false);
+// The force stage's pair kernel (linear_pairs_simd.hpp) is chosen at run time, the widest the CPU
+// has, so another machine may take a narrower one: every kernel this CPU can run must give the
+// pinned bits. The tests above ran the widest.
+TEST(Golden, EveryPairKernelGivesThePinnedHashes) {
+  const PairKernel best = best_pair_kernel();
+  if (best == PairKernel::scalar) GTEST_SKIP() << "no SIMD kernel on this CPU: the tests above ran the scalar path";
   std::string changed;
-  for (int threads : {1, 2}) {
-    const std::map<std::string, std::string> now = golden_runs(threads);
-    for (const GoldenHash& g : kGoldenHashes)
-      if (now.at(g.run) != g.xxh3_128) changed += " " + std::string(g.run) + " at " + std::to_string(threads) + " threads";
+  for (PairKernel k : {PairKernel::scalar, PairKernel::avx2, PairKernel::avx512}) {
+    if (static_cast<int>(k) >= static_cast<int>(best)) break;
+    set_pair_kernel(k);
+    for (int threads : {1, 2}) {
+      const std::map<std::string, std::string> now = golden_runs(threads);
+      for (const GoldenHash& g : kGoldenHashes)
+        if (now.at(g.run) != g.xxh3_128)
+          changed += " " + std::string(g.run) + " (" + pair_kernel_name(k) + ", " + std::to_string(threads) + " threads)";
+    }
   }
-  set_simd_pair_kernel(true);
-  EXPECT_TRUE(changed.empty()) << "the scalar pair path differs from the pinned hashes:" << changed;
+  set_pair_kernel(best);
+  EXPECT_TRUE(changed.empty()) << "a narrower pair kernel differs from the pinned hashes:" << changed;
 }

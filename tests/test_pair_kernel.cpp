@@ -1,10 +1,12 @@
-// The AVX2 pair kernel (engine/linear_pairs_simd.hpp) against the scalar linear law, lane by lane:
+// The SIMD pair kernels (engine/linear_pairs_simd.hpp) against the scalar linear law, lane by lane:
 // every output and every spring must carry the same bits, for touching and separated pairs,
-// sliding and sticking ones, springs of -0, and a partial group of four at a batch's end.
+// sliding and sticking ones, springs of -0, and a partial group at a batch's end; each kernel the
+// CPU has is tried.
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "contact_linear.hpp"
@@ -49,10 +51,30 @@ Cloud make_cloud(uint64_t seed, int n) {
   return c;
 }
 
+// The SIMD kernels this CPU can run.
+std::vector<PairKernel> simd_kernels() {
+  std::vector<PairKernel> out;
+  for (PairKernel k : {PairKernel::avx2, PairKernel::avx512})
+    if (static_cast<int>(k) <= static_cast<int>(best_pair_kernel())) out.push_back(k);
+  return out;
+}
+
+// Runs body with each SIMD kernel in use, then restores the best.
+template <class Body>
+void with_each_kernel(Body body) {
+  for (PairKernel k : simd_kernels()) {
+    SCOPED_TRACE(pair_kernel_name(k));
+    set_pair_kernel(k);
+    body();
+  }
+  set_pair_kernel(best_pair_kernel());
+}
+
 }  // namespace
 
 TEST(PairKernel, EachLaneHasTheScalarLawsBits) {
-  if (!simd_pair_kernel_enabled()) GTEST_SKIP() << "no AVX2 on this machine";
+  if (simd_kernels().empty()) GTEST_SKIP() << "no SIMD kernel on this CPU";
+  with_each_kernel([] {
   ContactLaw law;
   law.young_pa = 15e6;
   law.stiffness_ratio = 0.3;
@@ -69,7 +91,7 @@ TEST(PairKernel, EachLaneHasTheScalarLawsBits) {
       for (uint32_t k = c.row_start[i]; k < c.row_start[i + 1]; ++k) batch.row[k] = i;
     const LinearPairInputs in{c.pos.data(), c.vel.data(), c.ang.data(), c.rad.data(), c.partner.data(), c.shear.data(),
                               pairs, law.young_pa, law.stiffness_ratio, tan_phi, dt};
-    linear_pairs_avx2(in, 0, pairs, batch);
+    linear_pairs(in, 0, pairs, batch);
     for (uint32_t k = 0; k < pairs; ++k) {
       const uint32_t i = batch.row[k], j = c.partner[k];
       const Vec3 d = c.pos[j] - c.pos[i];
@@ -100,11 +122,13 @@ TEST(PairKernel, EachLaneHasTheScalarLawsBits) {
   EXPECT_GT(separated, 500);
   EXPECT_GT(capped, 50);
   EXPECT_GT(kept_negative_zero, 20);
+  });
 }
 
 // A batch that starts inside the pair list and ends at the arrays' last element.
 TEST(PairKernel, ABatchMayStartAnywhereAndEndAtTheLastSphere) {
-  if (!simd_pair_kernel_enabled()) GTEST_SKIP() << "no AVX2 on this machine";
+  if (simd_kernels().empty()) GTEST_SKIP() << "no SIMD kernel on this CPU";
+  with_each_kernel([] {
   Cloud c = make_cloud(7, 40);
   Cloud scalar = c;
   const uint32_t pairs = static_cast<uint32_t>(c.partner.size()), k0 = 5;
@@ -115,7 +139,7 @@ TEST(PairKernel, ABatchMayStartAnywhereAndEndAtTheLastSphere) {
   ContactLaw law;
   const LinearPairInputs in{c.pos.data(), c.vel.data(), c.ang.data(), c.rad.data(), c.partner.data(), c.shear.data(),
                             pairs, law.young_pa, law.stiffness_ratio, 0.4, 1e-5};
-  linear_pairs_avx2(in, k0, pairs - k0, batch);
+  linear_pairs(in, k0, pairs - k0, batch);
   for (uint32_t k = 0; k < k0; ++k) EXPECT_TRUE(same_bits(c.shear[k], scalar.shear[k])) << "slot " << k << " is outside the batch";
   for (uint32_t k = k0; k < pairs; ++k) {
     const uint32_t i = batch.row[k - k0], j = c.partner[k];
@@ -128,4 +152,11 @@ TEST(PairKernel, ABatchMayStartAnywhereAndEndAtTheLastSphere) {
     EXPECT_TRUE(same_bits(batch.normal_force_n[k - k0], r.normal_force_n)) << k;
   }
   EXPECT_EQ(c.partner.back(), 39u);
+  });
+}
+
+TEST(PairKernel, AKernelTheCpuLacksIsRefused) {
+  if (best_pair_kernel() == PairKernel::avx512) GTEST_SKIP() << "this CPU has every kernel";
+  EXPECT_THROW(set_pair_kernel(PairKernel::avx512), std::invalid_argument);
+  EXPECT_EQ(pair_kernel(), best_pair_kernel());
 }
