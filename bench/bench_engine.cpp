@@ -65,7 +65,7 @@
 #include "spec.hpp"
 #include "fouling.hpp"
 #include "triaxial.hpp"
-#include "linear_pairs_simd.hpp"
+#include "pair_kernels.hpp"
 #include "vec3.hpp"
 
 using namespace demcal;

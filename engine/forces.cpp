@@ -25,7 +25,7 @@
 #include "contact_linear.hpp"
 #include "contact_rolling.hpp"
 #include "engine.hpp"
-#include "linear_pairs_simd.hpp"
+#include "pair_kernels.hpp"
 #include "sphere_advance.hpp"
 
 namespace demcal {
@@ -227,28 +227,48 @@ inline Vec3 wall_rolling_moments(const Law& law, const ForceArrays& a, size_t i)
   return total;
 }
 
-// Whether a pass may take the linear law's pairs from a SIMD kernel (linear_pairs_simd.hpp):
-// spheres of one material, no rolling resistance, and a kernel in use.
+// Whether a pass may take its pairs from a SIMD kernel (pair_kernels.hpp): the linear or
+// Hertz-Mindlin law, spheres of one material, and a kernel in use.
 template <class Law, bool kClasses>
-bool batched_pairs(const ForceArrays& a) {
-  if constexpr (std::is_same_v<Law, LinearContact> && !kClasses) return !a.rolling && pair_kernel() != PairKernel::scalar;
+bool batched_pairs() {
+  if constexpr ((std::is_same_v<Law, LinearContact> || std::is_same_v<Law, HertzMindlinContact>) && !kClasses)
+    return pair_kernel() != PairKernel::scalar;
   return false;
 }
 
-LinearPairInputs linear_pair_inputs(const LinearContact& law, const ForceArrays& a) {
-  return {a.pos, a.vel, a.ang, a.rad, a.partner, a.shear, a.pairs, law.law.young_pa, law.law.stiffness_ratio, a.tan_phi, a.dt};
+// The law's own part of the kernel's inputs; the relative rolling spring's factor is what
+// relative_rolling_stiffness multiplies the law's stiffness by (before R1 R2).
+PairInputs pair_inputs(const LinearContact& law) {
+  PairInputs in{};
+  in.hertz_mindlin = false, in.young_pa = law.law.young_pa, in.stiffness_ratio = law.law.stiffness_ratio;
+  in.rolling_factor = law.law.rolling_stiffness * law.law.stiffness_ratio;
+  return in;
+}
+PairInputs pair_inputs(const HertzMindlinContact& law) {
+  PairInputs in{};
+  in.hertz_mindlin = true, in.effective_young_pa = law.moduli.effective_young_pa, in.effective_shear_pa = law.moduli.effective_shear_pa;
+  in.rolling_factor = law.alpha;
+  return in;
+}
+template <class Law>
+PairInputs pair_inputs_of(const Law& law, const ForceArrays& a) {
+  PairInputs in = pair_inputs(law);
+  in.pos = a.pos, in.vel = a.vel, in.ang = a.ang, in.rad = a.rad, in.partner = a.partner, in.shear = a.shear, in.pairs = a.pairs;
+  in.tan_phi = a.tan_phi, in.dt = a.dt;
+  in.rolling = a.rolling, in.rolling_constant = a.rolling_constant, in.rolling_kr = a.rolling_kr, in.rolling_eta = a.eta;
+  return in;
 }
 
 // The rows from `first` whose pair slots fit one batch: returns the end row (first itself when row
 // `first` alone is longer than a batch), and when it has rows, the batch's pairs computed.
-size_t compute_batch(const LinearPairInputs& in, const ForceArrays& a, size_t first, size_t end_limit, PairBatch& batch) {
+size_t compute_batch(const PairInputs& in, const ForceArrays& a, size_t first, size_t end_limit, PairBatch& batch) {
   const uint32_t k0 = a.start[first];
   size_t end = first;
   while (end < end_limit && a.start[end + 1] - k0 <= kPairBatchSlots) ++end;
   if (end == first) return first;
   for (size_t r = first; r < end; ++r)
     for (uint32_t k = a.start[r]; k < a.start[r + 1]; ++k) batch.row[k - k0] = static_cast<uint32_t>(r);
-  linear_pairs(in, k0, a.start[end] - k0, batch);
+  law_pairs(in, k0, a.start[end] - k0, batch);
   return end;
 }
 
@@ -276,10 +296,9 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   double max_disp2 = 0;
   ContactSums sums;
   for (size_t i = 0; i < a.n; ++i) a.force[i] = Vec3{}, a.torque[i] = Vec3{};
-  const bool batched = batched_pairs<Law, kClasses>(a);
+  const bool batched = batched_pairs<Law, kClasses>();
   PairBatch batch;
-  LinearPairInputs in{};
-  if constexpr (std::is_same_v<Law, LinearContact>) in = linear_pair_inputs(law, a);
+  const PairInputs in = batched ? pair_inputs_of(law, a) : PairInputs{};
   size_t batch_end = 0;  // rows before it have their pairs in batch
   uint32_t k0 = 0;
   for (size_t i = 0; i < a.n; ++i) {
@@ -336,9 +355,8 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
   const int blocks = model.threads;
   nl.block_wall_touchers.resize(static_cast<size_t>(blocks));
   std::vector<double> block_max_disp2(static_cast<size_t>(blocks), 0.0);
-  const bool batched = batched_pairs<Law, kClasses>(a);
-  LinearPairInputs in{};
-  if constexpr (std::is_same_v<Law, LinearContact>) in = linear_pair_inputs(law, a);
+  const bool batched = batched_pairs<Law, kClasses>();
+  const PairInputs in = batched ? pair_inputs_of(law, a) : PairInputs{};
 
   // Pass 1: row blocks. A block's rows scatter into the block's own particles, except into gathered
   // ones (which rows of earlier blocks list), whose pair shares are buffered instead.

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "heap.hpp"
-#include "linear_pairs_simd.hpp"
+#include "pair_kernels.hpp"
 #include "physics_id.hpp"
 #include "shear_box.hpp"
 #include "triaxial.hpp"
@@ -195,7 +195,7 @@ TEST(Golden, EveryThreadCountGivesThePinnedHashes) {
   }
 }
 
-// The force stage's pair kernel (linear_pairs_simd.hpp) is chosen at run time, the widest the CPU
+// The force stage's pair kernel (pair_kernels.hpp) is chosen at run time, the widest the CPU
 // has, so another machine may take a narrower one: every kernel this CPU can run must give the
 // pinned bits. The tests above ran the widest.
 TEST(Golden, EveryPairKernelGivesThePinnedHashes) {

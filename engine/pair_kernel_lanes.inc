@@ -1,7 +1,8 @@
-// The linear law over a group of kLanes listed pairs, written once on the lane operations that
-// linear_pairs_simd.cpp defines for each instruction set (D: kLanes doubles, M: a mask of lanes)
-// and included once per set, inside its target region. Lane by lane this is pair_contact's linear
-// path: linear_pair_force, update_shear_force and pair_result, the same operations in the same order.
+// A contact law over a group of kLanes listed pairs, written once on the lane operations that
+// pair_kernels.cpp defines for each instruction set (D: kLanes doubles, M: a mask of lanes) and
+// included once per set, inside its target region. Lane by lane this is pair_contact's
+// single-material path: linear_pair_force or hertz_mindlin_pair_force, update_shear_force,
+// pair_result and update_rolling_moment, the same operations in the same order.
 
 struct V3 {
   D x, y, z;
@@ -25,7 +26,8 @@ DEMCAL_LANES V3 cross(V3 a, V3 b) {
 
 // Slots k[], of spheres i[]; lanes of them real (the rest repeat the last real slot and store no
 // spring). Outputs at index `at` of the batch.
-DEMCAL_LANES void group(const LinearPairInputs& in, const uint32_t* k, const uint32_t* i, uint32_t lanes, PairBatch& out, uint32_t at) {
+template <bool kHertzMindlin, bool kRolling>
+DEMCAL_LANES void group(const PairInputs& in, const uint32_t* k, const uint32_t* i, uint32_t lanes, PairBatch& out, uint32_t at) {
   uint32_t j[kLanes];
   for (uint32_t l = 0; l < kLanes; ++l) j[l] = in.partner[k[l]];
   const V3 pi = load_v3(in.pos, i), pj = load_v3(in.pos, j);
@@ -38,11 +40,20 @@ DEMCAL_LANES void group(const LinearPairInputs& in, const uint32_t* k, const uin
   const V3 old_shear = load_v3(in.shear, k);
 
   const D dist = sqrt(dist2);
-  const D kn = div(mul(mul(mul(set1(2.0), set1(in.young_pa)), ri), rj), add(ri, rj));
-  const D ks = mul(set1(in.stiffness_ratio), kn);
   const V3 n = scale(div(set1(1.0), dist), d);
   const D overlap = sub(add(ri, rj), dist);
-  const D fn = mul(kn, overlap);
+  D fn, ks, rolling_law_k;  // the last: the stiffness a relative rolling spring scales (linear kn, hertz_mindlin ks)
+  if constexpr (kHertzMindlin) {  // a = sqrt(R1 R2 / (R1 + R2) overlap), fn = 4/3 E* a overlap, ks = 8 G* a
+    const D contact_radius = sqrt(mul(div(mul(ri, rj), add(ri, rj)), overlap));
+    fn = mul(mul(mul(set1(4.0 / 3.0), set1(in.effective_young_pa)), contact_radius), overlap);
+    ks = mul(mul(set1(8.0), set1(in.effective_shear_pa)), contact_radius);
+    rolling_law_k = ks;
+  } else {  // kn = 2 E R1 R2 / (R1 + R2), ks = ratio kn
+    const D kn = div(mul(mul(mul(set1(2.0), set1(in.young_pa)), ri), rj), add(ri, rj));
+    ks = mul(set1(in.stiffness_ratio), kn);
+    fn = mul(kn, overlap);
+    rolling_law_k = kn;
+  }
 
   // update_shear_force: onto the contact plane, the twist, the increment, the Coulomb cap.
   const V3 wi = load_v3(in.ang, i), wj = load_v3(in.ang, j);
@@ -64,6 +75,25 @@ DEMCAL_LANES void group(const LinearPairInputs& in, const uint32_t* k, const uin
   const V3 kept = {keep(had_none, old_shear.x), keep(had_none, old_shear.y), keep(had_none, old_shear.z)};
   store_v3(in.shear, k, select(touch, kept, s), lanes);
 
+  if constexpr (kRolling) {  // update_rolling_moment; a pair that does not touch loses its moment
+    const D kr = in.rolling_constant ? set1(in.rolling_kr) : mul(mul(mul(set1(in.rolling_factor), rolling_law_k), ri), rj);
+    const D lever = in.rolling_constant ? mul(set1(0.5), add(ri, rj)) : min(rj, ri);
+    const D max_moment = mul(mul(set1(in.rolling_eta), fn), lever);
+    V3 m = load_v3(in.rolling, k);
+    m = sub(m, scale(dot(m, n), n));
+    m = sub(m, cross(m, twist));
+    const V3 wrel = sub(wi, wj);
+    const V3 bending = sub(wrel, scale(dot(wrel, n), n));
+    m = sub(m, scale(mul(kr, dt), bending));
+    const D m2 = dot(m, m);
+    const D to_limit = div(max_moment, sqrt(m2));
+    const M positive = greater(m2, zero);
+    const V3 limited = {keep(positive, mul(to_limit, m.x)), keep(positive, mul(to_limit, m.y)), keep(positive, mul(to_limit, m.z))};
+    m = select(greater(m2, mul(max_moment, max_moment)), m, limited);
+    const V3 none = {zero, zero, zero};
+    store_v3(in.rolling, k, select(touch, none, m), lanes);
+  }
+
   // pair_result: the force on i, and the torques with lever arms R - overlap/2.
   const V3 f = sub(scale(negate(fn), n), s);
   const V3 nf = cross(n, f);
@@ -78,7 +108,8 @@ DEMCAL_LANES void group(const LinearPairInputs& in, const uint32_t* k, const uin
 }
 
 // Groups start at multiples of kLanes from `at` = 0, so the outputs' stores are aligned.
-void pairs(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
+template <bool kHertzMindlin, bool kRolling>
+void pairs_of_law(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
   constexpr uint32_t kPrefetchPairs = 32;  // as the scalar loop (forces.cpp)
   for (uint32_t at = 0; at < count; at += kLanes) {
     const uint32_t lanes = count - at < kLanes ? count - at : kLanes;
@@ -97,8 +128,14 @@ void pairs(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& o
         __builtin_prefetch(&in.ang[ahead]);
       }
     }
-    group(in, k, i, lanes, out, at);
+    group<kHertzMindlin, kRolling>(in, k, i, lanes, out, at);
   }
+}
+
+void pairs(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
+  const bool rolling = in.rolling != nullptr;
+  if (in.hertz_mindlin) rolling ? pairs_of_law<true, true>(in, k0, count, out) : pairs_of_law<true, false>(in, k0, count, out);
+  else rolling ? pairs_of_law<false, true>(in, k0, count, out) : pairs_of_law<false, false>(in, k0, count, out);
 }
 
 #undef DEMCAL_LOAD_V3

@@ -1,8 +1,9 @@
 #pragma once
-// The linear law's listed pairs several at a time (AVX2: four, AVX-512: eight), for spheres of one
-// material without rolling resistance: the force stage's commonest case. Each lane does the
-// operations of linear_pair_force and pair_result (contact_linear.hpp, contact_kinematics.hpp) in
-// the same order, without fused multiply-adds, so every pair's forces and spring carry the scalar
+// A contact law's listed pairs several at a time (AVX2: four, AVX-512: eight), for the linear and
+// Hertz-Mindlin laws between spheres of one material, with or without rolling resistance: every
+// case but mixed materials. Each lane does the operations of linear_pair_force or
+// hertz_mindlin_pair_force, pair_result and update_rolling_moment (contact_linear.hpp,
+// contact_hertz_mindlin.hpp, contact_kinematics.hpp, contact_rolling.hpp) in the same order, without fused multiply-adds, so every pair's forces and spring carry the scalar
 // code's bits; the force stage then adds them in its own order (forces.cpp). A binary built for any
 // x86-64 chooses the widest kernel the CPU has, at run time.
 #include <cstddef>
@@ -15,7 +16,8 @@ namespace demcal {
 struct SphereAdvance;  // sphere_advance.hpp
 
 // What the kernel reads, taken from the State and the Model's law.
-struct LinearPairInputs {
+struct PairInputs {
+  bool hertz_mindlin;  // else linear
   const Vec3* pos;
   const Vec3* vel;
   const Vec3* ang;
@@ -23,7 +25,15 @@ struct LinearPairInputs {
   const uint32_t* partner;
   Vec3* shear;  // updated in place: the touching pairs' springs, the others cleared
   uint32_t pairs;
-  double young_pa, stiffness_ratio, tan_phi, dt;
+  double tan_phi, dt;
+  double young_pa, stiffness_ratio;                  // linear: kn = 2 E R1 R2 / (R1 + R2), ks = ratio kn
+  double effective_young_pa, effective_shear_pa;     // hertz_mindlin: E*, G*
+  // Rolling resistance (contact_rolling.hpp); rolling null without it.
+  Vec3* rolling;           // updated in place: the touching pairs' moments, the others cleared
+  bool rolling_constant;   // yade_mindlin: kr = rolling_kr, lever (R1 + R2)/2; else relative, lever min(R1, R2)
+  double rolling_kr;
+  double rolling_factor;   // relative: kr = factor x (linear: kn; hertz_mindlin: ks) x R1 x R2
+  double rolling_eta;      // the limit eta |Fn| lever
 };
 
 // The results of a batch of consecutive pair slots [k0, k0 + count), index k - k0. row[k - k0] is
@@ -51,7 +61,7 @@ void set_pair_kernel(PairKernel kernel);
 
 // Fills out for slots [k0, k0 + count), count <= kPairBatchSlots, and updates their springs, with
 // the kernel in use. Only call when pair_kernel() is not scalar.
-void linear_pairs(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out);
+void law_pairs(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out);
 
 // SphereAdvance::operator() with x, y and z in three AVX2 lanes (the same operations on each
 // component), for the passes that use a kernel. Only call when pair_kernel() is not scalar.

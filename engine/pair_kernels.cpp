@@ -1,10 +1,10 @@
-// SIMD kernels of the linear law over listed pairs (linear_pairs_simd.hpp). Compiled for any
+// SIMD kernels of the linear law over listed pairs (pair_kernels.hpp). Compiled for any
 // x86-64: only the code inside a target region uses its instructions, and the force stage reaches
 // it only after the CPU said it has them. The group arithmetic is written once
-// (linear_pairs_lanes.inc) on lane operations defined per instruction set below. No fused
+// (pair_kernel_lanes.inc) on lane operations defined per instruction set below. No fused
 // multiply-add anywhere (the build has -ffp-contract=off and no intrinsic here fuses), so each lane
 // rounds as the scalar code does.
-#include "linear_pairs_simd.hpp"
+#include "pair_kernels.hpp"
 
 #include <atomic>
 #include <stdexcept>
@@ -66,6 +66,7 @@ DEMCAL_LANES D mul(D a, D b) { return _mm256_mul_pd(a, b); }
 DEMCAL_LANES D div(D a, D b) { return _mm256_div_pd(a, b); }
 DEMCAL_LANES D sqrt(D a) { return _mm256_sqrt_pd(a); }
 DEMCAL_LANES D set1(double x) { return _mm256_set1_pd(x); }
+DEMCAL_LANES D min(D a, D b) { return _mm256_min_pd(a, b); }  // a < b ? a : b, as std::min(b, a)
 DEMCAL_LANES D negate(D a) { return _mm256_xor_pd(a, _mm256_set1_pd(-0.0)); }  // the sign bit, as scalar -x
 DEMCAL_LANES M not_greater_equal(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NGE_UQ); }
 DEMCAL_LANES M greater(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
@@ -99,7 +100,7 @@ DEMCAL_LANES void store_rows(Vec3* base, const uint32_t* idx, D x, D y, D z, uin
 }
 #define DEMCAL_LOAD_V3 V3 v; load_rows(base, idx, v.x, v.y, v.z); return v;
 #define DEMCAL_STORE_V3 store_rows(base, idx, v.x, v.y, v.z, lanes);
-#include "linear_pairs_lanes.inc"
+#include "pair_kernel_lanes.inc"
 
 // SphereAdvance::operator() with x, y and z in three lanes.
 DEMCAL_LANES D load3(const Vec3& v) { return _mm256_set_m128d(_mm_load_sd(&v.z), _mm_loadu_pd(&v.x)); }
@@ -149,6 +150,7 @@ DEMCAL_LANES D mul(D a, D b) { return _mm512_mul_pd(a, b); }
 DEMCAL_LANES D div(D a, D b) { return _mm512_div_pd(a, b); }
 DEMCAL_LANES D sqrt(D a) { return _mm512_sqrt_pd(a); }
 DEMCAL_LANES D set1(double x) { return _mm512_set1_pd(x); }
+DEMCAL_LANES D min(D a, D b) { return _mm512_min_pd(a, b); }  // a < b ? a : b, as std::min(b, a)
 DEMCAL_LANES D negate(D a) {  // the sign bit, as scalar -x
   return _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ull))));
 }
@@ -194,18 +196,18 @@ DEMCAL_LANES void store_rows(Vec3* base, const uint32_t* idx, D x, D y, D z, uin
 }
 #define DEMCAL_LOAD_V3 V3 v; load_rows(base, idx, v.x, v.y, v.z); return v;
 #define DEMCAL_STORE_V3 store_rows(base, idx, v.x, v.y, v.z, lanes);
-#include "linear_pairs_lanes.inc"
+#include "pair_kernel_lanes.inc"
 }  // namespace avx512_lanes
 #pragma GCC pop_options
 
-void linear_pairs(const LinearPairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
+void law_pairs(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
   if (pair_kernel() == PairKernel::avx512) avx512_lanes::pairs(in, k0, count, out);
   else avx2_lanes::pairs(in, k0, count, out);
 }
 double advance_sphere_simd(const SphereAdvance& advance, size_t i) { return avx2_lanes::advance(advance, i); }
 
 #else
-void linear_pairs(const LinearPairInputs&, uint32_t, uint32_t, PairBatch&) { throw std::logic_error("no SIMD pair kernel on this CPU"); }
+void law_pairs(const PairInputs&, uint32_t, uint32_t, PairBatch&) { throw std::logic_error("no SIMD pair kernel on this CPU"); }
 double advance_sphere_simd(const SphereAdvance&, size_t) { throw std::logic_error("no SIMD pair kernel on this CPU"); }
 #endif
 
