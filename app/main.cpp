@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "heap.hpp"
 #include "mpi_dispatch.hpp"
+#include "pair_kernels.hpp"
 #include "physics_id.hpp"
 #include "problem.hpp"
 #include "run_outputs.hpp"
@@ -23,6 +24,14 @@ using namespace demcal;
 using namespace demcal::cli;
 
 int main(int argc, char** argv) {
+  // DEMCAL_PAIR_KERNEL=scalar|avx2|avx512 runs any command on a narrower pair kernel than the CPU's
+  // widest (the results' bits are the same; engine/pair_kernels.hpp). Read by every rank.
+  try {
+    set_pair_kernel_from_environment();
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
   // Under mpirun, ranks 1..K-1 only simulate what rank 0 hands them; they read no flags and open no file.
   MpiSession mpi(argc, argv);
   if (mpi.is_worker()) return serve_as_mpi_worker();

@@ -354,15 +354,11 @@ int replay(const std::string& data_file, long warmup, long steps, bool resort) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (const char* kernel = std::getenv("DEMCAL_PAIR_KERNEL")) {
-    const std::string name = kernel;
-    bool known = false;
-    for (demcal::PairKernel k : {demcal::PairKernel::scalar, demcal::PairKernel::avx2, demcal::PairKernel::avx512})
-      if (name == demcal::pair_kernel_name(k)) demcal::set_pair_kernel(k), known = true;
-    if (!known) {
-      std::fprintf(stderr, "DEMCAL_PAIR_KERNEL=%s: expected scalar, avx2 or avx512\n", kernel);
-      return 2;
-    }
+  try {
+    demcal::set_pair_kernel_from_environment();
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
   }
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "dense" && (argc == 5 || argc == 6))

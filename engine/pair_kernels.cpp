@@ -7,6 +7,7 @@
 #include "pair_kernels.hpp"
 
 #include <atomic>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -39,6 +40,12 @@ const char* pair_kernel_name(PairKernel k) {
   return "?";
 }
 
+std::optional<PairKernel> pair_kernel_named(std::string_view name) {
+  for (PairKernel k : {PairKernel::scalar, PairKernel::avx2, PairKernel::avx512})
+    if (name == pair_kernel_name(k)) return k;
+  return std::nullopt;
+}
+
 PairKernel best_pair_kernel() { return kBest; }
 PairKernel pair_kernel() { return active.load(std::memory_order_relaxed); }
 
@@ -47,6 +54,18 @@ void set_pair_kernel(PairKernel k) {
     throw std::invalid_argument(std::string("pair kernel ") + pair_kernel_name(k) + " needs instructions this CPU lacks (best: " +
                                 pair_kernel_name(kBest) + ")");
   active.store(k, std::memory_order_relaxed);
+}
+
+void set_pair_kernel_from_environment() {
+  const char* value = std::getenv("DEMCAL_PAIR_KERNEL");
+  if (!value) return;
+  const std::optional<PairKernel> k = pair_kernel_named(value);
+  if (!k) throw std::invalid_argument(std::string("DEMCAL_PAIR_KERNEL=") + value + ": expected scalar, avx2 or avx512");
+  try {
+    set_pair_kernel(*k);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("DEMCAL_PAIR_KERNEL=") + value + ": " + e.what());
+  }
 }
 
 #if defined(__x86_64__)

@@ -8,6 +8,8 @@
 // x86-64 chooses the widest kernel the CPU has, at run time.
 #include <cstddef>
 #include <cstdint>
+#include <optional>
+#include <string_view>
 
 #include "vec3.hpp"
 
@@ -52,12 +54,17 @@ struct PairBatch {
 // The pair kernels, narrowest first. Every one gives the same bits.
 enum class PairKernel { scalar, avx2, avx512 };
 const char* pair_kernel_name(PairKernel kernel);
+std::optional<PairKernel> pair_kernel_named(std::string_view name);  // "scalar", "avx2", "avx512"
 // The widest this CPU has; the force stage uses it unless set_pair_kernel chose another.
 PairKernel best_pair_kernel();
 PairKernel pair_kernel();
 // For this process (the tests compare the kernels' bits, the bench times them); throws
 // std::invalid_argument for a kernel wider than best_pair_kernel().
 void set_pair_kernel(PairKernel kernel);
+// DEMCAL_PAIR_KERNEL from the environment, when set (the app and the bench read it, so that any
+// command can be run on a narrower kernel); throws std::invalid_argument naming the variable for an
+// unknown name or a kernel this CPU lacks.
+void set_pair_kernel_from_environment();
 
 // Fills out for slots [k0, k0 + count), count <= kPairBatchSlots, and updates their springs, with
 // the kernel in use. Only call when pair_kernel() is not scalar.

@@ -96,4 +96,9 @@ mkdir -p "$work/empty_cal" "$work/empty_pred"
 expect_bad "empty_cal/posterior.json: missing" compare-models --variant a="$work/empty_cal,$work/empty_pred" --variant b="$work/empty_cal,$work/empty_pred" --out "$work/cmp"
 expect_bad "expected NAME=CALIBRATION_DIR,PREDICTION_DIR" compare-models --variant "$work/empty_cal" --variant b="$work/empty_cal,$work/empty_pred" --out "$work/cmp"
 [ -e "$work/cmp" ] && fail "compare-models created its output folder for bad input"
+# The pair kernel chosen by the environment: an unknown name is refused before anything is written.
+DEMCAL_PAIR_KERNEL=sse9 "$demcal" run "$src/experiments/jimenez/clean_ballast.toml" --out "$work/o17" >"$work/out" 2>"$work/err"; code=$?
+[ $code -eq 2 ] || fail "exit $code (expected 2) for DEMCAL_PAIR_KERNEL=sse9"
+grep -qF "DEMCAL_PAIR_KERNEL=sse9: expected scalar, avx2 or avx512" "$work/err" || fail "message for DEMCAL_PAIR_KERNEL=sse9: $(cat "$work/err")"
+[ -e "$work/o17" ] && fail "an output folder was created under a bad DEMCAL_PAIR_KERNEL"
 echo "cli bad input: ok"
