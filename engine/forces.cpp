@@ -299,10 +299,11 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
   const bool batched = batched_pairs<Law, kClasses>();
   PairBatch batch;
   const PairInputs in = batched ? pair_inputs_of(law, a) : PairInputs{};
-  size_t batch_end = 0;  // rows before it have their pairs in batch
+  size_t batch_first = 0, batch_end = 0;  // rows [batch_first, batch_end) have their pairs in batch
   uint32_t k0 = 0;
+  const auto free_sphere = [&](size_t i) { return !clumped || s.clump_of[i] < 0; };
   for (size_t i = 0; i < a.n; ++i) {
-    if (batched && i >= batch_end) k0 = a.start[i], batch_end = compute_batch(in, a, i, a.n, batch);
+    if (batched && i >= batch_end) batch_first = i, k0 = a.start[i], batch_end = compute_batch(in, a, i, a.n, batch);
     const bool from_batch = i < batch_end;
     Vec3 fi{}, ti{};
     for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
@@ -328,7 +329,16 @@ double scatter_pass(const Law& law, const Model& model, State& s, bool with_stat
     }
     a.force[i] += fi;
     a.torque[i] += ti;
-    if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(max_disp2, batched ? advance_sphere_simd(advance, i) : advance(i));
+    if (!advance_spheres) continue;
+    if (!from_batch) {
+      if (free_sphere(i)) take_max(max_disp2, advance(i));
+    } else if (i + 1 == batch_end) {
+      // A batch's spheres are advanced together once its last row is added: no row of the batch
+      // reads a sphere before its own, and a tight loop of independent advances overlaps in the
+      // CPU where one advance between two rows waits on the sums just stored.
+      for (size_t r = batch_first; r < batch_end; ++r)
+        if (free_sphere(r)) take_max(max_disp2, advance_sphere_simd(advance, r));
+    }
   }
   sums.store(s, with_stats);
   return max_disp2;
@@ -371,12 +381,17 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
     // As in scatter_pass: a row's pairs read only spheres that pass 1 advances after its row, or
     // pass 2 (the gathered ones), so a run of rows may be computed before any is added.
     PairBatch batch;
-    size_t batch_end = first;
+    size_t batch_first = first, batch_end = first;
     uint32_t k0 = 0;
+    const uint32_t* gathered_end = nl.gathered.data() + nl.gathered.size();
+    const uint32_t* batch_gathered = next_gathered;  // the first gathered particle at or after batch_first
     for (size_t i = first; i < end; ++i) {
-      const bool i_gathered = next_gathered != nl.gathered.data() + nl.gathered.size() && *next_gathered == i;
+      if (batched && i >= batch_end) {
+        batch_first = i, k0 = a.start[i], batch_end = compute_batch(in, a, i, end, batch);
+        batch_gathered = next_gathered;
+      }
+      const bool i_gathered = next_gathered != gathered_end && *next_gathered == i;
       if (i_gathered) ++next_gathered;
-      if (batched && i >= batch_end) k0 = a.start[i], batch_end = compute_batch(in, a, i, end, batch);
       const bool from_batch = i < batch_end;
       Vec3 fi{}, ti{};
       for (uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
@@ -411,7 +426,19 @@ double threaded_pass(const Law& law, const Model& model, State& s, bool with_sta
       } else {
         a.force[i] += fi;
         a.torque[i] += ti;
-        if (advance_spheres && (!clumped || s.clump_of[i] < 0)) take_max(block_max_disp2[static_cast<size_t>(b)], batched ? advance_sphere_simd(advance, i) : advance(i));
+        if (advance_spheres && !from_batch && (!clumped || s.clump_of[i] < 0)) take_max(block_max_disp2[static_cast<size_t>(b)], advance(i));
+      }
+      // As in scatter_pass, a batch's spheres are advanced together after its last row, the
+      // gathered ones excepted (pass 2 advances them).
+      if (advance_spheres && from_batch && i + 1 == batch_end) {
+        const uint32_t* g = batch_gathered;
+        for (size_t r = batch_first; r < batch_end; ++r) {
+          if (g != gathered_end && *g == r) {
+            ++g;
+            continue;
+          }
+          if (!clumped || s.clump_of[r] < 0) take_max(block_max_disp2[static_cast<size_t>(b)], advance_sphere_simd(advance, r));
+        }
       }
     }
   }
