@@ -1,6 +1,6 @@
 // A contact law over a group of kLanes listed pairs, written once on the lane operations that
 // pair_kernels.cpp defines for each instruction set (D: kLanes doubles, M: a mask of lanes) and
-// included once per set, inside its target region. Lane by lane this is pair_contact's
+// included once per set, with that set's DEMCAL_TARGET and DEMCAL_LANES attributes. Lane by lane this is pair_contact's
 // single-material path: linear_pair_force or hertz_mindlin_pair_force, update_shear_force,
 // pair_result and update_rolling_moment, the same operations in the same order.
 
@@ -109,7 +109,7 @@ DEMCAL_LANES void group(const PairInputs& in, const uint32_t* k, const uint32_t*
 
 // Groups start at multiples of kLanes from `at` = 0, so the outputs' stores are aligned.
 template <bool kHertzMindlin, bool kRolling>
-void pairs_of_law(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
+DEMCAL_TARGET void pairs_of_law(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
   constexpr uint32_t kPrefetchPairs = 32;  // as the scalar loop (forces.cpp)
   for (uint32_t at = 0; at < count; at += kLanes) {
     const uint32_t lanes = count - at < kLanes ? count - at : kLanes;
@@ -132,7 +132,7 @@ void pairs_of_law(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& 
   }
 }
 
-void pairs(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
+DEMCAL_TARGET void pairs(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
   const bool rolling = in.rolling != nullptr;
   if (in.hertz_mindlin) rolling ? pairs_of_law<true, true>(in, k0, count, out) : pairs_of_law<true, false>(in, k0, count, out);
   else rolling ? pairs_of_law<false, true>(in, k0, count, out) : pairs_of_law<false, false>(in, k0, count, out);

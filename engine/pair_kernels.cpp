@@ -1,5 +1,5 @@
-// SIMD kernels of the linear law over listed pairs (pair_kernels.hpp). Compiled for any
-// x86-64: only the code inside a target region uses its instructions, and the force stage reaches
+// SIMD kernels of the contact laws over listed pairs (pair_kernels.hpp). Compiled for any
+// x86-64: only the functions marked with a target attribute use its instructions, and the force stage reaches
 // it only after the CPU said it has them. The group arithmetic is written once
 // (pair_kernel_lanes.inc) on lane operations defined per instruction set below. No fused
 // multiply-add anywhere (the build has -ffp-contract=off and no intrinsic here fuses), so each lane
@@ -70,11 +70,12 @@ void set_pair_kernel_from_environment() {
 
 #if defined(__x86_64__)
 
-#define DEMCAL_LANES inline __attribute__((always_inline))
+// Every function of a section carries its instruction set's target attribute (DEMCAL_TARGET, and
+// DEMCAL_LANES for the inlined lane operations), which GCC and clang both honour.
 
 // ---- AVX2: four lanes, masks as all-ones lanes.
-#pragma GCC push_options
-#pragma GCC target("avx2")
+#define DEMCAL_TARGET __attribute__((target("avx2")))
+#define DEMCAL_LANES inline __attribute__((always_inline, target("avx2")))
 namespace avx2_lanes {
 constexpr uint32_t kLanes = 4;
 using D = __m256d;
@@ -135,7 +136,7 @@ DEMCAL_LANES D damp(D acc, D vel, D lambda, D half_dt) {
   const D sign = sub(_mm256_and_pd(greater(x, zero), one), _mm256_and_pd(_mm256_cmp_pd(x, zero, _CMP_LT_OQ), one));
   return mul(acc, sub(one, mul(lambda, sign)));
 }
-double advance(const SphereAdvance& s, size_t i) {
+DEMCAL_TARGET double advance(const SphereAdvance& s, size_t i) {
   const D dt = set1(s.dt), half_dt = set1(s.half_dt), lambda = set1(s.lambda);
   D a = mul(set1(s.inv_mass[i]), load3(s.force[i]));
   if (s.gravity && s.inv_mass[i] != 0.0) a = add(a, _mm256_setr_pd(s.g.x, s.g.y, s.g.z, 0.0));
@@ -154,11 +155,12 @@ double advance(const SphereAdvance& s, size_t i) {
   return (d2[0] + d2[1]) + d2[2];
 }
 }  // namespace avx2_lanes
-#pragma GCC pop_options
+#undef DEMCAL_TARGET
+#undef DEMCAL_LANES
 
 // ---- AVX-512: eight lanes, masks as bits.
-#pragma GCC push_options
-#pragma GCC target("avx512f")
+#define DEMCAL_TARGET __attribute__((target("avx512f")))
+#define DEMCAL_LANES inline __attribute__((always_inline, target("avx512f")))
 namespace avx512_lanes {
 constexpr uint32_t kLanes = 8;
 using D = __m512d;
@@ -217,7 +219,8 @@ DEMCAL_LANES void store_rows(Vec3* base, const uint32_t* idx, D x, D y, D z, uin
 #define DEMCAL_STORE_V3 store_rows(base, idx, v.x, v.y, v.z, lanes);
 #include "pair_kernel_lanes.inc"
 }  // namespace avx512_lanes
-#pragma GCC pop_options
+#undef DEMCAL_TARGET
+#undef DEMCAL_LANES
 
 void law_pairs(const PairInputs& in, uint32_t k0, uint32_t count, PairBatch& out) {
   if (pair_kernel() == PairKernel::avx512) avx512_lanes::pairs(in, k0, count, out);
